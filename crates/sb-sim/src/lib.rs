@@ -1,0 +1,30 @@
+//! sb-sim: the Unitree H1 humanoid on rapier3d reduced-coordinate multibodies.
+//!
+//! - [`robot`]: H1 facts and the URDF model,
+//! - [`config`]: every simulator setting in one place,
+//! - [`scene`]: tables, boxes and target markers,
+//! - [`world`]: one world with PD control,
+//! - [`batch`]: many independent worlds stepped in parallel,
+//! - [`state`]: plain-data snapshots.
+
+pub mod batch;
+pub mod config;
+pub mod error;
+pub mod math;
+pub mod robot;
+pub mod scene;
+pub mod state;
+pub mod world;
+
+pub use batch::BatchSim;
+pub use config::{Gains, PdMode, SimConfig};
+pub use error::{Result, SimError};
+pub use rapier3d::math::{Pose, Rotation, Vector};
+pub use robot::{h1, RobotModel};
+pub use scene::SceneSpec;
+pub use world::World;
+
+/// Path of the shipped H1 URDF, for tools run from the repository.
+pub fn default_urdf_path() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/h1/h1.urdf")
+}

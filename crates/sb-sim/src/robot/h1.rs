@@ -1,0 +1,68 @@
+//! Facts about the Unitree H1 that the URDF does not carry: joint order, PD gains, default pose.
+//! Values are those of the official SkillBlender configs (reference spec §1.2).
+
+/// Number of actuated joints (10 legs, 1 torso, 8 arms).
+pub const NUM_JOINTS: usize = 19;
+
+/// Actuated joints in the order used for actions, observations and gains.
+pub const JOINT_NAMES: [&str; NUM_JOINTS] = [
+    "left_hip_yaw_joint",
+    "left_hip_roll_joint",
+    "left_hip_pitch_joint",
+    "left_knee_joint",
+    "left_ankle_joint",
+    "right_hip_yaw_joint",
+    "right_hip_roll_joint",
+    "right_hip_pitch_joint",
+    "right_knee_joint",
+    "right_ankle_joint",
+    "torso_joint",
+    "left_shoulder_pitch_joint",
+    "left_shoulder_roll_joint",
+    "left_shoulder_yaw_joint",
+    "left_elbow_joint",
+    "right_shoulder_pitch_joint",
+    "right_shoulder_roll_joint",
+    "right_shoulder_yaw_joint",
+    "right_elbow_joint",
+];
+
+/// Proportional gains, N·m/rad.
+pub const KP: [f32; NUM_JOINTS] = [
+    200.0, 200.0, 200.0, 300.0, 40.0, // left leg
+    200.0, 200.0, 200.0, 300.0, 40.0, // right leg
+    300.0, // torso
+    100.0, 100.0, 100.0, 100.0, // left arm
+    100.0, 100.0, 100.0, 100.0, // right arm
+];
+
+/// Derivative gains, N·m·s/rad.
+pub const KD: [f32; NUM_JOINTS] = [
+    5.0, 5.0, 5.0, 6.0, 2.0, //
+    5.0, 5.0, 5.0, 6.0, 2.0, //
+    6.0, //
+    2.0, 2.0, 2.0, 2.0, //
+    2.0, 2.0, 2.0, 2.0,
+];
+
+/// Default (standing) joint angles, rad: slightly bent knees, flat feet.
+pub const DEFAULT_Q: [f32; NUM_JOINTS] = [
+    0.0, 0.0, -0.4, 0.8, -0.4, //
+    0.0, 0.0, -0.4, 0.8, -0.4, //
+    0.0, //
+    0.0, 0.0, 0.0, 0.0, //
+    0.0, 0.0, 0.0, 0.0,
+];
+
+/// The PD torque is clipped to this fraction of the URDF effort limit.
+pub const TORQUE_LIMIT_FACTOR: f32 = 0.85;
+
+/// q_target = q_default + ACTION_SCALE · action.
+pub const ACTION_SCALE: f32 = 0.25;
+
+/// Link names the rest of the project refers to.
+pub const ROOT_LINK: &str = "pelvis";
+pub const TORSO_LINK: &str = "torso_link";
+pub const FEET: [&str; 2] = ["left_ankle_link", "right_ankle_link"];
+pub const KNEES: [&str; 2] = ["left_knee_link", "right_knee_link"];
+pub const WRISTS: [&str; 2] = ["left_wrist_link", "right_wrist_link"];

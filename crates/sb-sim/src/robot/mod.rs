@@ -1,0 +1,6 @@
+//! The robot: H1 facts (joint order, gains) and the URDF model loaded into rapier multibodies.
+
+pub mod h1;
+mod model;
+
+pub use model::{Frame, JointHandle, JointLimits, RobotInstance, RobotModel};
