@@ -31,6 +31,8 @@ JOINTS = [
     "right_shoulder_yaw_joint", "right_elbow_joint",
 ]
 DEFAULT_POSE = {"hip_pitch": -0.4, "knee": 0.8, "ankle": -0.4}
+# sb_sim::Gains::stiff_standing(): feet flat with the centre of mass over mid-foot.
+STIFF_POSE = {"hip_pitch": -0.25, "knee": 0.8, "ankle": -0.55}
 
 
 def joint_params(name, stiff):
@@ -57,8 +59,8 @@ def joint_params(name, stiff):
     return kp, kd, effort
 
 
-def default_target(name):
-    for key, q in DEFAULT_POSE.items():
+def default_target(name, stiff=False):
+    for key, q in (STIFF_POSE if stiff else DEFAULT_POSE).items():
         if key in name:
             return q
     return 0.0
@@ -98,10 +100,10 @@ def build_model(args, stiff):
     return model
 
 
-def initial_data(model):
+def initial_data(model, stiff=False):
     """Default pose with the lowest collision box corner 1 mm above ground."""
     data = mujoco.MjData(model)
-    ctrl = np.array([default_target(n) for n in JOINTS])
+    ctrl = np.array([default_target(n, stiff) for n in JOINTS])
     for i, name in enumerate(JOINTS):
         data.qpos[model.jnt_qposadr[model.joint(name).id]] = ctrl[i]
     data.qpos[0:7] = [0, 0, 1.0, 1, 0, 0, 0]
@@ -173,7 +175,7 @@ def standing_check(args):
     """
     model = build_model(args, stiff=True)
     model.opt.timestep = 0.005
-    data, _ = initial_data(model)
+    data, _ = initial_data(model, stiff=True)
     marks = {}
     for step in range(int(round(10 / 0.005)) + 1):
         t = step * 0.005

@@ -9,6 +9,7 @@
 
 pub mod batch;
 pub mod config;
+pub mod envs;
 pub mod error;
 pub mod math;
 pub mod robot;

@@ -481,6 +481,10 @@ impl World {
     }
 
     /// Pairs of colliders touching right now, by body or object name (ground = "ground").
+    ///
+    /// Pairs the solver ignores (robot links joined by a joint, or any two links when
+    /// self-collisions are off) are left out: a physics step drops them itself, but the
+    /// collision-only pass of [`World::update_contacts`] does not know the joints and keeps them.
     pub fn touching_pairs(&self) -> Vec<(String, String)> {
         let name = |c: ColliderHandle| {
             let tag = self.physics.colliders[c].user_data;
@@ -491,10 +495,24 @@ impl World {
                 _ => "ground".to_string(),
             }
         };
+        let mbs = &self.physics.multibody_joints;
+        let ignored_by_solver = |c1: ColliderHandle, c2: ColliderHandle| {
+            let (Some(b1), Some(b2)) = (self.physics.colliders[c1].parent(), self.physics.colliders[c2].parent())
+            else {
+                return false;
+            };
+            match (mbs.rigid_body_link(b1), mbs.rigid_body_link(b2)) {
+                (Some(l1), Some(l2)) if l1.multibody == l2.multibody => {
+                    !mbs.get_multibody(l1.multibody).is_none_or(|mb| mb.self_contacts_enabled())
+                        || mbs.joint_between(b1, b2).is_some_and(|(_, _, link)| !link.joint.data.contacts_enabled)
+                }
+                _ => false,
+            }
+        };
         self.physics
             .narrow_phase
             .contact_pairs()
-            .filter(|p| p.has_any_active_contact())
+            .filter(|p| p.has_any_active_contact() && !ignored_by_solver(p.collider1, p.collider2))
             .map(|p| (name(p.collider1), name(p.collider2)))
             .collect()
     }

@@ -1,0 +1,275 @@
+//! `skillblender._native`: the batched skill env for Python. Output arrays are numpy views of
+//! buffers owned here and overwritten in place by every `reset`/`step` (zero-copy); stepping
+//! releases the GIL.
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+
+use numpy::ndarray::{Array1, Array2, Array3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyKeyError, PyOSError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use sb_sim::envs::{self, Buffers, EnvConfig, Skill};
+use sb_sim::{h1, RobotModel, SimError};
+
+fn to_py(e: SimError) -> PyErr {
+    match e {
+        SimError::Io { .. } => PyOSError::new_err(e.to_string()),
+        _ => PyValueError::new_err(e.to_string()),
+    }
+}
+
+/// Links whose world poses `state()` reports.
+const STATE_LINKS: [&str; 8] = [
+    "left_wrist_link",
+    "right_wrist_link",
+    "left_ankle_link",
+    "right_ankle_link",
+    "left_knee_link",
+    "right_knee_link",
+    "torso_link",
+    "pelvis",
+];
+
+#[pyclass(module = "skillblender._native")]
+struct VecEnv {
+    inner: envs::VecEnv,
+    obs: Array2<f32>,
+    privileged: Array2<f32>,
+    rewards: Array1<f32>,
+    dones: Array1<f32>,
+    time_outs: Array1<f32>,
+    terms: Array2<f32>,
+}
+
+impl VecEnv {
+    /// The env and its output buffers, borrowed apart.
+    fn split(&mut self) -> (&mut envs::VecEnv, Buffers<'_>) {
+        let b = Buffers {
+            obs: self.obs.as_slice_mut().unwrap(),
+            privileged: self.privileged.as_slice_mut().unwrap(),
+            rewards: self.rewards.as_slice_mut().unwrap(),
+            dones: self.dones.as_slice_mut().unwrap(),
+            time_outs: self.time_outs.as_slice_mut().unwrap(),
+            terms: self.terms.as_slice_mut().unwrap(),
+        };
+        (&mut self.inner, b)
+    }
+}
+
+#[pymethods]
+impl VecEnv {
+    #[new]
+    #[pyo3(signature = (name, num_envs, urdf, seed=0, threads=None, overrides=None))]
+    fn new(
+        py: Python<'_>,
+        name: &str,
+        num_envs: usize,
+        urdf: PathBuf,
+        seed: u64,
+        threads: Option<usize>,
+        overrides: Option<HashMap<String, f64>>,
+    ) -> PyResult<Self> {
+        let skill = Skill::from_name(name).ok_or_else(|| {
+            PyKeyError::new_err(format!("unknown env `{name}` (known: {})", envs::list_envs().join(", ")))
+        })?;
+        let mut cfg = EnvConfig::default();
+        for (k, v) in overrides.unwrap_or_default() {
+            cfg.set(&k, v).map_err(to_py)?;
+        }
+        let model = RobotModel::load(&urdf).map_err(to_py)?;
+        let inner = py.detach(|| envs::VecEnv::new(&model, skill, &cfg, num_envs, seed, threads)).map_err(to_py)?;
+        let n = inner.num_envs();
+        let nt = inner.reward_names().len();
+        let mut env = Self {
+            obs: Array2::zeros((n, inner.num_obs())),
+            privileged: Array2::zeros((n, inner.num_privileged_obs())),
+            rewards: Array1::zeros(n),
+            dones: Array1::zeros(n),
+            time_outs: Array1::zeros(n),
+            terms: Array2::zeros((n, nt)),
+            inner,
+        };
+        let (inner, mut b) = env.split();
+        inner.observe(&mut b).map_err(to_py)?;
+        Ok(env)
+    }
+
+    #[getter]
+    fn num_envs(&self) -> usize {
+        self.inner.num_envs()
+    }
+    #[getter]
+    fn num_obs(&self) -> usize {
+        self.inner.num_obs()
+    }
+    #[getter]
+    fn num_privileged_obs(&self) -> usize {
+        self.inner.num_privileged_obs()
+    }
+    #[getter]
+    fn num_actions(&self) -> usize {
+        self.inner.num_actions()
+    }
+    #[getter]
+    fn max_episode_length(&self) -> u32 {
+        self.inner.max_episode_steps()
+    }
+    #[getter]
+    fn name(&self) -> &'static str {
+        self.inner.skill().name()
+    }
+    #[getter]
+    fn joint_names(&self) -> Vec<&'static str> {
+        h1::JOINT_NAMES.to_vec()
+    }
+    #[getter]
+    fn reward_names(&self) -> Vec<&'static str> {
+        self.inner.reward_names()
+    }
+    /// Name → (start, stop) of each block of the actor observation.
+    #[getter]
+    fn obs_layout(&self) -> Vec<(&'static str, usize, usize)> {
+        self.inner.obs_layout().into_iter().map(|(n, r)| (n, r.start, r.end)).collect()
+    }
+
+    // Views of the output buffers: the same memory for the env's whole life.
+    #[getter]
+    fn obs<'py>(slf: Bound<'py, Self>) -> Bound<'py, PyArray2<f32>> {
+        let a = &slf.borrow().obs as *const Array2<f32>;
+        unsafe { PyArray2::borrow_from_array(&*a, slf.into_any()) }
+    }
+    #[getter]
+    fn privileged_obs<'py>(slf: Bound<'py, Self>) -> Bound<'py, PyArray2<f32>> {
+        let a = &slf.borrow().privileged as *const Array2<f32>;
+        unsafe { PyArray2::borrow_from_array(&*a, slf.into_any()) }
+    }
+    #[getter]
+    fn rewards<'py>(slf: Bound<'py, Self>) -> Bound<'py, PyArray1<f32>> {
+        let a = &slf.borrow().rewards as *const Array1<f32>;
+        unsafe { PyArray1::borrow_from_array(&*a, slf.into_any()) }
+    }
+    #[getter]
+    fn dones<'py>(slf: Bound<'py, Self>) -> Bound<'py, PyArray1<f32>> {
+        let a = &slf.borrow().dones as *const Array1<f32>;
+        unsafe { PyArray1::borrow_from_array(&*a, slf.into_any()) }
+    }
+    #[getter]
+    fn time_outs<'py>(slf: Bound<'py, Self>) -> Bound<'py, PyArray1<f32>> {
+        let a = &slf.borrow().time_outs as *const Array1<f32>;
+        unsafe { PyArray1::borrow_from_array(&*a, slf.into_any()) }
+    }
+    /// num_envs × num_terms, the dt-scaled value of every reward term at the last step.
+    #[getter]
+    fn reward_terms<'py>(slf: Bound<'py, Self>) -> Bound<'py, PyArray2<f32>> {
+        let a = &slf.borrow().terms as *const Array2<f32>;
+        unsafe { PyArray2::borrow_from_array(&*a, slf.into_any()) }
+    }
+
+    /// Resets every env and writes the first observations into the buffers.
+    fn reset(&mut self, py: Python<'_>) -> PyResult<()> {
+        let (inner, mut b) = self.split();
+        py.detach(|| inner.reset(&mut b)).map_err(to_py)
+    }
+
+    /// One policy step. `actions`: float32, C-contiguous, shape (num_envs, num_actions); read in
+    /// place. NaN or inf raises ValueError naming the env, and nothing is stepped.
+    fn step(&mut self, py: Python<'_>, actions: PyReadonlyArray2<'_, f32>) -> PyResult<()> {
+        let shape = actions.shape();
+        let want = [self.inner.num_envs(), self.inner.num_actions()];
+        if shape != want {
+            return Err(PyValueError::new_err(format!("actions must have shape {want:?}, got {shape:?}")));
+        }
+        let a = actions.as_slice().map_err(|_| PyValueError::new_err("actions must be C-contiguous"))?;
+        let (inner, mut b) = self.split();
+        py.detach(|| inner.step(a, &mut b)).map_err(to_py)
+    }
+
+    fn episode_lengths<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
+        self.inner.episode_lengths().into_pyarray(py)
+    }
+
+    fn set_episode_lengths(&mut self, lengths: PyReadonlyArray1<'_, u32>) -> PyResult<()> {
+        let l = lengths.as_slice().map_err(|_| PyValueError::new_err("lengths must be contiguous"))?;
+        self.inner.set_episode_lengths(l).map_err(to_py)
+    }
+
+    /// Simulator state of every env (copies, for analysis): base pose and velocities, joints,
+    /// link poses, foot contacts, time.
+    fn state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let envs = self.inner.envs();
+        let n = envs.len();
+        let nj = h1::NUM_JOINTS;
+        let nl = STATE_LINKS.len();
+        let v3 = |f: &dyn Fn(&sb_sim::World) -> [f32; 3]| {
+            let mut a = Array2::<f32>::zeros((n, 3));
+            for (i, e) in envs.iter().enumerate() {
+                a.row_mut(i).as_slice_mut().unwrap().copy_from_slice(&f(e.world()));
+            }
+            a
+        };
+        let d = PyDict::new(py);
+        d.set_item("base_pos", v3(&|w| w.base().position.to_array()).into_pyarray(py))?;
+        d.set_item("base_lin_vel_world", v3(&|w| w.base().linvel_world.to_array()).into_pyarray(py))?;
+        d.set_item("base_ang_vel_world", v3(&|w| w.base().angvel_world.to_array()).into_pyarray(py))?;
+        d.set_item("base_lin_vel_body", v3(&|w| w.base().linvel_body.to_array()).into_pyarray(py))?;
+        d.set_item("base_ang_vel_body", v3(&|w| w.base().angvel_body.to_array()).into_pyarray(py))?;
+        d.set_item("projected_gravity", v3(&|w| w.base().projected_gravity.to_array()).into_pyarray(py))?;
+        d.set_item("rpy", v3(&|w| w.base().rpy).into_pyarray(py))?;
+        let mut quat = Array2::<f32>::zeros((n, 4));
+        let (mut q, mut qd, mut tau) = (Array2::<f32>::zeros((n, nj)), Array2::zeros((n, nj)), Array2::zeros((n, nj)));
+        let (mut lp, mut lq) = (Array3::<f32>::zeros((n, nl, 3)), Array3::<f32>::zeros((n, nl, 4)));
+        let (mut ff, mut fc, mut time) = (Array3::<f32>::zeros((n, 2, 3)), Array2::<f32>::zeros((n, 2)), Array1::<f64>::zeros(n));
+        for (i, e) in envs.iter().enumerate() {
+            let w = e.world();
+            let r = w.base().rotation;
+            quat.row_mut(i).as_slice_mut().unwrap().copy_from_slice(&[r.x, r.y, r.z, r.w]);
+            let j = w.joints();
+            q.row_mut(i).as_slice_mut().unwrap().copy_from_slice(&j.q);
+            qd.row_mut(i).as_slice_mut().unwrap().copy_from_slice(&j.qd);
+            tau.row_mut(i).as_slice_mut().unwrap().copy_from_slice(&j.tau);
+            for (l, name) in STATE_LINKS.iter().enumerate() {
+                let p = w.link_pose(name).map_err(to_py)?;
+                for a in 0..3 {
+                    lp[[i, l, a]] = p.translation[a];
+                }
+                for (a, v) in [p.rotation.x, p.rotation.y, p.rotation.z, p.rotation.w].into_iter().enumerate() {
+                    lq[[i, l, a]] = v;
+                }
+            }
+            for (f, name) in h1::FEET.iter().enumerate() {
+                let force = w.link_contact(w.frame(name).map_err(to_py)?).force;
+                for a in 0..3 {
+                    ff[[i, f, a]] = force[a];
+                }
+                fc[[i, f]] = (force.z > 5.0) as u8 as f32;
+            }
+            time[i] = w.time();
+        }
+        d.set_item("base_quat_xyzw", quat.into_pyarray(py))?;
+        d.set_item("q", q.into_pyarray(py))?;
+        d.set_item("qd", qd.into_pyarray(py))?;
+        d.set_item("tau", tau.into_pyarray(py))?;
+        d.set_item("link_names", STATE_LINKS.to_vec())?;
+        d.set_item("link_pos", lp.into_pyarray(py))?;
+        d.set_item("link_quat_xyzw", lq.into_pyarray(py))?;
+        d.set_item("foot_contact_forces", ff.into_pyarray(py))?;
+        d.set_item("foot_contact", fc.into_pyarray(py))?;
+        d.set_item("time", time.into_pyarray(py))?;
+        Ok(d)
+    }
+}
+
+#[pyfunction]
+fn list_envs() -> Vec<&'static str> {
+    envs::list_envs()
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<VecEnv>()?;
+    m.add_function(wrap_pyfunction!(list_envs, m)?)?;
+    m.add("POLICY_DT", sb_sim::SimConfig::default().policy_dt())?;
+    Ok(())
+}

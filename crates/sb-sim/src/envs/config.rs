@@ -1,0 +1,141 @@
+//! Settings of a skill env, with the official values as defaults (reference spec §1.3–§1.7, §2) and
+//! named overrides for bindings and evaluation.
+
+use crate::config::SimConfig;
+use crate::error::{Result, SimError};
+
+use super::goals::CommandRanges;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnvConfig {
+    pub sim: SimConfig,
+    pub episode_s: f32,
+    /// Per-step total reward clipped at ≥ 0.
+    pub only_positive_rewards: bool,
+    pub obs_clip: f32,
+    pub action_clip: f32,
+    /// Gaussian observation noise (σ in observation units), actor only.
+    pub obs_noise: bool,
+    pub noise_q: f32,
+    pub noise_qd: f32,
+    pub noise_ang_vel: f32,
+    pub noise_euler: f32,
+    /// Per-env robot friction at creation, U[lo, hi].
+    pub friction_range: Option<(f32, f32)>,
+    /// Added pelvis mass at creation, U[lo, hi] kg.
+    pub added_mass_range: Option<(f32, f32)>,
+    /// Base velocity overwritten every interval (None: no pushes).
+    pub push_interval_s: Option<f32>,
+    pub push_lin_vel: f32,
+    pub push_ang_vel: f32,
+    /// a ← (1−u)·a + u·a_prev with u ~ U(0, 1) per step (spec §1.3).
+    pub action_delay: bool,
+    /// a ← a + σ·N(0,1)·a.
+    pub action_noise: f32,
+    /// Initial joint angles = default + U(−x, x).
+    pub init_q_noise: f32,
+    /// Spawn height above standing, m (the official robot drops 2 cm onto the floor).
+    pub spawn_drop: f32,
+    /// Privileged (critic) frames stacked.
+    pub critic_frames: usize,
+    pub commands: CommandRanges,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        Self {
+            sim: SimConfig::default(),
+            episode_s: 24.0,
+            only_positive_rewards: true,
+            obs_clip: 18.0,
+            action_clip: 18.0,
+            obs_noise: true,
+            noise_q: 0.03,
+            noise_qd: 0.015,
+            noise_ang_vel: 0.06,
+            noise_euler: 0.018,
+            friction_range: Some((0.1, 2.0)),
+            added_mass_range: Some((-5.0, 5.0)),
+            push_interval_s: Some(4.0),
+            push_lin_vel: 0.2,
+            push_ang_vel: 0.4,
+            action_delay: true,
+            action_noise: 0.02,
+            init_q_noise: 0.1,
+            spawn_drop: 0.02,
+            critic_frames: 3,
+            // Official: vx [−1, 2] shrunk to [−1, 1] by its curriculum (quirk 6); vy [−1, 1].
+            commands: CommandRanges {
+                vx: (-1.0, 1.0),
+                vy: (-0.5, 0.5),
+                heading: (-std::f32::consts::PI, std::f32::consts::PI),
+            },
+        }
+    }
+}
+
+impl EnvConfig {
+    /// Names accepted by [`EnvConfig::set`].
+    pub const KEYS: [&'static str; 13] = [
+        "episode_s",
+        "only_positive_rewards",
+        "obs_noise",
+        "friction_randomization",
+        "mass_randomization",
+        "push_interval_s",
+        "action_delay",
+        "action_noise",
+        "init_q_noise",
+        "vx_min",
+        "vx_max",
+        "vy_max",
+        "heading_max",
+    ];
+
+    /// Overrides one setting by name (booleans as 0/1). Unknown names are an error.
+    pub fn set(&mut self, key: &str, value: f64) -> Result<()> {
+        let v = value as f32;
+        let on = value != 0.0;
+        if !v.is_finite() {
+            return Err(SimError::Config(format!("override `{key}` must be finite")));
+        }
+        match key {
+            "episode_s" if v > 0.0 => self.episode_s = v,
+            "only_positive_rewards" => self.only_positive_rewards = on,
+            "obs_noise" => self.obs_noise = on,
+            "friction_randomization" => self.friction_range = on.then_some((0.1, 2.0)),
+            "mass_randomization" => self.added_mass_range = on.then_some((-5.0, 5.0)),
+            "push_interval_s" => self.push_interval_s = (v > 0.0).then_some(v),
+            "action_delay" => self.action_delay = on,
+            "action_noise" if v >= 0.0 => self.action_noise = v,
+            "init_q_noise" if v >= 0.0 => self.init_q_noise = v,
+            "vx_min" => self.commands.vx.0 = v,
+            "vx_max" => self.commands.vx.1 = v,
+            "vy_max" if v >= 0.0 => self.commands.vy = (-v, v),
+            "heading_max" if v >= 0.0 => self.commands.heading = (-v, v),
+            k if Self::KEYS.contains(&k) => {
+                return Err(SimError::Config(format!("override `{key}` = {value} is out of range")))
+            }
+            _ => {
+                return Err(SimError::Config(format!(
+                    "unknown override `{key}` (known: {})",
+                    Self::KEYS.join(", ")
+                )))
+            }
+        }
+        if self.commands.vx.0 > self.commands.vx.1 {
+            return Err(SimError::Config("vx_min must be ≤ vx_max".into()));
+        }
+        Ok(())
+    }
+
+    /// Evaluation protocol of spec §5.1: no observation noise, no friction randomisation, no
+    /// pushes; the action delay, action noise and base-mass randomisation stay on.
+    pub fn evaluation() -> Self {
+        Self { obs_noise: false, friction_range: None, push_interval_s: None, ..Self::default() }
+    }
+
+    pub fn max_episode_steps(&self) -> u32 {
+        (self.episode_s / self.sim.policy_dt()).round() as u32
+    }
+}

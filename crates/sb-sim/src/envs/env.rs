@@ -1,0 +1,433 @@
+//! One skill env: a world, its goal, domain randomisation, observations and rewards.
+
+use crate::robot::h1::{self, NUM_JOINTS};
+use crate::robot::{Frame, RobotModel};
+use crate::scene::SceneSpec;
+use crate::state::{BaseState, InitState, JointState};
+use crate::world::World;
+use crate::{Result, Rotation, Vector};
+
+use super::config::EnvConfig;
+use super::context::{Ctx, FootState, Gait};
+use super::goals::{self, Anchors, Goal};
+use super::rng::Rng;
+use super::skills::Skill;
+
+/// Width of the shared proprioceptive block: q − q0, 0.05·q̇, last action, base ω, base rpy.
+pub const PROPRIO_DIM: usize = 3 * NUM_JOINTS + 6;
+const DOF_VEL_SCALE: f32 = 0.05;
+const LIN_VEL_SCALE: f32 = 2.0;
+
+/// Named slices of the actor observation.
+pub fn obs_layout(skill: Skill) -> Vec<(&'static str, std::ops::Range<usize>)> {
+    let c = skill.goal_dim();
+    let n = NUM_JOINTS;
+    vec![
+        ("goal", 0..c),
+        ("dof_pos", c..c + n),
+        ("dof_vel", c + n..c + 2 * n),
+        ("last_action", c + 2 * n..c + 3 * n),
+        ("base_ang_vel", c + 3 * n..c + 3 * n + 3),
+        ("base_euler", c + 3 * n + 3..c + 3 * n + 6),
+    ]
+}
+
+/// One privileged frame: raw goal, clean goal observation, proprioception, base height and
+/// velocities, pushes, friction, added mass, foot contacts (+ gait clock for walking).
+pub fn privileged_frame_dim(skill: Skill) -> usize {
+    let gait = if skill.has_gait() { 2 + 2 + NUM_JOINTS } else { 0 };
+    2 * skill.goal_dim() + 3 * NUM_JOINTS + 1 + 9 + 5 + 2 + 2 + gait
+}
+
+struct Bodies {
+    feet: [Frame; 2],
+    knees: [Frame; 2],
+    wrists: [Frame; 2],
+    terminate: Vec<usize>,
+    penalize: Vec<usize>,
+}
+
+/// What a policy step observed of the robot.
+struct Snapshot {
+    base: BaseState,
+    joints: JointState,
+    feet: [FootState; 2],
+    knees: [Vector; 2],
+    wrists: [Vector; 2],
+}
+
+pub struct SkillEnv {
+    skill: Skill,
+    cfg: EnvConfig,
+    world: World,
+    rng: Rng,
+    bodies: Bodies,
+    anchors: Anchors,
+    max_steps: u32,
+    goal_period: u32,
+    push_period: Option<u32>,
+    // Per-episode state.
+    goal: Goal,
+    episode_len: u32,
+    actions: [f32; NUM_JOINTS],
+    last_actions: [f32; NUM_JOINTS],
+    last_last_actions: [f32; NUM_JOINTS],
+    last_qd: [f32; NUM_JOINTS],
+    last_base_vel: [Vector; 2],
+    feet_air_time: [f32; 2],
+    last_contacts: [bool; 2],
+    feet_height: [f32; 2],
+    last_feet_z: [f32; 2],
+    push: [f32; 5],
+    friction: f32,
+    added_mass: f32,
+    history: Vec<f32>,
+}
+
+/// Outcome of one policy step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepResult {
+    pub reward: f32,
+    pub done: bool,
+    pub time_out: bool,
+}
+
+fn body_indices(world: &World, patterns: &[&str]) -> Vec<usize> {
+    let names = &world.robot().bodies;
+    (0..names.len()).filter(|&i| patterns.iter().any(|p| names[i].0.contains(p))).collect()
+}
+
+impl SkillEnv {
+    /// `stream` (the env index) decorrelates the random streams of envs sharing a seed.
+    pub fn new(model: &RobotModel, skill: Skill, cfg: &EnvConfig, seed: u64, stream: u64) -> Result<Self> {
+        let mut world = World::new(model, &cfg.sim, &SceneSpec::empty())?;
+        let frame = |w: &World, n: &str| w.frame(n);
+        let bodies = Bodies {
+            feet: [frame(&world, h1::FEET[0])?, frame(&world, h1::FEET[1])?],
+            knees: [frame(&world, h1::KNEES[0])?, frame(&world, h1::KNEES[1])?],
+            wrists: [frame(&world, h1::WRISTS[0])?, frame(&world, h1::WRISTS[1])?],
+            terminate: body_indices(&world, skill.terminate_on()),
+            penalize: body_indices(&world, skill.penalize_on()),
+        };
+        let wrists = bodies.wrists.map(|f| world.frame_pose(f).translation);
+        let feet = bodies.feet.map(|f| world.frame_pose(f).translation.truncate().to_array());
+        let mut rng = Rng::new(seed, stream);
+        let friction = cfg.friction_range.map_or(cfg.sim.friction, |(lo, hi)| rng.uniform(lo, hi));
+        let added_mass = cfg.added_mass_range.map_or(0.0, |(lo, hi)| rng.uniform(lo, hi));
+        world.set_robot_friction(friction);
+        world.set_base_added_mass(added_mass);
+        let policy_dt = cfg.sim.policy_dt();
+        let steps_of = |s: f32| ((s / policy_dt).round() as u32).max(1);
+        let frame_dim = privileged_frame_dim(skill);
+        let mut env = Self {
+            skill,
+            cfg: cfg.clone(),
+            world,
+            rng,
+            bodies,
+            anchors: Anchors { wrists: [wrists[0], wrists[1]], feet: [[feet[0][0], feet[0][1]], [feet[1][0], feet[1][1]]] },
+            max_steps: cfg.max_episode_steps(),
+            goal_period: steps_of(skill.goal_period_s()),
+            push_period: cfg.push_interval_s.map(steps_of),
+            goal: Goal::Height { z: 0.0 },
+            episode_len: 0,
+            actions: [0.0; NUM_JOINTS],
+            last_actions: [0.0; NUM_JOINTS],
+            last_last_actions: [0.0; NUM_JOINTS],
+            last_qd: [0.0; NUM_JOINTS],
+            last_base_vel: [Vector::ZERO; 2],
+            feet_air_time: [0.0; 2],
+            last_contacts: [false; 2],
+            feet_height: [0.0; 2],
+            last_feet_z: [0.0; 2],
+            push: [0.0; 5],
+            friction,
+            added_mass,
+            history: vec![0.0; cfg.critic_frames * frame_dim],
+        };
+        env.reset();
+        Ok(env)
+    }
+
+    pub fn skill(&self) -> Skill {
+        self.skill
+    }
+
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    pub fn goal(&self) -> &Goal {
+        &self.goal
+    }
+
+    /// Replaces the goal (evaluation: fixed commands, scripted targets).
+    pub fn set_goal(&mut self, goal: Goal) {
+        self.goal = goal;
+    }
+
+    pub fn episode_len(&self) -> u32 {
+        self.episode_len
+    }
+
+    /// Sets the episode counter (training starts at random episode lengths, spreading resets and
+    /// gait phases).
+    pub fn set_episode_len(&mut self, n: u32) {
+        self.episode_len = n.min(self.max_steps.saturating_sub(1));
+    }
+
+    pub fn num_obs(&self) -> usize {
+        self.skill.goal_dim() + PROPRIO_DIM
+    }
+
+    pub fn num_privileged_obs(&self) -> usize {
+        self.history.len()
+    }
+
+    pub fn max_episode_steps(&self) -> u32 {
+        self.max_steps
+    }
+
+    pub fn anchors(&self) -> &Anchors {
+        &self.anchors
+    }
+
+    /// New episode: randomised joint angles, standing spot, fresh goal, zeroed buffers.
+    pub fn reset(&mut self) {
+        let mut init: InitState = self.world.default_init_state();
+        for q in init.q.iter_mut() {
+            *q += self.rng.uniform(-self.cfg.init_q_noise, self.cfg.init_q_noise);
+        }
+        init.base_position.z += self.cfg.spawn_drop;
+        init.base_rotation = Rotation::IDENTITY;
+        self.world.reset(&init);
+        self.episode_len = 0;
+        self.actions = [0.0; NUM_JOINTS];
+        self.last_actions = [0.0; NUM_JOINTS];
+        self.last_last_actions = [0.0; NUM_JOINTS];
+        self.last_qd = [0.0; NUM_JOINTS];
+        self.last_base_vel = [Vector::ZERO; 2];
+        self.feet_air_time = [0.0; 2];
+        self.last_contacts = [false; 2];
+        self.feet_height = [0.0; 2];
+        self.last_feet_z = self.bodies.feet.map(|f| self.world.frame_pose(f).translation.z - 0.05);
+        self.push = [0.0; 5];
+        self.history.fill(0.0);
+        self.goal = self.skill.sample_goal(&mut self.rng, &self.anchors, &self.cfg.commands);
+    }
+
+    fn snapshot(&self) -> Snapshot {
+        let w = &self.world;
+        let foot = |f: Frame| {
+            let force = w.link_contact(f).force;
+            FootState {
+                position: w.frame_pose(f).translation,
+                linvel: w.frame_linvel(f),
+                force,
+                contact: force.z > 5.0,
+            }
+        };
+        Snapshot {
+            base: w.base(),
+            joints: w.joints(),
+            feet: self.bodies.feet.map(foot),
+            knees: self.bodies.knees.map(|f| w.frame_pose(f).translation),
+            wrists: self.bodies.wrists.map(|f| w.frame_pose(f).translation),
+        }
+    }
+
+    /// Gait reference: the default pose plus mirrored swing offsets (hip flexes, knee flexes twice
+    /// as much, ankle keeps the foot parallel), zero near double support.
+    fn gait_reference(&self, gait: &Gait) -> [f32; NUM_JOINTS] {
+        let mut q = self.cfg.sim.gains.default_q;
+        if !self.skill.has_gait() || gait.sin.abs() < 0.1 {
+            return q;
+        }
+        let swing = [(-gait.sin).max(0.0), gait.sin.max(0.0)]; // left swings while sin < 0
+        for (leg, s) in [0usize, 5].into_iter().zip(swing) {
+            q[leg + 2] -= 0.17 * s;
+            q[leg + 3] += 0.34 * s;
+            q[leg + 4] -= 0.17 * s;
+        }
+        q
+    }
+
+    /// One policy step. Writes the next observation (after an automatic reset if the episode ended)
+    /// and the dt-scaled value of every reward term.
+    pub fn step(&mut self, action: &[f32], obs: &mut [f32], privileged: &mut [f32], terms: &mut [f32]) -> StepResult {
+        let dt = self.cfg.sim.policy_dt();
+        // Action delay and noise, as in training and evaluation of the official code (§1.3).
+        let u = if self.cfg.action_delay { self.rng.unit() } else { 0.0 };
+        self.last_last_actions = self.last_actions;
+        self.last_actions = self.actions;
+        for k in 0..NUM_JOINTS {
+            let mut a = (1.0 - u) * action[k] + u * self.last_actions[k];
+            if self.cfg.action_noise > 0.0 {
+                a += self.cfg.action_noise * self.rng.normal() * a;
+            }
+            self.actions[k] = a.clamp(-self.cfg.action_clip, self.cfg.action_clip);
+        }
+        self.world.set_action(&self.actions).expect("finite, checked by the caller");
+        self.world.step_control();
+        self.episode_len += 1;
+
+        let s = self.snapshot();
+        let gait = Gait::at(self.episode_len as f32 * dt);
+        // Swing-height accumulator and air time (humanoid-gym's feet_clearance / feet_air_time).
+        let mut air_time_reward = 0.0;
+        for i in 0..2 {
+            let z = s.feet[i].position.z - 0.05;
+            self.feet_height[i] += z - self.last_feet_z[i];
+            self.last_feet_z[i] = z;
+            let filtered = s.feet[i].contact || gait.stance[i] || self.last_contacts[i];
+            self.last_contacts[i] = s.feet[i].contact;
+            let first_contact = self.feet_air_time[i] > 0.0 && filtered;
+            self.feet_air_time[i] += dt;
+            if first_contact {
+                air_time_reward += self.feet_air_time[i].clamp(0.0, 0.5);
+            }
+            if filtered {
+                self.feet_air_time[i] = 0.0;
+            }
+        }
+        goals::steer_heading(&mut self.goal, s.base.rpy[2]);
+        let q_ref = self.gait_reference(&gait);
+        let contacts = self.world.robot_contacts();
+        let mut penalized = [0.0f32; 8];
+        for (p, &b) in penalized.iter_mut().zip(&self.bodies.penalize) {
+            *p = contacts[b].magnitude();
+        }
+        let penalized = &penalized[..self.bodies.penalize.len().min(8)];
+        let ctx = Ctx {
+            dt,
+            base: &s.base,
+            last_base_vel: self.last_base_vel,
+            joints: &s.joints,
+            default_q: &self.cfg.sim.gains.default_q,
+            last_qd: &self.last_qd,
+            actions: &self.actions,
+            last_actions: &self.last_actions,
+            last_last_actions: &self.last_last_actions,
+            feet: &s.feet,
+            knees: s.knees,
+            wrists: s.wrists,
+            penalized_contacts: penalized,
+            gait,
+            q_ref: &q_ref,
+            feet_height: self.feet_height,
+            air_time_reward,
+            goal: &self.goal,
+        };
+        let mut reward = 0.0;
+        for (t, term) in terms.iter_mut().zip(self.skill.rewards()) {
+            *t = (term.f)(&ctx) * term.scale * dt;
+            reward += *t;
+        }
+        if self.cfg.only_positive_rewards {
+            reward = reward.max(0.0);
+        }
+        for i in 0..2 {
+            if s.feet[i].contact {
+                self.feet_height[i] = 0.0;
+            }
+        }
+
+        let terminated = self.bodies.terminate.iter().any(|&b| contacts[b].magnitude() > 1.0)
+            || !s.base.position.is_finite();
+        let time_out = self.episode_len >= self.max_steps;
+        self.last_qd = s.joints.qd;
+        self.last_base_vel = [s.base.linvel_world, s.base.angvel_world];
+
+        let done = terminated || time_out;
+        if done {
+            self.reset();
+        } else {
+            if self.episode_len % self.goal_period == 0 {
+                self.goal = self.skill.sample_goal(&mut self.rng, &self.anchors, &self.cfg.commands);
+            }
+            if self.push_period.is_some_and(|p| self.episode_len % p == 0) {
+                self.push_robot(&s.base);
+            }
+        }
+        self.write_observations(obs, privileged);
+        StepResult { reward, done, time_out: time_out && !terminated }
+    }
+
+    /// Overwrites the base velocity with a random one (domain randomisation of §1.6).
+    fn push_robot(&mut self, base: &BaseState) {
+        let (l, a) = (self.cfg.push_lin_vel, self.cfg.push_ang_vel);
+        for (i, p) in self.push.iter_mut().enumerate() {
+            let r = if i < 2 { l } else { a };
+            *p = self.rng.uniform(-r, r);
+        }
+        let lin = Vector::new(self.push[0], self.push[1], base.linvel_world.z);
+        let ang = Vector::new(self.push[2], self.push[3], self.push[4]);
+        self.world.set_base_velocity(lin, ang);
+    }
+
+    /// Writes the actor and critic observations of the current state.
+    pub fn write_observations(&mut self, obs: &mut [f32], privileged: &mut [f32]) {
+        let s = self.snapshot();
+        let c = self.skill.goal_dim();
+        let feet_pos = s.feet.map(|f| f.position);
+        self.goal.write_obs(s.base.position.z, &s.wrists, &feet_pos, &mut obs[..c]);
+        let q0 = &self.cfg.sim.gains.default_q;
+        let noise = self.cfg.obs_noise;
+        let mut at = c;
+        let mut put = |v: f32, sigma: f32, rng: &mut Rng, obs: &mut [f32]| {
+            obs[at] = if noise && sigma > 0.0 { v + sigma * rng.normal() } else { v };
+            at += 1;
+        };
+        for k in 0..NUM_JOINTS {
+            put(s.joints.q[k] - q0[k], self.cfg.noise_q, &mut self.rng, obs);
+        }
+        for k in 0..NUM_JOINTS {
+            put(DOF_VEL_SCALE * s.joints.qd[k], self.cfg.noise_qd, &mut self.rng, obs);
+        }
+        for k in 0..NUM_JOINTS {
+            put(self.actions[k], 0.0, &mut self.rng, obs);
+        }
+        for v in s.base.angvel_body.to_array() {
+            put(v, self.cfg.noise_ang_vel, &mut self.rng, obs);
+        }
+        for v in s.base.rpy {
+            put(v, self.cfg.noise_euler, &mut self.rng, obs);
+        }
+        let clip = self.cfg.obs_clip;
+        obs.iter_mut().for_each(|x| *x = x.clamp(-clip, clip));
+
+        // Privileged frame (clean), appended to the history.
+        let gait = Gait::at(self.episode_len as f32 * self.cfg.sim.policy_dt());
+        let q_ref = self.gait_reference(&gait);
+        let frame_dim = privileged_frame_dim(self.skill);
+        self.history.copy_within(frame_dim.., 0);
+        let start = self.history.len() - frame_dim;
+        let f = &mut self.history[start..];
+        self.goal.write_raw(&mut f[..c]);
+        self.goal.write_obs(s.base.position.z, &s.wrists, &feet_pos, &mut f[c..2 * c]);
+        let mut i = 2 * c;
+        let mut push = |v: f32| {
+            f[i] = v;
+            i += 1;
+        };
+        (0..NUM_JOINTS).for_each(|k| push(s.joints.q[k] - q0[k]));
+        (0..NUM_JOINTS).for_each(|k| push(DOF_VEL_SCALE * s.joints.qd[k]));
+        self.actions.iter().for_each(|&a| push(a));
+        push(s.base.position.z);
+        (s.base.linvel_body * LIN_VEL_SCALE).to_array().into_iter().for_each(&mut push);
+        s.base.angvel_body.to_array().into_iter().for_each(&mut push);
+        s.base.rpy.into_iter().for_each(&mut push);
+        self.push.into_iter().for_each(&mut push);
+        push(self.friction);
+        push(self.added_mass / 5.0);
+        s.feet.iter().for_each(|ft| push(ft.contact as u8 as f32));
+        if self.skill.has_gait() {
+            push(gait.sin);
+            push(gait.cos);
+            gait.stance.iter().for_each(|&st| push(st as u8 as f32));
+            (0..NUM_JOINTS).for_each(|k| push(s.joints.q[k] - q_ref[k]));
+        }
+        self.history.iter_mut().for_each(|x| *x = x.clamp(-clip, clip));
+        privileged.copy_from_slice(&self.history);
+    }
+}

@@ -1,0 +1,131 @@
+//! Goals of the four skills: how they are sampled and how they enter the observation.
+
+use crate::math::wrap_angle;
+use crate::Vector;
+
+use super::rng::Rng;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Goal {
+    /// Body-frame velocity command (vx, vy, ωz) and the heading that steers ωz.
+    Velocity { cmd: [f32; 3], heading: f32 },
+    /// Both wrist targets, world (env-local) frame.
+    Wrists { target: [Vector; 2] },
+    /// Pelvis height target, m.
+    Height { z: f32 },
+    /// Foot (ankle-link) xy targets.
+    Feet { target: [[f32; 2]; 2] },
+}
+
+/// Sampling ranges of the walking command.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CommandRanges {
+    pub vx: (f32, f32),
+    pub vy: (f32, f32),
+    pub heading: (f32, f32),
+}
+
+/// Where the robot's wrists and feet are when it stands in the default pose; goals are offsets.
+#[derive(Clone, Copy, Debug)]
+pub struct Anchors {
+    pub wrists: [Vector; 2],
+    pub feet: [[f32; 2]; 2],
+}
+
+pub fn sample_velocity(rng: &mut Rng, r: &CommandRanges) -> Goal {
+    let mut cmd = [rng.uniform(r.vx.0, r.vx.1), rng.uniform(r.vy.0, r.vy.1), 0.0];
+    if (cmd[0] * cmd[0] + cmd[1] * cmd[1]).sqrt() < 0.2 {
+        cmd[0] = 0.0;
+        cmd[1] = 0.0;
+    }
+    Goal::Velocity { cmd, heading: rng.uniform(r.heading.0, r.heading.1) }
+}
+
+/// Heading mode: ωz steers towards the commanded heading, every step.
+pub fn steer_heading(goal: &mut Goal, yaw: f32) {
+    if let Goal::Velocity { cmd, heading } = goal {
+        cmd[2] = (0.5 * wrap_angle(*heading - yaw)).clamp(-1.0, 1.0);
+    }
+}
+
+/// A point on the 0.25 m sphere around the rest wrist, inside the hand's reachable box
+/// (left hand: y ∈ (−0.10, 0.25); right hand mirrored), as the official `sample_wp`.
+fn wrist_offset(rng: &mut Rng, side: f32) -> Vector {
+    loop {
+        let v = Vector::new(rng.normal(), rng.normal(), rng.normal());
+        if v.length() < 1e-6 {
+            continue;
+        }
+        let p = v.normalize() * 0.25;
+        let y = p.y * side;
+        if p.x > -0.10 && p.x < 0.25 && y > -0.10 && y < 0.25 && p.z.abs() < 0.25 {
+            return p;
+        }
+    }
+}
+
+pub fn sample_wrists(rng: &mut Rng, a: &Anchors) -> Goal {
+    Goal::Wrists { target: [a.wrists[0] + wrist_offset(rng, 1.0), a.wrists[1] + wrist_offset(rng, -1.0)] }
+}
+
+/// Pelvis height ~ N(0.89, 0.2²) clamped to [0.2, 1.1] m.
+pub fn sample_height(rng: &mut Rng) -> Goal {
+    Goal::Height { z: (0.89 + 0.2 * rng.normal()).clamp(0.2, 1.1) }
+}
+
+/// One foot (chosen at random) moves 0.25 m in a random direction; the other stays.
+pub fn sample_feet(rng: &mut Rng, a: &Anchors) -> Goal {
+    let mut target = a.feet;
+    let moving = (rng.unit() < 0.5) as usize;
+    let angle = rng.uniform(0.0, std::f32::consts::TAU);
+    target[moving][0] += 0.25 * angle.cos();
+    target[moving][1] += 0.25 * angle.sin();
+    Goal::Feet { target }
+}
+
+impl Goal {
+    /// Width of the goal block at the front of the actor observation.
+    pub fn obs_dim(&self) -> usize {
+        match self {
+            Goal::Velocity { .. } => 3,
+            Goal::Wrists { .. } => 6,
+            Goal::Height { .. } => 1,
+            Goal::Feet { .. } => 4,
+        }
+    }
+
+    /// The goal as the policy sees it: a command, or "current − target" differences.
+    pub fn write_obs(&self, base_z: f32, wrists: &[Vector; 2], feet: &[Vector; 2], out: &mut [f32]) {
+        match self {
+            Goal::Velocity { cmd, .. } => out.copy_from_slice(&[2.0 * cmd[0], 2.0 * cmd[1], cmd[2]]),
+            Goal::Wrists { target } => {
+                for h in 0..2 {
+                    for a in 0..3 {
+                        out[3 * h + a] = wrists[h][a] - target[h][a];
+                    }
+                }
+            }
+            Goal::Height { z } => out[0] = base_z - z,
+            Goal::Feet { target } => {
+                for f in 0..2 {
+                    for a in 0..2 {
+                        out[2 * f + a] = feet[f][a] - target[f][a];
+                    }
+                }
+            }
+        }
+    }
+
+    /// The goal itself (targets, not differences), for the critic.
+    pub fn write_raw(&self, out: &mut [f32]) {
+        match self {
+            Goal::Velocity { cmd, .. } => out.copy_from_slice(cmd),
+            Goal::Wrists { target } => {
+                out[..3].copy_from_slice(&target[0].to_array());
+                out[3..].copy_from_slice(&target[1].to_array());
+            }
+            Goal::Height { z } => out[0] = *z,
+            Goal::Feet { target } => out.copy_from_slice(&[target[0][0], target[0][1], target[1][0], target[1][1]]),
+        }
+    }
+}

@@ -1,0 +1,183 @@
+//! A batch of skill envs stepped in parallel, writing into caller-owned buffers (the Python binding
+//! hands in numpy memory, so nothing is copied).
+
+use rayon::prelude::*;
+
+use crate::batch::thread_pool;
+use crate::error::{Result, SimError};
+use crate::robot::h1::NUM_JOINTS;
+use crate::robot::RobotModel;
+
+use super::config::EnvConfig;
+use super::env::{obs_layout, SkillEnv, StepResult};
+use super::skills::Skill;
+
+/// Caller-owned output buffers, row-major per env.
+pub struct Buffers<'a> {
+    pub obs: &'a mut [f32],
+    pub privileged: &'a mut [f32],
+    pub rewards: &'a mut [f32],
+    pub dones: &'a mut [f32],
+    pub time_outs: &'a mut [f32],
+    /// num_envs × num_terms, dt-scaled reward term values of the last step.
+    pub terms: &'a mut [f32],
+}
+
+pub struct VecEnv {
+    skill: Skill,
+    envs: Vec<SkillEnv>,
+    pool: rayon::ThreadPool,
+}
+
+impl VecEnv {
+    pub fn new(
+        model: &RobotModel,
+        skill: Skill,
+        cfg: &EnvConfig,
+        num_envs: usize,
+        seed: u64,
+        threads: Option<usize>,
+    ) -> Result<Self> {
+        if num_envs == 0 {
+            return Err(SimError::Config("num_envs must be ≥ 1".into()));
+        }
+        let pool = thread_pool(threads)?;
+        let envs = pool.install(|| {
+            (0..num_envs)
+                .into_par_iter()
+                .map(|i| SkillEnv::new(model, skill, cfg, seed, i as u64))
+                .collect::<Result<Vec<_>>>()
+        })?;
+        Ok(Self { skill, envs, pool })
+    }
+
+    pub fn skill(&self) -> Skill {
+        self.skill
+    }
+    pub fn num_envs(&self) -> usize {
+        self.envs.len()
+    }
+    pub fn num_obs(&self) -> usize {
+        self.envs[0].num_obs()
+    }
+    pub fn num_privileged_obs(&self) -> usize {
+        self.envs[0].num_privileged_obs()
+    }
+    pub fn num_actions(&self) -> usize {
+        NUM_JOINTS
+    }
+    pub fn max_episode_steps(&self) -> u32 {
+        self.envs[0].max_episode_steps()
+    }
+    pub fn reward_names(&self) -> Vec<&'static str> {
+        self.skill.rewards().iter().map(|t| t.name).collect()
+    }
+    pub fn obs_layout(&self) -> Vec<(&'static str, std::ops::Range<usize>)> {
+        obs_layout(self.skill)
+    }
+    pub fn envs(&self) -> &[SkillEnv] {
+        &self.envs
+    }
+    pub fn env_mut(&mut self, i: usize) -> Result<&mut SkillEnv> {
+        let n = self.envs.len();
+        self.envs.get_mut(i).ok_or(SimError::EnvIndex { index: i, num_envs: n })
+    }
+
+    fn check(&self, b: &Buffers) -> Result<()> {
+        let n = self.num_envs();
+        let sizes = [
+            ("obs buffer", b.obs.len(), n * self.num_obs()),
+            ("privileged buffer", b.privileged.len(), n * self.num_privileged_obs()),
+            ("rewards buffer", b.rewards.len(), n),
+            ("dones buffer", b.dones.len(), n),
+            ("time_outs buffer", b.time_outs.len(), n),
+            ("terms buffer", b.terms.len(), n * self.skill.rewards().len()),
+        ];
+        for (what, got, expected) in sizes {
+            if got != expected {
+                return Err(SimError::Length { what, expected, got });
+            }
+        }
+        Ok(())
+    }
+
+    /// Resets every env and writes the first observations.
+    pub fn reset(&mut self, b: &mut Buffers) -> Result<()> {
+        self.check(b)?;
+        let (no, np) = (self.num_obs(), self.num_privileged_obs());
+        self.pool.install(|| {
+            self.envs
+                .par_iter_mut()
+                .zip(b.obs.par_chunks_mut(no))
+                .zip(b.privileged.par_chunks_mut(np))
+                .for_each(|((e, o), p)| {
+                    e.reset();
+                    e.write_observations(o, p);
+                })
+        });
+        b.rewards.fill(0.0);
+        b.dones.fill(0.0);
+        b.time_outs.fill(0.0);
+        b.terms.fill(0.0);
+        Ok(())
+    }
+
+    /// Writes the current observations without stepping.
+    pub fn observe(&mut self, b: &mut Buffers) -> Result<()> {
+        self.check(b)?;
+        let (no, np) = (self.num_obs(), self.num_privileged_obs());
+        self.pool.install(|| {
+            self.envs
+                .par_iter_mut()
+                .zip(b.obs.par_chunks_mut(no))
+                .zip(b.privileged.par_chunks_mut(np))
+                .for_each(|((e, o), p)| e.write_observations(o, p))
+        });
+        Ok(())
+    }
+
+    /// One policy step of every env. Actions are checked first: NaN/inf names the env and
+    /// nothing is stepped.
+    pub fn step(&mut self, actions: &[f32], b: &mut Buffers) -> Result<()> {
+        self.check(b)?;
+        let expected = self.num_envs() * NUM_JOINTS;
+        if actions.len() != expected {
+            return Err(SimError::Length { what: "actions", expected, got: actions.len() });
+        }
+        if let Some(i) = actions.iter().position(|a| !a.is_finite()) {
+            return Err(SimError::NonFinite { what: "actions of env", index: i / NUM_JOINTS });
+        }
+        let (no, np, nt) = (self.num_obs(), self.num_privileged_obs(), self.skill.rewards().len());
+        self.pool.install(|| {
+            self.envs
+                .par_iter_mut()
+                .zip(actions.par_chunks(NUM_JOINTS))
+                .zip(b.obs.par_chunks_mut(no))
+                .zip(b.privileged.par_chunks_mut(np))
+                .zip(b.terms.par_chunks_mut(nt))
+                .zip(b.rewards.par_iter_mut().zip(b.dones.par_iter_mut().zip(b.time_outs.par_iter_mut())))
+                .for_each(|(((((e, a), o), p), t), (r, (d, to)))| {
+                    let StepResult { reward, done, time_out } = e.step(a, o, p, t);
+                    *r = reward;
+                    *d = done as u8 as f32;
+                    *to = time_out as u8 as f32;
+                })
+        });
+        Ok(())
+    }
+
+    /// Sets every env's episode counter (e.g. random initial lengths for training).
+    pub fn set_episode_lengths(&mut self, lengths: &[u32]) -> Result<()> {
+        if lengths.len() != self.num_envs() {
+            return Err(SimError::Length { what: "episode lengths", expected: self.num_envs(), got: lengths.len() });
+        }
+        for (e, &n) in self.envs.iter_mut().zip(lengths) {
+            e.set_episode_len(n);
+        }
+        Ok(())
+    }
+
+    pub fn episode_lengths(&self) -> Vec<u32> {
+        self.envs.iter().map(|e| e.episode_len()).collect()
+    }
+}

@@ -1,0 +1,11 @@
+"""SkillBlender: hierarchical RL for the Unitree H1 on a CPU.
+
+    import skillblender as sb
+    env = sb.make("h1_reaching", num_envs=64, seed=0)
+    obs, priv, rew, done, info = env.step(actions)
+
+See `skillblender.env.VecEnv` for the buffer aliasing rule.
+"""
+from .env import VecEnv, list_envs, make
+
+__all__ = ["VecEnv", "list_envs", "make"]

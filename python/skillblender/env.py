@@ -1,0 +1,114 @@
+"""The batched skill env: a thin layer over the Rust core (`skillblender._native`).
+
+Aliasing rule (zero-copy): `obs`, `privileged_obs`, `rewards`, `dones` and the arrays in `info`
+are numpy **views of Rust-owned buffers**. They keep the same memory for the env's whole life and
+are overwritten in place by the next `reset()` or `step()`. Copy (`arr.copy()`) anything you want to
+keep across steps; wrapping them with `torch.from_numpy` is also zero-copy and shares the rule.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from . import _native
+from .paths import default_urdf
+
+
+def list_envs() -> list[str]:
+    """Names accepted by `make`."""
+    return list(_native.list_envs())
+
+
+def make(name: str, num_envs: int, seed: int = 0, threads: int | None = None, urdf=None, **overrides) -> "VecEnv":
+    """Build `num_envs` independent envs of skill `name`.
+
+    threads: rayon worker threads (default: all cores). overrides: named settings of the Rust
+    `EnvConfig` (e.g. `obs_noise=False`, `push_interval_s=0`, `episode_s=10`); unknown names raise.
+    """
+    if name not in list_envs():
+        raise KeyError(f"unknown env {name!r} (known: {', '.join(list_envs())})")
+    if not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+        raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
+    if threads is not None and (not isinstance(threads, (int, np.integer)) or threads < 1):
+        raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
+    values = {}
+    for k, v in overrides.items():
+        if not isinstance(v, (bool, int, float, np.number)):
+            raise TypeError(f"override {k}={v!r} must be a number or bool")
+        values[k] = float(v)
+    native = _native.VecEnv(name, int(num_envs), str(urdf or default_urdf()), int(seed),
+                            None if threads is None else int(threads), values)
+    return VecEnv(native, seed)
+
+
+class VecEnv:
+    """`num_envs` envs stepped together; finished envs reset themselves inside `step`."""
+
+    def __init__(self, native, seed: int):
+        self._env = native
+        self.seed = seed
+        self.name: str = native.name
+        self.num_envs: int = native.num_envs
+        self.num_obs: int = native.num_obs
+        self.num_privileged_obs: int = native.num_privileged_obs
+        self.num_actions: int = native.num_actions
+        self.dt: float = round(float(_native.POLICY_DT), 6)
+        self.max_episode_length: int = native.max_episode_length
+        self.joint_names: list[str] = list(native.joint_names)
+        self.reward_names: list[str] = list(native.reward_names)
+        self.obs_layout: dict[str, slice] = {n: slice(a, b) for n, a, b in native.obs_layout}
+        # Views fetched once: the memory never moves.
+        self.obs = native.obs
+        self.privileged_obs = native.privileged_obs
+        self.rewards = native.rewards
+        self.dones = native.dones
+        self.time_outs = native.time_outs
+        self.reward_terms = native.reward_terms
+
+    def reset(self):
+        """Reset every env; returns (obs, privileged_obs) views."""
+        self._env.reset()
+        return self.obs, self.privileged_obs
+
+    def _check_actions(self, actions) -> np.ndarray:
+        if isinstance(actions, np.ndarray):
+            a = actions
+        elif hasattr(actions, "detach") and hasattr(actions, "numpy"):  # a torch tensor
+            a = actions.detach().cpu().numpy()
+        else:
+            try:
+                a = np.asarray(actions)
+            except Exception as e:  # noqa: BLE001 - any conversion failure is a type problem
+                raise TypeError(f"actions must be array-like, got {type(actions).__name__}") from e
+        if a.dtype == object or not (np.issubdtype(a.dtype, np.floating) or np.issubdtype(a.dtype, np.integer)):
+            raise TypeError(f"actions must be a real numeric array, got dtype {a.dtype}")
+        if a.shape != (self.num_envs, self.num_actions):
+            raise ValueError(f"actions must have shape ({self.num_envs}, {self.num_actions}), got {a.shape}")
+        if a.dtype != np.float32 or not a.flags.c_contiguous:
+            a = np.ascontiguousarray(a, dtype=np.float32)  # one conversion; float32 C arrays go in as they are
+        return a
+
+    def step(self, actions):
+        """Apply one action per env. Returns (obs, privileged_obs, rewards, dones, info); all arrays
+        are the env's own buffers (see the module docstring). `info` holds `time_outs` and the mean
+        of every dt-scaled reward term over the envs (`info["rewards"][name]`)."""
+        self._env.step(self._check_actions(actions))
+        terms = self.reward_terms.mean(axis=0)
+        info = {"time_outs": self.time_outs,
+                "rewards": {n: float(v) for n, v in zip(self.reward_names, terms)}}
+        return self.obs, self.privileged_obs, self.rewards, self.dones, info
+
+    def state(self) -> dict:
+        """Per-env simulator state (copies): base pose/velocities, q, q̇, τ, link poses, foot contacts."""
+        return self._env.state()
+
+    @property
+    def episode_lengths(self) -> np.ndarray:
+        return self._env.episode_lengths()
+
+    @episode_lengths.setter
+    def episode_lengths(self, lengths) -> None:
+        self._env.set_episode_lengths(np.ascontiguousarray(lengths, dtype=np.uint32))
+
+    def __repr__(self) -> str:
+        return (f"VecEnv({self.name!r}, num_envs={self.num_envs}, num_obs={self.num_obs}, "
+                f"num_privileged_obs={self.num_privileged_obs}, dt={self.dt})")
