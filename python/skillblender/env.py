@@ -101,6 +101,11 @@ class VecEnv:
         """Per-env simulator state (copies): base pose/velocities, q, q̇, τ, link poses, foot contacts."""
         return self._env.state()
 
+    def goals(self) -> np.ndarray:
+        """Current raw goal of every env (a copy): walking (vx, vy, ωz); reaching the left and right
+        wrist targets (6); squatting the pelvis height (1); stepping the foot xy targets (4)."""
+        return self._env.goals()
+
     @property
     def episode_lengths(self) -> np.ndarray:
         return self._env.episode_lengths()

@@ -186,6 +186,15 @@ impl VecEnv {
         py.detach(|| inner.step(a, &mut b)).map_err(to_py)
     }
 
+    /// Raw goals (num_envs × goal_dim): walking (vx, vy, ωz); reaching both wrist targets;
+    /// squatting the pelvis height; stepping both foot xy targets. World (env-local) frame.
+    fn goals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let c = self.inner.skill().goal_dim();
+        let a = Array2::from_shape_vec((self.inner.num_envs(), c), self.inner.goals())
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok(a.into_pyarray(py))
+    }
+
     fn episode_lengths<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
         self.inner.episode_lengths().into_pyarray(py)
     }

@@ -6,8 +6,6 @@
 
 use std::time::Instant;
 
-#[global_allocator]
-static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 use sb_sim::{default_urdf_path, h1::NUM_JOINTS, BatchSim, RobotModel, SceneSpec, SimConfig};
 

@@ -22,6 +22,8 @@ pub enum SimError {
     EnvIndex { index: usize, num_envs: usize },
     #[error("{what} must have length {expected}, got {got}")]
     Length { what: &'static str, expected: usize, got: usize },
+    #[error("action of env {env} is NaN or infinite (joint {joint}, {joint_name}); nothing was stepped")]
+    NonFiniteAction { env: usize, joint: usize, joint_name: &'static str },
     #[error("non-finite value in {what} at index {index}")]
     NonFinite { what: &'static str, index: usize },
 }

@@ -46,7 +46,8 @@ pub struct JointState {
 /// Contact on one robot body or scene object during the last physics step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Contact {
-    /// Net contact force acting on the body, world frame, N.
+    /// Net *normal* contact force acting on the body, world frame, N (rapier reports normal
+    /// impulses only; friction is not included).
     pub force: Vector,
 }
 

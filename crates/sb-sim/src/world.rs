@@ -32,7 +32,7 @@ pub struct World {
     torque_limit: [f32; NUM_JOINTS],
     q_target: [f32; NUM_JOINTS],
     tau: [f32; NUM_JOINTS],
-    /// Net contact force per robot body and per scene object, from the last physics step.
+    /// Net normal contact force per robot body and per scene object, from the last physics step.
     robot_contacts: Vec<Contact>,
     object_contacts: Vec<Contact>,
     time: f64,
@@ -213,6 +213,12 @@ impl World {
             vel[dofs[k]] = init.qd[k];
         }
         mb.forward_kinematics(bodies, true);
+        // `update_rigid_bodies` moves the link bodies without flagging them as moved, so their
+        // colliders would keep the old pose through the next step's collision detection (ghost
+        // contacts where the robot was). `set_position` flags the move.
+        for link in mb.links() {
+            bodies[link.rigid_body_handle()].set_position(*link.local_to_world(), true);
+        }
         mb.update_rigid_bodies(bodies, true);
         for (_, h) in &self.robot.bodies {
             let rb = &mut bodies[*h];
@@ -446,7 +452,7 @@ impl World {
         body.velocity_at_point((body.position() * frame.offset).translation)
     }
 
-    /// Net contact force on a robot link during the last physics step.
+    /// Net normal contact force on a robot link during the last physics step.
     pub fn link_contact(&self, frame: Frame) -> Contact {
         self.robot_contacts[frame.body]
     }

@@ -13,7 +13,7 @@ pub struct FootState {
     /// Ankle-link origin, world (env-local) frame.
     pub position: Vector,
     pub linvel: Vector,
-    /// Net contact force on the foot, world frame.
+    /// Net normal contact force on the foot, world frame.
     pub force: Vector,
     /// Vertical contact force above 5 N.
     pub contact: bool,

@@ -40,13 +40,25 @@ pub fn vel_mismatch_exp(c: &Ctx) -> f32 {
     0.5 * ((-10.0 * v.z * v.z).exp() + (-5.0 * (w.x * w.x + w.y * w.y).sqrt()).exp())
 }
 
+/// torch's `sign`: 0 for 0 (Rust's `signum` gives ±1), so standing still against a forward command
+/// counts as a sign mismatch, as in the official term.
+fn sign(x: f32) -> f32 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
 pub fn low_speed(c: &Ctx) -> f32 {
     let cmd = c.command()[0];
     let v = c.base.linvel_body.x;
     if cmd.abs() <= 0.1 {
         return 0.0;
     }
-    if v.signum() != cmd.signum() {
+    if sign(v) != sign(cmd) {
         -2.0
     } else if v.abs() < 0.5 * cmd.abs() {
         -1.0
@@ -214,4 +226,203 @@ pub fn feet_pos(c: &Ctx) -> f32 {
     let Goal::Feet { target } = c.goal else { return 0.0 };
     let e = mean_abs((0..2).flat_map(|f| (0..2).map(move |a| (f, a))).map(|(f, a)| c.feet[f].position[a] - target[f][a]));
     (-4.0 * e).exp()
+}
+
+#[cfg(test)]
+mod tests {
+    //! Each term on a constructed state: a robot standing still in the default pose, then one
+    //! quantity changed at a time.
+    use super::*;
+    use crate::envs::context::{Ctx, FootState, Gait};
+    use crate::robot::h1::{DEFAULT_Q, NUM_JOINTS};
+    use crate::state::{BaseState, JointState};
+    use crate::{Rotation, Vector};
+
+    struct Fixture {
+        base: BaseState,
+        joints: JointState,
+        last_qd: [f32; NUM_JOINTS],
+        actions: [[f32; NUM_JOINTS]; 3],
+        feet: [FootState; 2],
+        contacts: Vec<f32>,
+        goal: Goal,
+        gait: Gait,
+    }
+
+    fn fixture() -> Fixture {
+        let foot = |y: f32| FootState {
+            position: Vector::new(0.04, y, 0.07),
+            linvel: Vector::ZERO,
+            force: Vector::new(0.0, 0.0, 250.0),
+            contact: true,
+        };
+        Fixture {
+            base: BaseState {
+                position: Vector::new(0.0, 0.0, 0.98),
+                rotation: Rotation::IDENTITY,
+                linvel_world: Vector::ZERO,
+                angvel_world: Vector::ZERO,
+                linvel_body: Vector::ZERO,
+                angvel_body: Vector::ZERO,
+                projected_gravity: Vector::new(0.0, 0.0, -1.0),
+                rpy: [0.0; 3],
+            },
+            joints: JointState { q: DEFAULT_Q, qd: [0.0; NUM_JOINTS], tau: [0.0; NUM_JOINTS] },
+            last_qd: [0.0; NUM_JOINTS],
+            actions: [[0.0; NUM_JOINTS]; 3],
+            feet: [foot(0.2), foot(-0.2)],
+            contacts: vec![0.0; 4],
+            goal: Goal::Velocity { cmd: [0.0; 3], heading: 0.0 },
+            gait: Gait { sin: 0.0, cos: 1.0, stance: [true, true] },
+        }
+    }
+
+    fn eval(f: &Fixture, term: RewardFn) -> f32 {
+        let ctx = Ctx {
+            dt: 0.02,
+            base: &f.base,
+            last_base_vel: [Vector::ZERO; 2],
+            joints: &f.joints,
+            default_q: &DEFAULT_Q,
+            last_qd: &f.last_qd,
+            actions: &f.actions[0],
+            last_actions: &f.actions[1],
+            last_last_actions: &f.actions[2],
+            feet: &f.feet,
+            knees: [Vector::new(0.0, 0.2, 0.5), Vector::new(0.0, -0.2, 0.5)],
+            wrists: [Vector::new(0.3, 0.2, 1.07), Vector::new(0.3, -0.2, 1.07)],
+            penalized_contacts: &f.contacts,
+            gait: f.gait,
+            q_ref: &DEFAULT_Q,
+            feet_height: [0.0; 2],
+            air_time_reward: 0.0,
+            goal: &f.goal,
+        };
+        term(&ctx)
+    }
+
+    fn close(a: f32, b: f32) -> bool {
+        (a - b).abs() < 1e-5
+    }
+
+    #[test]
+    fn velocity_tracking() {
+        let mut f = fixture();
+        f.goal = Goal::Velocity { cmd: [1.0, 0.0, 0.5], heading: 0.0 };
+        assert!(close(eval(&f, tracking_lin_vel), (-5.0f32).exp()));
+        assert!(close(eval(&f, tracking_ang_vel), (-5.0f32 * 0.25).exp()));
+        assert!(close(eval(&f, low_speed), -2.0)); // standing still: sign mismatch with vx 0
+        f.base.linvel_body = Vector::new(1.0, 0.0, 0.0);
+        f.base.angvel_body = Vector::new(0.0, 0.0, 0.5);
+        assert!(close(eval(&f, tracking_lin_vel), 1.0) && close(eval(&f, tracking_ang_vel), 1.0));
+        assert!(close(eval(&f, track_vel_hard), 1.0));
+        assert!(close(eval(&f, low_speed), 1.2));
+        f.base.linvel_body.x = 0.3;
+        assert!(close(eval(&f, low_speed), -1.0));
+        f.base.linvel_body.x = 1.5;
+        assert!(close(eval(&f, low_speed), 0.0));
+        f.base.linvel_body.z = 0.5;
+        assert!(close(eval(&f, vel_mismatch_exp), 0.5 * ((-2.5f32).exp() + 1.0)));
+    }
+
+    #[test]
+    fn posture_terms_are_one_at_the_default_pose() {
+        let f = fixture();
+        for (name, t) in [
+            ("default_joint_pos", default_joint_pos as RewardFn),
+            ("upper_body_pos", upper_body_pos),
+            ("torso_pos", torso_pos),
+            ("orientation", orientation),
+            ("joint_pos", joint_pos),
+            ("base_acc", base_acc),
+            ("vel_mismatch_exp", vel_mismatch_exp),
+        ] {
+            assert!(close(eval(&f, t), 1.0), "{name} = {}", eval(&f, t));
+        }
+    }
+
+    #[test]
+    fn posture_terms_fall_off() {
+        let mut f = fixture();
+        for k in 10..19 {
+            f.joints.q[k] += 0.1;
+        }
+        assert!(close(eval(&f, upper_body_pos), (-0.4f32).exp()));
+        assert!(close(eval(&f, torso_pos), (-0.4f32).exp()));
+        let mut f = fixture();
+        f.joints.q[0] = 0.3; // hip yaw beyond the 0.1 rad dead band
+        assert!(close(eval(&f, default_joint_pos), (-20.0f32).exp() - 0.003));
+        let mut f = fixture();
+        f.base.rpy = [0.1, 0.0, 0.0];
+        f.base.projected_gravity = Vector::new(0.0, 0.0998, -0.995);
+        assert!(close(eval(&f, orientation), 0.5 * ((-1.0f32).exp() + (-20.0f32 * 0.0998).exp())));
+        let mut f = fixture();
+        f.joints.q[3] += 0.5;
+        assert!(close(eval(&f, joint_pos), (-1.0f32).exp() - 0.1));
+    }
+
+    #[test]
+    fn feet_and_knees() {
+        let mut f = fixture();
+        assert!(close(eval(&f, feet_distance), 1.0));
+        // Knees 0.4 m apart sit above the 0.25 m band (kept as official): half the term.
+        assert!(close(eval(&f, knee_distance), 0.5 * (1.0 + (-15.0f32).exp())));
+        f.feet[1].position.y = 0.1; // feet 0.1 m apart
+        assert!(close(eval(&f, feet_distance), 0.5 * ((-10.0f32).exp() + 1.0)));
+        assert!(close(eval(&f, feet_contact_number), 1.0));
+        f.gait.stance = [true, false];
+        assert!(close(eval(&f, feet_contact_number), 0.35));
+        f.feet[0].linvel = Vector::new(0.09, 0.12, 0.0); // |v_xy| = 0.15 while in contact
+        assert!(close(eval(&f, foot_slip), 0.15f32.sqrt()));
+        f.feet[0].force = Vector::new(0.0, 0.0, 900.0);
+        assert!(close(eval(&f, feet_contact_forces), 200.0));
+        f.contacts = vec![0.0, 0.5, 2.0, 0.05];
+        assert!(close(eval(&f, collision), 2.0));
+    }
+
+    #[test]
+    fn base_height_uses_stance_feet() {
+        let mut f = fixture();
+        f.base.position.z = 0.91; // 0.91 − (0.07 − 0.05) = 0.89: on target
+        assert!(close(eval(&f, base_height), 1.0));
+        f.base.position.z = 0.92;
+        assert!(close(eval(&f, base_height), (-1.0f32).exp()));
+    }
+
+    #[test]
+    fn regularisation() {
+        let mut f = fixture();
+        f.joints.tau[0] = 3.0;
+        f.joints.tau[5] = 4.0;
+        assert!(close(eval(&f, torques), 25.0));
+        f.joints.qd[2] = 2.0;
+        assert!(close(eval(&f, dof_vel), 4.0));
+        assert!(close(eval(&f, dof_acc), (2.0f32 / 0.02).powi(2)));
+        f.actions[0][0] = 1.0;
+        f.actions[1][0] = 0.5;
+        // (0.5 − 1)² + (1 + 0 − 1)² + 0.05·1
+        assert!(close(eval(&f, action_smoothness), 0.25 + 0.0 + 0.05));
+    }
+
+    #[test]
+    fn goal_terms() {
+        let mut f = fixture();
+        f.goal = Goal::Wrists { target: [Vector::new(0.3, 0.2, 1.07), Vector::new(0.3, -0.2, 1.37)] };
+        assert!(close(eval(&f, wrist_pos), (-4.0f32 * 0.3 / 6.0).exp()));
+        f.goal = Goal::Height { z: 0.78 };
+        assert!(close(eval(&f, squatting), (-0.8f32).exp()));
+        f.goal = Goal::Feet { target: [[0.04, 0.2], [0.04, -0.4]] };
+        assert!(close(eval(&f, feet_pos), (-4.0f32 * 0.2 / 4.0).exp()));
+        assert!(close(eval(&f, tracking_lin_vel), 1.0)); // no command outside walking
+    }
+
+    #[test]
+    fn gait_clock() {
+        let g = Gait::at(0.0);
+        assert!(g.stance == [true, true]); // double support at the zero crossing
+        let g = Gait::at(0.16); // quarter cycle: sin = 1, left stance
+        assert!(g.stance == [true, false] && close(g.sin, 1.0));
+        let g = Gait::at(0.48);
+        assert!(g.stance == [false, true]);
+    }
 }

@@ -145,7 +145,8 @@ impl VecEnv {
             return Err(SimError::Length { what: "actions", expected, got: actions.len() });
         }
         if let Some(i) = actions.iter().position(|a| !a.is_finite()) {
-            return Err(SimError::NonFinite { what: "actions of env", index: i / NUM_JOINTS });
+            let joint = i % NUM_JOINTS;
+            return Err(SimError::NonFiniteAction { env: i / NUM_JOINTS, joint, joint_name: crate::h1::JOINT_NAMES[joint] });
         }
         let (no, np, nt) = (self.num_obs(), self.num_privileged_obs(), self.skill.rewards().len());
         self.pool.install(|| {
@@ -175,6 +176,16 @@ impl VecEnv {
             e.set_episode_len(n);
         }
         Ok(())
+    }
+
+    /// The raw goal of every env (num_envs × goal_dim): command, or target positions.
+    pub fn goals(&self) -> Vec<f32> {
+        let c = self.skill.goal_dim();
+        let mut out = vec![0.0; self.num_envs() * c];
+        for (e, o) in self.envs.iter().zip(out.chunks_mut(c)) {
+            e.goal().write_raw(o);
+        }
+        out
     }
 
     pub fn episode_lengths(&self) -> Vec<u32> {

@@ -121,6 +121,22 @@ impl RobotModel {
                 "expected a single root link `{ROOT_LINK}`, found roots {roots:?}"
             )));
         }
+        // With one parent per link and a single root, a link that does not lead up to the root
+        // lies on a joint cycle, which the loader accepts but the solver cannot handle.
+        let parent_of: HashMap<&str, &str> =
+            urdf.joints.iter().map(|j| (j.child.link.as_str(), j.parent.link.as_str())).collect();
+        for name in &link_names {
+            let mut current = name.as_str();
+            for _ in 0..link_names.len() {
+                match parent_of.get(current) {
+                    Some(parent) => current = parent,
+                    None => break,
+                }
+            }
+            if current != ROOT_LINK {
+                return Err(invalid(format!("link `{name}` is not connected to `{ROOT_LINK}` (joint cycle)")));
+            }
+        }
         for link in &urdf.links {
             for c in &link.collision {
                 if let urdf_rs::Geometry::Mesh { filename, .. } = &c.geometry {

@@ -1,10 +1,8 @@
 //! Batched worlds: bit-identical results whatever the thread count, and per-env independence.
 
-mod common;
-
 use sb_sim::{h1, BatchSim, SceneSpec, SimConfig};
 
-use common::{model, XorShift};
+use crate::common::{model, XorShift};
 
 const ENVS: usize = 8;
 const STEPS: usize = 100;

@@ -66,10 +66,8 @@ impl XorShift {
 
 /// Unordered, sorted form of a list of touching pairs, for comparisons.
 pub fn normalised_pairs(pairs: &[(String, String)]) -> Vec<(String, String)> {
-    let mut v: Vec<(String, String)> = pairs
-        .iter()
-        .map(|(a, b)| if a <= b { (a.clone(), b.clone()) } else { (b.clone(), a.clone()) })
-        .collect();
+    let mut v: Vec<(String, String)> =
+        pairs.iter().map(|(a, b)| if a <= b { (a.clone(), b.clone()) } else { (b.clone(), a.clone()) }).collect();
     v.sort();
     v
 }

@@ -1,13 +1,11 @@
 //! The H1 model: joint names and order, masses, limits, torque limits, link frames.
 
-mod common;
-
 use std::collections::HashSet;
 
 use rapier3d_urdf::urdf_rs;
 use sb_sim::{h1, SimError, Vector};
 
-use common::{config, joint_index, model, urdf_text, world};
+use crate::common::{config, joint_index, model, urdf_text, world};
 
 const TOTAL_MASS: f32 = 51.65;
 
@@ -83,7 +81,11 @@ fn total_mass_is_51_65_kg() {
         for (name, h) in &w.robot().bodies {
             let link = urdf.links.iter().find(|l| l.name == *name).unwrap();
             let expected = link.inertial.mass.value as f32;
-            assert!(expected > 0.0 && (bodies[*h].mass() - expected).abs() < 1e-4, "{name}: {} kg, URDF {expected}", bodies[*h].mass());
+            assert!(
+                expected > 0.0 && (bodies[*h].mass() - expected).abs() < 1e-4,
+                "{name}: {} kg, URDF {expected}",
+                bodies[*h].mass()
+            );
         }
     }
 }
@@ -143,9 +145,19 @@ fn wrist_and_ankle_frames_at_the_default_pose() {
     let w = world(&m, &config(Default::default()));
     assert_eq!(w.joints().q, h1::DEFAULT_Q);
     assert_near("left_wrist_link", in_pelvis_frame(&w, "left_wrist_link"), Vector::new(0.2985, 0.2135, 0.0866), 0.005);
-    assert_near("right_wrist_link", in_pelvis_frame(&w, "right_wrist_link"), Vector::new(0.2985, -0.2135, 0.0866), 0.005);
+    assert_near(
+        "right_wrist_link",
+        in_pelvis_frame(&w, "right_wrist_link"),
+        Vector::new(0.2985, -0.2135, 0.0866),
+        0.005,
+    );
     assert_near("left_ankle_link", in_pelvis_frame(&w, "left_ankle_link"), Vector::new(0.0395, 0.2029, -0.911), 0.005);
-    assert_near("right_ankle_link", in_pelvis_frame(&w, "right_ankle_link"), Vector::new(0.0395, -0.2029, -0.911), 0.005);
+    assert_near(
+        "right_ankle_link",
+        in_pelvis_frame(&w, "right_ankle_link"),
+        Vector::new(0.0395, -0.2029, -0.911),
+        0.005,
+    );
 
     // The same frames through `frame` + `frame_pose`.
     let f = w.frame("left_wrist_link").unwrap();

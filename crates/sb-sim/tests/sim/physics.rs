@@ -1,10 +1,8 @@
 //! Contacts at rest, free fall and standing.
 
-mod common;
-
 use sb_sim::{h1, Gains, SimConfig, Vector};
 
-use common::{config, model, normalised_pairs, steps, world, G};
+use crate::common::{config, model, normalised_pairs, steps, world, G};
 
 fn pair(a: &str, b: &str) -> (String, String) {
     (a.to_string(), b.to_string())
@@ -62,11 +60,15 @@ fn update_contacts_sees_self_contact_like_a_step() {
         let mut init = w.default_init_state();
         init.base_position.z += 0.5;
         // Left upper arm turned inwards: the forearm goes through the torso.
-        init.q[common::joint_index("left_shoulder_yaw_joint")] = -1.57;
+        init.q[crate::common::joint_index("left_shoulder_yaw_joint")] = -1.57;
         w.reset(&init);
         w.update_contacts();
         let expected = if self_collisions { vec![pair("left_elbow_link", "torso_link")] } else { vec![] };
-        assert_eq!(normalised_pairs(&w.touching_pairs()), expected, "after update_contacts, self_collisions {self_collisions}");
+        assert_eq!(
+            normalised_pairs(&w.touching_pairs()),
+            expected,
+            "after update_contacts, self_collisions {self_collisions}"
+        );
         w.step_physics();
         assert_eq!(normalised_pairs(&w.touching_pairs()), expected, "after a step, self_collisions {self_collisions}");
     }
@@ -150,13 +152,13 @@ fn spec_gains_stay_finite_and_bounded_for_10_s() {
         let b = w.base();
         let j = w.joints();
         assert!(
-            b.position.is_finite() && b.rotation.is_finite() && b.linvel_world.is_finite() && b.angvel_world.is_finite(),
+            b.position.is_finite()
+                && b.rotation.is_finite()
+                && b.linvel_world.is_finite()
+                && b.angvel_world.is_finite(),
             "non-finite base at step {i}: {b:?}"
         );
-        assert!(
-            j.q.iter().chain(&j.qd).chain(&j.tau).all(|v| v.is_finite()),
-            "non-finite joints at step {i}: {j:?}"
-        );
+        assert!(j.q.iter().chain(&j.qd).chain(&j.tau).all(|v| v.is_finite()), "non-finite joints at step {i}: {j:?}");
         let ke = w.robot_kinetic_energy();
         assert!(ke.is_finite() && ke < 2000.0, "kinetic energy {ke} J at step {i}");
         max_ke = max_ke.max(ke);

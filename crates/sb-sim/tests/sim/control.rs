@@ -1,10 +1,8 @@
 //! PD control (both variants), torque clipping and the action → target mapping.
 
-mod common;
-
 use sb_sim::{h1, Gains, PdMode, SimConfig, World};
 
-use common::{config, joint_index, model, steps, world, XorShift};
+use crate::common::{config, joint_index, model, steps, world, XorShift};
 
 /// Explicit PD needs a small physics step; four of them make one 50 Hz policy step.
 fn explicit_config() -> SimConfig {
@@ -78,7 +76,13 @@ fn step_response(cfg: SimConfig) {
     }
     // The joints that were not stepped stay near their targets.
     for k in (0..h1::NUM_JOINTS).filter(|k| ![knee, elbow].contains(k)) {
-        assert!((j.q[k] - target[k]).abs() < 0.05, "{} mode: {} drifted to {}", cfg.pd_mode, h1::JOINT_NAMES[k], j.q[k]);
+        assert!(
+            (j.q[k] - target[k]).abs() < 0.05,
+            "{} mode: {} drifted to {}",
+            cfg.pd_mode,
+            h1::JOINT_NAMES[k],
+            j.q[k]
+        );
     }
 }
 
@@ -114,8 +118,20 @@ fn torque_saturates_at_the_limit(cfg: SimConfig) {
     assert_eq!(j.tau[right], -w.torque_limits()[right], "{} mode: right ankle torque not saturated", cfg.pd_mode);
     // The joint limits stop the feet.
     let (ll, rl) = (m.limits[left], m.limits[right]);
-    assert!(j.q[left] <= ll.upper + 0.02 && j.q[left] > ll.upper - 0.1, "{} mode: left ankle at {}, upper limit {}", cfg.pd_mode, j.q[left], ll.upper);
-    assert!(j.q[right] >= rl.lower - 0.02 && j.q[right] < rl.lower + 0.1, "{} mode: right ankle at {}, lower limit {}", cfg.pd_mode, j.q[right], rl.lower);
+    assert!(
+        j.q[left] <= ll.upper + 0.02 && j.q[left] > ll.upper - 0.1,
+        "{} mode: left ankle at {}, upper limit {}",
+        cfg.pd_mode,
+        j.q[left],
+        ll.upper
+    );
+    assert!(
+        j.q[right] >= rl.lower - 0.02 && j.q[right] < rl.lower + 0.1,
+        "{} mode: right ankle at {}, lower limit {}",
+        cfg.pd_mode,
+        j.q[right],
+        rl.lower
+    );
 }
 
 #[test]

@@ -1,0 +1,78 @@
+"""Training configuration of each skill, in one readable place.
+
+PPO and network numbers follow the official configs (reference spec §2, §4.4) except where a
+CPU forces a change; each change is marked **deviation** and explained in docs/deviations.md.
+"""
+from __future__ import annotations
+
+import copy
+
+# Shared by every skill.
+BASE = {
+    # Deviation: 4096 envs × 60 steps per iteration is a GPU budget. 256 × 24 = 6,144 transitions
+    # per iteration keeps an iteration near one second on two cores.
+    "num_envs": 256,
+    "num_steps_per_env": 24,
+    "max_iterations": 3000,
+    "save_interval": 100,
+    "seed": 5,
+    "check_for_nan": True,
+    "obs_groups": {"actor": ["policy"], "critic": ["critic"]},
+    "actor": {
+        "class_name": "MLPModel",
+        "hidden_dims": [512, 256, 128],
+        "activation": "elu",
+        "obs_normalization": True,
+        # Direct (not log) std, initialised at 1.0, as the official ActorCritic.
+        "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 1.0, "std_type": "scalar"},
+    },
+    "critic": {
+        "class_name": "MLPModel",
+        "hidden_dims": [768, 256, 128],
+        "activation": "elu",
+        "obs_normalization": True,
+    },
+    "algorithm": {
+        "class_name": "PPO",
+        "num_learning_epochs": 2,
+        "num_mini_batches": 4,
+        "clip_param": 0.2,
+        "gamma": 0.994,
+        "lam": 0.9,
+        "value_loss_coef": 1.0,
+        "entropy_coef": 0.001,
+        # Deviation (quirk 23): the official 1e-5 is also the adaptive schedule's floor, so it can
+        # only rise; we start at rsl-rl's 1e-3 with the same adaptive KL target.
+        "learning_rate": 1e-3,
+        "max_grad_norm": 1.0,
+        "optimizer": "adamw",
+        "use_clipped_value_loss": True,
+        "schedule": "adaptive",
+        "desired_kl": 0.01,
+    },
+}
+
+# Per-skill differences (none of the official ones differ in PPO settings).
+SKILLS: dict[str, dict] = {
+    "h1_walking": {"max_iterations": 6000},
+    "h1_reaching": {"max_iterations": 3000},
+    "h1_squatting": {"max_iterations": 3000},
+    "h1_stepping": {"max_iterations": 3000},
+}
+
+
+def _merge(base: dict, extra: dict) -> dict:
+    out = copy.deepcopy(base)
+    for k, v in extra.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = _merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def train_config(skill: str) -> dict:
+    """The full rsl-rl runner config of a skill."""
+    if skill not in SKILLS:
+        raise KeyError(f"no training config for {skill!r} (known: {', '.join(SKILLS)})")
+    return _merge(BASE, SKILLS[skill])

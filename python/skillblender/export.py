@@ -1,0 +1,132 @@
+"""Exported policy format: `policy.safetensors` (weights) + `policy.json` (sidecar).
+
+Tensors (float32, little-endian):
+    normalizer.mean, normalizer.std   [obs_dim]   a = mlp((obs − mean) / (std + eps))
+    mlp.{2i}.weight [out, in], mlp.{2i}.bias [out]  for each linear layer i (ELU between them)
+The sidecar carries everything needed to use the weights without this package: see
+docs/policy-format.md. Rust loads the same files (crates/sb-blend).
+"""
+from __future__ import annotations
+
+import datetime
+import json
+import subprocess
+from pathlib import Path
+
+import numpy as np
+
+FORMAT = "skillblender-policy/1"
+
+
+def git_commit() -> str | None:
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                              cwd=Path(__file__).parent, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+
+
+def export_actor(actor, out_dir, *, env, iterations: int, env_steps: int, extra: dict | None = None) -> Path:
+    """Writes an rsl-rl `MLPModel` actor (with its observation normaliser) to `out_dir`."""
+    import torch
+    from safetensors.torch import save_file
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    tensors: dict[str, torch.Tensor] = {}
+    norm = actor.obs_normalizer
+    if hasattr(norm, "_mean"):
+        tensors["normalizer.mean"] = norm._mean.detach().reshape(-1).float().contiguous().clone()
+        tensors["normalizer.std"] = norm._std.detach().reshape(-1).float().contiguous().clone()
+        eps = float(norm.eps)
+    else:  # no normalisation: identity
+        tensors["normalizer.mean"] = torch.zeros(env.num_obs)
+        tensors["normalizer.std"] = torch.ones(env.num_obs)
+        eps = 0.0
+    linears = [m for m in actor.mlp if isinstance(m, torch.nn.Linear)]
+    for i, layer in enumerate(linears):
+        tensors[f"mlp.{2 * i}.weight"] = layer.weight.detach().float().contiguous().clone()
+        tensors[f"mlp.{2 * i}.bias"] = layer.bias.detach().float().contiguous().clone()
+    save_file(tensors, str(out / "policy.safetensors"))
+    sidecar = {
+        "format": FORMAT,
+        "env": env.name,
+        "obs_dim": env.num_obs,
+        "action_dim": env.num_actions,
+        "obs_layout": {k: [s.start, s.stop] for k, s in env.obs_layout.items()},
+        "joint_names": env.joint_names,
+        "action_scale": 0.25,
+        "policy_dt": env.dt,
+        "layers": [int(linears[0].in_features)] + [int(l.out_features) for l in linears],
+        "activation": "elu",
+        "normalizer_eps": eps,
+        "training": {"iterations": iterations, "env_steps": env_steps, "git_commit": git_commit(),
+                     "exported": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")},
+    }
+    if extra:
+        sidecar.update(extra)
+    (out / "policy.json").write_text(json.dumps(sidecar, indent=2) + "\n")
+    return out
+
+
+class PolicyError(ValueError):
+    """A policy directory that is missing, corrupted or inconsistent."""
+
+
+class Policy:
+    """A frozen exported policy, evaluated with numpy (no torch needed)."""
+
+    def __init__(self, meta: dict, tensors: dict[str, np.ndarray]):
+        self.meta = meta
+        self.mean = tensors["normalizer.mean"]
+        self.std = tensors["normalizer.std"]
+        self.eps = float(meta.get("normalizer_eps", 0.01))
+        n = len(meta["layers"]) - 1
+        self.weights = [tensors[f"mlp.{2 * i}.weight"] for i in range(n)]
+        self.biases = [tensors[f"mlp.{2 * i}.bias"] for i in range(n)]
+
+    @property
+    def obs_dim(self) -> int:
+        return int(self.meta["obs_dim"])
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        x = (np.asarray(obs, dtype=np.float32) - self.mean) / (self.std + self.eps)
+        for i, (w, b) in enumerate(zip(self.weights, self.biases)):
+            x = x @ w.T + b
+            if i < len(self.weights) - 1:
+                x = np.where(x > 0, x, np.expm1(np.minimum(x, 0)))
+        return x.astype(np.float32)
+
+
+def load_policy(path) -> Policy:
+    """Loads `policy.json` + `policy.safetensors` from a directory; clear errors for bad files."""
+    from safetensors.numpy import load_file
+
+    d = Path(path)
+    meta_path, weights_path = d / "policy.json", d / "policy.safetensors"
+    for p in (meta_path, weights_path):
+        if not p.is_file():
+            raise PolicyError(f"missing policy file {p}")
+    try:
+        meta = json.loads(meta_path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise PolicyError(f"corrupted sidecar {meta_path}: {e}") from e
+    if meta.get("format") != FORMAT:
+        raise PolicyError(f"{meta_path} is not a {FORMAT} sidecar (format={meta.get('format')!r})")
+    try:
+        tensors = load_file(str(weights_path))
+    except Exception as e:  # noqa: BLE001 - safetensors raises several error types
+        raise PolicyError(f"corrupted weights {weights_path}: {e}") from e
+    layers = meta.get("layers", [])
+    expected = {"normalizer.mean": (layers[0],), "normalizer.std": (layers[0],)} if layers else {}
+    for i in range(len(layers) - 1):
+        expected[f"mlp.{2 * i}.weight"] = (layers[i + 1], layers[i])
+        expected[f"mlp.{2 * i}.bias"] = (layers[i + 1],)
+    for name, shape in expected.items():
+        if name not in tensors:
+            raise PolicyError(f"{weights_path} lacks tensor {name}")
+        if tuple(tensors[name].shape) != shape:
+            raise PolicyError(f"{weights_path}: {name} has shape {tuple(tensors[name].shape)}, sidecar says {shape}")
+    if not layers or layers[0] != meta["obs_dim"] or layers[-1] != meta["action_dim"]:
+        raise PolicyError(f"{meta_path}: layers {layers} do not match obs_dim/action_dim")
+    return Policy(meta, tensors)

@@ -1,0 +1,203 @@
+"""sb-train: PPO training of the primitive skills on CPU (rsl-rl-lib), with checkpoints and resume.
+
+    sb-train skill h1_reaching --out runs/reaching [--iterations N] [--num-envs M] [--seed S]
+    sb-train skill h1_reaching --out runs/reaching --resume runs/reaching   # continue a run
+    sb-train export runs/reaching --to assets/policies/h1_reaching          # policy + curve
+"""
+from __future__ import annotations
+
+import argparse
+import contextlib
+import csv
+import io
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .configs import train_config
+
+CHECKPOINT = "checkpoint.pt"
+PROGRESS = "progress.csv"
+
+
+def _build(skill: str, cfg: dict, seed: int, threads: int | None):
+    import torch
+    from rsl_rl.runners import OnPolicyRunner
+
+    from . import make
+    from .rsl import RslRlEnv
+
+    torch.manual_seed(seed)
+    np.random.seed(seed)
+    env = make(skill, cfg["num_envs"], seed=seed, threads=threads)
+    rsl_env = RslRlEnv(env)
+    with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the model summaries
+        runner = OnPolicyRunner(rsl_env, cfg, log_dir=None, device="cpu")
+    return env, rsl_env, runner
+
+
+def _save(runner, out: Path, env_steps: int, wall: float) -> None:
+    tmp = out / (CHECKPOINT + ".tmp")
+    runner.save(str(tmp), infos={"env_steps": env_steps, "wall_s": wall})
+    os.replace(tmp, out / CHECKPOINT)
+
+
+def train(args) -> Path:
+    import torch
+    from tqdm import tqdm
+
+    out = Path(args.out)
+    resume = Path(args.resume) if args.resume else None
+    if resume is not None and not (resume / CHECKPOINT).is_file():
+        sys.exit(f"error: cannot resume: {resume / CHECKPOINT} does not exist")
+    if resume is None and (out / CHECKPOINT).exists():
+        sys.exit(f"error: {out} already holds a run; pass --resume {out} to continue it or pick a new --out")
+    out.mkdir(parents=True, exist_ok=True)
+    torch.set_num_threads(args.torch_threads)
+
+    cfg = train_config(args.skill)
+    if args.num_envs:
+        cfg["num_envs"] = args.num_envs
+    iterations = args.iterations or cfg["max_iterations"]
+    seed = cfg["seed"] if args.seed is None else args.seed
+    env, rsl_env, runner = _build(args.skill, cfg, seed, args.threads)
+    runner.logger.log_dir = str(out / "tensorboard")
+
+    env_steps, wall0, start_it = 0, 0.0, 0
+    if resume is not None:
+        infos = runner.load(str(resume / CHECKPOINT))
+        env_steps, wall0 = int(infos["env_steps"]), float(infos["wall_s"])
+        start_it = runner.current_learning_iteration + 1
+    (out / "config.json").write_text(json.dumps({"skill": args.skill, "seed": seed, "train": cfg}, indent=2))
+
+    # Random initial episode lengths spread resets and gait phases (as rsl-rl's runner does).
+    rsl_env.episode_length_buf = torch.randint(0, env.max_episode_length, (env.num_envs,))
+    obs = rsl_env.get_observations()
+    alg, logger = runner.alg, runner.logger
+    alg.train_mode()
+    with contextlib.redirect_stdout(io.StringIO()):
+        logger.init_logging_writer()
+    new_file = not (out / PROGRESS).exists()
+    progress = open(out / PROGRESS, "a", newline="")
+    writer = csv.writer(progress)
+    if new_file:
+        writer.writerow(["iteration", "env_steps", "wall_s", "mean_reward", "mean_episode_length", "steps_per_s"])
+    steps_per_iter = cfg["num_steps_per_env"] * env.num_envs
+    deadline = time.time() + args.max_hours * 3600 if args.max_hours else None
+    t_start = time.time()
+    bar = tqdm(range(start_it, start_it + iterations), desc=args.skill, unit="it", dynamic_ncols=True)
+    it = start_it - 1
+    for it in bar:
+        t0 = time.time()
+        with torch.inference_mode():
+            for _ in range(cfg["num_steps_per_env"]):
+                actions = alg.act(obs)
+                obs, rewards, dones, extras = rsl_env.step(actions)
+                alg.process_env_step(obs, rewards, dones, extras)
+                logger.process_env_step(rewards, dones, extras, None)
+            collect = time.time() - t0
+            alg.compute_returns(obs)
+        t1 = time.time()
+        losses = alg.update()
+        learn = time.time() - t1
+        runner.current_learning_iteration = it
+        env_steps += steps_per_iter
+        with contextlib.redirect_stdout(io.StringIO()):  # tensorboard only; the bar is the console
+            logger.log(it=it, start_it=start_it, total_it=start_it + iterations, collect_time=collect,
+                       learn_time=learn, loss_dict=losses, learning_rate=alg.learning_rate,
+                       action_std=alg.get_policy().output_std, rnd_weight=None)
+        mean_r = float(np.mean(logger.rewbuffer)) if logger.rewbuffer else float("nan")
+        mean_l = float(np.mean(logger.lenbuffer)) if logger.lenbuffer else float("nan")
+        sps = steps_per_iter / (collect + learn)
+        wall = wall0 + time.time() - t_start
+        writer.writerow([it, env_steps, f"{wall:.1f}", f"{mean_r:.4f}", f"{mean_l:.1f}", f"{sps:.0f}"])
+        progress.flush()
+        bar.set_postfix(reward=f"{mean_r:.3f}", ep_len=f"{mean_l:.0f}", steps_s=f"{sps:.0f}",
+                        collect=f"{collect:.2f}s", learn=f"{learn:.2f}s")
+        if (it + 1) % cfg["save_interval"] == 0:
+            _save(runner, out, env_steps, wall)
+        if deadline and time.time() > deadline:
+            bar.write(f"--max-hours reached after iteration {it}; saving and exporting")
+            break
+    bar.close()
+    progress.close()
+    wall = wall0 + time.time() - t_start
+    _save(runner, out, env_steps, wall)
+    if logger.writer is not None:
+        logger.stop_logging_writer()
+    from .export import export_actor
+    export_actor(runner.alg.get_policy(), out / "policy", env=env, iterations=it + 1, env_steps=env_steps,
+                 extra={"seed": seed, "wall_s": round(wall, 1)})
+    print(f"done: {it + 1} iterations, {env_steps:,} env steps, {wall / 3600:.2f} h; policy in {out / 'policy'}")
+    return out
+
+
+def plot_curve(run: Path, png: Path, title: str) -> None:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = list(csv.DictReader(open(run / PROGRESS)))
+    steps = np.array([float(r["env_steps"]) for r in rows]) / 1e6
+    rew = np.array([float(r["mean_reward"]) for r in rows])
+    length = np.array([float(r["mean_episode_length"]) for r in rows])
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    ax.plot(steps, rew, color="tab:blue")
+    ax.set_xlabel("env steps (millions)")
+    ax.set_ylabel("mean episode return", color="tab:blue")
+    ax2 = ax.twinx()
+    ax2.plot(steps, length, color="tab:orange", alpha=0.6)
+    ax2.set_ylabel("mean episode length (steps)", color="tab:orange")
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+
+
+def export(args) -> None:
+    import shutil
+
+    run, to = Path(args.run), Path(args.to)
+    if not (run / "policy" / "policy.json").is_file():
+        sys.exit(f"error: {run} has no exported policy (train it first)")
+    to.mkdir(parents=True, exist_ok=True)
+    for f in ("policy.json", "policy.safetensors"):
+        shutil.copy(run / "policy" / f, to / f)
+    meta = json.loads((to / "policy.json").read_text())
+    plot_curve(run, to / "training_curve.png", f"{meta['env']}: PPO on CPU")
+    print(f"exported {run} to {to}")
+
+
+def main(argv=None) -> None:
+    p = argparse.ArgumentParser(prog="sb-train", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="command", required=True)
+    s = sub.add_parser("skill", help="train a primitive skill with PPO")
+    s.add_argument("skill", help="env name, e.g. h1_walking, h1_reaching, h1_squatting, h1_stepping")
+    s.add_argument("--out", required=True, help="run directory (checkpoint, progress.csv, tensorboard, policy/)")
+    s.add_argument("--iterations", type=int, help="PPO iterations (default: the skill's config)")
+    s.add_argument("--num-envs", type=int, help="parallel envs (default: the skill's config)")
+    s.add_argument("--seed", type=int, help="random seed (default: the skill's config)")
+    s.add_argument("--resume", help="run directory to continue from (usually the same as --out)")
+    s.add_argument("--threads", type=int, help="simulator threads (default: all cores)")
+    s.add_argument("--torch-threads", type=int, default=max(1, (os.cpu_count() or 2) // 2),
+                   help="torch intra-op threads (default: half the cores)")
+    s.add_argument("--max-hours", type=float, help="stop cleanly (save + export) after this wall time")
+    e = sub.add_parser("export", help="copy a run's policy into a folder with its training curve")
+    e.add_argument("run")
+    e.add_argument("--to", required=True)
+    args = p.parse_args(argv)
+    from .env import list_envs
+    if args.command == "skill":
+        if args.skill not in list_envs():
+            p.error(f"unknown skill {args.skill!r} (known: {', '.join(list_envs())})")
+        train(args)
+    else:
+        export(args)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Sets up a fresh machine: a virtual environment in .venv with the skillblender package (Rust core
+# built by maturin, release mode) and its training and test dependencies. Idempotent.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+PY=${PYTHON:-python3}
+if [ ! -x .venv/bin/python ]; then
+    "$PY" -m venv .venv
+fi
+.venv/bin/python -m pip install -q --upgrade pip
+.venv/bin/python -m pip install -q maturin
+# `pip install .` builds the pyo3 extension with maturin (release) and installs the package.
+.venv/bin/python -m pip install -q -e ".[train,test]"
+cargo build --release -q --workspace
+echo "setup done: activate with 'source .venv/bin/activate'"

@@ -1,0 +1,6 @@
+#!/usr/bin/env bash
+# The test suite: Rust (simulator, physics facts, envs) and Python (binding, training, export).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+cargo test --workspace
+.venv/bin/python -m pytest -q tests

@@ -1,0 +1,71 @@
+"""Bad input gets a clear Python error and changes nothing."""
+import numpy as np
+import pytest
+
+import skillblender as sb
+from conftest import zeros
+
+
+def test_unknown_env():
+    with pytest.raises(KeyError, match="unknown env 'h1_flying'"):
+        sb.make("h1_flying", num_envs=2)
+
+
+def test_bad_counts():
+    with pytest.raises(ValueError, match="num_envs"):
+        sb.make("h1_reaching", num_envs=0)
+    with pytest.raises(ValueError, match="threads"):
+        sb.make("h1_reaching", num_envs=1, threads=0)
+
+
+def test_unknown_override():
+    with pytest.raises(ValueError, match="unknown override `gravity`"):
+        sb.make("h1_reaching", num_envs=1, gravity=3.0)
+    with pytest.raises(TypeError, match="must be a number"):
+        sb.make("h1_reaching", num_envs=1, episode_s="long")
+
+
+def test_missing_or_corrupted_urdf(tmp_path):
+    with pytest.raises(OSError, match="cannot read robot file"):
+        sb.make("h1_reaching", num_envs=1, urdf=tmp_path / "nope.urdf")
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot name='h1'><link name='pelvis'>")
+    with pytest.raises(ValueError, match="malformed URDF"):
+        sb.make("h1_reaching", num_envs=1, urdf=bad)
+
+
+def test_wrong_shape(reaching):
+    with pytest.raises(ValueError, match=r"shape \(4, 19\)"):
+        reaching.step(np.zeros((3, 19), np.float32))
+    with pytest.raises(ValueError, match="shape"):
+        reaching.step(np.zeros(4 * 19, np.float32))
+
+
+def test_dtypes(reaching):
+    reaching.reset()
+    with pytest.raises(TypeError, match="dtype"):
+        reaching.step(np.full((4, 19), "a"))
+    with pytest.raises(TypeError, match="dtype"):
+        reaching.step(np.zeros((4, 19), complex))
+    # float64 and Fortran-ordered arrays are converted, not refused.
+    reaching.step(np.zeros((4, 19), np.float64))
+    reaching.step(np.asfortranarray(np.zeros((4, 19), np.float32)))
+    reaching.step([[0.0] * 19] * 4)
+
+
+def test_nan_actions_step_nothing(reaching):
+    reaching.reset()
+    reaching.step(zeros(reaching))
+    before = reaching.state()
+    obs_before = reaching.obs.copy()
+    a = zeros(reaching)
+    a[2, 5] = np.nan
+    with pytest.raises(ValueError, match="env 2"):
+        reaching.step(a)
+    a[2, 5] = np.inf
+    with pytest.raises(ValueError, match="env 2"):
+        reaching.step(a)
+    after = reaching.state()
+    assert np.array_equal(before["time"], after["time"])
+    assert np.array_equal(before["base_pos"], after["base_pos"])
+    assert np.array_equal(obs_before, reaching.obs)

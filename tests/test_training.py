@@ -1,0 +1,85 @@
+"""A 2-iteration training run end to end, export → reload parity, resume, and bad policy files."""
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+pytest.importorskip("rsl_rl")
+
+from skillblender import make  # noqa: E402
+from skillblender.export import PolicyError, load_policy  # noqa: E402
+from skillblender.train import main as sb_train  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("runs") / "reaching"
+    sb_train(["skill", "h1_reaching", "--out", str(out), "--iterations", "2", "--num-envs", "8",
+              "--threads", "1", "--torch-threads", "1"])
+    return out
+
+
+def test_smoke_run_writes_everything(run_dir):
+    for f in ["checkpoint.pt", "progress.csv", "config.json", "policy/policy.json", "policy/policy.safetensors"]:
+        assert (run_dir / f).is_file(), f
+    rows = (run_dir / "progress.csv").read_text().strip().splitlines()
+    assert len(rows) == 3  # header + 2 iterations
+    meta = json.loads((run_dir / "policy" / "policy.json").read_text())
+    assert meta["env"] == "h1_reaching" and meta["obs_dim"] == 69 and meta["action_dim"] == 19
+    assert meta["layers"] == [69, 512, 256, 128, 19] and meta["activation"] == "elu"
+    assert meta["training"]["iterations"] == 2 and meta["training"]["env_steps"] == 2 * 8 * 24
+
+
+def test_export_reload_same_actions(run_dir):
+    from rsl_rl.runners import OnPolicyRunner
+
+    from skillblender.configs import train_config
+    from skillblender.rsl import RslRlEnv
+
+    cfg = train_config("h1_reaching")
+    cfg["num_envs"] = 8
+    env = make("h1_reaching", 8, seed=0, threads=1)
+    runner = OnPolicyRunner(RslRlEnv(env), cfg, log_dir=None, device="cpu")
+    runner.load(str(run_dir / "checkpoint.pt"))
+    actor = runner.alg.get_policy().eval()
+    policy = load_policy(run_dir / "policy")
+    obs = np.random.default_rng(0).normal(size=(64, 69)).astype(np.float32)
+    with torch.no_grad():
+        ref = actor.as_jit()(torch.from_numpy(obs)).numpy()
+    np.testing.assert_allclose(policy(obs), ref, atol=1e-5)
+
+
+def test_resume_continues(run_dir, tmp_path):
+    copy = tmp_path / "resumed"
+    shutil.copytree(run_dir, copy)
+    sb_train(["skill", "h1_reaching", "--out", str(copy), "--resume", str(copy), "--iterations", "1",
+              "--num-envs", "8", "--threads", "1", "--torch-threads", "1"])
+    rows = (copy / "progress.csv").read_text().strip().splitlines()
+    assert rows[-1].split(",")[0] == "2" and len(rows) == 4
+    assert json.loads((copy / "policy" / "policy.json").read_text())["training"]["env_steps"] == 3 * 8 * 24
+
+
+def test_refuses_to_overwrite_a_run(run_dir):
+    with pytest.raises(SystemExit, match="already holds a run"):
+        sb_train(["skill", "h1_reaching", "--out", str(run_dir), "--iterations", "1"])
+
+
+def test_bad_policy_files(run_dir, tmp_path):
+    with pytest.raises(PolicyError, match="missing policy file"):
+        load_policy(tmp_path)
+    d = tmp_path / "p"
+    shutil.copytree(run_dir / "policy", d)
+    (d / "policy.safetensors").write_bytes(b"\x00garbage")
+    with pytest.raises(PolicyError, match="corrupted weights"):
+        load_policy(d)
+    shutil.copy(run_dir / "policy" / "policy.safetensors", d / "policy.safetensors")
+    (d / "policy.json").write_text("{not json")
+    with pytest.raises(PolicyError, match="corrupted sidecar"):
+        load_policy(d)
+    meta = json.loads((run_dir / "policy" / "policy.json").read_text())
+    meta["layers"][1] = 7
+    (d / "policy.json").write_text(json.dumps(meta))
+    with pytest.raises(PolicyError, match="shape"):
+        load_policy(d)
