@@ -11,5 +11,4 @@ fi
 .venv/bin/python -m pip install -q maturin
 # `pip install .` builds the pyo3 extension with maturin (release) and installs the package.
 .venv/bin/python -m pip install -q -e ".[train,test]"
-cargo build --release -q --workspace
 echo "setup done: activate with 'source .venv/bin/activate'"
