@@ -88,6 +88,7 @@ def main(argv=None) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--commands", type=float, nargs="+", default=[0.5, 1.0])
     p.add_argument("--json", type=Path, help="also write the result here")
+    p.add_argument("--results-md", type=Path, help="also write a short results file (training cost + quality)")
     args = p.parse_args(argv)
     policy = _policy(args.skill, args.policy)
     if args.skill == "h1_reaching":
@@ -99,6 +100,31 @@ def main(argv=None) -> None:
     print(json.dumps(res, indent=2))
     if args.json:
         args.json.write_text(json.dumps(res, indent=2) + "\n")
+    if args.results_md:
+        args.results_md.write_text(results_markdown(res, policy.meta, args))
+
+
+def results_markdown(res: dict, meta: dict, args) -> str:
+    t = meta["training"]
+    wall = meta.get("wall_s")
+    lines = [f"# {res['skill']}: trained policy", "",
+             f"- training: {t['iterations']} PPO iterations, {t['env_steps']:,} env steps"
+             + (f", {wall / 3600:.2f} h wall time" if wall else "") + f" (commit {t.get('git_commit') or '?'})",
+             f"- evaluation: `python -m skillblender.evaluate_skill {res['skill']} --episodes {args.episodes} "
+             f"--seed {args.seed}" + (f" --commands {' '.join(map(str, args.commands))}" if res['skill'] == 'h1_walking' else "")
+             + "`",
+             ""]
+    if res["skill"] == "h1_reaching":
+        lines += [f"| metric | value | target |", "|---|---|---|",
+                  f"| {res['metric']} | {res['value']:.4f} ± {res['std']:.4f} ({res['switches']} switches) | ≤ 0.05 |",
+                  f"| falls in {res['episodes']} episodes of 8 s | {res['falls']} | 0 |"]
+    else:
+        lines += ["| command vx (m/s) | mean vx (m/s) | mean \\|vx − cmd\\| (m/s) | falls / episodes | target |", "|---|---|---|---|---|"]
+        for cmd, r in res["commands"].items():
+            lines.append(f"| {cmd} | {r['mean_vx']:.3f} | {r['mean_abs_vx_error']:.3f} | {r['falls']} / {res['episodes']} "
+                         f"| ≤ 0.15, ≤ 5 % falls |")
+    return "\n".join(lines) + "\n"
+
 
 
 if __name__ == "__main__":
