@@ -137,34 +137,28 @@ impl VecEnv {
     // Views of the output buffers: the same memory for the env's whole life.
     #[getter]
     fn obs<'py>(slf: Bound<'py, Self>) -> Bound<'py, PyArray2<f32>> {
-        let a = &slf.borrow().obs as *const Array2<f32>;
-        unsafe { PyArray2::borrow_from_array(&*a, slf.into_any()) }
+        view(slf, |e| &e.obs)
     }
     #[getter]
     fn privileged_obs<'py>(slf: Bound<'py, Self>) -> Bound<'py, PyArray2<f32>> {
-        let a = &slf.borrow().privileged as *const Array2<f32>;
-        unsafe { PyArray2::borrow_from_array(&*a, slf.into_any()) }
+        view(slf, |e| &e.privileged)
     }
     #[getter]
     fn rewards<'py>(slf: Bound<'py, Self>) -> Bound<'py, PyArray1<f32>> {
-        let a = &slf.borrow().rewards as *const Array1<f32>;
-        unsafe { PyArray1::borrow_from_array(&*a, slf.into_any()) }
+        view(slf, |e| &e.rewards)
     }
     #[getter]
     fn dones<'py>(slf: Bound<'py, Self>) -> Bound<'py, PyArray1<f32>> {
-        let a = &slf.borrow().dones as *const Array1<f32>;
-        unsafe { PyArray1::borrow_from_array(&*a, slf.into_any()) }
+        view(slf, |e| &e.dones)
     }
     #[getter]
     fn time_outs<'py>(slf: Bound<'py, Self>) -> Bound<'py, PyArray1<f32>> {
-        let a = &slf.borrow().time_outs as *const Array1<f32>;
-        unsafe { PyArray1::borrow_from_array(&*a, slf.into_any()) }
+        view(slf, |e| &e.time_outs)
     }
     /// num_envs × num_terms, the dt-scaled value of every reward term at the last step.
     #[getter]
     fn reward_terms<'py>(slf: Bound<'py, Self>) -> Bound<'py, PyArray2<f32>> {
-        let a = &slf.borrow().terms as *const Array2<f32>;
-        unsafe { PyArray2::borrow_from_array(&*a, slf.into_any()) }
+        view(slf, |e| &e.terms)
     }
 
     /// Resets every env and writes the first observations into the buffers.
@@ -268,6 +262,16 @@ impl VecEnv {
         d.set_item("time", time.into_pyarray(py))?;
         Ok(d)
     }
+}
+
+/// A numpy view of one of the env's buffers that keeps the env alive. Sound because the buffers
+/// are allocated once in `new` and never reallocated; writes happen only inside `reset`/`step`.
+fn view<'py, D: numpy::ndarray::Dimension>(
+    slf: Bound<'py, VecEnv>,
+    field: impl Fn(&VecEnv) -> &numpy::ndarray::Array<f32, D>,
+) -> Bound<'py, numpy::PyArray<f32, D>> {
+    let array = field(&slf.borrow()) as *const numpy::ndarray::Array<f32, D>;
+    unsafe { numpy::PyArray::borrow_from_array(&*array, slf.into_any()) }
 }
 
 #[pyfunction]

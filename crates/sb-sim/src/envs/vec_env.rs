@@ -104,22 +104,12 @@ impl VecEnv {
     /// Resets every env and writes the first observations.
     pub fn reset(&mut self, b: &mut Buffers) -> Result<()> {
         self.check(b)?;
-        let (no, np) = (self.num_obs(), self.num_privileged_obs());
-        self.pool.install(|| {
-            self.envs
-                .par_iter_mut()
-                .zip(b.obs.par_chunks_mut(no))
-                .zip(b.privileged.par_chunks_mut(np))
-                .for_each(|((e, o), p)| {
-                    e.reset();
-                    e.write_observations(o, p);
-                })
-        });
+        self.pool.install(|| self.envs.par_iter_mut().for_each(|e| e.reset()));
         b.rewards.fill(0.0);
         b.dones.fill(0.0);
         b.time_outs.fill(0.0);
         b.terms.fill(0.0);
-        Ok(())
+        self.observe(b)
     }
 
     /// Writes the current observations without stepping.
