@@ -83,3 +83,14 @@ def test_bad_policy_files(run_dir, tmp_path):
     (d / "policy.json").write_text(json.dumps(meta))
     with pytest.raises(PolicyError, match="shape"):
         load_policy(d)
+
+
+def test_export_from_checkpoint(run_dir, tmp_path):
+    copy = tmp_path / "interrupted"
+    shutil.copytree(run_dir, copy)
+    shutil.rmtree(copy / "policy")  # as if the run had been killed before its final export
+    sb_train(["export", str(copy), "--to", str(tmp_path / "out"), "--from-checkpoint"])
+    a, b = load_policy(run_dir / "policy"), load_policy(tmp_path / "out")
+    obs = np.random.default_rng(1).normal(size=(8, 69)).astype(np.float32)
+    np.testing.assert_array_equal(a(obs), b(obs))
+    assert (tmp_path / "out" / "training_curve.png").stat().st_size > 1000

@@ -158,12 +158,33 @@ def plot_curve(run: Path, png: Path, title: str) -> None:
     plt.close(fig)
 
 
+def export_checkpoint(run: Path) -> None:
+    """Re-exports `run/policy` from the run's last checkpoint (e.g. after an interrupted run)."""
+    import torch
+
+    from .export import export_actor
+
+    if not (run / CHECKPOINT).is_file() or not (run / "config.json").is_file():
+        sys.exit(f"error: {run} has no {CHECKPOINT} and config.json")
+    meta = json.loads((run / "config.json").read_text())
+    cfg = meta["train"]
+    cfg["num_envs"] = 2
+    env, _, runner = _build(meta["skill"], cfg, meta["seed"], 1)
+    loaded = torch.load(run / CHECKPOINT, weights_only=False, map_location="cpu")
+    runner.alg.load(loaded, None, True)
+    infos = loaded["infos"]
+    export_actor(runner.alg.get_policy(), run / "policy", env=env, iterations=int(loaded["iter"]) + 1,
+                 env_steps=int(infos["env_steps"]), extra={"seed": meta["seed"], "wall_s": round(float(infos["wall_s"]), 1)})
+
+
 def export(args) -> None:
     import shutil
 
     run, to = Path(args.run), Path(args.to)
+    if args.from_checkpoint:
+        export_checkpoint(run)
     if not (run / "policy" / "policy.json").is_file():
-        sys.exit(f"error: {run} has no exported policy (train it first)")
+        sys.exit(f"error: {run} has no exported policy (train it first, or pass --from-checkpoint)")
     to.mkdir(parents=True, exist_ok=True)
     for f in ("policy.json", "policy.safetensors"):
         shutil.copy(run / "policy" / f, to / f)
@@ -189,6 +210,8 @@ def main(argv=None) -> None:
     e = sub.add_parser("export", help="copy a run's policy into a folder with its training curve")
     e.add_argument("run")
     e.add_argument("--to", required=True)
+    e.add_argument("--from-checkpoint", action="store_true",
+                   help="export the run's last checkpoint (for a run that was stopped before it finished)")
     args = p.parse_args(argv)
     from .env import list_envs
     if args.command == "skill":

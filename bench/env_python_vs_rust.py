@@ -1,0 +1,58 @@
+#!/usr/bin/env python3
+"""Policy steps/s of a skill env through Python (zero-copy `skillblender.VecEnv.step`) against the
+raw Rust loop (`cargo run --release --example env_bench`), same env, envs, threads and zero actions.
+
+    python bench/env_python_vs_rust.py [--env h1_walking] [--num-envs 64] [--threads 2] [--seconds 5]
+"""
+import argparse
+import os
+import re
+import subprocess
+import time
+
+import numpy as np
+
+import skillblender as sb
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def python_rate(env_name, n, threads, seconds):
+    env = sb.make(env_name, n, seed=0, threads=threads)
+    env.reset()
+    a = np.zeros((n, env.num_actions), np.float32)
+    for _ in range(20):
+        env.step(a)
+    steps, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        env.step(a)
+        steps += n
+    return steps / (time.perf_counter() - t0)
+
+
+def rust_rate(env_name, n, threads, seconds):
+    out = subprocess.run(["cargo", "run", "-q", "--release", "-p", "sb-sim", "--example", "env_bench", "--",
+                          env_name, str(n), str(threads), str(seconds)],
+                         cwd=REPO, check=True, capture_output=True, text=True).stdout
+    return float(re.search(r"([\d.]+) env steps/s", out).group(1))
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--env", default="h1_walking")
+    p.add_argument("--num-envs", type=int, default=64)
+    p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--seconds", type=float, default=5.0)
+    p.add_argument("--repeats", type=int, default=3)
+    args = p.parse_args()
+    py = sorted(python_rate(args.env, args.num_envs, args.threads, args.seconds) for _ in range(args.repeats))
+    rs = sorted(rust_rate(args.env, args.num_envs, args.threads, args.seconds) for _ in range(args.repeats))
+    m = args.repeats // 2
+    print(f"{args.env}, {args.num_envs} envs, {args.threads} threads, zero actions, median of {args.repeats}:")
+    print(f"  raw Rust loop : {rs[m]:8.0f} env steps/s (min {rs[0]:.0f}, max {rs[-1]:.0f})")
+    print(f"  through Python: {py[m]:8.0f} env steps/s (min {py[0]:.0f}, max {py[-1]:.0f})")
+    print(f"  Python / Rust : {py[m] / rs[m]:.3f}")
+
+
+if __name__ == "__main__":
+    main()
