@@ -1,0 +1,12 @@
+//! sb-blend: frozen SkillBlender policies in Rust.
+//!
+//! - [`policy`]: the exported format (`policy.safetensors` + `policy.json`, docs/policy-format.md),
+//!   loaded and checked;
+//! - [`mlp`]: the forward pass (observation normaliser, linear layers, ELU) for batches of 1 to
+//!   thousands, a matrix-vector path for small batches and a GEMM for large ones.
+
+pub mod mlp;
+pub mod policy;
+
+pub use mlp::Mlp;
+pub use policy::{Policy, PolicyError, PolicyMeta};

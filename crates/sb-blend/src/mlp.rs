@@ -1,0 +1,193 @@
+//! A plain MLP with an input normaliser: y = L_n(elu(… elu(L_1((x − μ)/(σ + ε))))).
+
+use rayon::prelude::*;
+
+/// One linear layer, stored both ways: row-major W [out × in] for the GEMM, and Wᵀ [in × out] for
+/// the small-batch path (which then streams contiguous rows: y += x_k · Wᵀ[k, :]).
+#[derive(Clone, Debug)]
+pub struct Dense {
+    pub n_in: usize,
+    pub n_out: usize,
+    w: Vec<f32>,
+    wt: Vec<f32>,
+    b: Vec<f32>,
+}
+
+impl Dense {
+    /// `w` is row-major [n_out × n_in] (torch's layout).
+    pub fn new(n_in: usize, n_out: usize, w: Vec<f32>, b: Vec<f32>) -> Self {
+        assert_eq!(w.len(), n_in * n_out);
+        assert_eq!(b.len(), n_out);
+        let mut wt = vec![0.0; w.len()];
+        for o in 0..n_out {
+            for i in 0..n_in {
+                wt[i * n_out + o] = w[o * n_in + i];
+            }
+        }
+        Self { n_in, n_out, w, wt, b }
+    }
+
+    /// y = W·x + b for `batch` rows of x (row-major).
+    fn forward(&self, x: &[f32], batch: usize, y: &mut [f32]) {
+        for r in 0..batch {
+            y[r * self.n_out..(r + 1) * self.n_out].copy_from_slice(&self.b);
+        }
+        if batch < GEMM_MIN_BATCH {
+            for r in 0..batch {
+                let yr = &mut y[r * self.n_out..(r + 1) * self.n_out];
+                for (k, &xk) in x[r * self.n_in..(r + 1) * self.n_in].iter().enumerate() {
+                    let row = &self.wt[k * self.n_out..(k + 1) * self.n_out];
+                    for (yo, wo) in yr.iter_mut().zip(row) {
+                        *yo += xk * wo;
+                    }
+                }
+            }
+        } else {
+            // C[batch × out] = X[batch × in] · Wᵀ, with W read in place through its strides.
+            unsafe {
+                matrixmultiply::sgemm(
+                    batch,
+                    self.n_in,
+                    self.n_out,
+                    1.0,
+                    x.as_ptr(),
+                    self.n_in as isize,
+                    1,
+                    self.w.as_ptr(),
+                    1,
+                    self.n_in as isize,
+                    1.0,
+                    y.as_mut_ptr(),
+                    self.n_out as isize,
+                    1,
+                );
+            }
+        }
+    }
+}
+
+/// Below this batch size the matrix-vector path beats the GEMM's packing overhead.
+pub const GEMM_MIN_BATCH: usize = 16;
+/// Batches at least this large are split over threads.
+pub const PARALLEL_MIN_BATCH: usize = 256;
+
+#[derive(Clone, Debug)]
+pub struct Mlp {
+    mean: Vec<f32>,
+    /// 1 / (std + eps), precomputed.
+    inv_scale: Vec<f32>,
+    layers: Vec<Dense>,
+}
+
+fn elu(v: &mut [f32]) {
+    for x in v {
+        if *x < 0.0 {
+            *x = x.exp_m1();
+        }
+    }
+}
+
+impl Mlp {
+    pub fn new(mean: Vec<f32>, std: Vec<f32>, eps: f32, layers: Vec<Dense>) -> Self {
+        assert!(!layers.is_empty() && mean.len() == layers[0].n_in && std.len() == mean.len());
+        let inv_scale = std.iter().map(|s| 1.0 / (s + eps)).collect();
+        Self { mean, inv_scale, layers }
+    }
+
+    pub fn input_dim(&self) -> usize {
+        self.layers[0].n_in
+    }
+
+    pub fn output_dim(&self) -> usize {
+        self.layers.last().unwrap().n_out
+    }
+
+    fn widest(&self) -> usize {
+        self.layers.iter().map(|l| l.n_out).chain([self.input_dim()]).max().unwrap()
+    }
+
+    /// Runs `batch` observations (row-major, batch × input_dim) into `out` (batch × output_dim).
+    /// Large batches are split over the current rayon pool.
+    pub fn forward(&self, obs: &[f32], batch: usize, out: &mut [f32]) {
+        assert_eq!(obs.len(), batch * self.input_dim(), "observation buffer size");
+        assert_eq!(out.len(), batch * self.output_dim(), "action buffer size");
+        if batch >= PARALLEL_MIN_BATCH {
+            let chunk = batch.div_ceil(rayon::current_num_threads().max(1)).max(GEMM_MIN_BATCH);
+            obs.par_chunks(chunk * self.input_dim())
+                .zip(out.par_chunks_mut(chunk * self.output_dim()))
+                .for_each(|(o, a)| self.forward_serial(o, o.len() / self.input_dim(), a));
+        } else {
+            self.forward_serial(obs, batch, out);
+        }
+    }
+
+    fn forward_serial(&self, obs: &[f32], batch: usize, out: &mut [f32]) {
+        let width = self.widest();
+        let (mut a, mut b) = (vec![0.0f32; batch * width], vec![0.0f32; batch * width]);
+        let d = self.input_dim();
+        for (i, x) in obs.iter().enumerate() {
+            a[i] = (x - self.mean[i % d]) * self.inv_scale[i % d];
+        }
+        let last = self.layers.len() - 1;
+        for (l, layer) in self.layers.iter().enumerate() {
+            let y = if l == last { &mut out[..] } else { &mut b[..batch * layer.n_out] };
+            layer.forward(&a[..batch * layer.n_in], batch, y);
+            if l < last {
+                elu(y);
+                std::mem::swap(&mut a, &mut b);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Reference: the same MLP written the obvious way.
+    fn naive(m: &Mlp, x: &[f32]) -> Vec<f32> {
+        let mut v: Vec<f32> = x.iter().enumerate().map(|(i, x)| (x - m.mean[i]) * m.inv_scale[i]).collect();
+        for (l, layer) in m.layers.iter().enumerate() {
+            let mut y = layer.b.clone();
+            for o in 0..layer.n_out {
+                for i in 0..layer.n_in {
+                    y[o] += layer.w[o * layer.n_in + i] * v[i];
+                }
+            }
+            if l + 1 < m.layers.len() {
+                elu(&mut y);
+            }
+            v = y;
+        }
+        v
+    }
+
+    fn random_mlp(dims: &[usize], seed: u32) -> Mlp {
+        let mut s = seed;
+        let mut r = || {
+            s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            (s >> 8) as f32 / (1u32 << 24) as f32 - 0.5
+        };
+        let layers = dims
+            .windows(2)
+            .map(|w| Dense::new(w[0], w[1], (0..w[0] * w[1]).map(|_| r()).collect(), (0..w[1]).map(|_| r()).collect()))
+            .collect();
+        Mlp::new((0..dims[0]).map(|_| r()).collect(), (0..dims[0]).map(|_| r() + 1.0).collect(), 0.01, layers)
+    }
+
+    #[test]
+    fn every_path_matches_the_naive_forward() {
+        let m = random_mlp(&[69, 512, 256, 128, 19], 1);
+        for batch in [1, 3, 15, 16, 17, 64, 300, 1024] {
+            let obs: Vec<f32> = (0..batch * 69).map(|i| ((i * 37) % 101) as f32 / 50.0 - 1.0).collect();
+            let mut out = vec![0.0; batch * 19];
+            m.forward(&obs, batch, &mut out);
+            for r in 0..batch {
+                let want = naive(&m, &obs[r * 69..(r + 1) * 69]);
+                for (a, b) in out[r * 19..(r + 1) * 19].iter().zip(&want) {
+                    assert!((a - b).abs() < 1e-4 * (1.0 + b.abs()), "batch {batch} row {r}: {a} vs {b}");
+                }
+            }
+        }
+    }
+}

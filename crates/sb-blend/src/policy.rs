@@ -1,0 +1,115 @@
+//! Loading an exported policy directory: `policy.json` (sidecar) + `policy.safetensors` (weights).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use safetensors::{Dtype, SafeTensors};
+use serde::Deserialize;
+
+use crate::mlp::{Dense, Mlp};
+
+pub const FORMAT: &str = "skillblender-policy/1";
+
+#[derive(Debug, thiserror::Error)]
+pub enum PolicyError {
+    #[error("missing policy file {0}")]
+    Missing(PathBuf),
+    #[error("cannot read {path}: {source}")]
+    Io { path: PathBuf, source: std::io::Error },
+    #[error("corrupted sidecar {path}: {message}")]
+    Sidecar { path: PathBuf, message: String },
+    #[error("corrupted weights {path}: {message}")]
+    Weights { path: PathBuf, message: String },
+}
+
+#[derive(Clone, Debug, Default, Deserialize)]
+pub struct Training {
+    pub iterations: u64,
+    pub env_steps: u64,
+    pub git_commit: Option<String>,
+}
+
+/// The sidecar (docs/policy-format.md).
+#[derive(Clone, Debug, Deserialize)]
+pub struct PolicyMeta {
+    pub format: String,
+    pub env: String,
+    pub obs_dim: usize,
+    pub action_dim: usize,
+    pub obs_layout: BTreeMap<String, [usize; 2]>,
+    pub action_scale: f32,
+    pub policy_dt: f32,
+    pub layers: Vec<usize>,
+    pub activation: String,
+    pub normalizer_eps: f32,
+    #[serde(default)]
+    pub training: Training,
+}
+
+#[derive(Clone, Debug)]
+pub struct Policy {
+    pub meta: PolicyMeta,
+    pub mlp: Mlp,
+}
+
+fn read(path: &Path) -> Result<Vec<u8>, PolicyError> {
+    if !path.is_file() {
+        return Err(PolicyError::Missing(path.to_path_buf()));
+    }
+    std::fs::read(path).map_err(|source| PolicyError::Io { path: path.to_path_buf(), source })
+}
+
+impl Policy {
+    /// Loads and checks a policy directory.
+    pub fn load(dir: impl AsRef<Path>) -> Result<Self, PolicyError> {
+        let dir = dir.as_ref();
+        let meta_path = dir.join("policy.json");
+        let weights_path = dir.join("policy.safetensors");
+        let meta_bytes = read(&meta_path)?;
+        let weights = read(&weights_path)?;
+        let sidecar = |message: String| PolicyError::Sidecar { path: meta_path.clone(), message };
+        let meta: PolicyMeta = serde_json::from_slice(&meta_bytes).map_err(|e| sidecar(e.to_string()))?;
+        if meta.format != FORMAT {
+            return Err(sidecar(format!("format is `{}`, expected `{FORMAT}`", meta.format)));
+        }
+        if meta.activation != "elu" {
+            return Err(sidecar(format!("activation `{}` is not supported (only elu)", meta.activation)));
+        }
+        let l = &meta.layers;
+        if l.len() < 2 || l[0] != meta.obs_dim || l[l.len() - 1] != meta.action_dim || l.contains(&0) {
+            return Err(sidecar(format!("layers {l:?} do not match obs_dim {} / action_dim {}", meta.obs_dim, meta.action_dim)));
+        }
+
+        let bad = |message: String| PolicyError::Weights { path: weights_path.clone(), message };
+        let st = SafeTensors::deserialize(&weights).map_err(|e| bad(e.to_string()))?;
+        let tensor = |name: &str, shape: &[usize]| -> Result<Vec<f32>, PolicyError> {
+            let t = st.tensor(name).map_err(|_| bad(format!("lacks tensor {name}")))?;
+            if t.dtype() != Dtype::F32 {
+                return Err(bad(format!("{name} is {:?}, expected F32", t.dtype())));
+            }
+            if t.shape() != shape {
+                return Err(bad(format!("{name} has shape {:?}, sidecar says {shape:?}", t.shape())));
+            }
+            Ok(t.data().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect())
+        };
+        let mean = tensor("normalizer.mean", &[l[0]])?;
+        let std = tensor("normalizer.std", &[l[0]])?;
+        let mut layers = vec![];
+        for i in 0..l.len() - 1 {
+            let w = tensor(&format!("mlp.{}.weight", 2 * i), &[l[i + 1], l[i]])?;
+            let b = tensor(&format!("mlp.{}.bias", 2 * i), &[l[i + 1]])?;
+            layers.push(Dense::new(l[i], l[i + 1], w, b));
+        }
+        let values = mean.iter().chain(&std).copied();
+        if values.clone().any(|v| !v.is_finite()) || std.iter().any(|s| *s + meta.normalizer_eps <= 0.0) {
+            return Err(bad("normaliser holds non-finite or non-positive values".into()));
+        }
+        let mlp = Mlp::new(mean, std, meta.normalizer_eps, layers);
+        Ok(Self { meta, mlp })
+    }
+
+    /// Actions for `batch` observations (row-major).
+    pub fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32]) {
+        self.mlp.forward(obs, batch, actions);
+    }
+}

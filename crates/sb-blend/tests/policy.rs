@@ -1,0 +1,100 @@
+//! Loading exported policies: parity with torch on a fixture, the shipped skills, and every error.
+
+use std::path::{Path, PathBuf};
+
+use sb_blend::{Policy, PolicyError};
+
+fn data() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data")
+}
+
+#[derive(serde::Deserialize)]
+struct Io {
+    obs: Vec<Vec<f32>>,
+    actions: Vec<Vec<f32>>,
+}
+
+#[test]
+fn matches_torch_on_the_fixture_at_every_batch_size() {
+    let p = Policy::load(data().join("tiny_policy")).unwrap();
+    let io: Io = serde_json::from_str(&std::fs::read_to_string(data().join("tiny_io.json")).unwrap()).unwrap();
+    let (d, a) = (p.meta.obs_dim, p.meta.action_dim);
+    for batch in [1, 7, 16, 40] {
+        let obs: Vec<f32> = io.obs[..batch].iter().flatten().copied().collect();
+        let mut out = vec![0.0; batch * a];
+        p.act(&obs, batch, &mut out);
+        for r in 0..batch {
+            for k in 0..a {
+                let (got, want) = (out[r * a + k], io.actions[r][k]);
+                assert!((got - want).abs() <= 1e-5, "batch {batch} row {r} action {k}: {got} vs torch {want}");
+            }
+        }
+        assert_eq!(obs.len(), batch * d);
+    }
+}
+
+#[test]
+fn shipped_policies_load_and_run() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/policies");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
+        if !entry.path().join("policy.json").is_file() {
+            continue;
+        }
+        let p = Policy::load(entry.path()).unwrap();
+        assert_eq!(p.meta.action_dim, 19);
+        let mut out = vec![0.0; 19];
+        p.act(&vec![0.0; p.meta.obs_dim], 1, &mut out);
+        assert!(out.iter().all(|x| x.is_finite()), "{}", entry.path().display());
+        n += 1;
+    }
+    eprintln!("{n} shipped policies checked");
+}
+
+fn copy_fixture(tmp: &Path) -> PathBuf {
+    let d = tmp.join("p");
+    std::fs::create_dir_all(&d).unwrap();
+    for f in ["policy.json", "policy.safetensors"] {
+        std::fs::copy(data().join("tiny_policy").join(f), d.join(f)).unwrap();
+    }
+    d
+}
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sb-blend-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn errors_name_the_problem() {
+    let t = tmpdir("errors");
+    let e = Policy::load(t.join("nowhere")).unwrap_err();
+    assert!(matches!(e, PolicyError::Missing(_)) && e.to_string().contains("policy.json"), "{e}");
+
+    let d = copy_fixture(&t);
+    std::fs::write(d.join("policy.safetensors"), b"\x08\x00\x00\x00\x00\x00\x00\x00garbage").unwrap();
+    let e = Policy::load(&d).unwrap_err();
+    assert!(matches!(e, PolicyError::Weights { .. }) && e.to_string().contains("corrupted weights"), "{e}");
+
+    let d = copy_fixture(&t);
+    std::fs::write(d.join("policy.json"), "{not json").unwrap();
+    let e = Policy::load(&d).unwrap_err();
+    assert!(e.to_string().contains("corrupted sidecar"), "{e}");
+
+    let d = copy_fixture(&t);
+    let meta = std::fs::read_to_string(d.join("policy.json")).unwrap();
+    std::fs::write(d.join("policy.json"), meta.replace("\"layers\": [\n    12,\n    32", "\"layers\": [\n    12,\n    31")).unwrap();
+    let e = Policy::load(&d).unwrap_err();
+    assert!(e.to_string().contains("shape"), "{e}");
+
+    let d = copy_fixture(&t);
+    std::fs::write(d.join("policy.json"), meta.replace("skillblender-policy/1", "other/9")).unwrap();
+    assert!(Policy::load(&d).unwrap_err().to_string().contains("format"));
+
+    let d = copy_fixture(&t);
+    std::fs::write(d.join("policy.json"), meta.replace("\"obs_dim\": 12", "\"obs_dim\": 13")).unwrap();
+    assert!(Policy::load(&d).unwrap_err().to_string().contains("do not match"));
+    std::fs::remove_dir_all(&t).unwrap();
+}
