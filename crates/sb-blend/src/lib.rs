@@ -5,8 +5,10 @@
 //! - [`mlp`]: the forward pass (observation normaliser, linear layers, ELU) for batches of 1 to
 //!   thousands, a matrix-vector path for small batches and a GEMM for large ones.
 
+pub mod blend;
 pub mod mlp;
 pub mod policy;
 
+pub use blend::{BlendSkill, BlendTrace, Blender, Weighting};
 pub use mlp::Mlp;
 pub use policy::{Policy, PolicyError, PolicyMeta};

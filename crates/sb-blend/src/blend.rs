@@ -1,0 +1,105 @@
+//! Blending frozen skills, exactly as `python/skillblender/blend.py` (reference spec §4.3):
+//! per-joint (or per-skill scalar) softmax weights over skills, clamped subgoals, each skill fed
+//! [subgoal | shared proprioceptive block], actions a = Σᵢ Wᵢ ⊙ aᵢ.
+
+use crate::policy::Policy;
+
+/// One frozen skill inside a blend.
+pub struct BlendSkill {
+    pub policy: Policy,
+    /// Subgoal width (the skill's goal block).
+    pub goal_dim: usize,
+    /// Subgoal clamp.
+    pub low: f32,
+    pub high: f32,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Weighting {
+    /// One weight per skill and joint (SkillBlender).
+    PerJoint,
+    /// One weight per skill, broadcast to every joint (the paper's "scalar weights" ablation).
+    Scalar,
+}
+
+pub struct Blender {
+    pub skills: Vec<BlendSkill>,
+    /// Width of the task's own goal block, dropped from the task observation.
+    pub task_goal_dim: usize,
+    pub weighting: Weighting,
+    pub num_joints: usize,
+}
+
+/// Per-call outputs besides the actions (for logs): weights [batch × K × J], subgoals [batch × Σ goal].
+pub struct BlendTrace<'a> {
+    pub weights: &'a mut [f32],
+    pub subgoals: &'a mut [f32],
+}
+
+impl Blender {
+    pub fn subgoal_dim(&self) -> usize {
+        self.skills.iter().map(|s| s.goal_dim).sum()
+    }
+
+    /// Width of the blender network's output.
+    pub fn output_dim(&self) -> usize {
+        let per_skill = match self.weighting {
+            Weighting::PerJoint => self.num_joints,
+            Weighting::Scalar => 1,
+        };
+        self.subgoal_dim() + self.skills.len() * per_skill
+    }
+
+    /// Composes `batch` rows: `out` [batch × output_dim], `task_obs` [batch × task_obs_dim] →
+    /// `actions` [batch × J], plus weights and clamped subgoals in `trace`.
+    pub fn compose(&self, out: &[f32], task_obs: &[f32], batch: usize, actions: &mut [f32], trace: BlendTrace) {
+        let (k, j, od) = (self.skills.len(), self.num_joints, self.output_dim());
+        let task_dim = task_obs.len() / batch;
+        let proprio = task_dim - self.task_goal_dim;
+        let ng = self.subgoal_dim();
+        assert_eq!(out.len(), batch * od, "blender output size");
+        assert_eq!(actions.len(), batch * j, "action buffer size");
+        assert_eq!(trace.weights.len(), batch * k * j, "weight buffer size");
+        assert_eq!(trace.subgoals.len(), batch * ng, "subgoal buffer size");
+
+        // Weights: softmax over skills, per joint (or one logit per skill).
+        for r in 0..batch {
+            let logits = &out[r * od + ng..(r + 1) * od];
+            for jj in 0..j {
+                let logit = |i: usize| match self.weighting {
+                    Weighting::PerJoint => logits[i * j + jj],
+                    Weighting::Scalar => logits[i],
+                };
+                let max = (0..k).map(logit).fold(f32::NEG_INFINITY, f32::max);
+                let sum: f32 = (0..k).map(|i| (logit(i) - max).exp()).sum();
+                for i in 0..k {
+                    trace.weights[(r * k + i) * j + jj] = (logit(i) - max).exp() / sum;
+                }
+            }
+        }
+        actions.fill(0.0);
+        let mut goal_at = 0;
+        for (i, s) in self.skills.iter().enumerate() {
+            let sd = s.goal_dim + proprio;
+            assert_eq!(s.policy.meta.obs_dim, sd, "skill {i} expects {} inputs, the blend gives {sd}", s.policy.meta.obs_dim);
+            let mut obs = vec![0.0f32; batch * sd];
+            for r in 0..batch {
+                let row = &mut obs[r * sd..(r + 1) * sd];
+                for g in 0..s.goal_dim {
+                    let v = out[r * od + goal_at + g].clamp(s.low, s.high);
+                    row[g] = v;
+                    trace.subgoals[r * ng + goal_at + g] = v;
+                }
+                row[s.goal_dim..].copy_from_slice(&task_obs[r * task_dim + self.task_goal_dim..(r + 1) * task_dim]);
+            }
+            let mut a = vec![0.0f32; batch * j];
+            s.policy.act(&obs, batch, &mut a);
+            for r in 0..batch {
+                for jj in 0..j {
+                    actions[r * j + jj] += trace.weights[(r * k + i) * j + jj] * a[r * j + jj];
+                }
+            }
+            goal_at += s.goal_dim;
+        }
+    }
+}
