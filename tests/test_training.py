@@ -94,3 +94,36 @@ def test_export_from_checkpoint(run_dir, tmp_path):
     obs = np.random.default_rng(1).normal(size=(8, 69)).astype(np.float32)
     np.testing.assert_array_equal(a(obs), b(obs))
     assert (tmp_path / "out" / "training_curve.png").stat().st_size > 1000
+
+
+def test_warm_start_from_export(run_dir, tmp_path):
+    out = tmp_path / "warm"
+    sb_train(["skill", "h1_reaching", "--out", str(out), "--iterations", "1", "--num-envs", "8",
+              "--threads", "1", "--torch-threads", "1", "--init-from", str(run_dir / "policy")])
+    assert (out / "policy" / "policy.json").is_file()
+    with pytest.raises(SystemExit, match="h1_reaching policy"):
+        sb_train(["skill", "h1_walking", "--out", str(tmp_path / "bad"), "--iterations", "1", "--num-envs", "8",
+                  "--init-from", str(run_dir / "policy")])
+
+
+def test_warm_start_copies_the_policy(run_dir):
+    from rsl_rl.runners import OnPolicyRunner
+
+    from skillblender.configs import train_config
+    from skillblender.rsl import RslRlEnv
+    from skillblender.train import warm_start
+
+    cfg = train_config("h1_reaching")
+    cfg["num_envs"] = 2
+    env = make("h1_reaching", 2, seed=0, threads=1)
+    runner = OnPolicyRunner(RslRlEnv(env), cfg, log_dir=None, device="cpu")
+    actor = runner.alg.get_policy().eval()
+    obs = np.random.default_rng(2).normal(size=(16, 69)).astype(np.float32)
+    policy = load_policy(run_dir / "policy")
+    with torch.no_grad():
+        before = actor.as_jit()(torch.from_numpy(obs)).numpy()
+    assert np.abs(before - policy(obs)).max() > 1e-3  # a fresh actor differs
+    warm_start(runner.alg.actor, run_dir / "policy", env)
+    with torch.no_grad():
+        after = actor.as_jit()(torch.from_numpy(obs)).numpy()
+    np.testing.assert_allclose(after, policy(obs), atol=1e-5)

@@ -3,6 +3,7 @@
     sb-train skill h1_reaching --out runs/reaching [--iterations N] [--num-envs M] [--seed S]
     sb-train skill h1_reaching --out runs/reaching --resume runs/reaching   # continue a run
     sb-train export runs/reaching --to assets/policies/h1_reaching          # policy + curve
+    sb-train skill h1_walking --out runs/w2 --init-from assets/policies/h1_walking  # warm start
 """
 from __future__ import annotations
 
@@ -40,6 +41,34 @@ def _build(skill: str, cfg: dict, seed: int, threads: int | None):
     return env, rsl_env, runner
 
 
+def warm_start(actor, policy_dir: Path, env) -> None:
+    """Copies an exported policy's weights and normaliser into a fresh actor (the critic and the
+    optimizer start fresh): continues a skill across sessions when only the export survived."""
+    import torch
+
+    from .export import PolicyError, load_policy
+
+    try:
+        p = load_policy(policy_dir)
+    except PolicyError as e:
+        sys.exit(f"error: --init-from: {e}")
+    if p.meta["env"] != env.name or p.obs_dim != env.num_obs:
+        sys.exit(f"error: --init-from {policy_dir} is a {p.meta['env']} policy with {p.obs_dim} inputs, "
+                 f"not {env.name} with {env.num_obs}")
+    linears = [m for m in actor.mlp if isinstance(m, torch.nn.Linear)]
+    if [linears[0].in_features] + [l.out_features for l in linears] != p.meta["layers"]:
+        sys.exit(f"error: --init-from {policy_dir} has layers {p.meta['layers']}, the config builds others")
+    with torch.no_grad():
+        for layer, w, b in zip(linears, p.weights, p.biases):
+            layer.weight.copy_(torch.from_numpy(w))
+            layer.bias.copy_(torch.from_numpy(b))
+        norm = actor.obs_normalizer
+        norm._mean.copy_(torch.from_numpy(p.mean).reshape(norm._mean.shape))
+        norm._std.copy_(torch.from_numpy(p.std).reshape(norm._std.shape))
+        norm._var.copy_(norm._std ** 2)
+        norm.count.fill_(10 ** 7)  # a long history: new data refines instead of replacing it
+
+
 def _save(runner, out: Path, env_steps: int, wall: float) -> None:
     tmp = out / (CHECKPOINT + ".tmp")
     runner.save(str(tmp), infos={"env_steps": env_steps, "wall_s": wall})
@@ -68,6 +97,8 @@ def train(args) -> Path:
     runner.logger.log_dir = str(out / "tensorboard")
 
     env_steps, wall0, start_it = 0, 0.0, 0
+    if args.init_from:
+        warm_start(runner.alg.actor, Path(args.init_from), env)
     if resume is not None:
         infos = runner.load(str(resume / CHECKPOINT))
         env_steps, wall0 = int(infos["env_steps"]), float(infos["wall_s"])
@@ -207,6 +238,7 @@ def main(argv=None) -> None:
     s.add_argument("--torch-threads", type=int, default=max(1, (os.cpu_count() or 2) // 2),
                    help="torch intra-op threads (default: half the cores)")
     s.add_argument("--max-hours", type=float, help="stop cleanly (save + export) after this wall time")
+    s.add_argument("--init-from", help="start the actor from an exported policy directory (warm start)")
     e = sub.add_parser("export", help="copy a run's policy into a folder with its training curve")
     e.add_argument("run")
     e.add_argument("--to", required=True)
