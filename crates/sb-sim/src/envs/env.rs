@@ -341,6 +341,7 @@ impl SkillEnv {
         let done = terminated || time_out;
         if done {
             self.reset();
+            self.write_observations(obs, privileged);
         } else {
             if self.episode_len % self.goal_period == 0 {
                 self.goal = self.skill.sample_goal(&mut self.rng, &self.anchors, &self.cfg.commands);
@@ -348,8 +349,9 @@ impl SkillEnv {
             if self.push_period.is_some_and(|p| self.episode_len % p == 0) {
                 self.push_robot(&s.base);
             }
+            // Observations of the state the rewards saw (as the official code: a push shows next step).
+            self.write_observations_of(&s, obs, privileged);
         }
-        self.write_observations(obs, privileged);
         StepResult { reward, done, time_out: time_out && !terminated }
     }
 
@@ -368,6 +370,10 @@ impl SkillEnv {
     /// Writes the actor and critic observations of the current state.
     pub fn write_observations(&mut self, obs: &mut [f32], privileged: &mut [f32]) {
         let s = self.snapshot();
+        self.write_observations_of(&s, obs, privileged);
+    }
+
+    fn write_observations_of(&mut self, s: &Snapshot, obs: &mut [f32], privileged: &mut [f32]) {
         let c = self.skill.goal_dim();
         let feet_pos = s.feet.map(|f| f.position);
         self.goal.write_obs(s.base.position.z, &s.wrists, &feet_pos, &mut obs[..c]);
