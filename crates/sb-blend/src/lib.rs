@@ -6,6 +6,7 @@
 //!   thousands, a matrix-vector path for small batches and a GEMM for large ones.
 
 pub mod blend;
+pub mod eval;
 pub mod mlp;
 pub mod policy;
 

@@ -25,7 +25,12 @@ pub use robot::{h1, RobotModel};
 pub use scene::SceneSpec;
 pub use world::World;
 
-/// Path of the shipped H1 URDF, for tools run from the repository.
+/// The repository's `assets/` folder, for tools run from a checkout.
+pub fn assets_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets")
+}
+
+/// Path of the shipped H1 URDF.
 pub fn default_urdf_path() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/h1/h1.urdf")
+    assets_dir().join("h1/h1.urdf")
 }

@@ -1,0 +1,121 @@
+//! sb-eval: fast rollouts of a frozen policy with the paper's metrics.
+//!
+//!     sb-eval --skill h1_walking --command 1,0 --rollouts 20 --seed 0 --threads 2 --json metrics.json
+//!     sb-eval --skill h1_reaching --policy assets/policies/h1_reaching
+
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Parser;
+use sb_blend::eval::{evaluate, EvalSpec, Metrics};
+use sb_blend::Policy;
+use sb_sim::envs::Skill;
+use sb_sim::{assets_dir, default_urdf_path, RobotModel};
+
+#[derive(Parser)]
+#[command(
+    about = "Evaluate a frozen SkillBlender policy: rollouts in parallel, the paper's metrics as a table and JSON.",
+    long_about = "Evaluate a frozen SkillBlender policy with the protocol of the official evaluation: no \
+observation noise, no friction randomisation, no pushes; the action delay, action noise and base-mass \
+randomisation stay on; deterministic actions. Skills run 24 s (walking) or 8 s (the others) per rollout."
+)]
+struct Args {
+    /// Skill env: h1_walking, h1_reaching, h1_squatting, h1_stepping.
+    #[arg(long)]
+    skill: Option<String>,
+    /// High-level task (FarReach, BoxPush): not available yet.
+    #[arg(long)]
+    task: Option<String>,
+    /// Policy directory (policy.json + policy.safetensors); default: assets/policies/<skill>.
+    #[arg(long)]
+    policy: Option<PathBuf>,
+    /// Number of rollouts (one env each, run in parallel).
+    #[arg(long, default_value_t = 20)]
+    rollouts: usize,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Walking command vx,vy in m/s (heading held at 0); default: the training distribution.
+    #[arg(long, value_delimiter = ',')]
+    command: Option<Vec<f32>>,
+    /// Write the metrics as JSON here.
+    #[arg(long)]
+    json: Option<PathBuf>,
+    /// Robot file.
+    #[arg(long)]
+    urdf: Option<PathBuf>,
+}
+
+fn main() -> ExitCode {
+    match run(Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("sb-eval: error: {e}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(args: Args) -> Result<(), String> {
+    if let Some(task) = &args.task {
+        return Err(format!("unknown task `{task}`: no high-level task env exists yet (skills: {})", skill_names()));
+    }
+    let name = args.skill.as_deref().ok_or("pass --skill <name> (or --task)")?;
+    let skill = Skill::from_name(name).ok_or_else(|| format!("unknown skill `{name}` (known: {})", skill_names()))?;
+    let command = match &args.command {
+        None => None,
+        Some(c) if skill == Skill::Walking && (c.len() == 2 || c.len() == 3) && c.iter().all(|v| v.is_finite()) => {
+            Some([c[0], c[1]])
+        }
+        Some(_) if skill != Skill::Walking => return Err("--command applies to h1_walking only".into()),
+        Some(c) => return Err(format!("--command takes vx,vy (got {c:?})")),
+    };
+    if args.rollouts == 0 {
+        return Err("--rollouts must be ≥ 1".into());
+    }
+    let dir = args.policy.clone().unwrap_or_else(|| assets_dir().join("policies").join(name));
+    let policy = Policy::load(&dir).map_err(|e| e.to_string())?;
+    if policy.meta.env != name {
+        return Err(format!("policy {} was trained on {}, not {name}", dir.display(), policy.meta.env));
+    }
+    let model = RobotModel::load(args.urdf.unwrap_or_else(default_urdf_path)).map_err(|e| e.to_string())?;
+    let spec = EvalSpec { skill, rollouts: args.rollouts, seed: args.seed, threads: args.threads, command };
+    let mut last = 0;
+    let mut progress = |done: usize, total: usize| {
+        let pct = done * 100 / total;
+        if pct >= last + 10 || done == total {
+            last = pct;
+            eprint!("\r{name}: {pct:3}% ({done}/{total} steps × {} rollouts)", args.rollouts);
+            let _ = std::io::stderr().flush();
+        }
+    };
+    let m = evaluate(&model, &policy, &spec, &mut progress, &mut |_, _| {}).map_err(|e| e.to_string())?;
+    eprintln!();
+    print_table(&m);
+    if let Some(path) = args.json {
+        let text = serde_json::to_string_pretty(&m).map_err(|e| e.to_string())?;
+        std::fs::write(&path, text + "\n").map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    }
+    Ok(())
+}
+
+fn skill_names() -> String {
+    Skill::ALL.iter().map(|s| s.name()).collect::<Vec<_>>().join(", ")
+}
+
+fn print_table(m: &Metrics) {
+    println!("| {} ({} rollouts × {} s) | value |", m.skill, m.rollouts, m.episode_s);
+    println!("|---|---|");
+    println!("| accuracy: {} | {:.4} ± {:.4} (n = {}) |", m.accuracy_metric, m.accuracy, m.accuracy_std, m.accuracy_samples);
+    println!("| mean \\|roll\\| (rad) | {:.4} |", m.base_roll);
+    println!("| mean \\|pitch\\| (rad) | {:.4} |", m.base_pitch);
+    println!("| root height (m) | {:.4} |", m.root_height);
+    println!("| mean \\|q̇\\| (rad/s) | {:.4} |", m.dof_vel);
+    println!("| mean \\|τ\\| (N·m) | {:.4} |", m.dof_torque);
+    println!("| energy = mean\\|q̇\\| × mean\\|τ\\| | {:.4} |", m.dof_energy);
+    println!("| falls | {} / {} |", m.falls, m.rollouts);
+    println!("| env steps, wall time | {}, {:.2} s ({:.0} env steps/s incl. inference) |", m.env_steps, m.wall_s, m.env_steps as f64 / m.wall_s);
+}

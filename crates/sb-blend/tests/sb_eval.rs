@@ -1,0 +1,102 @@
+//! The sb-eval binary: metrics JSON, determinism per seed, and one-line errors with exit status 2.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use safetensors::tensor::{Dtype, TensorView};
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sb-eval-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A random (untrained) h1_reaching policy in the export format.
+fn random_reaching_policy(dir: &Path) {
+    let layers = [69usize, 32, 19];
+    let mut s = 7u32;
+    let mut r = || {
+        s = s.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+        ((s >> 8) as f32 / (1u32 << 24) as f32 - 0.5) * 0.2
+    };
+    let mut data: Vec<(String, Vec<usize>, Vec<u8>)> = vec![
+        ("normalizer.mean".into(), vec![69], vec![0u8; 69 * 4]),
+        ("normalizer.std".into(), vec![69], [1.0f32; 69].iter().flat_map(|v| v.to_le_bytes()).collect()),
+    ];
+    for i in 0..2 {
+        let w: Vec<u8> = (0..layers[i] * layers[i + 1]).flat_map(|_| r().to_le_bytes()).collect();
+        data.push((format!("mlp.{}.weight", 2 * i), vec![layers[i + 1], layers[i]], w));
+        data.push((format!("mlp.{}.bias", 2 * i), vec![layers[i + 1]], vec![0u8; layers[i + 1] * 4]));
+    }
+    let views: Vec<(String, TensorView)> =
+        data.iter().map(|(n, sh, b)| (n.clone(), TensorView::new(Dtype::F32, sh.clone(), b).unwrap())).collect();
+    safetensors::serialize_to_file(views, None, &dir.join("policy.safetensors")).unwrap();
+    let meta = r#"{"format": "skillblender-policy/1", "env": "h1_reaching", "obs_dim": 69, "action_dim": 19,
+      "obs_layout": {"goal": [0, 6]}, "action_scale": 0.25, "policy_dt": 0.02, "layers": [69, 32, 19],
+      "activation": "elu", "normalizer_eps": 0.01}"#;
+    std::fs::write(dir.join("policy.json"), meta).unwrap();
+}
+
+fn sb_eval(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_sb-eval")).args(args).output().unwrap()
+}
+
+#[test]
+fn writes_metrics_and_is_deterministic_per_seed() {
+    let t = tmpdir("ok");
+    random_reaching_policy(&t);
+    let p = t.to_str().unwrap();
+    let mut runs = vec![];
+    for (seed, name) in [("3", "a.json"), ("3", "b.json"), ("4", "c.json")] {
+        let json = t.join(name);
+        let out = sb_eval(&["--skill", "h1_reaching", "--policy", p, "--rollouts", "3", "--seed", seed, "--threads", "2",
+            "--json", json.to_str().unwrap()]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(String::from_utf8_lossy(&out.stdout).contains("| falls |"));
+        let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        for key in ["accuracy", "base_roll", "base_pitch", "root_height", "dof_vel", "dof_torque", "dof_energy", "falls", "env_steps"] {
+            assert!(v.get(key).is_some(), "missing {key}");
+        }
+        let energy = v["dof_vel"].as_f64().unwrap() * v["dof_torque"].as_f64().unwrap();
+        assert!((v["dof_energy"].as_f64().unwrap() - energy).abs() < 1e-9);
+        v.as_object_mut().unwrap().remove("wall_s");
+        runs.push(v);
+    }
+    assert_eq!(runs[0], runs[1], "same seed, same metrics");
+    assert_ne!(runs[0], runs[2], "another seed, other rollouts");
+    std::fs::remove_dir_all(&t).unwrap();
+}
+
+#[test]
+fn errors_are_one_line_with_status_2() {
+    let t = tmpdir("err");
+    random_reaching_policy(&t);
+    std::fs::create_dir_all(t.join("broken")).unwrap();
+    std::fs::write(t.join("broken/policy.json"), "{").unwrap();
+    std::fs::write(t.join("broken/policy.safetensors"), "x").unwrap();
+    let p = t.to_str().unwrap();
+    let broken = t.join("broken");
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["--task", "far_reach"], "unknown task"),
+        (vec!["--skill", "h1_flying"], "unknown skill"),
+        (vec!["--skill", "h1_reaching", "--policy", "/nonexistent"], "missing policy file"),
+        (vec!["--skill", "h1_reaching", "--policy", broken.to_str().unwrap()], "corrupted sidecar"),
+        (vec!["--skill", "h1_walking", "--policy", p], "trained on h1_reaching"),
+        (vec!["--skill", "h1_reaching", "--policy", p, "--rollouts", "0"], "rollouts"),
+    ];
+    for (args, needle) in cases {
+        let out = sb_eval(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle) && !err.contains("panicked"), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+    }
+    // A policy whose input width does not fit the env.
+    let meta = std::fs::read_to_string(t.join("policy.json")).unwrap();
+    std::fs::write(t.join("policy.json"), meta.replace("\"h1_reaching\"", "\"h1_squatting\"")).unwrap();
+    let out = sb_eval(&["--skill", "h1_squatting", "--policy", p, "--rollouts", "1"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("takes 69 observations"));
+    std::fs::remove_dir_all(&t).unwrap();
+}
