@@ -38,8 +38,18 @@ pub struct Metrics {
     pub wall_s: f64,
 }
 
-/// Per-step hook for loggers: (env 0's world, step index).
-pub type Observer<'a> = dyn FnMut(&sb_sim::World, usize) + 'a;
+/// What a logger sees of rollout 0 after each control step.
+pub struct StepView<'a> {
+    pub world: &'a sb_sim::World,
+    pub step: usize,
+    pub reward: f32,
+    /// dt-scaled reward terms, named as `Skill::rewards()`.
+    pub terms: &'a [f32],
+    pub reward_names: &'a [&'static str],
+}
+
+/// Per-step hook for loggers; an error stops the evaluation.
+pub type Observer<'a> = dyn FnMut(&StepView) -> Result<(), String> + 'a;
 
 pub fn evaluate(
     model: &RobotModel,
@@ -77,6 +87,7 @@ pub fn evaluate(
     let period = (skill.goal_period_s() / cfg.sim.policy_dt()).round() as u32;
     let c = skill.goal_dim();
     let one_second = (1.0 / cfg.sim.policy_dt()).round() as usize;
+    let names = env.reward_names();
     let mut active = vec![true; n];
     let (mut acc, mut sums, mut count) = (Vec::<f64>::new(), [0.0f64; 5], 0usize);
     let mut falls = 0;
@@ -92,7 +103,8 @@ pub fn evaluate(
             let mut b = Buffers { obs: &mut obs, privileged: &mut pr, rewards: &mut rew, dones: &mut done, time_outs: &mut to, terms: &mut terms };
             env.step(&actions, &mut b)?;
         }
-        observer(env.envs()[0].world(), t);
+        let view = StepView { world: env.envs()[0].world(), step: t, reward: rew[0], terms: &terms[..nt], reward_names: &names };
+        observer(&view).map_err(SimError::Config)?;
         for i in 0..n {
             if !active[i] {
                 continue;

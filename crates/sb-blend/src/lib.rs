@@ -7,6 +7,7 @@
 
 pub mod blend;
 pub mod eval;
+pub mod mcap_log;
 pub mod mlp;
 pub mod policy;
 

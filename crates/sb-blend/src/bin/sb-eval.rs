@@ -8,7 +8,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use sb_blend::eval::{evaluate, EvalSpec, Metrics};
+use sb_blend::eval::{evaluate, EvalSpec, Metrics, StepView};
+use sb_blend::mcap_log::McapLog;
 use sb_blend::Policy;
 use sb_sim::envs::Skill;
 use sb_sim::{assets_dir, default_urdf_path, RobotModel};
@@ -41,6 +42,9 @@ struct Args {
     /// Walking command vx,vy in m/s (heading held at 0); default: the training distribution.
     #[arg(long, value_delimiter = ',')]
     command: Option<Vec<f32>>,
+    /// Write an MCAP log of rollout 0 here (Foxglove: 3D robot, reward terms, torque; docs/foxglove.md).
+    #[arg(long)]
+    mcap: Option<PathBuf>,
     /// Write the metrics as JSON here.
     #[arg(long)]
     json: Option<PathBuf>,
@@ -92,7 +96,28 @@ fn run(args: Args) -> Result<(), String> {
             let _ = std::io::stderr().flush();
         }
     };
-    let m = evaluate(&model, &policy, &spec, &mut progress, &mut |_, _| {}).map_err(|e| e.to_string())?;
+    let mut log = args.mcap.as_deref().map(McapLog::create).transpose()?;
+    let mut observer = |v: &StepView| -> Result<(), String> {
+        let Some(log) = log.as_mut() else { return Ok(()) };
+        if v.step == 0 {
+            log.write_scene(v.world)?;
+        }
+        log.write_transforms(v.world)?;
+        let j = v.world.joints();
+        let b = v.world.base();
+        let mut values: Vec<(&str, f64)> = v.reward_names.iter().zip(v.terms).map(|(n, t)| (*n, *t as f64)).collect();
+        values.push(("reward", v.reward as f64));
+        values.push(("torque_abs_mean", j.tau.iter().map(|t| t.abs() as f64).sum::<f64>() / j.tau.len() as f64));
+        values.push(("power", j.tau.iter().zip(&j.qd).map(|(t, q)| (t * q).abs() as f64).sum()));
+        values.push(("root_height", b.position.z as f64));
+        values.push(("roll", b.rpy[0] as f64));
+        values.push(("pitch", b.rpy[1] as f64));
+        log.write_metrics(v.world.time(), &values)
+    };
+    let m = evaluate(&model, &policy, &spec, &mut progress, &mut observer).map_err(|e| e.to_string())?;
+    if let Some(log) = log.take() {
+        log.finish()?;
+    }
     eprintln!();
     print_table(&m);
     if let Some(path) = args.json {

@@ -1,0 +1,130 @@
+//! MCAP logs that Foxglove opens as a 3D robot with plots: JSON messages under the standard
+//! Foxglove schema names (docs/foxglove.md).
+//!
+//! - `/tf` (`foxglove.FrameTransforms`), every control step: `world` → every robot link;
+//! - `/scene` (`foxglove.SceneUpdate`), once: each link's collision boxes, locked to its frame, and
+//!   the floor;
+//! - `/metrics` (`sb.Metrics`), every control step: reward terms, torque, power, base height.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::Path;
+
+use mcap::records::MessageHeader;
+use sb_sim::{Pose, World};
+use serde_json::{json, Value};
+
+const FRAME_TRANSFORMS: &str = r#"{"title":"foxglove.FrameTransforms","type":"object","properties":{"transforms":{"type":"array","items":{"type":"object","properties":{"timestamp":{"type":"object"},"parent_frame_id":{"type":"string"},"child_frame_id":{"type":"string"},"translation":{"type":"object"},"rotation":{"type":"object"}}}}}}"#;
+const SCENE_UPDATE: &str = r#"{"title":"foxglove.SceneUpdate","type":"object","properties":{"deletions":{"type":"array"},"entities":{"type":"array"}}}"#;
+const METRICS: &str = r#"{"title":"sb.Metrics","type":"object","additionalProperties":{"type":"number"}}"#;
+
+pub struct McapLog {
+    writer: mcap::Writer<BufWriter<File>>,
+    tf: u16,
+    scene: u16,
+    metrics: u16,
+    sequence: u32,
+}
+
+fn time(t: f64) -> Value {
+    let ns = (t * 1e9).round() as u64;
+    json!({"sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000})
+}
+
+fn pose(p: &Pose) -> Value {
+    let (t, r) = (p.translation, p.rotation);
+    json!({"position": {"x": t.x, "y": t.y, "z": t.z}, "orientation": {"x": r.x, "y": r.y, "z": r.z, "w": r.w}})
+}
+
+fn cube(p: &Pose, size: [f32; 3], rgba: [f32; 4]) -> Value {
+    json!({"pose": pose(p), "size": {"x": size[0], "y": size[1], "z": size[2]},
+           "color": {"r": rgba[0], "g": rgba[1], "b": rgba[2], "a": rgba[3]}})
+}
+
+fn entity(frame: &str, id: &str, cubes: Vec<Value>) -> Value {
+    json!({"timestamp": time(0.0), "frame_id": frame, "id": id, "lifetime": {"sec": 0, "nsec": 0},
+           "frame_locked": true, "metadata": [], "arrows": [], "cubes": cubes, "spheres": [],
+           "cylinders": [], "lines": [], "triangles": [], "texts": [], "models": []})
+}
+
+impl McapLog {
+    pub fn create(path: &Path) -> Result<Self, String> {
+        let file = File::create(path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
+        let err = |e: mcap::McapError| format!("mcap: {e}");
+        let mut writer = mcap::WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .profile("")
+            .create(BufWriter::new(file))
+            .map_err(err)?;
+        let none = BTreeMap::new();
+        let s_tf = writer.add_schema("foxglove.FrameTransforms", "jsonschema", FRAME_TRANSFORMS.as_bytes()).map_err(err)?;
+        let s_scene = writer.add_schema("foxglove.SceneUpdate", "jsonschema", SCENE_UPDATE.as_bytes()).map_err(err)?;
+        let s_metrics = writer.add_schema("sb.Metrics", "jsonschema", METRICS.as_bytes()).map_err(err)?;
+        let tf = writer.add_channel(s_tf, "/tf", "json", &none).map_err(err)?;
+        let scene = writer.add_channel(s_scene, "/scene", "json", &none).map_err(err)?;
+        let metrics = writer.add_channel(s_metrics, "/metrics", "json", &none).map_err(err)?;
+        Ok(Self { writer, tf, scene, metrics, sequence: 0 })
+    }
+
+    fn write(&mut self, channel: u16, t: f64, msg: &Value) -> Result<(), String> {
+        let ns = (t * 1e9).round() as u64;
+        self.sequence += 1;
+        let header = MessageHeader { channel_id: channel, sequence: self.sequence, log_time: ns, publish_time: ns };
+        let bytes = serde_json::to_vec(msg).map_err(|e| e.to_string())?;
+        self.writer.write_to_known_channel(&header, &bytes).map_err(|e| format!("mcap: {e}"))
+    }
+
+    /// The robot's collision boxes, each locked to its link frame, and the floor.
+    pub fn write_scene(&mut self, world: &World) -> Result<(), String> {
+        let robot = world.robot();
+        let colliders = &world.physics().colliders;
+        let mut per_body: Vec<Vec<Value>> = vec![vec![]; robot.bodies.len()];
+        for (&handle, &body) in &robot.collider_body {
+            let c = &colliders[handle];
+            if let Some(b) = c.shape().as_cuboid() {
+                let h = b.half_extents;
+                let local = c.position_wrt_parent().copied().unwrap_or(Pose::IDENTITY);
+                per_body[body].push(cube(&local, [2.0 * h.x, 2.0 * h.y, 2.0 * h.z], [0.7, 0.72, 0.78, 1.0]));
+            }
+        }
+        let mut entities: Vec<Value> = robot
+            .bodies
+            .iter()
+            .zip(per_body)
+            .filter(|(_, cubes)| !cubes.is_empty())
+            .map(|((name, _), cubes)| entity(name, name, cubes))
+            .collect();
+        let floor = Pose::from_translation(sb_sim::Vector::new(0.0, 0.0, -0.005));
+        entities.push(entity("world", "floor", vec![cube(&floor, [20.0, 20.0, 0.01], [0.35, 0.38, 0.4, 1.0])]));
+        self.write(self.scene, 0.0, &json!({"deletions": [], "entities": entities}))
+    }
+
+    /// `world` → every robot link at the world's current time.
+    pub fn write_transforms(&mut self, world: &World) -> Result<(), String> {
+        let t = world.time();
+        let transforms: Vec<Value> = world
+            .robot()
+            .bodies
+            .iter()
+            .map(|(name, _)| {
+                let p = world.link_pose(name).expect("robot body");
+                let (tr, r) = (p.translation, p.rotation);
+                json!({"timestamp": time(t), "parent_frame_id": "world", "child_frame_id": name,
+                       "translation": {"x": tr.x, "y": tr.y, "z": tr.z},
+                       "rotation": {"x": r.x, "y": r.y, "z": r.z, "w": r.w}})
+            })
+            .collect();
+        self.write(self.tf, t, &json!({"transforms": transforms}))
+    }
+
+    /// Scalars of one control step.
+    pub fn write_metrics(&mut self, t: f64, values: &[(&str, f64)]) -> Result<(), String> {
+        let map: serde_json::Map<String, Value> = values.iter().map(|(k, v)| (k.to_string(), json!(v))).collect();
+        self.write(self.metrics, t, &Value::Object(map))
+    }
+
+    pub fn finish(mut self) -> Result<(), String> {
+        self.writer.finish().map(|_| ()).map_err(|e| format!("mcap: {e}"))
+    }
+}
