@@ -46,16 +46,17 @@ def test_mcap_topics_schemas_and_times(tmp_path):
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     m = json.loads(metrics.read_text())
-    steps = m["env_steps"] // m["rollouts"]
     with open(log, "rb") as f:
         reader = mcap_reader.make_reader(f)
         summary = reader.get_summary()
         topics = {c.topic: (summary.schemas[c.schema_id].name, summary.statistics.channel_message_counts[c.id])
                   for c in summary.channels.values()}
+        steps = topics["/tf"][1]  # rollout 0's episode: until it fell or timed out (8 s)
+        assert 1 <= steps <= m["env_steps"] // m["rollouts"]
         assert topics == {"/tf": ("foxglove.FrameTransforms", steps), "/scene": ("foxglove.SceneUpdate", 1),
                           "/metrics": ("sb.Metrics", steps)}
         last = {}
-        for schema, channel, msg in reader.iter_messages():
+        for schema, channel, msg in reader.iter_messages(log_time_order=False):  # as written
             assert msg.log_time >= last.get(channel.topic, 0)
             last[channel.topic] = msg.log_time
             data = json.loads(msg.data)

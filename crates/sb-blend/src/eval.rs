@@ -42,6 +42,10 @@ pub struct Metrics {
 pub struct StepView<'a> {
     pub world: &'a sb_sim::World,
     pub step: usize,
+    /// Time since the start of the rollouts, s (the world's own clock restarts at every reset).
+    pub time: f64,
+    /// False once rollout 0's episode has ended (its env then runs on, unevaluated).
+    pub active: bool,
     pub reward: f32,
     /// dt-scaled reward terms, named as `Skill::rewards()`.
     pub terms: &'a [f32],
@@ -103,7 +107,15 @@ pub fn evaluate(
             let mut b = Buffers { obs: &mut obs, privileged: &mut pr, rewards: &mut rew, dones: &mut done, time_outs: &mut to, terms: &mut terms };
             env.step(&actions, &mut b)?;
         }
-        let view = StepView { world: env.envs()[0].world(), step: t, reward: rew[0], terms: &terms[..nt], reward_names: &names };
+        let view = StepView {
+            world: env.envs()[0].world(),
+            step: t,
+            time: (t + 1) as f64 * cfg.sim.policy_dt() as f64,
+            active: active[0] && done[0] == 0.0,
+            reward: rew[0],
+            terms: &terms[..nt],
+            reward_names: &names,
+        };
         observer(&view).map_err(SimError::Config)?;
         for i in 0..n {
             if !active[i] {

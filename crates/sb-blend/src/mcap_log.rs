@@ -100,9 +100,8 @@ impl McapLog {
         self.write(self.scene, 0.0, &json!({"deletions": [], "entities": entities}))
     }
 
-    /// `world` → every robot link at the world's current time.
-    pub fn write_transforms(&mut self, world: &World) -> Result<(), String> {
-        let t = world.time();
+    /// `world` → every robot link, at time `t`.
+    pub fn write_transforms(&mut self, world: &World, t: f64) -> Result<(), String> {
         let transforms: Vec<Value> = world
             .robot()
             .bodies

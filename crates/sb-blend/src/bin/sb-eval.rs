@@ -42,7 +42,7 @@ struct Args {
     /// Walking command vx,vy in m/s (heading held at 0); default: the training distribution.
     #[arg(long, value_delimiter = ',')]
     command: Option<Vec<f32>>,
-    /// Write an MCAP log of rollout 0 here (Foxglove: 3D robot, reward terms, torque; docs/foxglove.md).
+    /// Write an MCAP log of rollout 0's episode here (Foxglove: 3D robot, reward terms, torque; docs/foxglove.md).
     #[arg(long)]
     mcap: Option<PathBuf>,
     /// Write the metrics as JSON here.
@@ -99,10 +99,13 @@ fn run(args: Args) -> Result<(), String> {
     let mut log = args.mcap.as_deref().map(McapLog::create).transpose()?;
     let mut observer = |v: &StepView| -> Result<(), String> {
         let Some(log) = log.as_mut() else { return Ok(()) };
+        if !v.active {
+            return Ok(()); // rollout 0 ended: the log holds exactly its episode
+        }
         if v.step == 0 {
             log.write_scene(v.world)?;
         }
-        log.write_transforms(v.world)?;
+        log.write_transforms(v.world, v.time)?;
         let j = v.world.joints();
         let b = v.world.base();
         let mut values: Vec<(&str, f64)> = v.reward_names.iter().zip(v.terms).map(|(n, t)| (*n, *t as f64)).collect();
@@ -112,7 +115,7 @@ fn run(args: Args) -> Result<(), String> {
         values.push(("root_height", b.position.z as f64));
         values.push(("roll", b.rpy[0] as f64));
         values.push(("pitch", b.rpy[1] as f64));
-        log.write_metrics(v.world.time(), &values)
+        log.write_metrics(v.time, &values)
     };
     let m = evaluate(&model, &policy, &spec, &mut progress, &mut observer).map_err(|e| e.to_string())?;
     if let Some(log) = log.take() {
