@@ -1,15 +1,21 @@
 #!/usr/bin/env bash
-# Fresh machine → results: sets everything up, then runs the main job, an evaluation of every
-# shipped skill policy (assets/policies/*) with the protocol of docs/deviations.md, followed by the
-# 10-s standing demo of the simulator.
+# Fresh machine → results: sets everything up, then runs the main job: `sb-eval` on every shipped
+# skill policy (assets/policies/*), which prints the paper's metrics table and writes a JSON file
+# and an MCAP log (open it in Foxglove, docs/foxglove.md) under runs/eval/. Ends with the 10-s
+# standing demo of the simulator.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
+mkdir -p runs/eval
+cargo build --release -q -p sb-blend --bin sb-eval
 for dir in assets/policies/h1_*/; do
     [ -f "$dir/policy.json" ] || continue
     skill=$(basename "$dir")
-    echo "== evaluating the shipped $skill policy (20 episodes)"
-    .venv/bin/python -m skillblender.evaluate_skill "$skill" --episodes 20
+    extra=()
+    [ "$skill" = h1_walking ] && extra=(--command 1,0)
+    echo "== sb-eval: shipped $skill policy, 20 rollouts"
+    ./target/release/sb-eval --skill "$skill" --rollouts 20 --seed 0 "${extra[@]}" \
+        --json "runs/eval/$skill.json" --mcap "runs/eval/$skill.mcap"
 done
 echo "== standing demo (stiff gains, no policy)"
-cargo run --release -q --bin sb-stand
+cargo run --release -q -p sb-sim --bin sb-stand
