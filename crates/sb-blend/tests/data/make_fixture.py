@@ -36,6 +36,7 @@ def random_policy(rng, layers, out: Path):
             "layers": layers, "activation": "elu", "normalizer_eps": 0.01,
             "training": {"iterations": 0, "env_steps": 0, "git_commit": None}}
     (out / "policy.json").write_text(json.dumps(meta, indent=2) + "\n")
+    return tensors
 
 
 def blend_fixture(rng):
@@ -64,19 +65,7 @@ def blend_fixture(rng):
 
 def main():
     rng = np.random.default_rng(42)
-    tensors = {"normalizer.mean": rng.normal(size=LAYERS[0]).astype(np.float32),
-               "normalizer.std": rng.uniform(0.2, 2.0, LAYERS[0]).astype(np.float32)}
-    for i in range(len(LAYERS) - 1):
-        tensors[f"mlp.{2 * i}.weight"] = (rng.normal(size=(LAYERS[i + 1], LAYERS[i])) / np.sqrt(LAYERS[i])).astype(np.float32)
-        tensors[f"mlp.{2 * i}.bias"] = rng.normal(scale=0.1, size=LAYERS[i + 1]).astype(np.float32)
-    out = HERE / "tiny_policy"
-    out.mkdir(exist_ok=True)
-    save_file(tensors, str(out / "policy.safetensors"))
-    meta = {"format": "skillblender-policy/1", "env": "fixture", "obs_dim": LAYERS[0], "action_dim": LAYERS[-1],
-            "obs_layout": {"all": [0, LAYERS[0]]}, "joint_names": [], "action_scale": 0.25, "policy_dt": 0.02,
-            "layers": LAYERS, "activation": "elu", "normalizer_eps": 0.01,
-            "training": {"iterations": 0, "env_steps": 0, "git_commit": None}}
-    (out / "policy.json").write_text(json.dumps(meta, indent=2) + "\n")
+    tensors = random_policy(rng, LAYERS, HERE / "tiny_policy")
     obs = rng.normal(scale=2.0, size=(40, LAYERS[0])).astype(np.float32)
     t = {k: torch.from_numpy(v) for k, v in tensors.items()}
     expected = torch_forward(t, obs, 0.01)
