@@ -5,7 +5,10 @@ import pytest
 import skillblender as sb
 from conftest import zeros
 
-GOAL_DIMS = {"h1_walking": 3, "h1_reaching": 6, "h1_squatting": 1, "h1_stepping": 4}
+GOAL_DIMS = {"h1_walking": 3, "h1_reaching": 6, "h1_squatting": 1, "h1_stepping": 4, "far_reach": 6, "box_push": 9}
+# Walking and every task carry the gait clock (sin, cos) between goal and proprioception.
+CLOCK = {"h1_walking", "far_reach", "box_push"}
+EPISODE = {"box_push": 400}  # 8 s; the others 24 s
 
 
 def test_list_envs():
@@ -16,12 +19,15 @@ def test_list_envs():
 def test_dimensions_and_layout(name):
     env = sb.make(name, num_envs=2, seed=0, threads=1)
     c = GOAL_DIMS[name]
-    assert env.num_obs == c + 63 and env.num_actions == 19
+    k = 2 if name in CLOCK else 0
+    assert env.num_obs == c + k + 63 and env.num_actions == 19
     assert env.dt == pytest.approx(0.02)
-    assert env.max_episode_length == 1200  # 24 s at 50 Hz
+    assert env.max_episode_length == EPISODE.get(name, 1200)  # 24 s at 50 Hz
     assert env.joint_names[0] == "left_hip_yaw_joint" and env.joint_names[18] == "right_elbow_joint"
     lay = env.obs_layout
-    assert list(lay) == ["goal", "dof_pos", "dof_vel", "last_action", "base_ang_vel", "base_euler"]
+    proprio = ["dof_pos", "dof_vel", "last_action", "base_ang_vel", "base_euler"]
+    assert list(lay) == ["goal"] + (["clock"] if k else []) + proprio
+    assert env.task_skills == (["h1_walking", "h1_reaching"] if name in ("far_reach", "box_push") else [])
     assert lay["goal"] == slice(0, c) and lay["base_euler"].stop == env.num_obs
     # The 63-D proprioceptive block is the same in every env.
     assert lay["dof_pos"].stop - lay["dof_pos"].start == 19

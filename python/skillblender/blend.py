@@ -1,5 +1,6 @@
-"""Blending frozen skills (reference spec §4.3), the one Python definition that Rust mirrors
-(crates/sb-blend/src/blend.rs; parity pinned by crates/sb-blend/tests/blend.rs).
+"""Blending frozen skills (reference spec §4.3): the one Python definition, used by training (torch,
+differentiable) and by numpy callers; Rust mirrors it (crates/sb-blend/src/blend.rs; parity pinned
+by crates/sb-blend/tests/blend.rs).
 
 The blender's output for K skills is laid out as
     [subgoal_0 | subgoal_1 | … | logits]
@@ -7,8 +8,10 @@ with the logits skill-major: per-joint weighting has K × J of them ([skill0 joi
 scalar weighting K (one weight per skill, broadcast to every joint). Per step:
     W      = softmax over skills of the logits (independently per joint)
     g_i    = clip(subgoal_i, low_i, high_i)
-    obs_i  = [g_i | task_obs[task_goal_dim:]]      (the shared proprioceptive block)
+    obs_i  = [g_i | the last (obs_dim_i − goal_dim_i) values of the task observation]
     a      = Σ_i W_i ⊙ π_i(obs_i)
+A task observation is [task goal | clock | proprio]; a skill's tail is [proprio] or, for walking
+(trained with the gait clock), [clock | proprio], so each skill sees exactly its training layout.
 """
 from __future__ import annotations
 
@@ -24,36 +27,53 @@ SKILL_CLAMP = {"h1_walking": (-2.0, 2.0), "h1_reaching": (-1.0, 1.0),
 
 @dataclass
 class Skill:
-    policy: Callable[[np.ndarray], np.ndarray]
+    policy: Callable
     goal_dim: int
     low: float
     high: float
+    # Input width of the skill policy; None: the subgoal plus everything after the task goal.
+    obs_dim: int | None = None
 
 
 def output_dim(skills: Sequence[Skill], num_joints: int, per_joint: bool = True) -> int:
     return sum(s.goal_dim for s in skills) + len(skills) * (num_joints if per_joint else 1)
 
 
-def blend(out: np.ndarray, task_obs: np.ndarray, task_goal_dim: int, skills: Sequence[Skill],
-          num_joints: int, per_joint: bool = True):
-    """Returns (actions [B, J], weights [B, K, J], clamped subgoals [B, Σ goal_dim])."""
-    out = np.asarray(out, np.float32)
-    task_obs = np.asarray(task_obs, np.float32)
+def blend_torch(out, task_obs, task_goal_dim: int, skills: Sequence[Skill], num_joints: int,
+                per_joint: bool = True):
+    """Torch tensors in and out (gradients flow through the frozen skills into `out`).
+    Returns (actions [B, J], weights [B, K, J], clamped subgoals [B, Σ goal_dim])."""
+    import torch
+
     k = len(skills)
     if out.shape[-1] != output_dim(skills, num_joints, per_joint):
         raise ValueError(f"blender output has {out.shape[-1]} values, expected {output_dim(skills, num_joints, per_joint)}")
     n_goal = sum(s.goal_dim for s in skills)
     logits = out[:, n_goal:].reshape(len(out), k, num_joints if per_joint else 1)
-    logits = logits - logits.max(axis=1, keepdims=True)
-    w = np.exp(logits)
-    w = w / w.sum(axis=1, keepdims=True)
-    w = np.broadcast_to(w, (len(out), k, num_joints)).astype(np.float32)
-    proprio = task_obs[:, task_goal_dim:]
-    actions = np.zeros((len(out), num_joints), np.float32)
-    goals, at = [], 0
+    w = torch.softmax(logits, dim=1).expand(len(out), k, num_joints)
+    actions, goals, at = 0.0, [], 0
     for i, s in enumerate(skills):
-        g = np.clip(out[:, at:at + s.goal_dim], s.low, s.high)
+        g = out[:, at:at + s.goal_dim].clamp(s.low, s.high)
         at += s.goal_dim
         goals.append(g)
-        actions += w[:, i] * s.policy(np.concatenate([g, proprio], axis=1))
-    return actions, np.ascontiguousarray(w), np.concatenate(goals, axis=1)
+        tail = task_obs.shape[1] - task_goal_dim if s.obs_dim is None else s.obs_dim - s.goal_dim
+        if tail > task_obs.shape[1] - task_goal_dim:
+            raise ValueError(f"skill {i} needs {tail} shared observations, the task has {task_obs.shape[1] - task_goal_dim}")
+        actions = actions + w[:, i] * s.policy(torch.cat([g, task_obs[:, task_obs.shape[1] - tail:]], dim=1))
+    return actions, w, torch.cat(goals, dim=1)
+
+
+def blend(out: np.ndarray, task_obs: np.ndarray, task_goal_dim: int, skills: Sequence[Skill],
+          num_joints: int, per_joint: bool = True):
+    """numpy in and out (skill policies take and return numpy): `blend_torch` without gradients."""
+    import torch
+
+    def numpy_skill(s: Skill) -> Skill:
+        return Skill(lambda x: torch.from_numpy(np.asarray(s.policy(x.numpy()), np.float32)),
+                     s.goal_dim, s.low, s.high, s.obs_dim)
+
+    with torch.no_grad():
+        a, w, g = blend_torch(torch.from_numpy(np.asarray(out, np.float32)),
+                              torch.from_numpy(np.asarray(task_obs, np.float32)), task_goal_dim,
+                              [numpy_skill(s) for s in skills], num_joints, per_joint)
+    return a.numpy(), np.ascontiguousarray(w.numpy()), g.numpy()

@@ -61,6 +61,22 @@ SKILLS: dict[str, dict] = {
 }
 
 
+# High-level tasks (spec §3, §4): the actor is the blender over frozen skills, the critic a plain
+# MLP. Skills and the task goal width are filled in from the env when the run is built.
+BLENDER = {
+    "actor": {
+        "class_name": "skillblender.hierarchical:BlendedModel",
+        "per_joint": True,
+        # Direct std on the 19 blended joint actions, initialised at 1.0 (spec §4.2).
+        "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 1.0, "std_type": "scalar"},
+    },
+}
+TASKS: dict[str, dict] = {
+    "far_reach": {**BLENDER, "max_iterations": 3000},
+    "box_push": {**BLENDER, "max_iterations": 3000},
+}
+
+
 def _merge(base: dict, extra: dict) -> dict:
     out = copy.deepcopy(base)
     for k, v in extra.items():
@@ -71,8 +87,14 @@ def _merge(base: dict, extra: dict) -> dict:
     return out
 
 
-def train_config(skill: str) -> dict:
-    """The full rsl-rl runner config of a skill."""
-    if skill not in SKILLS:
-        raise KeyError(f"no training config for {skill!r} (known: {', '.join(SKILLS)})")
-    return _merge(BASE, SKILLS[skill])
+def train_config(name: str) -> dict:
+    """The full rsl-rl runner config of a skill or a task."""
+    if name in SKILLS:
+        return _merge(BASE, SKILLS[name])
+    if name in TASKS:
+        return _merge(BASE, TASKS[name])
+    raise KeyError(f"no training config for {name!r} (known: {', '.join([*SKILLS, *TASKS])})")
+
+
+def is_task(name: str) -> bool:
+    return name in TASKS

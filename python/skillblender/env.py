@@ -1,4 +1,4 @@
-"""The batched skill env: a thin layer over the Rust core (`skillblender._native`).
+"""The batched env (a skill or a task): a thin layer over the Rust core (`skillblender._native`).
 
 Aliasing rule (zero-copy): `obs`, `privileged_obs`, `rewards`, `dones` and the arrays in `info`
 are numpy **views of Rust-owned buffers**. They keep the same memory for the env's whole life and
@@ -19,7 +19,7 @@ def list_envs() -> list[str]:
 
 
 def make(name: str, num_envs: int, seed: int = 0, threads: int | None = None, urdf=None, **overrides) -> "VecEnv":
-    """Build `num_envs` independent envs of skill `name`.
+    """Build `num_envs` independent envs of skill or task `name`.
 
     threads: rayon worker threads (default: all cores). overrides: named settings of the Rust
     `EnvConfig` (e.g. `obs_noise=False`, `push_interval_s=0`, `episode_s=10`); unknown names raise.
@@ -56,6 +56,8 @@ class VecEnv:
         self.joint_names: list[str] = list(native.joint_names)
         self.reward_names: list[str] = list(native.reward_names)
         self.obs_layout: dict[str, slice] = {n: slice(a, b) for n, a, b in native.obs_layout}
+        # A task env names the skills its blender composes, in blend order; empty for a skill.
+        self.task_skills: list[str] = list(native.task_skills)
         # Views fetched once: the memory never moves.
         self.obs = native.obs
         self.privileged_obs = native.privileged_obs

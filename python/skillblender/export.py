@@ -52,7 +52,7 @@ def export_actor(actor, out_dir, *, env, iterations: int, env_steps: int, extra:
         "format": FORMAT,
         "env": env.name,
         "obs_dim": env.num_obs,
-        "action_dim": env.num_actions,
+        "action_dim": int(linears[-1].out_features),
         "obs_layout": {k: [s.start, s.stop] for k, s in env.obs_layout.items()},
         "joint_names": env.joint_names,
         "action_scale": 0.25,
@@ -63,6 +63,20 @@ def export_actor(actor, out_dir, *, env, iterations: int, env_steps: int, extra:
         "training": {"iterations": iterations, "env_steps": env_steps, "git_commit": git_commit(),
                      "exported": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")},
     }
+    if hasattr(actor, "blend_skills"):  # a blender: its output feeds the frozen skills it carries
+        import shutil
+
+        skills = []
+        for f, b in zip(actor.frozen, actor.blend_skills):
+            dst = out / "skills" / f.name
+            dst.mkdir(parents=True, exist_ok=True)
+            for name in ("policy.json", "policy.safetensors"):
+                if (f.dir / name).resolve() != (dst / name).resolve():
+                    shutil.copy(f.dir / name, dst / name)
+            skills.append({"name": f.name, "dir": f"skills/{f.name}", "goal_dim": b.goal_dim, "low": b.low,
+                           "high": b.high})
+        sidecar["blend"] = {"skills": skills, "weighting": "per_joint" if actor.per_joint else "scalar",
+                            "task_goal_dim": actor.task_goal_dim, "num_joints": actor.num_joints}
     if extra:
         sidecar.update(extra)
     (out / "policy.json").write_text(json.dumps(sidecar, indent=2) + "\n")

@@ -1,6 +1,8 @@
-"""sb-train: PPO training of the primitive skills on CPU (rsl-rl-lib), with checkpoints and resume.
+"""sb-train: PPO training on CPU (rsl-rl-lib) of the primitive skills and of the blender policies
+of the high-level tasks, with checkpoints and resume.
 
     sb-train skill h1_reaching --out runs/reaching [--iterations N] [--num-envs M] [--seed S]
+    sb-train task far_reach --out runs/far_reach [--skills-dir assets/policies]   # blender
     sb-train skill h1_reaching --out runs/reaching --resume runs/reaching   # continue a run
     sb-train export runs/reaching --to assets/policies/h1_reaching          # policy + curve
     sb-train skill h1_walking --out runs/w2 --init-from assets/policies/h1_walking  # warm start
@@ -25,16 +27,25 @@ CHECKPOINT = "checkpoint.pt"
 PROGRESS = "progress.csv"
 
 
-def _build(skill: str, cfg: dict, seed: int, threads: int | None):
+def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Path | None = None):
     import torch
     from rsl_rl.runners import OnPolicyRunner
 
     from . import make
+    from .configs import is_task
+    from .paths import policies_dir
     from .rsl import RslRlEnv
 
     torch.manual_seed(seed)
     np.random.seed(seed)
-    env = make(skill, cfg["num_envs"], seed=seed, threads=threads)
+    env = make(name, cfg["num_envs"], seed=seed, threads=threads)
+    if is_task(name) and "skills" not in cfg["actor"]:
+        root = Path(skills_dir) if skills_dir else policies_dir()
+        cfg["actor"]["skills"] = [str((root / s).resolve()) for s in env.task_skills]
+        cfg["actor"]["task_goal_dim"] = env.obs_layout["goal"].stop
+        for d in cfg["actor"]["skills"]:
+            if not (Path(d) / "policy.json").is_file():
+                sys.exit(f"error: skill policy {d} not found (train it, or pass --skills-dir)")
     rsl_env = RslRlEnv(env)
     with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the model summaries
         runner = OnPolicyRunner(rsl_env, cfg, log_dir=None, device="cpu")
@@ -93,7 +104,10 @@ def train(args) -> Path:
         cfg["num_envs"] = args.num_envs
     iterations = args.iterations or cfg["max_iterations"]
     seed = cfg["seed"] if args.seed is None else args.seed
-    env, rsl_env, runner = _build(args.skill, cfg, seed, args.threads)
+    if resume is not None and (resume / "config.json").is_file():
+        # The frozen skills a run started with stay its skills (their copies are exported with it).
+        cfg["actor"] = json.loads((resume / "config.json").read_text())["train"]["actor"]
+    env, rsl_env, runner = _build(args.skill, cfg, seed, args.threads, getattr(args, "skills_dir", None))
     runner.logger.log_dir = str(out / "tensorboard")
 
     env_steps, wall0, start_it = 0, 0.0, 0
@@ -219,39 +233,54 @@ def export(args) -> None:
     to.mkdir(parents=True, exist_ok=True)
     for f in ("policy.json", "policy.safetensors"):
         shutil.copy(run / "policy" / f, to / f)
+    if (run / "policy" / "skills").is_dir():  # a blender carries its frozen skills
+        shutil.rmtree(to / "skills", ignore_errors=True)
+        shutil.copytree(run / "policy" / "skills", to / "skills")
     meta = json.loads((to / "policy.json").read_text())
     plot_curve(run, to / "training_curve.png", f"{meta['env']}: PPO on CPU")
     print(f"exported {run} to {to}")
 
 
-def main(argv=None) -> None:
-    p = argparse.ArgumentParser(prog="sb-train", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    sub = p.add_subparsers(dest="command", required=True)
-    s = sub.add_parser("skill", help="train a primitive skill with PPO")
-    s.add_argument("skill", help="env name, e.g. h1_walking, h1_reaching, h1_squatting, h1_stepping")
+def _run_args(s, what: str) -> None:
     s.add_argument("--out", required=True, help="run directory (checkpoint, progress.csv, tensorboard, policy/)")
-    s.add_argument("--iterations", type=int, help="PPO iterations (default: the skill's config)")
-    s.add_argument("--num-envs", type=int, help="parallel envs (default: the skill's config)")
-    s.add_argument("--seed", type=int, help="random seed (default: the skill's config)")
+    s.add_argument("--iterations", type=int, help=f"PPO iterations (default: the {what}'s config)")
+    s.add_argument("--num-envs", type=int, help=f"parallel envs (default: the {what}'s config)")
+    s.add_argument("--seed", type=int, help=f"random seed (default: the {what}'s config)")
     s.add_argument("--resume", help="run directory to continue from (usually the same as --out)")
     s.add_argument("--threads", type=int, help="simulator threads (default: all cores)")
     s.add_argument("--torch-threads", type=int, default=max(1, (os.cpu_count() or 2) // 2),
                    help="torch intra-op threads (default: half the cores)")
     s.add_argument("--max-hours", type=float, help="stop cleanly (save + export) after this wall time")
+
+
+def main(argv=None) -> None:
+    from .configs import SKILLS, TASKS
+
+    p = argparse.ArgumentParser(prog="sb-train", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = p.add_subparsers(dest="command", required=True)
+    s = sub.add_parser("skill", help="train a primitive skill with PPO")
+    s.add_argument("skill", help=f"skill env: {', '.join(SKILLS)}")
+    _run_args(s, "skill")
     s.add_argument("--init-from", help="start the actor from an exported policy directory (warm start)")
+    t = sub.add_parser("task", help="train a task's blender policy over frozen skills with PPO")
+    t.add_argument("skill", metavar="task", help=f"task env: {', '.join(TASKS)}")
+    _run_args(t, "task")
+    t.add_argument("--skills-dir", help="folder holding the frozen skill policies (default: assets/policies)")
     e = sub.add_parser("export", help="copy a run's policy into a folder with its training curve")
     e.add_argument("run")
     e.add_argument("--to", required=True)
     e.add_argument("--from-checkpoint", action="store_true",
                    help="export the run's last checkpoint (for a run that was stopped before it finished)")
     args = p.parse_args(argv)
-    from .env import list_envs
-    if args.command == "skill":
-        if args.skill not in list_envs():
-            p.error(f"unknown skill {args.skill!r} (known: {', '.join(list_envs())})")
-        train(args)
-    else:
+    if args.command == "skill" and args.skill not in SKILLS:
+        p.error(f"unknown skill {args.skill!r} (known: {', '.join(SKILLS)})")
+    if args.command == "task" and args.skill not in TASKS:
+        p.error(f"unknown task {args.skill!r} (known: {', '.join(TASKS)})")
+    if args.command == "export":
         export(args)
+    else:
+        args.init_from = getattr(args, "init_from", None)
+        train(args)
 
 
 if __name__ == "__main__":

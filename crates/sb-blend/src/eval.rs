@@ -1,7 +1,7 @@
 //! Rollouts of a frozen skill policy under the evaluation protocol of reference spec §5.1 and the
 //! paper's metrics (§5.2 accuracy, §5.3 feasibility).
 
-use sb_sim::envs::{Buffers, EnvConfig, Skill, VecEnv};
+use sb_sim::envs::{Buffers, EnvConfig, EnvKind, Skill, VecEnv};
 use sb_sim::{h1::NUM_JOINTS, RobotModel, SimError};
 
 use crate::policy::Policy;
@@ -71,7 +71,7 @@ pub fn evaluate(
         cfg.commands.heading = (0.0, 0.0);
     }
     let n = spec.rollouts;
-    let mut env = VecEnv::new(model, skill, &cfg, n, spec.seed, spec.threads)?;
+    let mut env = VecEnv::new(model, EnvKind::Skill(skill), &cfg, n, spec.seed, spec.threads)?;
     if policy.meta.obs_dim != env.num_obs() || policy.meta.action_dim != NUM_JOINTS {
         return Err(SimError::Config(format!(
             "policy `{}` takes {} observations and gives {} actions; {} has {} and {}",

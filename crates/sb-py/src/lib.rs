@@ -10,7 +10,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2,
 use pyo3::exceptions::{PyKeyError, PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use sb_sim::envs::{self, Buffers, EnvConfig, Skill};
+use sb_sim::envs::{self, Buffers, EnvConfig, EnvKind};
 use sb_sim::{h1, RobotModel, SimError};
 
 fn to_py(e: SimError) -> PyErr {
@@ -71,15 +71,15 @@ impl VecEnv {
         threads: Option<usize>,
         overrides: Option<HashMap<String, f64>>,
     ) -> PyResult<Self> {
-        let skill = Skill::from_name(name).ok_or_else(|| {
+        let kind = EnvKind::from_name(name).ok_or_else(|| {
             PyKeyError::new_err(format!("unknown env `{name}` (known: {})", envs::list_envs().join(", ")))
         })?;
-        let mut cfg = EnvConfig::default();
+        let mut cfg = EnvConfig::for_env(kind);
         for (k, v) in overrides.unwrap_or_default() {
             cfg.set(&k, v).map_err(to_py)?;
         }
         let model = RobotModel::load(&urdf).map_err(to_py)?;
-        let inner = py.detach(|| envs::VecEnv::new(&model, skill, &cfg, num_envs, seed, threads)).map_err(to_py)?;
+        let inner = py.detach(|| envs::VecEnv::new(&model, kind, &cfg, num_envs, seed, threads)).map_err(to_py)?;
         let n = inner.num_envs();
         let nt = inner.reward_names().len();
         let mut env = Self {
@@ -94,6 +94,12 @@ impl VecEnv {
         let (inner, mut b) = env.split();
         inner.observe(&mut b).map_err(to_py)?;
         Ok(env)
+    }
+
+    /// The skills a task blends, in blend order (empty for a skill env).
+    #[getter]
+    fn task_skills(&self) -> Vec<&'static str> {
+        self.inner.kind().task().map_or(vec![], |t| t.skills().to_vec())
     }
 
     #[getter]
@@ -118,7 +124,7 @@ impl VecEnv {
     }
     #[getter]
     fn name(&self) -> &'static str {
-        self.inner.skill().name()
+        self.inner.kind().name()
     }
     #[getter]
     fn joint_names(&self) -> Vec<&'static str> {
@@ -180,10 +186,11 @@ impl VecEnv {
         py.detach(|| inner.step(a, &mut b)).map_err(to_py)
     }
 
-    /// Raw goals (num_envs × goal_dim): walking (vx, vy, ωz); reaching both wrist targets;
-    /// squatting the pelvis height; stepping both foot xy targets. World (env-local) frame.
+    /// Raw goals (num_envs × goal_dim): walking (vx, vy, ωz); reaching and far_reach both wrist
+    /// targets; squatting the pelvis height; stepping both foot xy targets; box_push the cube's
+    /// goal, position and velocity. World (env-local) frame.
     fn goals<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
-        let c = self.inner.skill().goal_dim();
+        let c = self.inner.kind().goal_dim();
         let a = Array2::from_shape_vec((self.inner.num_envs(), c), self.inner.goals())
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok(a.into_pyarray(py))

@@ -5,17 +5,17 @@
 
 use std::time::Instant;
 
-use sb_sim::envs::{Buffers, EnvConfig, Skill, VecEnv};
+use sb_sim::envs::{Buffers, EnvConfig, EnvKind, VecEnv};
 use sb_sim::{default_urdf_path, RobotModel};
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
-    let skill = Skill::from_name(a.get(1).map_or("h1_reaching", |s| s)).expect("env name");
+    let skill = EnvKind::from_name(a.get(1).map_or("h1_reaching", |s| s)).expect("env name");
     let n: usize = a.get(2).map_or(64, |s| s.parse().unwrap());
     let threads: usize = a.get(3).map_or(2, |s| s.parse().unwrap());
     let seconds: f64 = a.get(4).map_or(3.0, |s| s.parse().unwrap());
     let model = RobotModel::load(default_urdf_path()).unwrap();
-    let mut env = VecEnv::new(&model, skill, &EnvConfig::default(), n, 0, Some(threads)).unwrap();
+    let mut env = VecEnv::new(&model, skill, &EnvConfig::for_env(skill), n, 0, Some(threads)).unwrap();
     let nt = skill.rewards().len();
     let (mut obs, mut pr) = (vec![0.0; n * env.num_obs()], vec![0.0; n * env.num_privileged_obs()]);
     let (mut r, mut d, mut t, mut terms) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n * nt]);

@@ -77,14 +77,31 @@ impl SceneSpec {
         }
     }
 
+    /// FarReach (spec §3.1): open floor and a marker for each wrist target (drawn only).
+    pub fn far_reach() -> Self {
+        let marker = |name: &str, color: [f32; 4]| ObjectSpec {
+            name: name.into(),
+            shape: Shape::Sphere { radius: 0.04 },
+            kind: ObjectKind::Marker,
+            pose: Pose::from_translation(Vector::new(0.3, 0.0, 1.0)),
+            friction: 0.0,
+            color,
+        };
+        Self {
+            name: "far_reach".into(),
+            objects: vec![marker("left_target", [0.9, 0.2, 0.2, 0.8]), marker("right_target", [0.2, 0.3, 0.9, 0.8])],
+        }
+    }
+
     /// Scenes by name, for command lines and bindings.
     pub fn by_name(name: &str) -> Option<Self> {
         match name {
             "empty" => Some(Self::empty()),
             "box_push" => Some(Self::box_push()),
+            "far_reach" => Some(Self::far_reach()),
             _ => None,
         }
     }
 
-    pub const NAMES: [&'static str; 2] = ["empty", "box_push"];
+    pub const NAMES: [&'static str; 3] = ["empty", "box_push", "far_reach"];
 }

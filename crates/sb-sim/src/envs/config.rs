@@ -5,6 +5,7 @@ use crate::config::SimConfig;
 use crate::error::{Result, SimError};
 
 use super::goals::CommandRanges;
+use super::kind::EnvKind;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct EnvConfig {
@@ -39,6 +40,8 @@ pub struct EnvConfig {
     /// Privileged (critic) frames stacked.
     pub critic_frames: usize,
     pub commands: CommandRanges,
+    /// Overrides the env's goal period (evaluation: FarReach switches every 5 s).
+    pub goal_period_s: Option<f32>,
 }
 
 impl Default for EnvConfig {
@@ -64,19 +67,22 @@ impl Default for EnvConfig {
             init_q_noise: 0.1,
             spawn_drop: 0.02,
             critic_frames: 3,
-            // Official: vx [−1, 2] shrunk to [−1, 1] by its curriculum (quirk 6); vy [−1, 1].
-            commands: CommandRanges {
-                vx: (-1.0, 1.0),
-                vy: (-0.5, 0.5),
-                heading: (-std::f32::consts::PI, std::f32::consts::PI),
-            },
+            // Official: vx [−1, 2] shrunk to [−1, 1] by its curriculum (quirk 6), vy [−1, 1],
+            // heading ±π. Narrowed to what the tasks use, for a CPU budget (docs/deviations.md).
+            commands: CommandRanges { vx: (-0.5, 1.2), vy: (-0.3, 0.3), heading: (-1.0, 1.0) },
+            goal_period_s: None,
         }
     }
 }
 
 impl EnvConfig {
+    /// Training defaults of one env (its episode length).
+    pub fn for_env(kind: EnvKind) -> Self {
+        Self { episode_s: kind.episode_s(), ..Self::default() }
+    }
+
     /// Names accepted by [`EnvConfig::set`].
-    pub const KEYS: [&'static str; 13] = [
+    pub const KEYS: [&'static str; 14] = [
         "episode_s",
         "only_positive_rewards",
         "obs_noise",
@@ -90,6 +96,7 @@ impl EnvConfig {
         "vx_max",
         "vy_max",
         "heading_max",
+        "goal_period_s",
     ];
 
     /// Overrides one setting by name (booleans as 0/1). Unknown names are an error.
@@ -113,6 +120,7 @@ impl EnvConfig {
             "vx_max" => self.commands.vx.1 = v,
             "vy_max" if v >= 0.0 => self.commands.vy = (-v, v),
             "heading_max" if v >= 0.0 => self.commands.heading = (-v, v),
+            "goal_period_s" if v > 0.0 => self.goal_period_s = Some(v),
             k if Self::KEYS.contains(&k) => {
                 return Err(SimError::Config(format!("override `{key}` = {value} is out of range")))
             }

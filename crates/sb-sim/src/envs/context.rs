@@ -66,6 +66,8 @@ pub struct Ctx<'a> {
     /// Air time reward already integrated for this step (see `feet_air_time`).
     pub air_time_reward: f32,
     pub goal: &'a Goal,
+    /// The task's movable object (BoxPush cube), world frame; zero without one.
+    pub object: Vector,
 }
 
 impl Ctx<'_> {

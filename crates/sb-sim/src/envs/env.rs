@@ -1,17 +1,16 @@
-//! One skill env: a world, its goal, domain randomisation, observations and rewards.
+//! One env (a skill or a task): a world, its goal, domain randomisation, observations and rewards.
 
 use crate::robot::h1::{self, NUM_JOINTS};
 use crate::robot::{Frame, RobotModel};
-use crate::scene::SceneSpec;
 use crate::state::{BaseState, InitState, JointState};
 use crate::world::World;
 use crate::{Result, Rotation, Vector};
 
 use super::config::EnvConfig;
 use super::context::{Ctx, FootState, Gait};
-use super::goals::{self, Anchors, Goal};
+use super::goals::{self, Anchors, Goal, GoalView};
+use super::kind::EnvKind;
 use super::rng::Rng;
-use super::skills::Skill;
 
 /// Width of the shared proprioceptive block: q − q0, 0.05·q̇, last action, base ω, base rpy.
 pub const PROPRIO_DIM: usize = 3 * NUM_JOINTS + 6;
@@ -19,24 +18,29 @@ const DOF_VEL_SCALE: f32 = 0.05;
 const LIN_VEL_SCALE: f32 = 2.0;
 
 /// Named slices of the actor observation.
-pub fn obs_layout(skill: Skill) -> Vec<(&'static str, std::ops::Range<usize>)> {
-    let c = skill.goal_dim();
+pub fn obs_layout(kind: EnvKind) -> Vec<(&'static str, std::ops::Range<usize>)> {
+    let g = kind.goal_dim();
+    let c = g + kind.clock_dim();
     let n = NUM_JOINTS;
-    vec![
-        ("goal", 0..c),
+    let mut layout = vec![("goal", 0..g)];
+    if c > g {
+        layout.push(("clock", g..c));
+    }
+    layout.extend([
         ("dof_pos", c..c + n),
         ("dof_vel", c + n..c + 2 * n),
         ("last_action", c + 2 * n..c + 3 * n),
         ("base_ang_vel", c + 3 * n..c + 3 * n + 3),
         ("base_euler", c + 3 * n + 3..c + 3 * n + 6),
-    ]
+    ]);
+    layout
 }
 
 /// One privileged frame: raw goal, clean goal observation, proprioception, base height and
 /// velocities, pushes, friction, added mass, foot contacts (+ gait clock for walking).
-pub fn privileged_frame_dim(skill: Skill) -> usize {
-    let gait = if skill.has_gait() { 2 + 2 + NUM_JOINTS } else { 0 };
-    2 * skill.goal_dim() + 3 * NUM_JOINTS + 1 + 9 + 5 + 2 + 2 + gait
+pub fn privileged_frame_dim(kind: EnvKind) -> usize {
+    let gait = if kind.has_gait() { 2 + 2 + NUM_JOINTS } else { 0 };
+    2 * kind.goal_dim() + 3 * NUM_JOINTS + 1 + 9 + 5 + 2 + 2 + gait
 }
 
 struct Bodies {
@@ -45,6 +49,9 @@ struct Bodies {
     wrists: [Frame; 2],
     terminate: Vec<usize>,
     penalize: Vec<usize>,
+    /// Scene indices: the task's movable object, and the markers showing the goal.
+    object: Option<usize>,
+    markers: Vec<usize>,
 }
 
 /// What a policy step observed of the robot.
@@ -54,10 +61,23 @@ struct Snapshot {
     feet: [FootState; 2],
     knees: [Vector; 2],
     wrists: [Vector; 2],
+    object: [Vector; 2],
 }
 
-pub struct SkillEnv {
-    skill: Skill,
+impl Snapshot {
+    fn goal_view(&self) -> GoalView {
+        GoalView {
+            base_z: self.base.position.z,
+            wrists: self.wrists,
+            feet: self.feet.map(|f| f.position),
+            object: self.object,
+        }
+    }
+}
+
+/// One env of any kind (skill or task).
+pub struct Env {
+    kind: EnvKind,
     cfg: EnvConfig,
     world: World,
     rng: Rng,
@@ -97,17 +117,20 @@ fn body_indices(world: &World, patterns: &[&str]) -> Vec<usize> {
     (0..names.len()).filter(|&i| patterns.iter().any(|p| names[i].0.contains(p))).collect()
 }
 
-impl SkillEnv {
+impl Env {
     /// `stream` (the env index) decorrelates the random streams of envs sharing a seed.
-    pub fn new(model: &RobotModel, skill: Skill, cfg: &EnvConfig, seed: u64, stream: u64) -> Result<Self> {
-        let mut world = World::new(model, &cfg.sim, &SceneSpec::empty())?;
+    pub fn new(model: &RobotModel, kind: EnvKind, cfg: &EnvConfig, seed: u64, stream: u64) -> Result<Self> {
+        let mut world = World::new(model, &cfg.sim, &kind.scene())?;
+        let find = |w: &World, names: &[&str]| names.iter().filter_map(|n| w.object_index(n).ok()).collect::<Vec<_>>();
         let frame = |w: &World, n: &str| w.frame(n);
         let bodies = Bodies {
             feet: [frame(&world, h1::FEET[0])?, frame(&world, h1::FEET[1])?],
             knees: [frame(&world, h1::KNEES[0])?, frame(&world, h1::KNEES[1])?],
             wrists: [frame(&world, h1::WRISTS[0])?, frame(&world, h1::WRISTS[1])?],
-            terminate: body_indices(&world, skill.terminate_on()),
-            penalize: body_indices(&world, skill.penalize_on()),
+            terminate: body_indices(&world, kind.terminate_on()),
+            penalize: body_indices(&world, kind.penalize_on()),
+            object: find(&world, &["box"]).first().copied(),
+            markers: find(&world, &["goal", "left_target", "right_target"]),
         };
         let wrists = bodies.wrists.map(|f| world.frame_pose(f).translation);
         let feet = bodies.feet.map(|f| world.frame_pose(f).translation.truncate().to_array());
@@ -118,16 +141,16 @@ impl SkillEnv {
         world.set_base_added_mass(added_mass);
         let policy_dt = cfg.sim.policy_dt();
         let steps_of = |s: f32| ((s / policy_dt).round() as u32).max(1);
-        let frame_dim = privileged_frame_dim(skill);
+        let frame_dim = privileged_frame_dim(kind);
         let mut env = Self {
-            skill,
+            kind,
             cfg: cfg.clone(),
             world,
             rng,
             bodies,
             anchors: Anchors { wrists: [wrists[0], wrists[1]], feet: [[feet[0][0], feet[0][1]], [feet[1][0], feet[1][1]]] },
             max_steps: cfg.max_episode_steps(),
-            goal_period: steps_of(skill.goal_period_s()),
+            goal_period: steps_of(cfg.goal_period_s.unwrap_or(kind.goal_period_s())),
             push_period: cfg.push_interval_s.map(steps_of),
             goal: Goal::Height { z: 0.0 },
             episode_len: 0,
@@ -149,9 +172,10 @@ impl SkillEnv {
         Ok(env)
     }
 
-    pub fn skill(&self) -> Skill {
-        self.skill
+    pub fn kind(&self) -> EnvKind {
+        self.kind
     }
+
 
     pub fn world(&self) -> &World {
         &self.world
@@ -159,6 +183,11 @@ impl SkillEnv {
 
     pub fn goal(&self) -> &Goal {
         &self.goal
+    }
+
+    /// The raw goal as the critic sees it (targets; BoxPush adds the cube's position, velocity).
+    pub fn write_raw_goal(&self, out: &mut [f32]) {
+        self.goal.write_raw(&self.snapshot().goal_view(), out);
     }
 
     /// Replaces the goal (evaluation: fixed commands, scripted targets).
@@ -177,7 +206,7 @@ impl SkillEnv {
     }
 
     pub fn num_obs(&self) -> usize {
-        self.skill.goal_dim() + PROPRIO_DIM
+        self.kind.goal_dim() + self.kind.clock_dim() + PROPRIO_DIM
     }
 
     pub fn num_privileged_obs(&self) -> usize {
@@ -213,7 +242,25 @@ impl SkillEnv {
         self.last_feet_z = self.bodies.feet.map(|f| self.world.frame_pose(f).translation.z - 0.05);
         self.push = [0.0; 5];
         self.history.fill(0.0);
-        self.goal = self.skill.sample_goal(&mut self.rng, &self.anchors, &self.cfg.commands);
+        self.new_goal();
+        if let (Goal::Box { spawn, .. }, Some(i)) = (self.goal, self.bodies.object) {
+            // Deviation: the official reset rewrites only the cube's position; we reset its
+            // orientation and velocity too, so episodes are independent.
+            self.world.set_object_pose(i, crate::Pose::from_translation(spawn));
+        }
+    }
+
+    /// Samples a goal and moves the goal markers (viewers only; markers touch nothing).
+    fn new_goal(&mut self) {
+        self.goal = self.kind.sample_goal(&mut self.rng, &self.anchors, &self.cfg.commands);
+        let at: Vec<Vector> = match self.goal {
+            Goal::Wrists { target } => target.to_vec(),
+            Goal::Box { target, .. } => vec![target],
+            _ => vec![],
+        };
+        for (&m, p) in self.bodies.markers.iter().zip(at) {
+            self.world.set_object_pose(m, crate::Pose::from_translation(p));
+        }
     }
 
     fn snapshot(&self) -> Snapshot {
@@ -233,6 +280,7 @@ impl SkillEnv {
             feet: self.bodies.feet.map(foot),
             knees: self.bodies.knees.map(|f| w.frame_pose(f).translation),
             wrists: self.bodies.wrists.map(|f| w.frame_pose(f).translation),
+            object: self.bodies.object.map_or([Vector::ZERO; 2], |i| [w.object_pose(i).translation, w.object_linvel(i)]),
         }
     }
 
@@ -240,7 +288,7 @@ impl SkillEnv {
     /// as much, ankle keeps the foot parallel), zero near double support.
     fn gait_reference(&self, gait: &Gait) -> [f32; NUM_JOINTS] {
         let mut q = self.cfg.sim.gains.default_q;
-        if !self.skill.has_gait() || gait.sin.abs() < 0.1 {
+        if !self.kind.has_gait() || gait.sin.abs() < 0.1 {
             return q;
         }
         let swing = [(-gait.sin).max(0.0), gait.sin.max(0.0)]; // left swings while sin < 0
@@ -317,9 +365,10 @@ impl SkillEnv {
             feet_height: self.feet_height,
             air_time_reward,
             goal: &self.goal,
+            object: s.object[0],
         };
         let mut reward = 0.0;
-        for (t, term) in terms.iter_mut().zip(self.skill.rewards()) {
+        for (t, term) in terms.iter_mut().zip(self.kind.rewards()) {
             *t = (term.f)(&ctx) * term.scale * dt;
             reward += *t;
         }
@@ -344,7 +393,7 @@ impl SkillEnv {
             self.write_observations(obs, privileged);
         } else {
             if self.episode_len % self.goal_period == 0 {
-                self.goal = self.skill.sample_goal(&mut self.rng, &self.anchors, &self.cfg.commands);
+                self.new_goal();
             }
             if self.push_period.is_some_and(|p| self.episode_len % p == 0) {
                 self.push_robot(&s.base);
@@ -374,12 +423,17 @@ impl SkillEnv {
     }
 
     fn write_observations_of(&mut self, s: &Snapshot, obs: &mut [f32], privileged: &mut [f32]) {
-        let c = self.skill.goal_dim();
-        let feet_pos = s.feet.map(|f| f.position);
-        self.goal.write_obs(s.base.position.z, &s.wrists, &feet_pos, &mut obs[..c]);
+        let c = self.kind.goal_dim();
+        let view = s.goal_view();
+        self.goal.write_obs(&view, &mut obs[..c]);
+        let gait = Gait::at(self.episode_len as f32 * self.cfg.sim.policy_dt());
+        if self.kind.clock_dim() > 0 {
+            obs[c] = gait.sin;
+            obs[c + 1] = gait.cos;
+        }
         let q0 = &self.cfg.sim.gains.default_q;
         let noise = self.cfg.obs_noise;
-        let mut at = c;
+        let mut at = c + self.kind.clock_dim();
         let mut put = |v: f32, sigma: f32, rng: &mut Rng, obs: &mut [f32]| {
             obs[at] = if noise && sigma > 0.0 { v + sigma * rng.normal() } else { v };
             at += 1;
@@ -403,14 +457,13 @@ impl SkillEnv {
         obs.iter_mut().for_each(|x| *x = x.clamp(-clip, clip));
 
         // Privileged frame (clean), appended to the history.
-        let gait = Gait::at(self.episode_len as f32 * self.cfg.sim.policy_dt());
         let q_ref = self.gait_reference(&gait);
-        let frame_dim = privileged_frame_dim(self.skill);
+        let frame_dim = privileged_frame_dim(self.kind);
         self.history.copy_within(frame_dim.., 0);
         let start = self.history.len() - frame_dim;
         let f = &mut self.history[start..];
-        self.goal.write_raw(&mut f[..c]);
-        self.goal.write_obs(s.base.position.z, &s.wrists, &feet_pos, &mut f[c..2 * c]);
+        self.goal.write_raw(&view, &mut f[..c]);
+        self.goal.write_obs(&view, &mut f[c..2 * c]);
         let mut i = 2 * c;
         let mut push = |v: f32| {
             f[i] = v;
@@ -427,7 +480,7 @@ impl SkillEnv {
         push(self.friction);
         push(self.added_mass / 5.0);
         s.feet.iter().for_each(|ft| push(ft.contact as u8 as f32));
-        if self.skill.has_gait() {
+        if self.kind.has_gait() {
             push(gait.sin);
             push(gait.cos);
             gait.stance.iter().for_each(|&st| push(st as u8 as f32));

@@ -15,6 +15,18 @@ pub enum Goal {
     Height { z: f32 },
     /// Foot (ankle-link) xy targets.
     Feet { target: [[f32; 2]; 2] },
+    /// BoxPush: where the cube starts this episode and where it should go.
+    Box { spawn: Vector, target: Vector },
+}
+
+/// What the goal observation is measured against.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct GoalView {
+    pub base_z: f32,
+    pub wrists: [Vector; 2],
+    pub feet: [Vector; 2],
+    /// The task's movable object (BoxPush cube): position and linear velocity.
+    pub object: [Vector; 2],
 }
 
 /// Sampling ranges of the walking command.
@@ -68,6 +80,15 @@ pub fn sample_wrists(rng: &mut Rng, a: &Anchors) -> Goal {
     Goal::Wrists { target: [a.wrists[0] + wrist_offset(rng, 1.0), a.wrists[1] + wrist_offset(rng, -1.0)] }
 }
 
+/// FarReach (spec §3.1): the reaching offsets plus a centre offset shared by both hands,
+/// c = (U[0, 2], U[0, 2], min(U[0, 2], 0.5)): up to ~2.25 m forward and to the left.
+pub fn sample_far_wrists(rng: &mut Rng, a: &Anchors) -> Goal {
+    let c = Vector::new(rng.uniform(0.0, 2.0), rng.uniform(0.0, 2.0), rng.uniform(0.0, 2.0).min(0.5));
+    Goal::Wrists {
+        target: [a.wrists[0] + c + wrist_offset(rng, 1.0), a.wrists[1] + c + wrist_offset(rng, -1.0)],
+    }
+}
+
 /// Pelvis height ~ N(0.89, 0.2²) clamped to [0.2, 1.1] m.
 pub fn sample_height(rng: &mut Rng) -> Goal {
     Goal::Height { z: (0.89 + 0.2 * rng.normal()).clamp(0.2, 1.1) }
@@ -91,11 +112,13 @@ impl Goal {
             Goal::Wrists { .. } => 6,
             Goal::Height { .. } => 1,
             Goal::Feet { .. } => 4,
+            Goal::Box { .. } => 9,
         }
     }
 
     /// The goal as the policy sees it: a command, or "current − target" differences.
-    pub fn write_obs(&self, base_z: f32, wrists: &[Vector; 2], feet: &[Vector; 2], out: &mut [f32]) {
+    pub fn write_obs(&self, v: &GoalView, out: &mut [f32]) {
+        let (wrists, feet) = (&v.wrists, &v.feet);
         match self {
             Goal::Velocity { cmd, .. } => out.copy_from_slice(&[2.0 * cmd[0], 2.0 * cmd[1], cmd[2]]),
             Goal::Wrists { target } => {
@@ -105,7 +128,7 @@ impl Goal {
                     }
                 }
             }
-            Goal::Height { z } => out[0] = base_z - z,
+            Goal::Height { z } => out[0] = v.base_z - z,
             Goal::Feet { target } => {
                 for f in 0..2 {
                     for a in 0..2 {
@@ -113,11 +136,19 @@ impl Goal {
                     }
                 }
             }
+            // [box − goal | left wrist − box | right wrist − box], world-frame differences.
+            Goal::Box { target, .. } => {
+                let b = v.object[0];
+                out[..3].copy_from_slice(&(b - *target).to_array());
+                out[3..6].copy_from_slice(&(wrists[0] - b).to_array());
+                out[6..].copy_from_slice(&(wrists[1] - b).to_array());
+            }
         }
     }
 
-    /// The goal itself (targets, not differences), for the critic.
-    pub fn write_raw(&self, out: &mut [f32]) {
+    /// The goal itself (targets, not differences), for the critic; BoxPush adds the cube's
+    /// position and velocity.
+    pub fn write_raw(&self, v: &GoalView, out: &mut [f32]) {
         match self {
             Goal::Velocity { cmd, .. } => out.copy_from_slice(cmd),
             Goal::Wrists { target } => {
@@ -126,6 +157,11 @@ impl Goal {
             }
             Goal::Height { z } => out[0] = *z,
             Goal::Feet { target } => out.copy_from_slice(&[target[0][0], target[0][1], target[1][0], target[1][1]]),
+            Goal::Box { target, .. } => {
+                out[..3].copy_from_slice(&target.to_array());
+                out[3..6].copy_from_slice(&v.object[0].to_array());
+                out[6..].copy_from_slice(&v.object[1].to_array());
+            }
         }
     }
 }

@@ -1,22 +1,27 @@
-//! Goal-conditioned skill environments (reference spec §2): goals, observations, named reward
-//! terms, terminations, resets and domain randomisation, batched for training.
+//! Goal-conditioned skill environments (reference spec §2) and the high-level task environments
+//! (§3): goals, observations, named reward terms, terminations, resets and domain randomisation,
+//! batched for training.
 
 pub mod config;
 pub mod context;
 pub mod env;
 pub mod goals;
+pub mod kind;
 pub mod rewards;
 pub mod rng;
 pub mod skills;
+pub mod tasks;
 pub mod vec_env;
 
 pub use config::EnvConfig;
-pub use env::{obs_layout, SkillEnv, StepResult, PROPRIO_DIM};
+pub use env::{obs_layout, Env, StepResult, PROPRIO_DIM};
 pub use goals::Goal;
+pub use kind::EnvKind;
 pub use skills::Skill;
+pub use tasks::Task;
 pub use vec_env::{Buffers, VecEnv};
 
 /// Names of every env `make` accepts.
 pub fn list_envs() -> Vec<&'static str> {
-    Skill::ALL.iter().map(|s| s.name()).collect()
+    EnvKind::all().iter().map(|k| k.name()).collect()
 }

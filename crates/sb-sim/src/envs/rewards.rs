@@ -217,6 +217,21 @@ pub fn wrist_pos(c: &Ctx) -> f32 {
     (-4.0 * e).exp()
 }
 
+// ------------------------------------------------------------------ tasks
+
+/// BoxPush: the cube to its goal, exp(−4·mean₃|p_box − p_goal|).
+pub fn box_pos(c: &Ctx) -> f32 {
+    let Goal::Box { target, .. } = c.goal else { return 0.0 };
+    (-4.0 * mean_abs((c.object - *target).to_array().into_iter())).exp()
+}
+
+/// BoxPush: both wrists to the cube centre, exp(−4·mean₆|p_wrist − p_box|).
+pub fn wrist_box_distance(c: &Ctx) -> f32 {
+    let Goal::Box { .. } = c.goal else { return 0.0 };
+    let d = [c.wrists[0] - c.object, c.wrists[1] - c.object];
+    (-4.0 * mean_abs(d.iter().flat_map(|v| v.to_array()))).exp()
+}
+
 pub fn squatting(c: &Ctx) -> f32 {
     let Goal::Height { z } = c.goal else { return 0.0 };
     (-4.0 * (c.base.position.z - z).abs()).exp()
@@ -247,6 +262,7 @@ mod tests {
         contacts: Vec<f32>,
         goal: Goal,
         gait: Gait,
+        object: Vector,
     }
 
     fn fixture() -> Fixture {
@@ -274,6 +290,7 @@ mod tests {
             contacts: vec![0.0; 4],
             goal: Goal::Velocity { cmd: [0.0; 3], heading: 0.0 },
             gait: Gait { sin: 0.0, cos: 1.0, stance: [true, true] },
+            object: Vector::ZERO,
         }
     }
 
@@ -297,12 +314,25 @@ mod tests {
             feet_height: [0.0; 2],
             air_time_reward: 0.0,
             goal: &f.goal,
+            object: f.object,
         };
         term(&ctx)
     }
 
     fn close(a: f32, b: f32) -> bool {
         (a - b).abs() < 1e-5
+    }
+
+    #[test]
+    fn box_push_terms() {
+        let mut f = fixture();
+        f.object = Vector::new(0.6, 0.0, 1.05);
+        f.goal = Goal::Box { spawn: f.object, target: Vector::new(0.6, 0.3, 1.05) };
+        assert!(close(eval(&f, box_pos), (-4.0f32 * 0.1).exp())); // mean of (0, 0.3, 0)
+        // Wrists at (0.3, ±0.2, 1.07): mean |Δ| = (0.3 + 0.2 + 0.02) / 3.
+        assert!(close(eval(&f, wrist_box_distance), (-4.0f32 * 0.52 / 3.0).exp()));
+        f.goal = Goal::Height { z: 0.9 };
+        assert_eq!(eval(&f, box_pos), 0.0);
     }
 
     #[test]

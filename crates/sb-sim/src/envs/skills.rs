@@ -145,8 +145,19 @@ impl Skill {
         }
     }
 
-    /// Uses the open-loop gait clock (rewards and critic only).
+    /// Uses the open-loop gait clock (rewards, critic, and the actor's `clock` block).
     pub fn has_gait(self) -> bool {
         self == Skill::Walking
+    }
+
+    /// Width of the actor's `clock` block (sin, cos of the gait phase), between goal and
+    /// proprioception. **Deviation (quirk 2):** the official actor has no clock; with one, the
+    /// phase-shaped rewards become learnable within a CPU budget (see docs/deviations.md).
+    pub fn clock_dim(self) -> usize {
+        if self.has_gait() {
+            2
+        } else {
+            0
+        }
     }
 }

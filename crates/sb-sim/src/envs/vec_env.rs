@@ -1,4 +1,4 @@
-//! A batch of skill envs stepped in parallel, writing into caller-owned buffers (the Python binding
+//! A batch of envs stepped in parallel, writing into caller-owned buffers (the Python binding
 //! hands in numpy memory, so nothing is copied).
 
 use rayon::prelude::*;
@@ -9,8 +9,8 @@ use crate::robot::h1::NUM_JOINTS;
 use crate::robot::RobotModel;
 
 use super::config::EnvConfig;
-use super::env::{obs_layout, SkillEnv, StepResult};
-use super::skills::Skill;
+use super::env::{obs_layout, Env, StepResult};
+use super::kind::EnvKind;
 
 /// Caller-owned output buffers, row-major per env.
 pub struct Buffers<'a> {
@@ -24,15 +24,15 @@ pub struct Buffers<'a> {
 }
 
 pub struct VecEnv {
-    skill: Skill,
-    envs: Vec<SkillEnv>,
+    kind: EnvKind,
+    envs: Vec<Env>,
     pool: rayon::ThreadPool,
 }
 
 impl VecEnv {
     pub fn new(
         model: &RobotModel,
-        skill: Skill,
+        kind: EnvKind,
         cfg: &EnvConfig,
         num_envs: usize,
         seed: u64,
@@ -45,15 +45,16 @@ impl VecEnv {
         let envs = pool.install(|| {
             (0..num_envs)
                 .into_par_iter()
-                .map(|i| SkillEnv::new(model, skill, cfg, seed, i as u64))
+                .map(|i| Env::new(model, kind, cfg, seed, i as u64))
                 .collect::<Result<Vec<_>>>()
         })?;
-        Ok(Self { skill, envs, pool })
+        Ok(Self { kind, envs, pool })
     }
 
-    pub fn skill(&self) -> Skill {
-        self.skill
+    pub fn kind(&self) -> EnvKind {
+        self.kind
     }
+
     pub fn num_envs(&self) -> usize {
         self.envs.len()
     }
@@ -70,15 +71,15 @@ impl VecEnv {
         self.envs[0].max_episode_steps()
     }
     pub fn reward_names(&self) -> Vec<&'static str> {
-        self.skill.rewards().iter().map(|t| t.name).collect()
+        self.kind.rewards().iter().map(|t| t.name).collect()
     }
     pub fn obs_layout(&self) -> Vec<(&'static str, std::ops::Range<usize>)> {
-        obs_layout(self.skill)
+        obs_layout(self.kind)
     }
-    pub fn envs(&self) -> &[SkillEnv] {
+    pub fn envs(&self) -> &[Env] {
         &self.envs
     }
-    pub fn env_mut(&mut self, i: usize) -> Result<&mut SkillEnv> {
+    pub fn env_mut(&mut self, i: usize) -> Result<&mut Env> {
         let n = self.envs.len();
         self.envs.get_mut(i).ok_or(SimError::EnvIndex { index: i, num_envs: n })
     }
@@ -91,7 +92,7 @@ impl VecEnv {
             ("rewards buffer", b.rewards.len(), n),
             ("dones buffer", b.dones.len(), n),
             ("time_outs buffer", b.time_outs.len(), n),
-            ("terms buffer", b.terms.len(), n * self.skill.rewards().len()),
+            ("terms buffer", b.terms.len(), n * self.kind.rewards().len()),
         ];
         for (what, got, expected) in sizes {
             if got != expected {
@@ -138,7 +139,7 @@ impl VecEnv {
             let joint = i % NUM_JOINTS;
             return Err(SimError::NonFiniteAction { env: i / NUM_JOINTS, joint, joint_name: crate::h1::JOINT_NAMES[joint] });
         }
-        let (no, np, nt) = (self.num_obs(), self.num_privileged_obs(), self.skill.rewards().len());
+        let (no, np, nt) = (self.num_obs(), self.num_privileged_obs(), self.kind.rewards().len());
         self.pool.install(|| {
             self.envs
                 .par_iter_mut()
@@ -170,10 +171,10 @@ impl VecEnv {
 
     /// The raw goal of every env (num_envs × goal_dim): command, or target positions.
     pub fn goals(&self) -> Vec<f32> {
-        let c = self.skill.goal_dim();
+        let c = self.kind.goal_dim();
         let mut out = vec![0.0; self.num_envs() * c];
         for (e, o) in self.envs.iter().zip(out.chunks_mut(c)) {
-            e.goal().write_raw(o);
+            e.write_raw_goal(o);
         }
         out
     }

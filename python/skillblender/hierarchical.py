@@ -1,0 +1,74 @@
+"""The blender policy (reference spec §4): an rsl-rl actor model whose MLP outputs a subgoal for
+every frozen skill and per-joint weight logits, and whose action mean is a = Σᵢ Wᵢ ⊙ πᵢ(obsᵢ).
+
+`BlendedModel` plugs into rsl-rl-lib's PPO as the actor (`class_name`
+"skillblender.hierarchical:BlendedModel"); the critic stays a plain `MLPModel`. The frozen skills
+are kept outside the module tree (no parameters in the optimizer or the checkpoint, as the official
+code), but gradients flow through them into the blender's outputs.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+import torch.nn as nn
+from rsl_rl.models import MLPModel
+from rsl_rl.modules import MLP
+
+from .blend import SKILL_CLAMP, Skill, blend_torch, output_dim
+from .export import load_policy
+
+
+class FrozenSkill:
+    """An exported skill policy as a differentiable torch function with frozen weights."""
+
+    def __init__(self, policy_dir: Path):
+        p = load_policy(policy_dir)
+        self.dir, self.name, self.meta = Path(policy_dir), p.meta["env"], p.meta
+        self.mean, self.std = torch.from_numpy(p.mean), torch.from_numpy(p.std)
+        self.eps = p.eps
+        self.layers = [(torch.from_numpy(w), torch.from_numpy(b)) for w, b in zip(p.weights, p.biases)]
+        goal = p.meta["obs_layout"]["goal"]
+        self.goal_dim, self.obs_dim = goal[1] - goal[0], p.obs_dim
+
+    def __call__(self, obs: torch.Tensor) -> torch.Tensor:
+        x = (obs - self.mean) / (self.std + self.eps)
+        for i, (w, b) in enumerate(self.layers):
+            x = nn.functional.linear(x, w, b)
+            if i < len(self.layers) - 1:
+                x = nn.functional.elu(x)
+        return x
+
+    def as_blend_skill(self) -> Skill:
+        low, high = SKILL_CLAMP[self.name]
+        return Skill(self, self.goal_dim, low, high, self.obs_dim)
+
+
+class BlendedModel(MLPModel):
+    """rsl-rl actor: blender MLP → (subgoals, weight logits) → blended action mean → Gaussian."""
+
+    def __init__(self, obs, obs_groups, obs_set, output_dim_: int, hidden_dims=(512, 256, 128), activation="elu",
+                 obs_normalization=True, distribution_cfg=None, skills: list[str] = (), task_goal_dim: int = 0,
+                 per_joint: bool = True):
+        super().__init__(obs, obs_groups, obs_set, output_dim_, hidden_dims, activation, obs_normalization,
+                         distribution_cfg)
+        frozen = [FrozenSkill(Path(d)) for d in skills]
+        if not frozen:
+            raise ValueError("a blender needs at least one skill")
+        # A plain attribute, not a submodule: frozen weights stay out of state_dict and optimizer.
+        object.__setattr__(self, "frozen", frozen)
+        self.blend_skills = [f.as_blend_skill() for f in frozen]
+        self.num_joints, self.task_goal_dim, self.per_joint = output_dim_, task_goal_dim, per_joint
+        self.mlp = MLP(self._get_latent_dim(), output_dim(self.blend_skills, output_dim_, per_joint), hidden_dims,
+                       activation)
+        self.last_weights = self.last_subgoals = None
+
+    def forward(self, obs, masks=None, hidden_state=None, stochastic_output=False):
+        raw = torch.cat([obs[g] for g in self.obs_groups], dim=-1)
+        out = self.mlp(self.obs_normalizer(raw))
+        mean, w, g = blend_torch(out, raw, self.task_goal_dim, self.blend_skills, self.num_joints, self.per_joint)
+        self.last_weights, self.last_subgoals = w.detach(), g.detach()
+        if self.distribution is not None and stochastic_output:
+            self.distribution.update(mean)
+            return self.distribution.sample()
+        return mean

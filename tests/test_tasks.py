@@ -1,0 +1,76 @@
+"""Task envs (FarReach, BoxPush) and the blender: scene facts, goal observations, a blender
+training smoke run whose export carries its frozen skills and reproduces its actions."""
+import json
+
+import numpy as np
+import pytest
+import torch
+
+import skillblender as sb
+from conftest import zeros
+from skillblender.train import main as train_main
+
+
+def test_box_push_goal_observation_matches_the_scene():
+    env = sb.make("box_push", num_envs=6, seed=1, threads=1)
+    obs, _ = env.reset()
+    g = env.goals()  # [goal xyz | box xyz | box velocity]
+    target, box = g[:, :3], g[:, 3:6]
+    assert np.all((box[:, 0] >= 0.55) & (box[:, 0] <= 0.65) & (np.abs(box[:, 1]) <= 0.3))
+    np.testing.assert_allclose(box[:, 2], 1.05, atol=1e-3)  # on the table top
+    d = target - box
+    assert np.all((d[:, 0] >= 0) & (d[:, 0] <= 0.1) & (np.abs(d[:, 1]) <= 0.5) & (np.abs(d[:, 2]) < 1e-3))
+    np.testing.assert_allclose(obs[:, :3], box - target, atol=1e-5)
+    for _ in range(25):
+        obs, *_ = env.step(zeros(env))
+    g = env.goals()
+    assert np.all(np.abs(g[:, 5] - 1.05) < 0.01), "the cube rests on the table"
+    np.testing.assert_allclose(obs[:, :3], g[:, 3:6] - g[:, :3], atol=1e-4)
+
+
+def test_far_reach_targets_are_far_and_left():
+    env = sb.make("far_reach", num_envs=32, seed=2, threads=1)
+    env.reset()
+    t = env.goals().reshape(32, 2, 3)
+    lo, hi = t.min(axis=(0, 1)), t.max(axis=(0, 1))
+    assert hi[0] > 1.2 and hi[1] > 1.2 and lo[1] > -0.6  # up to ~2 m forward, left only
+    assert np.all(t[..., 2] < 1.9)
+
+
+def test_blender_smoke_run_exports_its_skills(tmp_path):
+    out = tmp_path / "blend"
+    train_main(["task", "box_push", "--out", str(out), "--iterations", "2", "--num-envs", "4",
+                "--threads", "1", "--torch-threads", "1"])
+    meta = json.loads((out / "policy" / "policy.json").read_text())
+    blend = meta["blend"]
+    assert [s["name"] for s in blend["skills"]] == ["h1_walking", "h1_reaching"]
+    assert meta["action_dim"] == 3 + 6 + 2 * 19 and blend["task_goal_dim"] == 9
+    for s in blend["skills"]:
+        assert (out / "policy" / s["dir"] / "policy.safetensors").is_file()
+    # The exported blender composes the same actions as the trained torch model.
+    from skillblender.blend import Skill, blend as compose
+    from skillblender.export import load_policy
+    from skillblender.hierarchical import BlendedModel
+
+    ckpt = torch.load(out / "checkpoint.pt", weights_only=False)
+    cfg = json.loads((out / "config.json").read_text())["train"]
+    env = sb.make("box_push", num_envs=3, seed=0, threads=1)
+    obs, _ = env.reset()
+    from tensordict import TensorDict
+    td = TensorDict({"policy": torch.from_numpy(obs.copy())}, batch_size=[3])
+    actor_cfg = {k: v for k, v in cfg["actor"].items() if k != "class_name"}
+    model = BlendedModel(td, {"actor": ["policy"]}, "actor", 19, **actor_cfg)
+    model.load_state_dict(ckpt["actor_state_dict"])
+    with torch.no_grad():
+        want = model(td).numpy()
+    net = load_policy(out / "policy")
+    skills = [Skill(load_policy(out / "policy" / s["dir"]), s["goal_dim"], s["low"], s["high"],
+                    load_policy(out / "policy" / s["dir"]).obs_dim) for s in blend["skills"]]
+    got, w, _ = compose(net(obs), obs, 9, skills, 19)
+    np.testing.assert_allclose(got, want, atol=1e-5)
+    np.testing.assert_allclose(w.sum(axis=1), 1.0, atol=1e-6)
+
+
+def test_unknown_task_is_refused():
+    with pytest.raises(SystemExit):
+        train_main(["task", "cabinet_close", "--out", "/tmp/never"])
