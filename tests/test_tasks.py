@@ -74,3 +74,36 @@ def test_blender_smoke_run_exports_its_skills(tmp_path):
 def test_unknown_task_is_refused():
     with pytest.raises(SystemExit):
         train_main(["task", "cabinet_close", "--out", "/tmp/never"])
+
+
+def test_sb_eval_on_a_blender_logs_weights_subgoals_and_objects(tmp_path):
+    import subprocess
+    from mcap import reader as mcap_reader
+    from test_sb_eval_mcap import sb_eval_binary
+
+    out = tmp_path / "blend"
+    train_main(["task", "box_push", "--out", str(out), "--iterations", "1", "--num-envs", "4",
+                "--threads", "1", "--torch-threads", "1"])
+    log, metrics = tmp_path / "b.mcap", tmp_path / "b.json"
+    r = subprocess.run([str(sb_eval_binary()), "--task", "box_push", "--policy", str(out / "policy"),
+                        "--rollouts", "3", "--threads", "1", "--mcap", str(log), "--json", str(metrics)],
+                       capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    m = json.loads(metrics.read_text())
+    assert m["env"] == "box_push" and m["accuracy_samples"] + m["falls"] >= 1 and m["accuracy"] >= 0
+    seen = {}
+    with open(log, "rb") as f:
+        for schema, channel, msg in mcap_reader.make_reader(f).iter_messages():
+            seen.setdefault(channel.topic, (schema.name, json.loads(msg.data)))
+    assert seen["/blend/weights"][0] == "sb.BlendWeights" and seen["/blend/subgoals"][0] == "sb.BlendSubgoals"
+    w = seen["/blend/weights"][1]
+    assert set(w) == {"h1_walking", "h1_reaching"} and len(w["h1_walking"]) == 19
+    assert abs(w["h1_walking"]["left_knee_joint"] + w["h1_reaching"]["left_knee_joint"] - 1) < 1e-5
+    g = seen["/blend/subgoals"][1]
+    assert len(g["h1_walking"]) == 3 and len(g["h1_reaching"]) == 6
+    assert all(-2 <= v <= 2 for v in g["h1_walking"]) and all(-1 <= v <= 1 for v in g["h1_reaching"])
+    frames = {t["child_frame_id"] for t in seen["/tf"][1]["transforms"]}
+    assert {"object/table", "object/box", "object/goal"} <= frames
+    entities = {e["id"] for e in seen["/scene"][1]["entities"]}
+    assert {"object/table", "object/box", "object/goal"} <= entities
+    assert "task_error" in seen["/metrics"][1]

@@ -1,8 +1,11 @@
 //! Blending frozen skills, exactly as `python/skillblender/blend.py` (reference spec §4.3):
 //! per-joint (or per-skill scalar) softmax weights over skills, clamped subgoals, each skill fed
-//! [subgoal | shared proprioceptive block], actions a = Σᵢ Wᵢ ⊙ aᵢ.
+//! [subgoal | the trailing block of the task observation it was trained on] (the proprioceptive
+//! block, plus the gait clock for walking), actions a = Σᵢ Wᵢ ⊙ aᵢ.
 
-use crate::policy::Policy;
+use std::path::Path;
+
+use crate::policy::{Policy, PolicyError};
 
 /// One frozen skill inside a blend.
 pub struct BlendSkill {
@@ -80,8 +83,9 @@ impl Blender {
         actions.fill(0.0);
         let mut goal_at = 0;
         for (i, s) in self.skills.iter().enumerate() {
-            let sd = s.goal_dim + proprio;
-            assert_eq!(s.policy.meta.obs_dim, sd, "skill {i} expects {} inputs, the blend gives {sd}", s.policy.meta.obs_dim);
+            let sd = s.policy.meta.obs_dim;
+            let tail = sd - s.goal_dim;
+            assert!(tail <= proprio, "skill {i} needs {tail} shared observations, the task has {proprio}");
             let mut obs = vec![0.0f32; batch * sd];
             for r in 0..batch {
                 let row = &mut obs[r * sd..(r + 1) * sd];
@@ -90,7 +94,7 @@ impl Blender {
                     row[g] = v;
                     trace.subgoals[r * ng + goal_at + g] = v;
                 }
-                row[s.goal_dim..].copy_from_slice(&task_obs[r * task_dim + self.task_goal_dim..(r + 1) * task_dim]);
+                row[s.goal_dim..].copy_from_slice(&task_obs[(r + 1) * task_dim - tail..(r + 1) * task_dim]);
             }
             let mut a = vec![0.0f32; batch * j];
             s.policy.act(&obs, batch, &mut a);
@@ -101,5 +105,50 @@ impl Blender {
             }
             goal_at += s.goal_dim;
         }
+    }
+}
+
+/// A task's exported blender: its network and the frozen skills it carries (docs/policy-format.md).
+pub struct BlendedPolicy {
+    pub net: Policy,
+    pub blender: Blender,
+    pub skill_names: Vec<String>,
+}
+
+impl BlendedPolicy {
+    pub fn load(dir: impl AsRef<Path>) -> Result<Self, PolicyError> {
+        let dir = dir.as_ref();
+        let net = Policy::load(dir)?;
+        let sidecar = |message: String| PolicyError::Sidecar { path: dir.join("policy.json"), message };
+        let meta = net.meta.blend.clone().ok_or_else(|| sidecar("no `blend` section: not a blender policy".into()))?;
+        let weighting = match meta.weighting.as_str() {
+            "per_joint" => Weighting::PerJoint,
+            "scalar" => Weighting::Scalar,
+            w => return Err(sidecar(format!("unknown weighting `{w}`"))),
+        };
+        let mut skills = vec![];
+        for s in &meta.skills {
+            let policy = Policy::load(dir.join(&s.dir))?;
+            if policy.meta.obs_dim < s.goal_dim || policy.meta.action_dim != meta.num_joints {
+                return Err(sidecar(format!("skill {} does not fit the blend ({} inputs, {} actions)", s.name, policy.meta.obs_dim, policy.meta.action_dim)));
+            }
+            skills.push(BlendSkill { policy, goal_dim: s.goal_dim, low: s.low, high: s.high });
+        }
+        let blender = Blender { skills, task_goal_dim: meta.task_goal_dim, weighting, num_joints: meta.num_joints };
+        if blender.output_dim() != net.meta.action_dim {
+            return Err(sidecar(format!("the network gives {} values, the blend needs {}", net.meta.action_dim, blender.output_dim())));
+        }
+        let proprio = net.meta.obs_dim - meta.task_goal_dim;
+        if let Some(s) = blender.skills.iter().zip(&meta.skills).find(|(b, _)| b.policy.meta.obs_dim - b.goal_dim > proprio) {
+            return Err(sidecar(format!("skill {} needs more shared observations than the task has", s.1.name)));
+        }
+        Ok(Self { net, blender, skill_names: meta.skills.iter().map(|s| s.name.clone()).collect() })
+    }
+
+    /// Blended actions for `batch` task observations, with weights and subgoals in `trace`.
+    pub fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: BlendTrace) {
+        let mut out = vec![0.0f32; batch * self.blender.output_dim()];
+        self.net.act(obs, batch, &mut out);
+        self.blender.compose(&out, obs, batch, actions, trace);
     }
 }

@@ -1,14 +1,45 @@
-//! Rollouts of a frozen skill policy under the evaluation protocol of reference spec §5.1 and the
-//! paper's metrics (§5.2 accuracy, §5.3 feasibility).
+//! Rollouts of a frozen policy (a skill, or a task's blender over frozen skills) under the
+//! evaluation protocol of reference spec §5.1, and the paper's metrics (§5.2 accuracy, §5.3
+//! feasibility).
 
-use sb_sim::envs::{Buffers, EnvConfig, EnvKind, Skill, VecEnv};
+use sb_sim::envs::{Buffers, EnvConfig, EnvKind, Skill, Task, VecEnv};
 use sb_sim::{h1::NUM_JOINTS, RobotModel, SimError};
 
+use crate::blend::{BlendTrace, BlendedPolicy};
 use crate::policy::Policy;
+
+/// What drives the env.
+pub enum Controller {
+    Skill(Policy),
+    Blend(BlendedPolicy),
+}
+
+impl Controller {
+    pub fn env_name(&self) -> &str {
+        match self {
+            Controller::Skill(p) => &p.meta.env,
+            Controller::Blend(b) => &b.net.meta.env,
+        }
+    }
+
+    fn obs_dim(&self) -> usize {
+        match self {
+            Controller::Skill(p) => p.meta.obs_dim,
+            Controller::Blend(b) => b.net.meta.obs_dim,
+        }
+    }
+
+    fn action_dim(&self) -> usize {
+        match self {
+            Controller::Skill(p) => p.meta.action_dim,
+            Controller::Blend(b) => b.blender.num_joints,
+        }
+    }
+}
 
 /// What to evaluate.
 pub struct EvalSpec {
-    pub skill: Skill,
+    pub env: EnvKind,
     pub rollouts: usize,
     pub seed: u64,
     pub threads: Option<usize>,
@@ -18,10 +49,11 @@ pub struct EvalSpec {
 
 #[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct Metrics {
-    pub skill: String,
+    /// The env evaluated (a skill or a task).
+    pub env: String,
     pub rollouts: usize,
     pub episode_s: f32,
-    /// Skill accuracy, m (walking: m/s), lower is better.
+    /// Accuracy, m (walking: m/s), lower is better.
     pub accuracy: f64,
     pub accuracy_std: f64,
     pub accuracy_metric: String,
@@ -47,52 +79,95 @@ pub struct StepView<'a> {
     /// False once rollout 0's episode has ended (its env then runs on, unevaluated).
     pub active: bool,
     pub reward: f32,
-    /// dt-scaled reward terms, named as `Skill::rewards()`.
+    /// dt-scaled reward terms, named as the env's reward table.
     pub terms: &'a [f32],
     pub reward_names: &'a [&'static str],
+    /// Task error of this step (the accuracy's quantity), if the env has one per step.
+    pub task_error: Option<f64>,
+    /// Blended policies: weights and subgoals of rollout 0.
+    pub blend: Option<BlendView<'a>>,
+}
+
+/// One step of a blended policy in rollout 0.
+pub struct BlendView<'a> {
+    pub skills: &'a [String],
+    pub goal_dims: &'a [usize],
+    /// [K × J], skill-major.
+    pub weights: &'a [f32],
+    /// Clamped subgoals, concatenated in skill order.
+    pub subgoals: &'a [f32],
 }
 
 /// Per-step hook for loggers; an error stops the evaluation.
 pub type Observer<'a> = dyn FnMut(&StepView) -> Result<(), String> + 'a;
 
+/// Episode length and goal period of the evaluation protocol (spec §5.1).
+fn protocol(kind: EnvKind, cfg: &mut EnvConfig) {
+    match kind {
+        EnvKind::Skill(Skill::Walking) => cfg.episode_s = 24.0,
+        EnvKind::Skill(_) => cfg.episode_s = 8.0,
+        // A new far target every 5 s (official: 2000-s episodes); five per rollout.
+        EnvKind::Task(Task::FarReach) => {
+            cfg.episode_s = 25.0;
+            cfg.goal_period_s = Some(5.0);
+        }
+        EnvKind::Task(Task::BoxPush) => cfg.episode_s = 2.5,
+    }
+}
+
+fn mean_abs(a: &[f32], b: &[f32]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).abs() as f64).sum::<f64>() / a.len() as f64
+}
+
 pub fn evaluate(
     model: &RobotModel,
-    policy: &Policy,
+    controller: &Controller,
     spec: &EvalSpec,
     progress: &mut dyn FnMut(usize, usize),
     observer: &mut Observer,
 ) -> Result<Metrics, SimError> {
+    let kind = spec.env;
     let mut cfg = EnvConfig::evaluation();
-    let skill = spec.skill;
-    cfg.episode_s = if skill == Skill::Walking { 24.0 } else { 8.0 };
+    protocol(kind, &mut cfg);
     if let Some([vx, vy]) = spec.command {
         cfg.commands.vx = (vx, vx);
         cfg.commands.vy = (vy, vy);
         cfg.commands.heading = (0.0, 0.0);
     }
     let n = spec.rollouts;
-    let mut env = VecEnv::new(model, EnvKind::Skill(skill), &cfg, n, spec.seed, spec.threads)?;
-    if policy.meta.obs_dim != env.num_obs() || policy.meta.action_dim != NUM_JOINTS {
+    let mut env = VecEnv::new(model, kind, &cfg, n, spec.seed, spec.threads)?;
+    if controller.obs_dim() != env.num_obs() || controller.action_dim() != NUM_JOINTS {
         return Err(SimError::Config(format!(
             "policy `{}` takes {} observations and gives {} actions; {} has {} and {}",
-            policy.meta.env,
-            policy.meta.obs_dim,
-            policy.meta.action_dim,
-            skill.name(),
+            controller.env_name(),
+            controller.obs_dim(),
+            controller.action_dim(),
+            kind.name(),
             env.num_obs(),
             NUM_JOINTS
         )));
     }
-    let (no, np, nt) = (env.num_obs(), env.num_privileged_obs(), skill.rewards().len());
+    let (no, np, nt) = (env.num_obs(), env.num_privileged_obs(), kind.rewards().len());
     let (mut obs, mut pr) = (vec![0.0; n * no], vec![0.0; n * np]);
     let (mut rew, mut done, mut to, mut terms) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n * nt]);
     let mut actions = vec![0.0; n * NUM_JOINTS];
+    let (k, ng) = match controller {
+        Controller::Blend(b) => (b.blender.skills.len(), b.blender.subgoal_dim()),
+        Controller::Skill(_) => (0, 0),
+    };
+    let (mut weights, mut subgoals) = (vec![0.0; n * k * NUM_JOINTS], vec![0.0; n * ng]);
+    let goal_dims: Vec<usize> = match controller {
+        Controller::Blend(b) => b.blender.skills.iter().map(|s| s.goal_dim).collect(),
+        Controller::Skill(_) => vec![],
+    };
     let steps = env.max_episode_steps() as usize;
-    let period = (skill.goal_period_s() / cfg.sim.policy_dt()).round() as u32;
-    let c = skill.goal_dim();
+    let period = (cfg.goal_period_s.unwrap_or(kind.goal_period_s()) / cfg.sim.policy_dt()).round() as u32;
+    let c = kind.goal_dim();
     let one_second = (1.0 / cfg.sim.policy_dt()).round() as usize;
     let names = env.reward_names();
     let mut active = vec![true; n];
+    // BoxPush: the error of each rollout's last non-done step.
+    let mut last_error = vec![f64::NAN; n];
     let (mut acc, mut sums, mut count) = (Vec::<f64>::new(), [0.0f64; 5], 0usize);
     let mut falls = 0;
     let start = std::time::Instant::now();
@@ -102,21 +177,17 @@ pub fn evaluate(
     }
     for t in 0..steps {
         let goals = env.goals();
-        policy.act(&obs, n, &mut actions);
+        match controller {
+            Controller::Skill(p) => p.act(&obs, n, &mut actions),
+            Controller::Blend(b) => {
+                b.act(&obs, n, &mut actions, BlendTrace { weights: &mut weights, subgoals: &mut subgoals })
+            }
+        }
         {
             let mut b = Buffers { obs: &mut obs, privileged: &mut pr, rewards: &mut rew, dones: &mut done, time_outs: &mut to, terms: &mut terms };
             env.step(&actions, &mut b)?;
         }
-        let view = StepView {
-            world: env.envs()[0].world(),
-            step: t,
-            time: (t + 1) as f64 * cfg.sim.policy_dt() as f64,
-            active: active[0] && done[0] == 0.0,
-            reward: rew[0],
-            terms: &terms[..nt],
-            reward_names: &names,
-        };
-        observer(&view).map_err(SimError::Config)?;
+        let mut step_error = None;
         for i in 0..n {
             if !active[i] {
                 continue;
@@ -125,6 +196,9 @@ pub fn evaluate(
                 active[i] = false;
                 if to[i] == 0.0 {
                     falls += 1;
+                }
+                if kind == EnvKind::Task(Task::BoxPush) && last_error[i].is_finite() {
+                    acc.push(last_error[i]);
                 }
                 continue;
             }
@@ -139,36 +213,66 @@ pub fn evaluate(
             sums[4] += j.tau.iter().map(|v| v.abs() as f64).sum::<f64>() / NUM_JOINTS as f64;
             count += 1;
             let g = &goals[i * c..(i + 1) * c];
-            match skill {
-                Skill::Walking => {
+            let err = match kind {
+                EnvKind::Skill(Skill::Walking) => {
+                    let err = (base.linvel_body.x - g[0]).abs() as f64;
                     if t >= one_second {
-                        acc.push((base.linvel_body.x - g[0]).abs() as f64);
+                        acc.push(err);
                     }
+                    Some(err)
                 }
-                _ if e.episode_len() % period == 0 => {
-                    let err = switch_error(skill, w, base.position.z, g)?;
-                    acc.push(err);
+                EnvKind::Task(Task::BoxPush) => {
+                    // The cube after this step, against its goal (both in the raw goal).
+                    let now = e.world().object_pose(e.world().object_index("box")?).translation.to_array();
+                    last_error[i] = mean_abs(&now, &g[..3]);
+                    Some(last_error[i])
                 }
-                _ => {}
+                _ => {
+                    let err = switch_error(kind, w, base.position.z, g)?;
+                    if e.episode_len() % period == 0 {
+                        acc.push(err);
+                    }
+                    Some(err)
+                }
+            };
+            if i == 0 {
+                step_error = err;
             }
         }
+        let view = StepView {
+            world: env.envs()[0].world(),
+            step: t,
+            time: (t + 1) as f64 * cfg.sim.policy_dt() as f64,
+            active: active[0],
+            reward: rew[0],
+            terms: &terms[..nt],
+            reward_names: &names,
+            task_error: step_error,
+            blend: match controller {
+                Controller::Blend(b) => Some(BlendView {
+                    skills: &b.skill_names,
+                    goal_dims: &goal_dims,
+                    weights: &weights[..k * NUM_JOINTS],
+                    subgoals: &subgoals[..ng],
+                }),
+                Controller::Skill(_) => None,
+            },
+        };
+        observer(&view).map_err(SimError::Config)?;
         progress(t + 1, steps);
     }
+    // BoxPush rollouts still running at the end (none with the protocol's 2.5-s time-out).
+    acc.extend(last_error.iter().zip(&active).filter(|(e, &a)| a && e.is_finite()).map(|(e, _)| *e));
     let mean = |v: f64| if count > 0 { v / count as f64 } else { f64::NAN };
     let m = acc.iter().sum::<f64>() / acc.len().max(1) as f64;
     let sd = (acc.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / acc.len().max(1) as f64).sqrt();
     Ok(Metrics {
-        skill: skill.name().into(),
+        env: kind.name().into(),
         rollouts: n,
         episode_s: cfg.episode_s,
         accuracy: if acc.is_empty() { f64::NAN } else { m },
         accuracy_std: sd,
-        accuracy_metric: match skill {
-            Skill::Walking => "mean |vx − cmd| (m/s) after the first second".into(),
-            Skill::Reaching => "mean per-axis wrist error at target switches (m)".into(),
-            Skill::Squatting => "|z_root − z*| at target switches (m)".into(),
-            Skill::Stepping => "mean per-axis foot xy error at target switches (m)".into(),
-        },
+        accuracy_metric: accuracy_metric(kind).into(),
         accuracy_samples: acc.len(),
         base_roll: mean(sums[0]),
         base_pitch: mean(sums[1]),
@@ -182,21 +286,30 @@ pub fn evaluate(
     })
 }
 
-/// Error against the previous target at a goal switch (spec §5.2).
-fn switch_error(skill: Skill, w: &sb_sim::World, z: f32, g: &[f32]) -> Result<f64, SimError> {
+fn accuracy_metric(kind: EnvKind) -> &'static str {
+    match kind {
+        EnvKind::Skill(Skill::Walking) => "mean |vx − cmd| (m/s) after the first second",
+        EnvKind::Skill(Skill::Reaching) => "mean per-axis wrist error at target switches (m)",
+        EnvKind::Skill(Skill::Squatting) => "|z_root − z*| at target switches (m)",
+        EnvKind::Skill(Skill::Stepping) => "mean per-axis foot xy error at target switches (m)",
+        EnvKind::Task(Task::FarReach) => "mean per-axis wrist error at target switches, every 5 s (m)",
+        EnvKind::Task(Task::BoxPush) => "mean per-axis |box − goal| at the end of the rollout (m)",
+    }
+}
+
+/// Error against the current target (read at a goal switch: the previous target, spec §5.2).
+fn switch_error(kind: EnvKind, w: &sb_sim::World, z: f32, g: &[f32]) -> Result<f64, SimError> {
     let pos = |name: &str| w.link_pose(name).map(|p| p.translation);
-    Ok(match skill {
-        Skill::Reaching => {
+    Ok(match kind {
+        EnvKind::Skill(Skill::Reaching) | EnvKind::Task(Task::FarReach) => {
             let (l, r) = (pos("left_wrist_link")?, pos("right_wrist_link")?);
-            let p = [l.x, l.y, l.z, r.x, r.y, r.z];
-            p.iter().zip(g).map(|(a, b)| (a - b).abs() as f64).sum::<f64>() / 6.0
+            mean_abs(&[l.x, l.y, l.z, r.x, r.y, r.z], g)
         }
-        Skill::Squatting => (z - g[0]).abs() as f64,
-        Skill::Stepping => {
+        EnvKind::Skill(Skill::Squatting) => (z - g[0]).abs() as f64,
+        EnvKind::Skill(Skill::Stepping) => {
             let (l, r) = (pos("left_ankle_link")?, pos("right_ankle_link")?);
-            let p = [l.x, l.y, r.x, r.y];
-            p.iter().zip(g).map(|(a, b)| (a - b).abs() as f64).sum::<f64>() / 4.0
+            mean_abs(&[l.x, l.y, r.x, r.y], g)
         }
-        Skill::Walking => unreachable!("walking accuracy is a velocity error"),
+        _ => unreachable!("walking and box_push errors are computed by the caller"),
     })
 }

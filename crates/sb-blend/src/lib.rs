@@ -3,7 +3,10 @@
 //! - [`policy`]: the exported format (`policy.safetensors` + `policy.json`, docs/policy-format.md),
 //!   loaded and checked;
 //! - [`mlp`]: the forward pass (observation normaliser, linear layers, ELU) for batches of 1 to
-//!   thousands, a matrix-vector path for small batches and a GEMM for large ones.
+//!   thousands, a matrix-vector path for small batches and a GEMM for large ones;
+//! - [`blend`]: the blender composition over frozen skills, and a task's exported blender;
+//! - [`eval`]: rollouts under the evaluation protocol with the paper's metrics;
+//! - [`mcap_log`]: MCAP logs for Foxglove.
 
 pub mod blend;
 pub mod eval;
@@ -11,6 +14,6 @@ pub mod mcap_log;
 pub mod mlp;
 pub mod policy;
 
-pub use blend::{BlendSkill, BlendTrace, Blender, Weighting};
+pub use blend::{BlendSkill, BlendTrace, BlendedPolicy, Blender, Weighting};
 pub use mlp::Mlp;
 pub use policy::{Policy, PolicyError, PolicyMeta};

@@ -4,7 +4,13 @@
 //! - `/tf` (`foxglove.FrameTransforms`), every control step: `world` → every robot link;
 //! - `/scene` (`foxglove.SceneUpdate`), once: each link's collision boxes, locked to its frame, and
 //!   the floor;
-//! - `/metrics` (`sb.Metrics`), every control step: reward terms, torque, power, base height.
+//! - `/metrics` (`sb.Metrics`), every control step: reward terms, task error, torque, power, base
+//!   height;
+//! - `/blend/weights` and `/blend/subgoals` (`sb.BlendWeights`, `sb.BlendSubgoals`), every control
+//!   step of a blended policy: each skill's per-joint weight, and its clamped subgoal.
+//!
+//! Scene objects (tables, boxes, goal markers) get a frame of their own in `/tf` and a shape in
+//! `/scene`, which is rewritten whenever a marker moves (a new goal).
 
 use std::collections::BTreeMap;
 use std::fs::File;
@@ -12,19 +18,27 @@ use std::io::BufWriter;
 use std::path::Path;
 
 use mcap::records::MessageHeader;
+use crate::eval::BlendView;
+use sb_sim::scene::{ObjectKind, ObjectSpec, Shape};
 use sb_sim::{Pose, World};
 use serde_json::{json, Value};
 
 const FRAME_TRANSFORMS: &str = r#"{"title":"foxglove.FrameTransforms","type":"object","properties":{"transforms":{"type":"array","items":{"type":"object","properties":{"timestamp":{"type":"object"},"parent_frame_id":{"type":"string"},"child_frame_id":{"type":"string"},"translation":{"type":"object"},"rotation":{"type":"object"}}}}}}"#;
 const SCENE_UPDATE: &str = r#"{"title":"foxglove.SceneUpdate","type":"object","properties":{"deletions":{"type":"array"},"entities":{"type":"array"}}}"#;
 const METRICS: &str = r#"{"title":"sb.Metrics","type":"object","additionalProperties":{"type":"number"}}"#;
+const BLEND_WEIGHTS: &str = r#"{"title":"sb.BlendWeights","type":"object","additionalProperties":{"type":"object","additionalProperties":{"type":"number"}}}"#;
+const BLEND_SUBGOALS: &str = r#"{"title":"sb.BlendSubgoals","type":"object","additionalProperties":{"type":"array","items":{"type":"number"}}}"#;
 
 pub struct McapLog {
     writer: mcap::Writer<BufWriter<File>>,
     tf: u16,
     scene: u16,
     metrics: u16,
+    /// Blend channels, added on the first blended step (a skill's log has none).
+    blend: Option<(u16, u16)>,
     sequence: u32,
+    /// Marker poses of the last scene written (a change rewrites the scene).
+    markers: Vec<[f32; 3]>,
 }
 
 fn time(t: f64) -> Value {
@@ -48,6 +62,30 @@ fn entity(frame: &str, id: &str, cubes: Vec<Value>) -> Value {
            "cylinders": [], "lines": [], "triangles": [], "texts": [], "models": []})
 }
 
+/// A scene object's shape, locked to its own frame `object/<name>`.
+fn object_entity(spec: &ObjectSpec) -> Value {
+    let frame = format!("object/{}", spec.name);
+    let mut e = entity(&frame, &frame, vec![]);
+    match spec.shape {
+        Shape::Cuboid { half_extents: h } => {
+            e["cubes"] = json!([cube(&Pose::IDENTITY, [2.0 * h.x, 2.0 * h.y, 2.0 * h.z], spec.color)]);
+        }
+        Shape::Sphere { radius } => {
+            let c = spec.color;
+            e["spheres"] = json!([{"pose": pose(&Pose::IDENTITY), "size": {"x": 2.0 * radius, "y": 2.0 * radius, "z": 2.0 * radius},
+                                   "color": {"r": c[0], "g": c[1], "b": c[2], "a": c[3]}}]);
+        }
+    }
+    e
+}
+
+fn marker_positions(world: &World) -> Vec<[f32; 3]> {
+    (0..world.objects().len())
+        .filter(|&i| world.objects()[i].spec.kind == ObjectKind::Marker)
+        .map(|i| world.object_pose(i).translation.to_array())
+        .collect()
+}
+
 impl McapLog {
     pub fn create(path: &Path) -> Result<Self, String> {
         let file = File::create(path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
@@ -64,7 +102,7 @@ impl McapLog {
         let tf = writer.add_channel(s_tf, "/tf", "json", &none).map_err(err)?;
         let scene = writer.add_channel(s_scene, "/scene", "json", &none).map_err(err)?;
         let metrics = writer.add_channel(s_metrics, "/metrics", "json", &none).map_err(err)?;
-        Ok(Self { writer, tf, scene, metrics, sequence: 0 })
+        Ok(Self { writer, tf, scene, metrics, blend: None, sequence: 0, markers: vec![] })
     }
 
     fn write(&mut self, channel: u16, t: f64, msg: &Value) -> Result<(), String> {
@@ -75,8 +113,8 @@ impl McapLog {
         self.writer.write_to_known_channel(&header, &bytes).map_err(|e| format!("mcap: {e}"))
     }
 
-    /// The robot's collision boxes, each locked to its link frame, and the floor.
-    pub fn write_scene(&mut self, world: &World) -> Result<(), String> {
+    /// The robot's collision boxes, each locked to its link frame, the scene objects and the floor.
+    pub fn write_scene(&mut self, world: &World, t: f64) -> Result<(), String> {
         let robot = world.robot();
         let colliders = &world.physics().colliders;
         let mut per_body: Vec<Vec<Value>> = vec![vec![]; robot.bodies.len()];
@@ -97,24 +135,65 @@ impl McapLog {
             .collect();
         let floor = Pose::from_translation(sb_sim::Vector::new(0.0, 0.0, -0.005));
         entities.push(entity("world", "floor", vec![cube(&floor, [20.0, 20.0, 0.01], [0.35, 0.38, 0.4, 1.0])]));
-        self.write(self.scene, 0.0, &json!({"deletions": [], "entities": entities}))
+        entities.extend(world.objects().iter().map(|o| object_entity(&o.spec)));
+        self.markers = marker_positions(world);
+        self.write(self.scene, t, &json!({"deletions": [], "entities": entities}))
     }
 
-    /// `world` → every robot link, at time `t`.
+    /// `world` → every robot link and every scene object, at time `t`; rewrites the scene when a
+    /// goal marker moved.
     pub fn write_transforms(&mut self, world: &World, t: f64) -> Result<(), String> {
-        let transforms: Vec<Value> = world
+        if marker_positions(world) != self.markers {
+            self.write_scene(world, t)?;
+        }
+        let tf = |child: String, p: Pose| {
+            let (tr, r) = (p.translation, p.rotation);
+            json!({"timestamp": time(t), "parent_frame_id": "world", "child_frame_id": child,
+                   "translation": {"x": tr.x, "y": tr.y, "z": tr.z},
+                   "rotation": {"x": r.x, "y": r.y, "z": r.z, "w": r.w}})
+        };
+        let mut transforms: Vec<Value> = world
             .robot()
             .bodies
             .iter()
-            .map(|(name, _)| {
-                let p = world.link_pose(name).expect("robot body");
-                let (tr, r) = (p.translation, p.rotation);
-                json!({"timestamp": time(t), "parent_frame_id": "world", "child_frame_id": name,
-                       "translation": {"x": tr.x, "y": tr.y, "z": tr.z},
-                       "rotation": {"x": r.x, "y": r.y, "z": r.z, "w": r.w}})
-            })
+            .map(|(name, _)| tf(name.clone(), world.link_pose(name).expect("robot body")))
             .collect();
+        for (i, o) in world.objects().iter().enumerate() {
+            transforms.push(tf(format!("object/{}", o.spec.name), world.object_pose(i)));
+        }
         self.write(self.tf, t, &json!({"transforms": transforms}))
+    }
+
+    /// A blended policy's weights (skill → joint → weight) and clamped subgoals (skill → values).
+    pub fn write_blend(&mut self, t: f64, b: &BlendView) -> Result<(), String> {
+        let (weights, subgoals) = match self.blend {
+            Some(c) => c,
+            None => {
+                let err = |e: mcap::McapError| format!("mcap: {e}");
+                let none = BTreeMap::new();
+                let w = &mut self.writer;
+                let s_w = w.add_schema("sb.BlendWeights", "jsonschema", BLEND_WEIGHTS.as_bytes()).map_err(err)?;
+                let s_g = w.add_schema("sb.BlendSubgoals", "jsonschema", BLEND_SUBGOALS.as_bytes()).map_err(err)?;
+                let c = (
+                    w.add_channel(s_w, "/blend/weights", "json", &none).map_err(err)?,
+                    w.add_channel(s_g, "/blend/subgoals", "json", &none).map_err(err)?,
+                );
+                *self.blend.insert(c)
+            }
+        };
+        let joints = sb_sim::h1::JOINT_NAMES;
+        let n = joints.len();
+        let (mut w, mut g) = (serde_json::Map::new(), serde_json::Map::new());
+        let mut at = 0;
+        for (i, (s, &d)) in b.skills.iter().zip(b.goal_dims).enumerate() {
+            let per_joint: serde_json::Map<String, Value> =
+                joints.iter().enumerate().map(|(j, name)| (name.to_string(), json!(b.weights[i * n + j]))).collect();
+            w.insert(s.clone(), Value::Object(per_joint));
+            g.insert(s.clone(), json!(b.subgoals[at..at + d]));
+            at += d;
+        }
+        self.write(weights, t, &Value::Object(w))?;
+        self.write(subgoals, t, &Value::Object(g))
     }
 
     /// Scalars of one control step.

@@ -29,6 +29,27 @@ pub struct Training {
     pub git_commit: Option<String>,
 }
 
+/// One frozen skill of a blender export, stored under the blender's directory.
+#[derive(Clone, Debug, Deserialize)]
+pub struct BlendSkillMeta {
+    pub name: String,
+    /// Relative to the blender's directory.
+    pub dir: String,
+    pub goal_dim: usize,
+    pub low: f32,
+    pub high: f32,
+}
+
+/// The `blend` section of a blender's sidecar: how its output drives the frozen skills.
+#[derive(Clone, Debug, Deserialize)]
+pub struct BlendMeta {
+    pub skills: Vec<BlendSkillMeta>,
+    /// `per_joint` or `scalar`.
+    pub weighting: String,
+    pub task_goal_dim: usize,
+    pub num_joints: usize,
+}
+
 /// The sidecar (docs/policy-format.md).
 #[derive(Clone, Debug, Deserialize)]
 pub struct PolicyMeta {
@@ -44,6 +65,9 @@ pub struct PolicyMeta {
     pub normalizer_eps: f32,
     #[serde(default)]
     pub training: Training,
+    /// Present for a task's blender policy only.
+    #[serde(default)]
+    pub blend: Option<BlendMeta>,
 }
 
 #[derive(Clone, Debug)]

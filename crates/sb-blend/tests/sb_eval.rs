@@ -78,7 +78,10 @@ fn errors_are_one_line_with_status_2() {
     let p = t.to_str().unwrap();
     let broken = t.join("broken");
     let cases: Vec<(Vec<&str>, &str)> = vec![
-        (vec!["--task", "far_reach"], "unknown task"),
+        (vec!["--task", "cabinet_close"], "unknown task"),
+        (vec!["--task", "h1_walking"], "unknown task"),
+        (vec!["--skill", "h1_reaching", "--task", "far_reach"], "not both"),
+        (vec!["--task", "far_reach", "--policy", p], "not a blender policy"),
         (vec!["--skill", "h1_flying"], "unknown skill"),
         (vec!["--skill", "h1_reaching", "--policy", "/nonexistent"], "missing policy file"),
         (vec!["--skill", "h1_reaching", "--policy", broken.to_str().unwrap()], "corrupted sidecar"),

@@ -2,16 +2,17 @@
 //!
 //!     sb-eval --skill h1_walking --command 1,0 --rollouts 20 --seed 0 --threads 2 --json metrics.json
 //!     sb-eval --skill h1_reaching --policy assets/policies/h1_reaching
+//!     sb-eval --task far_reach --rollouts 20 --mcap far_reach.mcap
 
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
-use sb_blend::eval::{evaluate, EvalSpec, Metrics, StepView};
+use sb_blend::eval::{evaluate, Controller, EvalSpec, Metrics, StepView};
 use sb_blend::mcap_log::McapLog;
-use sb_blend::Policy;
-use sb_sim::envs::Skill;
+use sb_blend::{BlendedPolicy, Policy};
+use sb_sim::envs::{EnvKind, Skill};
 use sb_sim::{assets_dir, default_urdf_path, RobotModel};
 
 #[derive(Parser)]
@@ -19,16 +20,18 @@ use sb_sim::{assets_dir, default_urdf_path, RobotModel};
     about = "Evaluate a frozen SkillBlender policy: rollouts in parallel, the paper's metrics as a table and JSON.",
     long_about = "Evaluate a frozen SkillBlender policy with the protocol of the official evaluation: no \
 observation noise, no friction randomisation, no pushes; the action delay, action noise and base-mass \
-randomisation stay on; deterministic actions. Skills run 24 s (walking) or 8 s (the others) per rollout."
+randomisation stay on; deterministic actions. Skills run 24 s (walking) or 8 s (the others) per rollout; \
+far_reach 25 s with a new target every 5 s (accuracy read at each switch); box_push 2.5 s (accuracy: the \
+cube's distance to its goal at the end)."
 )]
 struct Args {
     /// Skill env: h1_walking, h1_reaching, h1_squatting, h1_stepping.
     #[arg(long)]
     skill: Option<String>,
-    /// High-level task (FarReach, BoxPush): not available yet.
+    /// High-level task: far_reach, box_push (a blender over frozen skills).
     #[arg(long)]
     task: Option<String>,
-    /// Policy directory (policy.json + policy.safetensors); default: assets/policies/<skill>.
+    /// Policy directory (policy.json + policy.safetensors); default: assets/policies/<skill or task>.
     #[arg(long)]
     policy: Option<PathBuf>,
     /// Number of rollouts (one env each, run in parallel).
@@ -64,29 +67,33 @@ fn main() -> ExitCode {
 }
 
 fn run(args: Args) -> Result<(), String> {
-    if let Some(task) = &args.task {
-        return Err(format!("unknown task `{task}`: no high-level task env exists yet (skills: {})", skill_names()));
-    }
-    let name = args.skill.as_deref().ok_or("pass --skill <name> (or --task)")?;
-    let skill = Skill::from_name(name).ok_or_else(|| format!("unknown skill `{name}` (known: {})", skill_names()))?;
+    let (name, kind) = match (&args.skill, &args.task) {
+        (Some(_), Some(_)) => return Err("pass either --skill or --task, not both".into()),
+        (None, None) => return Err("pass --skill <name> or --task <name>".into()),
+        (Some(s), None) => (s.as_str(), Skill::from_name(s).map(EnvKind::Skill).ok_or_else(|| format!("unknown skill `{s}` (known: {})", names(false)))?),
+        (None, Some(t)) => (t.as_str(), EnvKind::from_name(t).filter(|k| k.task().is_some()).ok_or_else(|| format!("unknown task `{t}` (known: {})", names(true)))?),
+    };
     let command = match &args.command {
         None => None,
-        Some(c) if skill == Skill::Walking && (c.len() == 2 || c.len() == 3) && c.iter().all(|v| v.is_finite()) => {
+        Some(c) if kind == EnvKind::Skill(Skill::Walking) && (c.len() == 2 || c.len() == 3) && c.iter().all(|v| v.is_finite()) => {
             Some([c[0], c[1]])
         }
-        Some(_) if skill != Skill::Walking => return Err("--command applies to h1_walking only".into()),
+        Some(_) if kind != EnvKind::Skill(Skill::Walking) => return Err("--command applies to h1_walking only".into()),
         Some(c) => return Err(format!("--command takes vx,vy (got {c:?})")),
     };
     if args.rollouts == 0 {
         return Err("--rollouts must be ≥ 1".into());
     }
     let dir = args.policy.clone().unwrap_or_else(|| assets_dir().join("policies").join(name));
-    let policy = Policy::load(&dir).map_err(|e| e.to_string())?;
-    if policy.meta.env != name {
-        return Err(format!("policy {} was trained on {}, not {name}", dir.display(), policy.meta.env));
+    let controller = match kind {
+        EnvKind::Skill(_) => Controller::Skill(Policy::load(&dir).map_err(|e| e.to_string())?),
+        EnvKind::Task(_) => Controller::Blend(BlendedPolicy::load(&dir).map_err(|e| e.to_string())?),
+    };
+    if controller.env_name() != name {
+        return Err(format!("policy {} was trained on {}, not {name}", dir.display(), controller.env_name()));
     }
     let model = RobotModel::load(args.urdf.unwrap_or_else(default_urdf_path)).map_err(|e| e.to_string())?;
-    let spec = EvalSpec { skill, rollouts: args.rollouts, seed: args.seed, threads: args.threads, command };
+    let spec = EvalSpec { env: kind, rollouts: args.rollouts, seed: args.seed, threads: args.threads, command };
     let mut last = 0;
     let mut progress = |done: usize, total: usize| {
         let pct = done * 100 / total;
@@ -103,9 +110,12 @@ fn run(args: Args) -> Result<(), String> {
             return Ok(()); // rollout 0 ended: the log holds exactly its episode
         }
         if v.step == 0 {
-            log.write_scene(v.world)?;
+            log.write_scene(v.world, v.time)?;
         }
         log.write_transforms(v.world, v.time)?;
+        if let Some(b) = &v.blend {
+            log.write_blend(v.time, b)?;
+        }
         let j = v.world.joints();
         let b = v.world.base();
         let mut values: Vec<(&str, f64)> = v.reward_names.iter().zip(v.terms).map(|(n, t)| (*n, *t as f64)).collect();
@@ -115,9 +125,12 @@ fn run(args: Args) -> Result<(), String> {
         values.push(("root_height", b.position.z as f64));
         values.push(("roll", b.rpy[0] as f64));
         values.push(("pitch", b.rpy[1] as f64));
+        if let Some(e) = v.task_error {
+            values.push(("task_error", e));
+        }
         log.write_metrics(v.time, &values)
     };
-    let m = evaluate(&model, &policy, &spec, &mut progress, &mut observer).map_err(|e| e.to_string())?;
+    let m = evaluate(&model, &controller, &spec, &mut progress, &mut observer).map_err(|e| e.to_string())?;
     if let Some(log) = log.take() {
         log.finish()?;
     }
@@ -130,12 +143,12 @@ fn run(args: Args) -> Result<(), String> {
     Ok(())
 }
 
-fn skill_names() -> String {
-    Skill::ALL.iter().map(|s| s.name()).collect::<Vec<_>>().join(", ")
+fn names(tasks: bool) -> String {
+    EnvKind::all().into_iter().filter(|k| k.task().is_some() == tasks).map(|k| k.name()).collect::<Vec<_>>().join(", ")
 }
 
 fn print_table(m: &Metrics) {
-    println!("| {} ({} rollouts × {} s) | value |", m.skill, m.rollouts, m.episode_s);
+    println!("| {} ({} rollouts × {} s) | value |", m.env, m.rollouts, m.episode_s);
     println!("|---|---|");
     println!("| accuracy: {} | {:.4} ± {:.4} (n = {}) |", m.accuracy_metric, m.accuracy, m.accuracy_std, m.accuracy_samples);
     println!("| mean \\|roll\\| (rad) | {:.4} |", m.base_roll);
