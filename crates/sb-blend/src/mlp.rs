@@ -1,6 +1,14 @@
 //! A plain MLP with an input normaliser: y = L_n(elu(… elu(L_1((x − μ)/(σ + ε))))).
 
+use std::cell::RefCell;
+
 use rayon::prelude::*;
+
+thread_local! {
+    /// Per-thread activation buffers, grown on demand and kept: the steady-state forward pass
+    /// allocates nothing (every rayon worker keeps its own pair).
+    static SCRATCH: RefCell<(Vec<f32>, Vec<f32>)> = const { RefCell::new((Vec::new(), Vec::new())) };
+}
 
 /// One linear layer, stored both ways: row-major W [out × in] for the GEMM, and Wᵀ [in × out] for
 /// the small-batch path (which then streams contiguous rows: y += x_k · Wᵀ[k, :]).
@@ -33,11 +41,25 @@ impl Dense {
             y[r * self.n_out..(r + 1) * self.n_out].copy_from_slice(&self.b);
         }
         if batch < GEMM_MIN_BATCH {
+            let n = self.n_out;
             for r in 0..batch {
-                let yr = &mut y[r * self.n_out..(r + 1) * self.n_out];
-                for (k, &xk) in x[r * self.n_in..(r + 1) * self.n_in].iter().enumerate() {
-                    let row = &self.wt[k * self.n_out..(k + 1) * self.n_out];
-                    for (yo, wo) in yr.iter_mut().zip(row) {
+                let yr = &mut y[r * n..(r + 1) * n];
+                let xr = &x[r * self.n_in..(r + 1) * self.n_in];
+                // Four input rows per pass: a quarter of the loads and stores of y.
+                let mut k = 0;
+                while k + 4 <= xr.len() {
+                    let (x0, x1, x2, x3) = (xr[k], xr[k + 1], xr[k + 2], xr[k + 3]);
+                    let w = &self.wt[k * n..(k + 4) * n];
+                    let (w0, rest) = w.split_at(n);
+                    let (w1, rest) = rest.split_at(n);
+                    let (w2, w3) = rest.split_at(n);
+                    for o in 0..n {
+                        yr[o] += x0 * w0[o] + x1 * w1[o] + x2 * w2[o] + x3 * w3[o];
+                    }
+                    k += 4;
+                }
+                for (k, &xk) in xr.iter().enumerate().skip(k) {
+                    for (yo, wo) in yr.iter_mut().zip(&self.wt[k * n..(k + 1) * n]) {
                         *yo += xk * wo;
                     }
                 }
@@ -122,8 +144,18 @@ impl Mlp {
     }
 
     fn forward_serial(&self, obs: &[f32], batch: usize, out: &mut [f32]) {
-        let width = self.widest();
-        let (mut a, mut b) = (vec![0.0f32; batch * width], vec![0.0f32; batch * width]);
+        SCRATCH.with(|s| {
+            let (a, b) = &mut *s.borrow_mut();
+            let need = batch * self.widest();
+            if a.len() < need {
+                a.resize(need, 0.0);
+                b.resize(need, 0.0);
+            }
+            self.forward_with(obs, batch, out, a, b);
+        });
+    }
+
+    fn forward_with<'s>(&self, obs: &[f32], batch: usize, out: &mut [f32], mut a: &'s mut [f32], mut b: &'s mut [f32]) {
         let d = self.input_dim();
         for (i, x) in obs.iter().enumerate() {
             a[i] = (x - self.mean[i % d]) * self.inv_scale[i % d];

@@ -3,6 +3,7 @@
 //! Driven side by side with MuJoCo by `bench/sim_vs_mujoco.py`.
 //!
 //!     cargo run --release --example sim_bench -- [--repeats 5] [--seconds 1.5]
+//!         [--worlds 1,8,64] [--threads 1,2] [--scene empty|box_push]
 
 use std::time::Instant;
 
@@ -14,16 +15,27 @@ fn arg(name: &str, default: f64) -> f64 {
     args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).map_or(default, |v| v.parse().unwrap())
 }
 
+fn list(name: &str, default: &[usize]) -> Vec<usize> {
+    let args: Vec<String> = std::env::args().collect();
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|i| args.get(i + 1))
+        .map_or(default.to_vec(), |v| v.split(',').map(|x| x.parse().unwrap()).collect())
+}
+
 fn main() {
     let repeats = arg("--repeats", 5.0) as usize;
     let seconds = arg("--seconds", 1.5);
+    let args: Vec<String> = std::env::args().collect();
+    let scene_name = args.iter().position(|a| a == "--scene").and_then(|i| args.get(i + 1)).map_or("empty", |s| s);
+    let scene = SceneSpec::by_name(scene_name).expect("scene name");
     let model = RobotModel::load(default_urdf_path()).expect("shipped URDF");
     let cfg = SimConfig::default();
     // Same protocol as the MuJoCo side: hold the default pose, reset every simulated second.
     let episode = (1.0 / cfg.policy_dt()).round() as usize;
-    for threads in [1usize, 2] {
-        for worlds in [1usize, 8, 64] {
-            let mut sim = BatchSim::new(&model, &cfg, &SceneSpec::empty(), worlds, Some(threads)).unwrap();
+    for threads in list("--threads", &[1, 2]) {
+        for worlds in list("--worlds", &[1, 8, 64]) {
+            let mut sim = BatchSim::new(&model, &cfg, &scene, worlds, Some(threads)).unwrap();
             let actions = vec![0.0f32; worlds * NUM_JOINTS];
             let mut rates = vec![];
             for _ in 0..repeats {
@@ -40,7 +52,7 @@ fn main() {
             rates.sort_by(|a, b| a.partial_cmp(b).unwrap());
             let d = cfg.decimation as f64;
             println!(
-                "{{\"engine\":\"rapier\",\"dt\":{},\"threads\":{threads},\"worlds\":{worlds},\"policy_steps_per_s_median\":{:.1},\"policy_min\":{:.1},\"policy_max\":{:.1},\"steps_per_s_median\":{:.1},\"min\":{:.1},\"max\":{:.1}}}",
+                "{{\"engine\":\"rapier\",\"scene\":\"{scene_name}\",\"dt\":{},\"threads\":{threads},\"worlds\":{worlds},\"policy_steps_per_s_median\":{:.1},\"policy_min\":{:.1},\"policy_max\":{:.1},\"steps_per_s_median\":{:.1},\"min\":{:.1},\"max\":{:.1}}}",
                 cfg.dt, rates[repeats / 2], rates[0], rates[repeats - 1],
                 rates[repeats / 2] * d, rates[0] * d, rates[repeats - 1] * d
             );

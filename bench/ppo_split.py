@@ -1,0 +1,70 @@
+#!/usr/bin/env python3
+"""One PPO iteration of `sb-train` at a skill's default config, split into simulation (env step
+through Python), policy forward (rsl-rl `act`, incl. the critic and storage bookkeeping) and update
+(returns + gradient epochs). Median over --iterations after one warm-up iteration.
+
+    python bench/ppo_split.py [--skill h1_walking] [--iterations 5] [--threads 2]
+"""
+import argparse
+import contextlib
+import io
+import os
+import statistics
+import sys
+import time
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(REPO, "python"))
+
+
+def run(skill="h1_walking", iterations=5, threads=2):
+    import torch
+
+    from skillblender.configs import train_config
+    from skillblender.train import _build
+
+    torch.set_num_threads(threads)
+    cfg = train_config(skill)
+    env, rsl_env, runner = _build(skill, cfg, 0, threads)
+    alg = runner.alg
+    alg.train_mode()
+    obs = rsl_env.get_observations()
+    rows = []
+    for it in range(iterations + 1):
+        sim = fwd = 0.0
+        with torch.inference_mode():
+            for _ in range(cfg["num_steps_per_env"]):
+                t0 = time.perf_counter()
+                actions = alg.act(obs)
+                t1 = time.perf_counter()
+                obs, rewards, dones, extras = rsl_env.step(actions)
+                t2 = time.perf_counter()
+                alg.process_env_step(obs, rewards, dones, extras)
+                t3 = time.perf_counter()
+                fwd += (t1 - t0) + (t3 - t2)
+                sim += t2 - t1
+            t4 = time.perf_counter()
+            alg.compute_returns(obs)
+        with contextlib.redirect_stdout(io.StringIO()):
+            alg.update()
+        upd = time.perf_counter() - t4
+        if it > 0:
+            rows.append({"simulation_s": sim, "policy_forward_s": fwd, "update_s": upd})
+    steps = cfg["num_steps_per_env"] * env.num_envs
+    return {k: [r[k] for r in rows] for k in rows[0]} | {"transitions": steps, "skill": skill,
+                                                         "num_envs": env.num_envs, "threads": threads}
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--skill", default="h1_walking")
+    p.add_argument("--iterations", type=int, default=5)
+    p.add_argument("--threads", type=int, default=2)
+    a = p.parse_args()
+    r = run(a.skill, a.iterations, a.threads)
+    for k in ("simulation_s", "policy_forward_s", "update_s"):
+        print(f"{k:18s} {statistics.median(r[k]):.3f} s (min {min(r[k]):.3f}, max {max(r[k]):.3f})")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,204 @@
+#!/usr/bin/env python3
+"""The benchmark suite: every part of the training and evaluation loop against its best peer, in
+one run, written to docs/performance.md (+ docs/performance-growth.png).
+
+    python bench/run.py [--quick] [--out docs/performance.md]
+
+Builds what it needs (cargo --release), installs MuJoCo into the running interpreter if missing
+(benchmark-only dependency). Sections: physics vs MuJoCo (1/8/64 worlds, 1/2 threads), env through
+Python vs the raw Rust loop, a PPO iteration split, Rust MLP inference vs torch, sb-eval throughput
+and peak memory, and cost growth with worlds (1 → 1024) and scene complexity. Each figure is the
+median of repeated runs with min and max. Do not run it while anything else loads the machine.
+"""
+import argparse
+import datetime
+import json
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import time
+
+REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(REPO, "bench"))
+sys.path.insert(0, os.path.join(REPO, "python"))
+
+
+def med(v):
+    return f"{statistics.median(v):,.0f} ({min(v):,.0f}–{max(v):,.0f})"
+
+
+def med3(v, unit=""):
+    return f"{statistics.median(v):.3f}{unit} ({min(v):.3f}–{max(v):.3f})"
+
+
+def sim_section(repeats, seconds):
+    import sim_vs_mujoco as svm
+
+    svm.ensure_mujoco()
+    import mujoco
+
+    ours = svm.rapier_records(repeats, seconds)
+    dt = ours[0]["dt"]
+    peer = {(r["threads"], r["worlds"]): r for r in svm.mujoco_records(dt, repeats)}
+    lines = ["## Physics: sb-sim (rapier multibody) vs MuJoCo, same URDF", "",
+             f"MuJoCo {mujoco.__version__} (`rollout`, `nthread` = threads), dt {dt} s, both holding the default "
+             "pose and resetting every simulated second; sb-sim: 2 TGS substeps, 4 PGS sweeps, implicit PD motors; "
+             "MuJoCo: implicitfast, position actuators, the URDF's boxes.", "",
+             "| worlds | threads | sb-sim physics steps/s | MuJoCo physics steps/s | sb-sim / MuJoCo |", "|---|---|---|---|---|"]
+    single = {r["worlds"]: r["steps_per_s_median"] for r in ours if r["threads"] == 1}
+    ratios = {}
+    for r in ours:
+        m = peer[(r["threads"], r["worlds"])]
+        ratio = r["steps_per_s_median"] / m["steps_per_s_median"]
+        ratios[(r["worlds"], r["threads"])] = ratio
+        lines.append(f"| {r['worlds']} | {r['threads']} | {r['steps_per_s_median']:,.0f} ({r['min']:,.0f}–{r['max']:,.0f}) "
+                     f"| {m['steps_per_s_median']:,.0f} ({m['min']:,.0f}–{m['max']:,.0f}) | {ratio:.3f} |")
+    scaling = {r["worlds"]: r["steps_per_s_median"] / single[r["worlds"]] for r in ours if r["threads"] == 2}
+    lines += ["", "sb-sim 2-thread scaling: " + ", ".join(f"{w} worlds {s:.2f}×" for w, s in scaling.items()) + "."]
+    return lines, {"sim_vs_mujoco_64x2": ratios.get((64, 2)), "scaling_64": scaling.get(64)}
+
+
+def env_section(repeats, seconds):
+    import env_python_vs_rust as epr
+
+    py = [epr.python_rate("h1_walking", 64, 2, seconds) for _ in range(repeats)]
+    rs = [epr.rust_rate("h1_walking", 64, 2, seconds) for _ in range(repeats)]
+    ratio = statistics.median(py) / statistics.median(rs)
+    lines = ["## Env steps: through Python (zero-copy) vs the raw Rust loop", "",
+             "h1_walking, 64 envs, 2 threads, zero actions (observations, rewards, resets included).", "",
+             "| path | env steps/s |", "|---|---|", f"| raw Rust loop (`env_bench`) | {med(rs)} |",
+             f"| Python `VecEnv.step` | {med(py)} |", "",
+             f"Python / Rust = {ratio:.3f} (Python overhead {100 * (1 - ratio):.1f} % of the step)."]
+    return lines, {"python_over_rust": ratio}
+
+
+def ppo_section(iterations):
+    import ppo_split
+
+    r = ppo_split.run("h1_walking", iterations, 2)
+    total = [a + b + c for a, b, c in zip(r["simulation_s"], r["policy_forward_s"], r["update_s"])]
+    lines = ["## One PPO iteration (sb-train, h1_walking default config)", "",
+             f"{r['num_envs']} envs × {r['transitions'] // r['num_envs']} steps = {r['transitions']:,} transitions, "
+             "2 sim threads, 2 torch threads.", "",
+             "| part | seconds per iteration | share |", "|---|---|---|"]
+    for k, name in (("simulation_s", "simulation (env step via Python)"),
+                    ("policy_forward_s", "policy forward + storage (rsl-rl act / process_env_step)"),
+                    ("update_s", "returns + PPO update (2 epochs × 4 minibatches)")):
+        lines.append(f"| {name} | {med3(r[k])} | {100 * statistics.median(r[k]) / statistics.median(total):.0f} % |")
+    lines.append(f"| total | {med3(total)} | {r['transitions'] / statistics.median(total):,.0f} transitions/s |")
+    return lines, {"ppo_iteration_s": statistics.median(total)}
+
+
+def inference_section(repeats):
+    import inference
+
+    rows = inference.run(os.path.join(REPO, "assets", "policies", "h1_walking"), repeats)
+    lines = ["## Policy inference: Rust (sb-blend) vs torch, same weights", "",
+             "The shipped h1_walking actor ([68, 512, 256, 128, 19], normaliser + ELU); torch "
+             f"{__import__('torch').__version__} under `inference_mode` with `set_num_threads` = threads.", "",
+             inference.markdown(rows)]
+    return lines, {f"inference_b{r['batch']}_t{r['threads']}": r["speedup"] for r in rows}
+
+
+def sb_eval_section(repeats):
+    subprocess.run(["cargo", "build", "-q", "--release", "-p", "sb-blend", "--bin", "sb-eval"], cwd=REPO, check=True)
+    exe = os.path.join(REPO, "target", "release", "sb-eval")
+    out = os.path.join(REPO, "target", "bench_eval.json")
+    rates, peaks = [], []
+    for _ in range(repeats):
+        pid = os.fork()
+        if pid == 0:  # a fresh child per run, so ru_maxrss is this run's peak
+            r = subprocess.run([exe, "--skill", "h1_walking", "--command", "1,0", "--rollouts", "64", "--threads", "2",
+                                "--json", out], capture_output=True)
+            os._exit(r.returncode)
+        _, status = os.waitpid(pid, 0)
+        assert status == 0, "sb-eval failed"
+        m = json.load(open(out))
+        rates.append(m["env_steps"] / m["wall_s"])
+        peaks.append(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024)
+    lines = ["## sb-eval rollouts", "",
+             "`sb-eval --skill h1_walking --command 1,0 --rollouts 64 --threads 2` (24-s rollouts, inference included).", "",
+             "| env steps/s | peak memory (MiB) |", "|---|---|", f"| {med(rates)} | {max(peaks):.0f} |"]
+    return lines, {"sb_eval_steps_per_s": statistics.median(rates), "sb_eval_peak_mib": max(peaks)}
+
+
+def growth_section(repeats, seconds, png):
+    worlds = [1, 4, 16, 64, 256, 1024]
+    rec = {}
+    for scene in ("empty", "box_push"):
+        out = subprocess.run(["cargo", "run", "-q", "--release", "-p", "sb-sim", "--example", "sim_bench", "--",
+                              "--repeats", str(repeats), "--seconds", str(seconds), "--threads", "2",
+                              "--worlds", ",".join(map(str, worlds)), "--scene", scene],
+                             cwd=REPO, check=True, capture_output=True, text=True).stdout
+        rec[scene] = [json.loads(l) for l in out.splitlines() if l.startswith("{")]
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6.5, 3.6))
+    for scene, label in (("empty", "robot alone"), ("box_push", "+ table and box")):
+        us = [1e6 / r["policy_steps_per_s_median"] * r["worlds"] / r["worlds"] for r in rec[scene]]
+        ax.plot(worlds, [1e6 * 2 / r["policy_steps_per_s_median"] for r in rec[scene]], marker="o", label=label)
+    ax.set_xscale("log", base=2)
+    ax.set_xlabel("worlds (2 threads)")
+    ax.set_ylabel("core-µs per world per policy step")
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    ax.set_title("cost per world step vs number of worlds")
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    lines = ["## Growth with worlds and scene complexity", "",
+             f"Policy steps/s on 2 threads (50 Hz control, 2 substeps each); plot: `{os.path.basename(png)}` "
+             "(core-µs per world step = 2 threads / rate).", "",
+             "| worlds | robot alone | + table and box | box scene / alone |", "|---|---|---|---|"]
+    for a, b in zip(rec["empty"], rec["box_push"]):
+        lines.append(f"| {a['worlds']} | {a['policy_steps_per_s_median']:,.0f} ({a['policy_min']:,.0f}–{a['policy_max']:,.0f}) "
+                     f"| {b['policy_steps_per_s_median']:,.0f} ({b['policy_min']:,.0f}–{b['policy_max']:,.0f}) "
+                     f"| {b['policy_steps_per_s_median'] / a['policy_steps_per_s_median']:.2f} |")
+    lines += ["", f"![growth]({os.path.basename(png)})"]
+    return lines, {}
+
+
+def main():
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--quick", action="store_true", help="fewer repeats and shorter runs (a smoke test, noisy)")
+    p.add_argument("--out", default=os.path.join(REPO, "docs", "performance.md"))
+    p.add_argument("--only", help="comma-separated sections: sim,env,ppo,inference,eval,growth")
+    a = p.parse_args()
+    reps, secs = (2, 0.5) if a.quick else (5, 1.5)
+    only = set(a.only.split(",")) if a.only else {"sim", "env", "ppo", "inference", "eval", "growth"}
+    subprocess.run(["cargo", "build", "-q", "--release", "-p", "sb-sim", "--examples"], cwd=REPO, check=True)
+    t0 = time.time()
+    sections, headline = [], {}
+    png = os.path.join(os.path.dirname(a.out), "performance-growth.png")
+    steps = [("sim", lambda: sim_section(reps, secs)), ("env", lambda: env_section(3 if not a.quick else 1, 5 if not a.quick else 1)),
+             ("ppo", lambda: ppo_section(5 if not a.quick else 1)), ("inference", lambda: inference_section(7 if not a.quick else 2)),
+             ("eval", lambda: sb_eval_section(3 if not a.quick else 1)), ("growth", lambda: growth_section(3 if not a.quick else 1, 1.0 if not a.quick else 0.3, png))]
+    for name, fn in steps:
+        if name in only:
+            print(f"[bench] {name} …", file=sys.stderr, flush=True)
+            lines, h = fn()
+            sections.append("\n".join(lines))
+            headline.update(h)
+    import torch
+    head = [f"# Performance (generated by `python bench/run.py`)", "",
+            f"Run {datetime.datetime.now().isoformat(timespec='minutes')} on {platform.processor() or platform.machine()}, "
+            f"{os.cpu_count()} cores, Linux {platform.release()}; Python {platform.python_version()}, torch {torch.__version__}; "
+            f"rustc {subprocess.run(['rustc', '--version'], capture_output=True, text=True).stdout.split()[1]} "
+            f"(release, LTO, target-cpu=native). Suite wall time {time.time() - t0:.0f} s. "
+            f"Medians of repeated runs, (min–max).", ""]
+    report = "\n\n".join(["\n".join(head)] + sections) + "\n"
+    with open(a.out, "w") as f:
+        f.write(report)
+    with open(os.path.splitext(a.out)[0] + ".json", "w") as f:
+        json.dump(headline, f, indent=1)
+    print(report)
+
+
+if __name__ == "__main__":
+    main()
