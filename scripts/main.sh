@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Fresh machine → results: sets everything up, then runs the main job: `sb-eval` on every shipped
-# skill policy (assets/policies/*), which prints the paper's metrics table and writes a JSON file
-# and an MCAP log (open it in Foxglove, docs/foxglove.md) under runs/eval/. Ends with the 10-s
-# standing demo of the simulator.
+# skill policy and every shipped task blender (assets/policies/*), which prints the paper's metrics
+# table and writes a JSON file and an MCAP log (open it in Foxglove, docs/foxglove.md) under
+# runs/eval/. Ends with the 10-s standing demo of the simulator.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
@@ -16,6 +16,12 @@ for dir in assets/policies/h1_*/; do
     echo "== sb-eval: shipped $skill policy, 20 rollouts"
     ./target/release/sb-eval --skill "$skill" --rollouts 20 --seed 0 "${extra[@]}" \
         --json "runs/eval/$skill.json" --mcap "runs/eval/$skill.mcap"
+done
+for task in far_reach box_push; do
+    [ -f "assets/policies/$task/policy.json" ] || continue
+    echo "== sb-eval: shipped $task blender (frozen walking + reaching), 20 rollouts"
+    ./target/release/sb-eval --task "$task" --rollouts 20 --seed 0 \
+        --json "runs/eval/$task.json" --mcap "runs/eval/$task.mcap"
 done
 echo "== standing demo (stiff gains, no policy)"
 cargo run --release -q -p sb-sim --bin sb-stand

@@ -38,7 +38,7 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
 
     torch.manual_seed(seed)
     np.random.seed(seed)
-    env = make(name, cfg["num_envs"], seed=seed, threads=threads)
+    env = make(name, cfg["num_envs"], seed=seed, threads=threads, **cfg.get("env_overrides", {}))
     if is_task(name) and "skills" not in cfg["actor"]:
         root = Path(skills_dir) if skills_dir else policies_dir()
         cfg["actor"]["skills"] = [str((root / s).resolve()) for s in env.task_skills]
@@ -100,6 +100,12 @@ def train(args) -> Path:
     torch.set_num_threads(args.torch_threads)
 
     cfg = train_config(args.skill)
+    for kv in getattr(args, "env", None) or []:
+        key, _, value = kv.partition("=")
+        try:
+            cfg.setdefault("env_overrides", {})[key] = float(value)
+        except ValueError:
+            sys.exit(f"error: --env {kv!r}: expected KEY=NUMBER")
     if args.num_envs:
         cfg["num_envs"] = args.num_envs
     iterations = args.iterations or cfg["max_iterations"]
@@ -136,38 +142,42 @@ def train(args) -> Path:
     t_start = time.time()
     bar = tqdm(range(start_it, start_it + iterations), desc=args.skill, unit="it", dynamic_ncols=True)
     it = start_it - 1
-    for it in bar:
-        t0 = time.time()
-        with torch.inference_mode():
-            for _ in range(cfg["num_steps_per_env"]):
-                actions = alg.act(obs)
-                obs, rewards, dones, extras = rsl_env.step(actions)
-                alg.process_env_step(obs, rewards, dones, extras)
-                logger.process_env_step(rewards, dones, extras, None)
-            collect = time.time() - t0
-            alg.compute_returns(obs)
-        t1 = time.time()
-        losses = alg.update()
-        learn = time.time() - t1
-        runner.current_learning_iteration = it
-        env_steps += steps_per_iter
-        with contextlib.redirect_stdout(io.StringIO()):  # tensorboard only; the bar is the console
-            logger.log(it=it, start_it=start_it, total_it=start_it + iterations, collect_time=collect,
-                       learn_time=learn, loss_dict=losses, learning_rate=alg.learning_rate,
-                       action_std=alg.get_policy().output_std, rnd_weight=None)
-        mean_r = float(np.mean(logger.rewbuffer)) if logger.rewbuffer else float("nan")
-        mean_l = float(np.mean(logger.lenbuffer)) if logger.lenbuffer else float("nan")
-        sps = steps_per_iter / (collect + learn)
-        wall = wall0 + time.time() - t_start
-        writer.writerow([it, env_steps, f"{wall:.1f}", f"{mean_r:.4f}", f"{mean_l:.1f}", f"{sps:.0f}"])
-        progress.flush()
-        bar.set_postfix(reward=f"{mean_r:.3f}", ep_len=f"{mean_l:.0f}", steps_s=f"{sps:.0f}",
-                        collect=f"{collect:.2f}s", learn=f"{learn:.2f}s")
-        if (it + 1) % cfg["save_interval"] == 0:
-            _save(runner, out, env_steps, wall)
-        if deadline and time.time() > deadline:
-            bar.write(f"--max-hours reached after iteration {it}; saving and exporting")
-            break
+    try:
+        for it in bar:
+            t0 = time.time()
+            with torch.inference_mode():
+                for _ in range(cfg["num_steps_per_env"]):
+                    actions = alg.act(obs)
+                    obs, rewards, dones, extras = rsl_env.step(actions)
+                    alg.process_env_step(obs, rewards, dones, extras)
+                    logger.process_env_step(rewards, dones, extras, None)
+                collect = time.time() - t0
+                alg.compute_returns(obs)
+            t1 = time.time()
+            losses = alg.update()
+            learn = time.time() - t1
+            runner.current_learning_iteration = it
+            env_steps += steps_per_iter
+            with contextlib.redirect_stdout(io.StringIO()):  # tensorboard only; the bar is the console
+                logger.log(it=it, start_it=start_it, total_it=start_it + iterations, collect_time=collect,
+                           learn_time=learn, loss_dict=losses, learning_rate=alg.learning_rate,
+                           action_std=alg.get_policy().output_std, rnd_weight=None)
+            mean_r = float(np.mean(logger.rewbuffer)) if logger.rewbuffer else float("nan")
+            mean_l = float(np.mean(logger.lenbuffer)) if logger.lenbuffer else float("nan")
+            sps = steps_per_iter / (collect + learn)
+            wall = wall0 + time.time() - t_start
+            writer.writerow([it, env_steps, f"{wall:.1f}", f"{mean_r:.4f}", f"{mean_l:.1f}", f"{sps:.0f}"])
+            progress.flush()
+            bar.set_postfix(reward=f"{mean_r:.3f}", ep_len=f"{mean_l:.0f}", steps_s=f"{sps:.0f}",
+                            collect=f"{collect:.2f}s", learn=f"{learn:.2f}s")
+            if (it + 1) % cfg["save_interval"] == 0:
+                _save(runner, out, env_steps, wall)
+            if deadline and time.time() > deadline:
+                bar.write(f"--max-hours reached after iteration {it}; saving and exporting")
+                break
+    except KeyboardInterrupt:  # Ctrl-C: keep what was learned (the interrupted iteration is dropped)
+        it -= 1
+        bar.write(f"interrupted; saving and exporting after iteration {it}")
     bar.close()
     progress.close()
     wall = wall0 + time.time() - t_start
@@ -251,6 +261,8 @@ def _run_args(s, what: str) -> None:
     s.add_argument("--torch-threads", type=int, default=max(1, (os.cpu_count() or 2) // 2),
                    help="torch intra-op threads (default: half the cores)")
     s.add_argument("--max-hours", type=float, help="stop cleanly (save + export) after this wall time")
+    s.add_argument("--env", action="append", metavar="KEY=VALUE",
+                   help="env setting override, e.g. --env vx_max=1.5 (repeatable; kept in config.json)")
 
 
 def main(argv=None) -> None:
