@@ -64,15 +64,12 @@ def export_actor(actor, out_dir, *, env, iterations: int, env_steps: int, extra:
                      "exported": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")},
     }
     if hasattr(actor, "blend_skills"):  # a blender: its output feeds the frozen skills it carries
-        import shutil
-
         skills = []
         for f, b in zip(actor.frozen, actor.blend_skills):
             dst = out / "skills" / f.name
             dst.mkdir(parents=True, exist_ok=True)
-            for name in ("policy.json", "policy.safetensors"):
-                if (f.dir / name).resolve() != (dst / name).resolve():
-                    shutil.copy(f.dir / name, dst / name)
+            for name, data in f.files.items():  # the skill exactly as the blender trained with it
+                (dst / name).write_bytes(data)
             skills.append({"name": f.name, "dir": f"skills/{f.name}", "goal_dim": b.goal_dim, "low": b.low,
                            "high": b.high})
         sidecar["blend"] = {"skills": skills, "weighting": "per_joint" if actor.per_joint else "scalar",

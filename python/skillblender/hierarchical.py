@@ -23,6 +23,9 @@ class FrozenSkill:
     """An exported skill policy as a differentiable torch function with frozen weights."""
 
     def __init__(self, policy_dir: Path):
+        # The files as loaded: an export writes these bytes, not whatever the folder holds later
+        # (a skill retrained during a blender run must not slip into the blender's export).
+        self.files = {n: (Path(policy_dir) / n).read_bytes() for n in ("policy.json", "policy.safetensors")}
         p = load_policy(policy_dir)
         self.dir, self.name, self.meta = Path(policy_dir), p.meta["env"], p.meta
         self.mean, self.std = torch.from_numpy(p.mean), torch.from_numpy(p.std)

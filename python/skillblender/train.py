@@ -27,7 +27,8 @@ CHECKPOINT = "checkpoint.pt"
 PROGRESS = "progress.csv"
 
 
-def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Path | None = None):
+def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Path | None = None,
+           run_dir: Path | None = None):
     import torch
     from rsl_rl.runners import OnPolicyRunner
 
@@ -40,12 +41,24 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
     np.random.seed(seed)
     env = make(name, cfg["num_envs"], seed=seed, threads=threads, **cfg.get("env_overrides", {}))
     if is_task(name) and "skills" not in cfg["actor"]:
+        # A new blender run copies its frozen skills into the run: resuming or exporting it later
+        # uses exactly these, whatever happens to assets/policies meanwhile.
+        import shutil
+
         root = Path(skills_dir) if skills_dir else policies_dir()
-        cfg["actor"]["skills"] = [str((root / s).resolve()) for s in env.task_skills]
+        paths = []
+        for s in env.task_skills:
+            src = root / s
+            if not (src / "policy.json").is_file():
+                sys.exit(f"error: skill policy {src} not found (train it, or pass --skills-dir)")
+            dst = (run_dir / "skills" / s) if run_dir else src
+            if run_dir:
+                dst.mkdir(parents=True, exist_ok=True)
+                for f in ("policy.json", "policy.safetensors"):
+                    shutil.copy(src / f, dst / f)
+            paths.append(str(dst.resolve()))
+        cfg["actor"]["skills"] = paths
         cfg["actor"]["task_goal_dim"] = env.obs_layout["goal"].stop
-        for d in cfg["actor"]["skills"]:
-            if not (Path(d) / "policy.json").is_file():
-                sys.exit(f"error: skill policy {d} not found (train it, or pass --skills-dir)")
     rsl_env = RslRlEnv(env)
     with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the model summaries
         runner = OnPolicyRunner(rsl_env, cfg, log_dir=None, device="cpu")
@@ -113,7 +126,7 @@ def train(args) -> Path:
     if resume is not None and (resume / "config.json").is_file():
         # The frozen skills a run started with stay its skills (their copies are exported with it).
         cfg["actor"] = json.loads((resume / "config.json").read_text())["train"]["actor"]
-    env, rsl_env, runner = _build(args.skill, cfg, seed, args.threads, getattr(args, "skills_dir", None))
+    env, rsl_env, runner = _build(args.skill, cfg, seed, args.threads, getattr(args, "skills_dir", None), out)
     runner.logger.log_dir = str(out / "tensorboard")
 
     env_steps, wall0, start_it = 0, 0.0, 0
