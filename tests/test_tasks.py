@@ -43,6 +43,9 @@ def test_blender_smoke_run_exports_its_skills(tmp_path):
                 "--threads", "1", "--torch-threads", "1"])
     meta = json.loads((out / "policy" / "policy.json").read_text())
     blend = meta["blend"]
+    # The run keeps its own copies of the frozen skills, and its config points at them.
+    cfg_skills = json.loads((out / "config.json").read_text())["train"]["actor"]["skills"]
+    assert [p for p in cfg_skills] == [str((out / "skills" / s).resolve()) for s in ("h1_walking", "h1_reaching")]
     assert [s["name"] for s in blend["skills"]] == ["h1_walking", "h1_reaching"]
     assert meta["action_dim"] == 3 + 6 + 2 * 19 and blend["task_goal_dim"] == 9
     for s in blend["skills"]:

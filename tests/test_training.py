@@ -127,3 +127,25 @@ def test_warm_start_copies_the_policy(run_dir):
     with torch.no_grad():
         after = actor.as_jit()(torch.from_numpy(obs)).numpy()
     np.testing.assert_allclose(after, policy(obs), atol=1e-5)
+
+
+def test_sigterm_saves_and_exports(tmp_path):
+    """`kill` of a background run stops it cleanly: checkpoint and exported policy are written."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "run"
+    p = subprocess.Popen([sys.executable, "-m", "skillblender.train", "skill", "h1_reaching", "--out", str(out),
+                          "--iterations", "100000", "--num-envs", "4", "--threads", "1", "--torch-threads", "1"],
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    deadline = time.time() + 120
+    while not (out / "progress.csv").is_file() or len((out / "progress.csv").read_text().splitlines()) < 3:
+        assert time.time() < deadline and p.poll() is None, p.stdout.read() if p.poll() is not None else "timeout"
+        time.sleep(0.2)
+    p.send_signal(signal.SIGTERM)
+    log = p.communicate(timeout=120)[0]
+    assert p.returncode == 0, log
+    assert "interrupted" in log
+    assert (out / "checkpoint.pt").is_file() and (out / "policy" / "policy.json").is_file()

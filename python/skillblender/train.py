@@ -99,10 +99,23 @@ def _save(runner, out: Path, env_steps: int, wall: float) -> None:
     os.replace(tmp, out / CHECKPOINT)
 
 
+def _stop_on_signals() -> None:
+    """Ctrl-C and `kill` (SIGTERM) both stop a run cleanly: save, export, exit. Background jobs
+    start with SIGINT ignored, so the handler is installed explicitly."""
+    import signal
+
+    def stop(*_):
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, stop)
+    signal.signal(signal.SIGTERM, stop)
+
+
 def train(args) -> Path:
     import torch
     from tqdm import tqdm
 
+    _stop_on_signals()
     out = Path(args.out)
     resume = Path(args.resume) if args.resume else None
     if resume is not None and not (resume / CHECKPOINT).is_file():
@@ -188,7 +201,7 @@ def train(args) -> Path:
             if deadline and time.time() > deadline:
                 bar.write(f"--max-hours reached after iteration {it}; saving and exporting")
                 break
-    except KeyboardInterrupt:  # Ctrl-C: keep what was learned (the interrupted iteration is dropped)
+    except KeyboardInterrupt:  # Ctrl-C or SIGTERM: keep what was learned (this iteration is dropped)
         it -= 1
         bar.write(f"interrupted; saving and exporting after iteration {it}")
     bar.close()
