@@ -67,7 +67,8 @@ impl Dense {
         } else {
             // C[batch × out] += X[batch × in] · Wᵀ, with W read in place through its strides
             // (Wᵀ[k, o] = w[o·n_in + k]).
-            // (Measured: the `gemm` 0.19 crate was 6–18 % slower here than matrixmultiply.)
+            // (Measured: the `gemm` 0.19 crate, with its AVX-512 kernels and either weight layout, was
+            // 15–25 % slower here than matrixmultiply.)
             unsafe {
                 matrixmultiply::sgemm(
                     batch,
