@@ -42,12 +42,23 @@ fn shipped_policies_load_and_run() {
             continue;
         }
         let p = Policy::load(entry.path()).unwrap();
-        assert_eq!(p.meta.action_dim, 19);
         let mut out = vec![0.0; 19];
-        p.act(&vec![0.0; p.meta.obs_dim], 1, &mut out);
+        if p.meta.blend.is_some() {
+            // A task blender: its network feeds the frozen skills it carries.
+            let b = sb_blend::BlendedPolicy::load(entry.path()).unwrap();
+            let (k, ng) = (b.blender.skills.len(), b.blender.subgoal_dim());
+            assert_eq!(p.meta.action_dim, ng + k * 19);
+            let (mut w, mut g) = (vec![0.0; k * 19], vec![0.0; ng]);
+            b.act(&vec![0.0; p.meta.obs_dim], 1, &mut out, sb_blend::BlendTrace { weights: &mut w, subgoals: &mut g });
+            assert!(w.iter().all(|x| (0.0..=1.0).contains(x)));
+        } else {
+            assert_eq!(p.meta.action_dim, 19);
+            p.act(&vec![0.0; p.meta.obs_dim], 1, &mut out);
+        }
         assert!(out.iter().all(|x| x.is_finite()), "{}", entry.path().display());
         n += 1;
     }
+    assert!(n >= 4, "expected the shipped skills and blenders, found {n}");
     eprintln!("{n} shipped policies checked");
 }
 
