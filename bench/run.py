@@ -140,7 +140,6 @@ def growth_section(repeats, seconds, png):
 
     fig, ax = plt.subplots(figsize=(6.5, 3.6))
     for scene, label in (("empty", "robot alone"), ("box_push", "+ table and box")):
-        us = [1e6 / r["policy_steps_per_s_median"] * r["worlds"] / r["worlds"] for r in rec[scene]]
         ax.plot(worlds, [1e6 * 2 / r["policy_steps_per_s_median"] for r in rec[scene]], marker="o", label=label)
     ax.set_xscale("log", base=2)
     ax.set_xlabel("worlds (2 threads)")
