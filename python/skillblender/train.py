@@ -15,6 +15,7 @@ import csv
 import io
 import json
 import os
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -93,9 +94,32 @@ def warm_start(actor, policy_dir: Path, env) -> None:
         norm.count.fill_(10 ** 7)  # a long history: new data refines instead of replacing it
 
 
-def _save(runner, out: Path, env_steps: int, wall: float) -> None:
+def _set_config(cfg: dict, kv: str) -> None:
+    """Applies one `--set a.b.c=VALUE` override to the runner config (VALUE read as JSON, else text);
+    only keys the config already has can be set, so a typo is an error instead of a silent no-op."""
+    key, sep, raw = kv.partition("=")
+    if not sep:
+        sys.exit(f"error: --set {kv!r}: expected KEY=VALUE, e.g. algorithm.desired_kl=0.005")
+    *parents, leaf = key.split(".")
+    node = cfg
+    for k in parents:
+        if not isinstance(node.get(k), dict):
+            sys.exit(f"error: --set {kv!r}: the config has no section {k!r}")
+        node = node[k]
+    if leaf not in node:
+        sys.exit(f"error: --set {kv!r}: unknown key {leaf!r} (known here: {', '.join(node)})")
+    try:
+        node[leaf] = json.loads(raw)
+    except json.JSONDecodeError:
+        node[leaf] = raw
+
+
+def _save(runner, out: Path, env_steps: int, wall: float, keep: bool = False) -> None:
     tmp = out / (CHECKPOINT + ".tmp")
     runner.save(str(tmp), infos={"env_steps": env_steps, "wall_s": wall})
+    if keep:  # a numbered copy per save, for choosing a checkpoint afterwards (as legged_gym's model_N.pt)
+        (out / "checkpoints").mkdir(exist_ok=True)
+        shutil.copy(tmp, out / "checkpoints" / f"model_{runner.current_learning_iteration + 1}.pt")
     os.replace(tmp, out / CHECKPOINT)
 
 
@@ -132,6 +156,8 @@ def train(args) -> Path:
             cfg.setdefault("env_overrides", {})[key] = float(value)
         except ValueError:
             sys.exit(f"error: --env {kv!r}: expected KEY=NUMBER")
+    for kv in getattr(args, "set", None) or []:
+        _set_config(cfg, kv)
     if args.num_envs:
         cfg["num_envs"] = args.num_envs
     iterations = args.iterations or cfg["max_iterations"]
@@ -197,7 +223,7 @@ def train(args) -> Path:
             bar.set_postfix(reward=f"{mean_r:.3f}", ep_len=f"{mean_l:.0f}", steps_s=f"{sps:.0f}",
                             collect=f"{collect:.2f}s", learn=f"{learn:.2f}s")
             if (it + 1) % cfg["save_interval"] == 0:
-                _save(runner, out, env_steps, wall)
+                _save(runner, out, env_steps, wall, keep=getattr(args, "keep_checkpoints", False))
             if deadline and time.time() > deadline:
                 bar.write(f"--max-hours reached after iteration {it}; saving and exporting")
                 break
@@ -289,6 +315,11 @@ def _run_args(s, what: str) -> None:
     s.add_argument("--max-hours", type=float, help="stop cleanly (save + export) after this wall time")
     s.add_argument("--env", action="append", metavar="KEY=VALUE",
                    help="env setting override, e.g. --env vx_max=1.5 (repeatable; kept in config.json)")
+    s.add_argument("--set", action="append", metavar="KEY=VALUE",
+                   help="training config override by dotted key, e.g. --set algorithm.desired_kl=0.005 or "
+                        "--set actor.distribution_cfg.init_std=0.5 (repeatable; kept in config.json)")
+    s.add_argument("--keep-checkpoints", action="store_true",
+                   help="also keep every saved checkpoint as checkpoints/model_<iteration>.pt")
 
 
 def main(argv=None) -> None:
