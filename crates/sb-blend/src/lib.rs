@@ -4,6 +4,8 @@
 //!   loaded and checked;
 //! - [`mlp`]: the forward pass (observation normaliser, linear layers, ELU) for batches of 1 to
 //!   thousands, a matrix-vector path for small batches and a GEMM for large ones;
+//! - [`packed`]: the AVX-512 dense-layer kernel with weights packed at load time (used by `mlp`
+//!   where the CPU has it);
 //! - [`blend`]: the blender composition over frozen skills, and a task's exported blender;
 //! - [`eval`]: rollouts under the evaluation protocol with the paper's metrics;
 //! - [`mcap_log`]: MCAP logs for Foxglove.
@@ -12,6 +14,7 @@ pub mod blend;
 pub mod eval;
 pub mod mcap_log;
 pub mod mlp;
+pub mod packed;
 pub mod policy;
 
 pub use blend::{BlendSkill, BlendTrace, BlendedPolicy, Blender, Weighting};

@@ -4,6 +4,8 @@ use std::cell::RefCell;
 
 use rayon::prelude::*;
 
+use crate::packed::{self, PackedDense};
+
 thread_local! {
     /// Per-thread activation buffers, grown on demand and kept: the steady-state forward pass
     /// allocates nothing (every rayon worker keeps its own pair).
@@ -19,6 +21,8 @@ pub struct Dense {
     w: Vec<f32>,
     wt: Vec<f32>,
     b: Vec<f32>,
+    /// The AVX-512 kernel's panels, where the CPU has AVX-512F.
+    packed: Option<PackedDense>,
 }
 
 impl Dense {
@@ -32,11 +36,27 @@ impl Dense {
                 wt[i * n_out + o] = w[o * n_in + i];
             }
         }
-        Self { n_in, n_out, w, wt, b }
+        let packed = packed::available().then(|| PackedDense::new(n_in, n_out, &w, &b));
+        Self { n_in, n_out, w, wt, b, packed }
     }
 
-    /// y = W·x + b for `batch` rows of x (row-major).
-    fn forward(&self, x: &[f32], batch: usize, y: &mut [f32]) {
+    /// y = act(W·x + b) for `batch` rows of x (row-major); act = ELU when `elu`.
+    fn forward(&self, x: &[f32], batch: usize, y: &mut [f32], elu: bool) {
+        match &self.packed {
+            // Faster than the portable paths at every batch size, 1 included (docs/profiling.md).
+            Some(p) => p.forward(x, batch, y, elu),
+            _ => {
+                self.forward_portable(x, batch, y);
+                if elu {
+                    self::elu(y);
+                }
+            }
+        }
+    }
+
+    /// y = W·x + b without CPU-specific code: a matrix-vector loop for small batches,
+    /// matrixmultiply's GEMM for large ones.
+    fn forward_portable(&self, x: &[f32], batch: usize, y: &mut [f32]) {
         for r in 0..batch {
             y[r * self.n_out..(r + 1) * self.n_out].copy_from_slice(&self.b);
         }
@@ -95,6 +115,9 @@ impl Dense {
 pub const GEMM_MIN_BATCH: usize = 16;
 /// Batches at least this large are split over threads.
 pub const PARALLEL_MIN_BATCH: usize = 64;
+/// Rows per block (a multiple of the AVX-512 kernel's 12-row tile): 96 rows × 512 activations ×
+/// 4 bytes × 2 buffers = 384 KiB stay in L2 between layers.
+pub const ROW_BLOCK: usize = 96;
 
 #[derive(Clone, Debug)]
 pub struct Mlp {
@@ -147,21 +170,27 @@ impl Mlp {
     }
 
     /// Runs `batch` observations (row-major, batch × input_dim) into `out` (batch × output_dim).
-    /// Large batches are split over the current rayon pool.
+    /// Rows go through the whole network in blocks of `ROW_BLOCK`, so a block's activations stay
+    /// in cache between layers; large batches spread their blocks over the current rayon pool.
     pub fn forward(&self, obs: &[f32], batch: usize, out: &mut [f32]) {
         assert_eq!(obs.len(), batch * self.input_dim(), "observation buffer size");
         assert_eq!(out.len(), batch * self.output_dim(), "action buffer size");
-        if batch >= PARALLEL_MIN_BATCH {
-            let chunk = batch.div_ceil(rayon::current_num_threads().max(1)).max(GEMM_MIN_BATCH);
-            obs.par_chunks(chunk * self.input_dim())
-                .zip(out.par_chunks_mut(chunk * self.output_dim()))
-                .for_each(|(o, a)| self.forward_serial(o, o.len() / self.input_dim(), a));
+        let (d, o) = (self.input_dim(), self.output_dim());
+        let threads = rayon::current_num_threads();
+        if batch >= PARALLEL_MIN_BATCH && threads > 1 {
+            // Blocks no larger than one thread's share, so a small batch still uses every thread.
+            let block = batch.div_ceil(threads).clamp(GEMM_MIN_BATCH, ROW_BLOCK);
+            obs.par_chunks(block * d)
+                .zip(out.par_chunks_mut(block * o))
+                .for_each(|(x, y)| self.forward_block(x, x.len() / d, y));
         } else {
-            self.forward_serial(obs, batch, out);
+            for (x, y) in obs.chunks(ROW_BLOCK * d).zip(out.chunks_mut(ROW_BLOCK * o)) {
+                self.forward_block(x, x.len() / d, y);
+            }
         }
     }
 
-    fn forward_serial(&self, obs: &[f32], batch: usize, out: &mut [f32]) {
+    fn forward_block(&self, obs: &[f32], batch: usize, out: &mut [f32]) {
         SCRATCH.with(|s| {
             let (a, b) = &mut *s.borrow_mut();
             let need = batch * self.widest();
@@ -181,9 +210,8 @@ impl Mlp {
         let last = self.layers.len() - 1;
         for (l, layer) in self.layers.iter().enumerate() {
             let y = if l == last { &mut out[..] } else { &mut b[..batch * layer.n_out] };
-            layer.forward(&a[..batch * layer.n_in], batch, y);
+            layer.forward(&a[..batch * layer.n_in], batch, y, l < last);
             if l < last {
-                elu(y);
                 std::mem::swap(&mut a, &mut b);
             }
         }
@@ -238,8 +266,10 @@ mod tests {
 
     #[test]
     fn every_path_matches_the_naive_forward() {
-        let m = random_mlp(&[69, 512, 256, 128, 19], 1);
-        for batch in [1, 3, 15, 16, 17, 64, 300, 1024] {
+        let fast = random_mlp(&[69, 512, 256, 128, 19], 1);
+        let mut portable = fast.clone();
+        portable.layers.iter_mut().for_each(|l| l.packed = None);
+        for (m, batch) in [&fast, &portable].into_iter().flat_map(|m| [1, 3, 15, 16, 17, 64, 300, 1024].map(|b| (m, b))) {
             let obs: Vec<f32> = (0..batch * 69).map(|i| ((i * 37) % 101) as f32 / 50.0 - 1.0).collect();
             let mut out = vec![0.0; batch * 19];
             m.forward(&obs, batch, &mut out);

@@ -1,0 +1,48 @@
+"""Rust inference (crates/sb-blend) against torch on every shipped policy network, at batch sizes
+that hit each edge of the kernels (one row, a partial 12-row tile, many blocks over two threads)."""
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+REPO = Path(__file__).resolve().parents[1]
+POLICIES = sorted(p.parent for p in (REPO / "assets" / "policies").glob("*/policy.json"))
+
+
+@pytest.fixture(scope="module")
+def act_exe():
+    subprocess.run(["cargo", "build", "-q", "--release", "-p", "sb-blend", "--example", "act"], cwd=REPO, check=True)
+    return REPO / "target" / "release" / "examples" / "act"
+
+
+def torch_forward(p, obs):
+    x = (torch.from_numpy(obs) - torch.from_numpy(p.mean)) / (torch.from_numpy(p.std) + p.eps)
+    for i, (w, b) in enumerate(zip(p.weights, p.biases)):
+        x = torch.nn.functional.linear(x, torch.from_numpy(w), torch.from_numpy(b))
+        if i < len(p.weights) - 1:
+            x = torch.nn.functional.elu(x)
+    return x.numpy()
+
+
+@pytest.mark.parametrize("policy", POLICIES, ids=[p.name for p in POLICIES])
+def test_rust_matches_torch_on_shipped_policy(policy, act_exe):
+    from skillblender.export import load_policy
+
+    p = load_policy(policy)
+    rng = np.random.default_rng(0)
+    torch.set_num_threads(1)
+    for batch in (1, 13, 1024):
+        # Observations spread as the training data was: the normaliser's mean ± 2 std.
+        obs = (p.mean + 2.0 * p.std * rng.standard_normal((batch, p.obs_dim))).astype(np.float32)
+        out = subprocess.run([act_exe, policy, str(batch), "2"], input=obs.tobytes(), capture_output=True, check=True)
+        rust = np.frombuffer(out.stdout, np.float32).reshape(batch, -1)
+        want = torch_forward(p, obs)
+        err = float(np.abs(rust - want).max())
+        assert err <= 1e-5, f"{policy.name} batch {batch}: max |rust − torch| = {err:.2e}"
+
+
+def test_act_refuses_a_short_input(act_exe):
+    r = subprocess.run([act_exe, POLICIES[0], "4", "1"], input=b"\0" * 12, capture_output=True)
+    assert r.returncode == 2 and b"expected 4" in r.stderr
