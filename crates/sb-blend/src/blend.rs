@@ -3,9 +3,26 @@
 //! [subgoal | the trailing block of the task observation it was trained on] (the proprioceptive
 //! block, plus the gait clock for walking), actions a = Σᵢ Wᵢ ⊙ aᵢ.
 
+use std::cell::Cell;
 use std::path::Path;
 
 use crate::policy::{Policy, PolicyError};
+
+thread_local! {
+    /// Per-thread buffers (network output, skill observations, skill actions), kept between
+    /// calls so the steady-state step allocates nothing. They are taken out of the cell while in
+    /// use, not borrowed: a skill's forward pass may run rayon tasks, and a thread waiting on
+    /// them can pick up another blend call, which then finds empty buffers instead of a
+    /// borrowed cell.
+    static NET_OUT: Cell<Vec<f32>> = const { Cell::new(Vec::new()) };
+    static SKILL_IO: Cell<(Vec<f32>, Vec<f32>)> = const { Cell::new((Vec::new(), Vec::new())) };
+}
+
+/// `buf` resized to `n` values (contents unspecified; callers overwrite them).
+fn sized(buf: &mut Vec<f32>, n: usize) -> &mut [f32] {
+    buf.resize(n, 0.0);
+    &mut buf[..n]
+}
 
 /// One frozen skill inside a blend.
 pub struct BlendSkill {
@@ -74,19 +91,25 @@ impl Blender {
                     Weighting::Scalar => logits[i],
                 };
                 let max = (0..k).map(logit).fold(f32::NEG_INFINITY, f32::max);
-                let sum: f32 = (0..k).map(|i| (logit(i) - max).exp()).sum();
+                let mut sum = 0.0;
                 for i in 0..k {
-                    trace.weights[(r * k + i) * j + jj] = (logit(i) - max).exp() / sum;
+                    let e = (logit(i) - max).exp();
+                    trace.weights[(r * k + i) * j + jj] = e;
+                    sum += e;
+                }
+                for i in 0..k {
+                    trace.weights[(r * k + i) * j + jj] /= sum;
                 }
             }
         }
         actions.fill(0.0);
+        let (mut obs_buf, mut act_buf) = SKILL_IO.take();
         let mut goal_at = 0;
         for (i, s) in self.skills.iter().enumerate() {
             let sd = s.policy.meta.obs_dim;
             let tail = sd - s.goal_dim;
             assert!(tail <= proprio, "skill {i} needs {tail} shared observations, the task has {proprio}");
-            let mut obs = vec![0.0f32; batch * sd];
+            let obs = sized(&mut obs_buf, batch * sd);
             for r in 0..batch {
                 let row = &mut obs[r * sd..(r + 1) * sd];
                 for g in 0..s.goal_dim {
@@ -96,8 +119,8 @@ impl Blender {
                 }
                 row[s.goal_dim..].copy_from_slice(&task_obs[(r + 1) * task_dim - tail..(r + 1) * task_dim]);
             }
-            let mut a = vec![0.0f32; batch * j];
-            s.policy.act(&obs, batch, &mut a);
+            let a = sized(&mut act_buf, batch * j);
+            s.policy.act(obs, batch, a);
             for r in 0..batch {
                 for jj in 0..j {
                     actions[r * j + jj] += trace.weights[(r * k + i) * j + jj] * a[r * j + jj];
@@ -105,6 +128,7 @@ impl Blender {
             }
             goal_at += s.goal_dim;
         }
+        SKILL_IO.set((obs_buf, act_buf));
     }
 }
 
@@ -147,8 +171,9 @@ impl BlendedPolicy {
 
     /// Blended actions for `batch` task observations, with weights and subgoals in `trace`.
     pub fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: BlendTrace) {
-        let mut out = vec![0.0f32; batch * self.blender.output_dim()];
-        self.net.act(obs, batch, &mut out);
+        let mut out = NET_OUT.take();
+        self.net.act(obs, batch, sized(&mut out, batch * self.blender.output_dim()));
         self.blender.compose(&out, obs, batch, actions, trace);
+        NET_OUT.set(out);
     }
 }
