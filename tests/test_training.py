@@ -106,6 +106,23 @@ def test_warm_start_from_export(run_dir, tmp_path):
                   "--init-from", str(run_dir / "policy")])
 
 
+def test_critic_warmup_leaves_the_actor_alone(run_dir, tmp_path):
+    out = tmp_path / "warmup"
+    sb_train(["skill", "h1_reaching", "--out", str(out), "--iterations", "2", "--num-envs", "8", "--threads", "1",
+              "--torch-threads", "1", "--init-from", str(run_dir / "policy"), "--critic-warmup", "2",
+              "--set", "save_interval=1", "--keep-checkpoints"])
+    obs = np.random.default_rng(3).normal(size=(16, 69)).astype(np.float32)
+    # Weights frozen; only the observation normaliser keeps refining its (long) statistics.
+    np.testing.assert_allclose(load_policy(out / "policy")(obs), load_policy(run_dir / "policy")(obs), atol=1e-4)
+    assert sorted(p.name for p in (out / "checkpoints").iterdir()) == ["model_1.pt", "model_2.pt"]
+    assert json.loads((out / "config.json").read_text())["train"]["save_interval"] == 1
+
+
+def test_set_refuses_unknown_keys(tmp_path):
+    with pytest.raises(SystemExit, match="unknown key 'desird_kl'"):
+        sb_train(["skill", "h1_reaching", "--out", str(tmp_path / "x"), "--set", "algorithm.desird_kl=0.1"])
+
+
 def test_warm_start_copies_the_policy(run_dir):
     from rsl_rl.runners import OnPolicyRunner
 

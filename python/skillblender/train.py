@@ -160,7 +160,7 @@ def train(args) -> Path:
         _set_config(cfg, kv)
     if args.num_envs:
         cfg["num_envs"] = args.num_envs
-    iterations = args.iterations or cfg["max_iterations"]
+    iterations = cfg["max_iterations"] if args.iterations is None else args.iterations
     seed = cfg["seed"] if args.seed is None else args.seed
     if resume is not None and (resume / "config.json").is_file():
         # The frozen skills a run started with stay its skills (their copies are exported with it).
@@ -194,8 +194,16 @@ def train(args) -> Path:
     t_start = time.time()
     bar = tqdm(range(start_it, start_it + iterations), desc=args.skill, unit="it", dynamic_ncols=True)
     it = start_it - 1
+    # Critic warm-up: a warm-started actor meets a fresh critic whose first value estimates are
+    # noise; PPO steps on those advantages wrecked a copied walking policy within 2 iterations
+    # (10/10 falls). Freezing the actor while the critic learns avoids that.
+    warmup_end = start_it + (getattr(args, "critic_warmup", 0) or 0)
+    alg.actor.requires_grad_(start_it >= warmup_end)
     try:
         for it in bar:
+            if it == warmup_end and warmup_end > start_it:
+                alg.actor.requires_grad_(True)
+                bar.write(f"critic warm-up done after {it - start_it} iterations; training the actor too")
             t0 = time.time()
             with torch.inference_mode():
                 for _ in range(cfg["num_steps_per_env"]):
@@ -318,6 +326,9 @@ def _run_args(s, what: str) -> None:
     s.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="training config override by dotted key, e.g. --set algorithm.desired_kl=0.005 or "
                         "--set actor.distribution_cfg.init_std=0.5 (repeatable; kept in config.json)")
+    s.add_argument("--critic-warmup", type=int, default=0, metavar="N",
+                   help="train only the critic for the first N iterations (actor frozen): for --init-from, "
+                        "whose fresh critic would otherwise steer the copied actor with noise")
     s.add_argument("--keep-checkpoints", action="store_true",
                    help="also keep every saved checkpoint as checkpoints/model_<iteration>.pt")
 
