@@ -37,21 +37,33 @@ def rust_rate(env_name, n, threads, seconds):
     return float(re.search(r"([\d.]+) env steps/s", out).group(1))
 
 
+def paired(env_name, n, threads, seconds, repeats):
+    """Python and Rust runs alternated (the order flipping every repeat), so a drift in machine speed
+    hits both paths alike; returns the Python rates, the Rust rates and the per-pair ratios."""
+    py, rs = [], []
+    for i in range(repeats):
+        for path in ("python", "rust") if i % 2 == 0 else ("rust", "python"):
+            if path == "python":
+                py.append(python_rate(env_name, n, threads, seconds))
+            else:
+                rs.append(rust_rate(env_name, n, threads, seconds))
+    return py, rs, [a / b for a, b in zip(py, rs)]
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--env", default="h1_walking")
     p.add_argument("--num-envs", type=int, default=64)
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--seconds", type=float, default=5.0)
-    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--repeats", type=int, default=5)
     args = p.parse_args()
-    py = sorted(python_rate(args.env, args.num_envs, args.threads, args.seconds) for _ in range(args.repeats))
-    rs = sorted(rust_rate(args.env, args.num_envs, args.threads, args.seconds) for _ in range(args.repeats))
+    py, rs, ratios = (sorted(v) for v in paired(args.env, args.num_envs, args.threads, args.seconds, args.repeats))
     m = args.repeats // 2
-    print(f"{args.env}, {args.num_envs} envs, {args.threads} threads, zero actions, median of {args.repeats}:")
+    print(f"{args.env}, {args.num_envs} envs, {args.threads} threads, zero actions, median of {args.repeats} alternated pairs:")
     print(f"  raw Rust loop : {rs[m]:8.0f} env steps/s (min {rs[0]:.0f}, max {rs[-1]:.0f})")
     print(f"  through Python: {py[m]:8.0f} env steps/s (min {py[0]:.0f}, max {py[-1]:.0f})")
-    print(f"  Python / Rust : {py[m] / rs[m]:.3f}")
+    print(f"  Python / Rust : {ratios[m]:.3f} (pairs: min {ratios[0]:.3f}, max {ratios[-1]:.3f})")
 
 
 if __name__ == "__main__":

@@ -64,14 +64,15 @@ def sim_section(repeats, seconds):
 def env_section(repeats, seconds):
     import env_python_vs_rust as epr
 
-    py = [epr.python_rate("h1_walking", 64, 2, seconds) for _ in range(repeats)]
-    rs = [epr.rust_rate("h1_walking", 64, 2, seconds) for _ in range(repeats)]
-    ratio = statistics.median(py) / statistics.median(rs)
+    py, rs, ratios = epr.paired("h1_walking", 64, 2, seconds, repeats)
+    ratio = statistics.median(ratios)
     lines = ["## Env steps: through Python (zero-copy) vs the raw Rust loop", "",
-             "h1_walking, 64 envs, 2 threads, zero actions (observations, rewards, resets included).", "",
+             "h1_walking, 64 envs, 2 threads, zero actions (observations, rewards, resets included); "
+             "Python and Rust runs alternate, the ratio is the median over the pairs.", "",
              "| path | env steps/s |", "|---|---|", f"| raw Rust loop (`env_bench`) | {med(rs)} |",
              f"| Python `VecEnv.step` | {med(py)} |", "",
-             f"Python / Rust = {ratio:.3f} (Python overhead {100 * (1 - ratio):.1f} % of the step)."]
+             f"Python / Rust = {ratio:.3f} (pairs {min(ratios):.3f}–{max(ratios):.3f}; Python overhead "
+             f"{100 * (1 - ratio):.1f} % of the step)."]
     return lines, {"python_over_rust": ratio}
 
 
@@ -175,7 +176,7 @@ def main():
     t0 = time.time()
     sections, headline = [], {}
     png = os.path.join(os.path.dirname(a.out), "performance-growth.png")
-    steps = [("sim", lambda: sim_section(reps, secs)), ("env", lambda: env_section(3 if not a.quick else 1, 5 if not a.quick else 1)),
+    steps = [("sim", lambda: sim_section(reps, secs)), ("env", lambda: env_section(5 if not a.quick else 1, 5 if not a.quick else 1)),
              ("ppo", lambda: ppo_section(5 if not a.quick else 1)), ("inference", lambda: inference_section(7 if not a.quick else 2)),
              ("eval", lambda: sb_eval_section(3 if not a.quick else 1)), ("growth", lambda: growth_section(3 if not a.quick else 1, 1.0 if not a.quick else 0.3, png))]
     for name, fn in steps:
