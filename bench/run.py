@@ -64,7 +64,7 @@ def sim_section(repeats, seconds):
 def env_section(repeats, seconds):
     import env_python_vs_rust as epr
 
-    py, rs, ratios = epr.paired("h1_walking", 64, 2, seconds, repeats)
+    py, rs, ratios, over = epr.paired("h1_walking", 64, 2, seconds, repeats)
     ratio = statistics.median(ratios)
     lines = ["## Env steps: through Python (zero-copy) vs the raw Rust loop", "",
              "h1_walking, 64 envs, 2 threads, zero actions (observations, rewards, resets included); "
@@ -72,8 +72,12 @@ def env_section(repeats, seconds):
              "| path | env steps/s |", "|---|---|", f"| raw Rust loop (`env_bench`) | {med(rs)} |",
              f"| Python `VecEnv.step` | {med(py)} |", "",
              f"Python / Rust = {ratio:.3f} (pairs {min(ratios):.3f}–{max(ratios):.3f}; Python overhead "
-             f"{100 * (1 - ratio):.1f} % of the step)."]
-    return lines, {"python_over_rust": ratio}
+             f"{100 * (1 - ratio):.1f} % of the step).", "",
+             "Measured inside the Python process (wall time of `VecEnv.step` calls minus the time spent "
+             "inside the Rust step, which the binding sums in `step_seconds`), immune to run-to-run drift: "
+             f"the binding costs {100 * statistics.median(over):.2f} % of the step "
+             f"({100 * min(over):.2f}–{100 * max(over):.2f} %)."]
+    return lines, {"python_over_rust": ratio, "python_overhead_in_process": statistics.median(over)}
 
 
 def ppo_section(iterations):

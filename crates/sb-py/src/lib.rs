@@ -41,6 +41,10 @@ struct VecEnv {
     dones: Array1<f32>,
     time_outs: Array1<f32>,
     terms: Array2<f32>,
+    /// Wall time spent inside the Rust step, summed over calls; everything else a Python step
+    /// costs (argument checks, GIL release and reacquire, the wrapper) is the binding's overhead,
+    /// measured in the same process by bench/env_python_vs_rust.py.
+    step_seconds: f64,
 }
 
 impl VecEnv {
@@ -89,6 +93,7 @@ impl VecEnv {
             dones: Array1::zeros(n),
             time_outs: Array1::zeros(n),
             terms: Array2::zeros((n, nt)),
+            step_seconds: 0.0,
             inner,
         };
         let (inner, mut b) = env.split();
@@ -183,7 +188,18 @@ impl VecEnv {
         }
         let a = actions.as_slice().map_err(|_| PyValueError::new_err("actions must be C-contiguous"))?;
         let (inner, mut b) = self.split();
-        py.detach(|| inner.step(a, &mut b)).map_err(to_py)
+        let (r, seconds) = py.detach(|| {
+            let t = std::time::Instant::now();
+            (inner.step(a, &mut b), t.elapsed().as_secs_f64())
+        });
+        self.step_seconds += seconds;
+        r.map_err(to_py)
+    }
+
+    /// Seconds spent inside the Rust step so far (all calls), for overhead measurements.
+    #[getter]
+    fn step_seconds(&self) -> f64 {
+        self.step_seconds
     }
 
     /// Raw goals (num_envs × goal_dim): walking (vx, vy, ωz); reaching and far_reach both wrist
