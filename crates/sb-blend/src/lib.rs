@@ -3,7 +3,7 @@
 //! - [`policy`]: the exported format (`policy.safetensors` + `policy.json`, docs/policy-format.md),
 //!   loaded and checked;
 //! - [`mlp`]: the forward pass (observation normaliser, linear layers, ELU) for batches of 1 to
-//!   thousands, a matrix-vector path for small batches and a GEMM for large ones;
+//!   thousands, in row blocks split over threads; portable matrix-vector and GEMM paths;
 //! - [`packed`]: the AVX-512 dense-layer kernel with weights packed at load time (used by `mlp`
 //!   where the CPU has it);
 //! - [`blend`]: the blender composition over frozen skills, and a task's exported blender;

@@ -1,4 +1,8 @@
 //! A plain MLP with an input normaliser: y = L_n(elu(… elu(L_1((x − μ)/(σ + ε))))).
+//!
+//! Each layer runs on the AVX-512 kernel of [`crate::packed`] where the CPU has it (every batch
+//! size: one row is a 1-row tile), else on portable code: a matrix-vector loop below
+//! `GEMM_MIN_BATCH` rows and matrixmultiply's GEMM above.
 
 use std::cell::RefCell;
 
@@ -12,8 +16,9 @@ thread_local! {
     static SCRATCH: RefCell<(Vec<f32>, Vec<f32>)> = const { RefCell::new((Vec::new(), Vec::new())) };
 }
 
-/// One linear layer, stored both ways: row-major W [out × in] for the GEMM, and Wᵀ [in × out] for
-/// the small-batch path (which then streams contiguous rows: y += x_k · Wᵀ[k, :]).
+/// One linear layer: row-major W [out × in] for the portable GEMM, Wᵀ [in × out] for the portable
+/// small-batch path (which then streams contiguous rows: y += x_k · Wᵀ[k, :]), and the packed
+/// panels of the AVX-512 kernel where the CPU has one.
 #[derive(Clone, Debug)]
 pub struct Dense {
     pub n_in: usize,
