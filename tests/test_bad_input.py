@@ -23,6 +23,22 @@ def test_unknown_override():
         sb.make("h1_reaching", num_envs=1, gravity=3.0)
     with pytest.raises(TypeError, match="must be a number"):
         sb.make("h1_reaching", num_envs=1, episode_s="long")
+    with pytest.raises(ValueError, match="h1_reaching has no reward term `speed`"):
+        sb.make("h1_reaching", num_envs=1, **{"reward_scale.speed": 1.0})
+
+
+def test_reward_scale_override_scales_its_term():
+    a = np.zeros((2, 19), np.float32)
+    terms = []
+    for scale in (1.0, 3.0):  # orientation's own scale is 1.0
+        env = sb.make("h1_reaching", num_envs=2, seed=4, threads=1, **{"reward_scale.orientation": scale})
+        env.reset()
+        env.step(a)
+        terms.append(env.reward_terms.copy())
+    k = env.reward_names.index("orientation")
+    np.testing.assert_allclose(terms[1][:, k], 3.0 * terms[0][:, k], rtol=1e-5)
+    others = [i for i in range(len(env.reward_names)) if i != k]
+    np.testing.assert_array_equal(terms[1][:, others], terms[0][:, others])
 
 
 def test_missing_or_corrupted_urdf(tmp_path):

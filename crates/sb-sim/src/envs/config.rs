@@ -42,6 +42,9 @@ pub struct EnvConfig {
     pub commands: CommandRanges,
     /// Overrides the env's goal period (evaluation: FarReach switches every 5 s).
     pub goal_period_s: Option<f32>,
+    /// Reward scales replacing the env's own (`reward_scale.<term>` overrides), checked against
+    /// the env's terms when it is built.
+    pub reward_scales: Vec<(String, f32)>,
 }
 
 impl Default for EnvConfig {
@@ -71,6 +74,7 @@ impl Default for EnvConfig {
             // heading ±π. Narrowed to what the tasks use, for a CPU budget (docs/deviations.md).
             commands: CommandRanges { vx: (-0.5, 1.2), vy: (-0.3, 0.3), heading: (-1.0, 1.0) },
             goal_period_s: None,
+            reward_scales: Vec::new(),
         }
     }
 }
@@ -99,12 +103,19 @@ impl EnvConfig {
         "goal_period_s",
     ];
 
-    /// Overrides one setting by name (booleans as 0/1). Unknown names are an error.
+    /// Overrides one setting by name (booleans as 0/1), or a reward term's scale as
+    /// `reward_scale.<term>` (the term name is checked when the env is built). Unknown names are
+    /// an error.
     pub fn set(&mut self, key: &str, value: f64) -> Result<()> {
         let v = value as f32;
         let on = value != 0.0;
         if !v.is_finite() {
             return Err(SimError::Config(format!("override `{key}` must be finite")));
+        }
+        if let Some(term) = key.strip_prefix("reward_scale.") {
+            self.reward_scales.retain(|(t, _)| t != term);
+            self.reward_scales.push((term.to_string(), v));
+            return Ok(());
         }
         match key {
             "episode_s" if v > 0.0 => self.episode_s = v,
@@ -126,7 +137,7 @@ impl EnvConfig {
             }
             _ => {
                 return Err(SimError::Config(format!(
-                    "unknown override `{key}` (known: {})",
+                    "unknown override `{key}` (known: {}, reward_scale.<term>)",
                     Self::KEYS.join(", ")
                 )))
             }

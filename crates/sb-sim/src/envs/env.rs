@@ -4,7 +4,7 @@ use crate::robot::h1::{self, NUM_JOINTS};
 use crate::robot::{Frame, RobotModel};
 use crate::state::{BaseState, InitState, JointState};
 use crate::world::World;
-use crate::{Result, Rotation, Vector};
+use crate::{Result, Rotation, SimError, Vector};
 
 use super::config::EnvConfig;
 use super::context::{Ctx, FootState, Gait};
@@ -79,6 +79,8 @@ impl Snapshot {
 pub struct Env {
     kind: EnvKind,
     cfg: EnvConfig,
+    /// Scale of each reward term (the env's own, or a `reward_scale.<term>` override).
+    scales: Vec<f32>,
     world: World,
     rng: Rng,
     bodies: Bodies,
@@ -142,8 +144,17 @@ impl Env {
         let policy_dt = cfg.sim.policy_dt();
         let steps_of = |s: f32| ((s / policy_dt).round() as u32).max(1);
         let frame_dim = privileged_frame_dim(kind);
+        let mut scales: Vec<f32> = kind.rewards().iter().map(|t| t.scale).collect();
+        for (name, v) in &cfg.reward_scales {
+            let k = kind.rewards().iter().position(|t| t.name == name).ok_or_else(|| {
+                let known: Vec<_> = kind.rewards().iter().map(|t| t.name).collect();
+                SimError::Config(format!("{} has no reward term `{name}` (terms: {})", kind.name(), known.join(", ")))
+            })?;
+            scales[k] = *v;
+        }
         let mut env = Self {
             kind,
+            scales,
             cfg: cfg.clone(),
             world,
             rng,
@@ -368,8 +379,8 @@ impl Env {
             object: s.object[0],
         };
         let mut reward = 0.0;
-        for (t, term) in terms.iter_mut().zip(self.kind.rewards()) {
-            *t = (term.f)(&ctx) * term.scale * dt;
+        for ((t, term), scale) in terms.iter_mut().zip(self.kind.rewards()).zip(&self.scales) {
+            *t = (term.f)(&ctx) * scale * dt;
             reward += *t;
         }
         if self.cfg.only_positive_rewards {
