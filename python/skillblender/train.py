@@ -322,7 +322,8 @@ def _run_args(s, what: str) -> None:
                    help="torch intra-op threads (default: half the cores)")
     s.add_argument("--max-hours", type=float, help="stop cleanly (save + export) after this wall time")
     s.add_argument("--env", action="append", metavar="KEY=VALUE",
-                   help="env setting override, e.g. --env vx_max=1.5 (repeatable; kept in config.json)")
+                   help="env setting override, e.g. --env vx_max=1.5 or --env reward_scale.tracking_lin_vel=3.6 "
+                        "(repeatable; kept in config.json)")
     s.add_argument("--set", action="append", metavar="KEY=VALUE",
                    help="training config override by dotted key, e.g. --set algorithm.desired_kl=0.005 or "
                         "--set actor.distribution_cfg.init_std=0.5 (repeatable; kept in config.json)")
