@@ -251,7 +251,9 @@ def train(args) -> Path:
     return out
 
 
-def plot_curve(run: Path, png: Path, title: str) -> None:
+def plot_curve(run: Path, png: Path, title: str, stages: list[dict] | None = None) -> None:
+    """Mean return and episode length against env steps; `stages` (the sidecar's
+    training.stages, for a policy trained in several runs) draws each run's start."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -268,6 +270,13 @@ def plot_curve(run: Path, png: Path, title: str) -> None:
     ax2.plot(steps, length, color="tab:orange", alpha=0.6)
     ax2.set_ylabel("mean episode length (steps)", color="tab:orange")
     ax.set_title(title)
+    start = 0
+    for i, st in enumerate(stages or []):
+        if i > 0:  # each later run restarts its logging and usually widens the training distribution
+            ax.axvline(start / 1e6, color="gray", linestyle="--", linewidth=0.8)
+            ax.text(start / 1e6, ax.get_ylim()[1], f"stage {i + 1} ", va="top", ha="right", rotation=90,
+                    fontsize=8, color="gray")
+        start += st["env_steps"]
     fig.tight_layout()
     fig.savefig(png, dpi=110)
     plt.close(fig)
@@ -307,7 +316,7 @@ def export(args) -> None:
         shutil.rmtree(to / "skills", ignore_errors=True)
         shutil.copytree(run / "policy" / "skills", to / "skills")
     meta = json.loads((to / "policy.json").read_text())
-    plot_curve(run, to / "training_curve.png", f"{meta['env']}: PPO on CPU")
+    plot_curve(run, to / "training_curve.png", f"{meta['env']}: PPO on CPU", meta["training"].get("stages"))
     print(f"exported {run} to {to}")
 
 
