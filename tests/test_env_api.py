@@ -121,6 +121,6 @@ def test_episode_lengths_settable(reaching):
 
 def test_overrides_change_behaviour():
     env = sb.make("h1_walking", num_envs=1, seed=0, threads=1, obs_noise=False, action_delay=False,
-                  action_noise=0, vx_min=1.0, vx_max=1.0, vy_max=0.0)
+                  action_noise=0, vx_min=1.0, vx_max=1.0, vy_max=0.0, stand_prob=0.0)
     obs, _ = env.reset()
     assert obs[0, 0] == pytest.approx(2.0)  # 2·vx with vx fixed at 1 m/s

@@ -108,6 +108,16 @@ class VecEnv:
         wrist targets (6); squatting the pelvis height (1); stepping the foot xy targets (4)."""
         return self._env.goals()
 
+    def set_goals(self, goals) -> None:
+        """Hold these goals (num_envs × goal_dim, in the units of `goals()`) instead of sampling
+        them, across goal switches and resets, until `release_goals()`. Walking takes body-frame
+        (vx, vy, ωz) in m/s and rad/s. Skills only (a task's goal comes from the task)."""
+        self._env.set_goals(np.ascontiguousarray(goals, dtype=np.float32))
+
+    def release_goals(self) -> None:
+        """Go back to sampling goals, from the next goal switch or reset on."""
+        self._env.release_goals()
+
     @property
     def episode_lengths(self) -> np.ndarray:
         return self._env.episode_lengths()

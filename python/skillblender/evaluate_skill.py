@@ -63,7 +63,7 @@ def eval_walking(policy, episodes: int, seed: int, commands) -> dict:
     out = {"metric": "mean |vx - cmd| after the first second (m/s)", "episodes": episodes, "commands": {}}
     for cmd in commands:
         env = make("h1_walking", episodes, seed=seed, episode_s=10.0, vx_min=cmd, vx_max=cmd, vy_max=0.0,
-                   heading_max=0.0, **EVAL)
+                   heading_max=0.0, stand_prob=0.0, **EVAL)
         obs, _ = env.reset()
         errs, vx_all, falls, active = [], [], 0, np.ones(episodes, bool)
         for t in range(env.max_episode_length):

@@ -109,7 +109,7 @@ fn protocol(kind: EnvKind, cfg: &mut EnvConfig) {
         // A new far target every 5 s (official: 2000-s episodes); five per rollout.
         EnvKind::Task(Task::FarReach) => {
             cfg.episode_s = 25.0;
-            cfg.goal_period_s = Some(5.0);
+            cfg.goal_period_s = Some((5.0, 5.0));
         }
         EnvKind::Task(Task::BoxPush) => cfg.episode_s = 2.5,
     }
@@ -132,7 +132,8 @@ pub fn evaluate(
     if let Some([vx, vy]) = spec.command {
         cfg.commands.vx = (vx, vx);
         cfg.commands.vy = (vy, vy);
-        cfg.commands.heading = (0.0, 0.0);
+        cfg.commands.heading = Some((0.0, 0.0));
+        cfg.commands.stand_prob = 0.0;
     }
     let n = spec.rollouts;
     let mut env = VecEnv::new(model, kind, &cfg, n, spec.seed, spec.threads)?;
@@ -161,7 +162,6 @@ pub fn evaluate(
         Controller::Skill(_) => vec![],
     };
     let steps = env.max_episode_steps() as usize;
-    let period = (cfg.goal_period_s.unwrap_or(kind.goal_period_s()) / cfg.sim.policy_dt()).round() as u32;
     let c = kind.goal_dim();
     let one_second = (1.0 / cfg.sim.policy_dt()).round() as usize;
     let names = env.reward_names();
@@ -229,7 +229,7 @@ pub fn evaluate(
                 }
                 _ => {
                     let err = switch_error(kind, w, base.position.z, g)?;
-                    if e.episode_len() % period == 0 {
+                    if e.goal_age() == 0 {
                         acc.push(err);
                     }
                     Some(err)

@@ -212,6 +212,26 @@ impl VecEnv {
         Ok(a.into_pyarray(py))
     }
 
+    /// Holds the caller's goals (num_envs × goal_dim, the units of `goals()`) instead of
+    /// sampling, until `release_goals()`. Skills only.
+    fn set_goals(&mut self, goals: PyReadonlyArray2<'_, f32>) -> PyResult<()> {
+        let c = self.inner.kind().goal_dim();
+        let n = self.inner.num_envs();
+        if goals.shape() != [n, c] {
+            return Err(PyValueError::new_err(format!(
+                "goals must have shape ({n}, {c}) for {}, got {:?}",
+                self.inner.kind().name(),
+                goals.shape()
+            )));
+        }
+        let g = goals.as_slice().map_err(|_| PyValueError::new_err("goals must be contiguous"))?;
+        self.inner.set_goals(g).map_err(to_py)
+    }
+
+    fn release_goals(&mut self) {
+        self.inner.release_goals();
+    }
+
     fn episode_lengths<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u32>> {
         self.inner.episode_lengths().into_pyarray(py)
     }

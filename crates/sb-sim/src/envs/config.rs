@@ -40,8 +40,9 @@ pub struct EnvConfig {
     /// Privileged (critic) frames stacked.
     pub critic_frames: usize,
     pub commands: CommandRanges,
-    /// Overrides the env's goal period (evaluation: FarReach switches every 5 s).
-    pub goal_period_s: Option<f32>,
+    /// Overrides the env's goal period, s: each goal lasts U[lo, hi] (evaluation: FarReach
+    /// switches every 5 s).
+    pub goal_period_s: Option<(f32, f32)>,
     /// Reward scales replacing the env's own (`reward_scale.<term>` overrides), checked against
     /// the env's terms when it is built.
     pub reward_scales: Vec<(String, f32)>,
@@ -71,8 +72,15 @@ impl Default for EnvConfig {
             spawn_drop: 0.02,
             critic_frames: 3,
             // Official: vx [−1, 2] shrunk to [−1, 1] by its curriculum (quirk 6), vy [−1, 1],
-            // heading ±π. Narrowed to what the tasks use, for a CPU budget (docs/deviations.md).
-            commands: CommandRanges { vx: (-0.5, 1.2), vy: (-0.3, 0.3), heading: (-1.0, 1.0) },
+            // heading ±π. Ours: the range the tasks command, in yaw-rate mode (the blender and any
+            // caller command ωz directly), with an explicit share of standing (docs/deviations.md).
+            commands: CommandRanges {
+                vx: (-0.5, 1.5),
+                vy: (-0.5, 0.5),
+                yaw_rate: (-1.0, 1.0),
+                heading: None,
+                stand_prob: 0.15,
+            },
             goal_period_s: None,
             reward_scales: Vec::new(),
         }
@@ -86,7 +94,7 @@ impl EnvConfig {
     }
 
     /// Names accepted by [`EnvConfig::set`].
-    pub const KEYS: [&'static str; 14] = [
+    pub const KEYS: [&'static str; 18] = [
         "episode_s",
         "only_positive_rewards",
         "obs_noise",
@@ -99,8 +107,12 @@ impl EnvConfig {
         "vx_min",
         "vx_max",
         "vy_max",
+        "vy_min",
+        "yaw_rate_max",
         "heading_max",
+        "stand_prob",
         "goal_period_s",
+        "goal_period_max_s",
     ];
 
     /// Overrides one setting by name (booleans as 0/1), or a reward term's scale as
@@ -129,9 +141,20 @@ impl EnvConfig {
             "init_q_noise" if v >= 0.0 => self.init_q_noise = v,
             "vx_min" => self.commands.vx.0 = v,
             "vx_max" => self.commands.vx.1 = v,
-            "vy_max" if v >= 0.0 => self.commands.vy = (-v, v),
-            "heading_max" if v >= 0.0 => self.commands.heading = (-v, v),
-            "goal_period_s" if v > 0.0 => self.goal_period_s = Some(v),
+            "vy_min" => self.commands.vy.0 = v,
+            "vy_max" => self.commands.vy.1 = v,
+            "yaw_rate_max" if v >= 0.0 => self.commands.yaw_rate = (-v, v),
+            // Switches to heading mode (the official command): ωz steers to a heading in ±v.
+            "heading_max" if v >= 0.0 => self.commands.heading = Some((-v, v)),
+            "stand_prob" if (0.0..=1.0).contains(&v) => self.commands.stand_prob = v,
+            "goal_period_s" if v > 0.0 => {
+                let hi = self.goal_period_s.map_or(v, |(_, hi)| hi.max(v));
+                self.goal_period_s = Some((v, hi))
+            }
+            "goal_period_max_s" if v > 0.0 => {
+                let lo = self.goal_period_s.map_or(v, |(lo, _)| lo);
+                self.goal_period_s = Some((lo, v))
+            }
             k if Self::KEYS.contains(&k) => {
                 return Err(SimError::Config(format!("override `{key}` = {value} is out of range")))
             }
@@ -142,8 +165,23 @@ impl EnvConfig {
                 )))
             }
         }
-        if self.commands.vx.0 > self.commands.vx.1 {
-            return Err(SimError::Config("vx_min must be ≤ vx_max".into()));
+        Ok(())
+    }
+
+    /// Checks the settings as a whole (after every override is applied, so their order does
+    /// not matter).
+    pub fn validate(&self) -> Result<()> {
+        let c = &self.commands;
+        if c.vx.0 > c.vx.1 {
+            return Err(SimError::Config(format!("vx_min ({}) must be ≤ vx_max ({})", c.vx.0, c.vx.1)));
+        }
+        if c.vy.0 > c.vy.1 {
+            return Err(SimError::Config(format!("vy_min ({}) must be ≤ vy_max ({})", c.vy.0, c.vy.1)));
+        }
+        if let Some((lo, hi)) = self.goal_period_s {
+            if lo > hi {
+                return Err(SimError::Config(format!("goal_period_s ({lo}) must be ≤ goal_period_max_s ({hi})")));
+            }
         }
         Ok(())
     }

@@ -86,10 +86,16 @@ pub struct Env {
     bodies: Bodies,
     anchors: Anchors,
     max_steps: u32,
-    goal_period: u32,
+    /// Each goal lasts U[lo, hi] policy steps.
+    goal_period: (u32, u32),
     push_period: Option<u32>,
+    /// A goal given by the caller, kept instead of sampling (across resets) until released.
+    held_goal: Option<Goal>,
     // Per-episode state.
     goal: Goal,
+    /// Policy steps since the goal was set, and how long it lasts.
+    goal_age: u32,
+    goal_steps: u32,
     episode_len: u32,
     actions: [f32; NUM_JOINTS],
     last_actions: [f32; NUM_JOINTS],
@@ -122,6 +128,7 @@ fn body_indices(world: &World, patterns: &[&str]) -> Vec<usize> {
 impl Env {
     /// `stream` (the env index) decorrelates the random streams of envs sharing a seed.
     pub fn new(model: &RobotModel, kind: EnvKind, cfg: &EnvConfig, seed: u64, stream: u64) -> Result<Self> {
+        cfg.validate()?;
         let mut world = World::new(model, &cfg.sim, &kind.scene())?;
         let find = |w: &World, names: &[&str]| names.iter().filter_map(|n| w.object_index(n).ok()).collect::<Vec<_>>();
         let frame = |w: &World, n: &str| w.frame(n);
@@ -161,9 +168,15 @@ impl Env {
             bodies,
             anchors: Anchors { wrists: [wrists[0], wrists[1]], feet: [[feet[0][0], feet[0][1]], [feet[1][0], feet[1][1]]] },
             max_steps: cfg.max_episode_steps(),
-            goal_period: steps_of(cfg.goal_period_s.unwrap_or(kind.goal_period_s())),
+            goal_period: {
+                let (lo, hi) = cfg.goal_period_s.unwrap_or(kind.goal_period_s());
+                (steps_of(lo), steps_of(hi))
+            },
             push_period: cfg.push_interval_s.map(steps_of),
+            held_goal: None,
             goal: Goal::Height { z: 0.0 },
+            goal_age: 0,
+            goal_steps: 1,
             episode_len: 0,
             actions: [0.0; NUM_JOINTS],
             last_actions: [0.0; NUM_JOINTS],
@@ -201,9 +214,28 @@ impl Env {
         self.goal.write_raw(&self.snapshot().goal_view(), out);
     }
 
-    /// Replaces the goal (evaluation: fixed commands, scripted targets).
+    /// Replaces the goal (evaluation: fixed commands, scripted targets) until the next switch.
     pub fn set_goal(&mut self, goal: Goal) {
         self.goal = goal;
+    }
+
+    /// Holds a caller's goal instead of sampling one (a joystick, a planner, a test), across
+    /// goal switches and resets, until `None` releases it; the goal changes at once.
+    pub fn hold_goal(&mut self, goal: Option<Goal>) {
+        self.held_goal = goal;
+        if let Some(g) = goal {
+            self.goal = g;
+            self.move_markers();
+        }
+    }
+
+    pub fn held_goal(&self) -> Option<&Goal> {
+        self.held_goal.as_ref()
+    }
+
+    /// Policy steps since the current goal was set (0 right after a switch or a reset).
+    pub fn goal_age(&self) -> u32 {
+        self.goal_age
     }
 
     pub fn episode_len(&self) -> u32 {
@@ -261,9 +293,21 @@ impl Env {
         }
     }
 
-    /// Samples a goal and moves the goal markers (viewers only; markers touch nothing).
+    /// Samples a goal (or keeps the held one), draws how long it lasts and moves the goal
+    /// markers (viewers only; markers touch nothing).
     fn new_goal(&mut self) {
-        self.goal = self.kind.sample_goal(&mut self.rng, &self.anchors, &self.cfg.commands);
+        self.goal = match self.held_goal {
+            Some(g) => g,
+            None => self.kind.sample_goal(&mut self.rng, &self.anchors, &self.cfg.commands),
+        };
+        let (lo, hi) = self.goal_period;
+        // A fixed period draws nothing, so those envs keep their random streams.
+        self.goal_steps = if hi > lo { lo + (self.rng.unit() * (hi - lo + 1) as f32) as u32 } else { lo }.clamp(lo, hi);
+        self.goal_age = 0;
+        self.move_markers();
+    }
+
+    fn move_markers(&mut self) {
         let at: Vec<Vector> = match self.goal {
             Goal::Wrists { target } => target.to_vec(),
             Goal::Box { target, .. } => vec![target],
@@ -403,7 +447,8 @@ impl Env {
             self.reset();
             self.write_observations(obs, privileged);
         } else {
-            if self.episode_len % self.goal_period == 0 {
+            self.goal_age += 1;
+            if self.goal_age >= self.goal_steps {
                 self.new_goal();
             }
             if self.push_period.is_some_and(|p| self.episode_len % p == 0) {

@@ -7,8 +7,8 @@ use super::rng::Rng;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Goal {
-    /// Body-frame velocity command (vx, vy, ωz) and the heading that steers ωz.
-    Velocity { cmd: [f32; 3], heading: f32 },
+    /// Body-frame velocity command (vx, vy, ωz); in heading mode, the heading that steers ωz.
+    Velocity { cmd: [f32; 3], heading: Option<f32> },
     /// Both wrist targets, world (env-local) frame.
     Wrists { target: [Vector; 2] },
     /// Pelvis height target, m.
@@ -34,7 +34,13 @@ pub struct GoalView {
 pub struct CommandRanges {
     pub vx: (f32, f32),
     pub vy: (f32, f32),
-    pub heading: (f32, f32),
+    /// ωz, rad/s, sampled directly (yaw-rate mode).
+    pub yaw_rate: (f32, f32),
+    /// Heading mode (the official one): ωz steers towards a heading drawn from this range instead.
+    pub heading: Option<(f32, f32)>,
+    /// Share of commands that are exactly zero (stand still), on top of the official zeroing of
+    /// ‖(vx, vy)‖ < 0.2.
+    pub stand_prob: f32,
 }
 
 /// Where the robot's wrists and feet are when it stands in the default pose; goals are offsets.
@@ -45,17 +51,27 @@ pub struct Anchors {
 }
 
 pub fn sample_velocity(rng: &mut Rng, r: &CommandRanges) -> Goal {
+    if r.stand_prob > 0.0 && rng.unit() < r.stand_prob {
+        return Goal::Velocity { cmd: [0.0; 3], heading: None };
+    }
     let mut cmd = [rng.uniform(r.vx.0, r.vx.1), rng.uniform(r.vy.0, r.vy.1), 0.0];
+    // The official zeroing: small planar commands become "stand" (turning in place stays).
     if (cmd[0] * cmd[0] + cmd[1] * cmd[1]).sqrt() < 0.2 {
         cmd[0] = 0.0;
         cmd[1] = 0.0;
     }
-    Goal::Velocity { cmd, heading: rng.uniform(r.heading.0, r.heading.1) }
+    match r.heading {
+        Some((lo, hi)) => Goal::Velocity { cmd, heading: Some(rng.uniform(lo, hi)) },
+        None => {
+            cmd[2] = rng.uniform(r.yaw_rate.0, r.yaw_rate.1);
+            Goal::Velocity { cmd, heading: None }
+        }
+    }
 }
 
-/// Heading mode: ωz steers towards the commanded heading, every step.
+/// Heading mode: ωz steers towards the commanded heading, every step (yaw-rate mode: unchanged).
 pub fn steer_heading(goal: &mut Goal, yaw: f32) {
-    if let Goal::Velocity { cmd, heading } = goal {
+    if let Goal::Velocity { cmd, heading: Some(heading) } = goal {
         cmd[2] = (0.5 * wrap_angle(*heading - yaw)).clamp(-1.0, 1.0);
     }
 }

@@ -65,7 +65,7 @@ impl EnvKind {
         }
     }
 
-    pub fn goal_period_s(self) -> f32 {
+    pub fn goal_period_s(self) -> (f32, f32) {
         match self {
             EnvKind::Skill(s) => s.goal_period_s(),
             EnvKind::Task(t) => t.goal_period_s(),

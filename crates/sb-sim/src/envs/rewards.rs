@@ -288,7 +288,7 @@ mod tests {
             actions: [[0.0; NUM_JOINTS]; 3],
             feet: [foot(0.2), foot(-0.2)],
             contacts: vec![0.0; 4],
-            goal: Goal::Velocity { cmd: [0.0; 3], heading: 0.0 },
+            goal: Goal::Velocity { cmd: [0.0; 3], heading: None },
             gait: Gait { sin: 0.0, cos: 1.0, stance: [true, true] },
             object: Vector::ZERO,
         }
@@ -338,7 +338,7 @@ mod tests {
     #[test]
     fn velocity_tracking() {
         let mut f = fixture();
-        f.goal = Goal::Velocity { cmd: [1.0, 0.0, 0.5], heading: 0.0 };
+        f.goal = Goal::Velocity { cmd: [1.0, 0.0, 0.5], heading: None };
         assert!(close(eval(&f, tracking_lin_vel), (-5.0f32).exp()));
         assert!(close(eval(&f, tracking_ang_vel), (-5.0f32 * 0.25).exp()));
         assert!(close(eval(&f, low_speed), -2.0)); // standing still: sign mismatch with vx 0

@@ -5,6 +5,7 @@
 use super::goals::{self, Anchors, CommandRanges, Goal};
 use super::rewards::{self as r, RewardTerm};
 use super::rng::Rng;
+use crate::Vector;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Skill {
@@ -119,11 +120,13 @@ impl Skill {
         }
     }
 
-    /// Goals are resampled this often (and at every reset).
-    pub fn goal_period_s(self) -> f32 {
+    /// Each goal lasts U[lo, hi] s (a new one is also drawn at every reset). Walking:
+    /// **deviation**, the official 8 s becomes 2–4 s so that starting, stopping and changing
+    /// commands are trained (docs/deviations.md).
+    pub fn goal_period_s(self) -> (f32, f32) {
         match self {
-            Skill::Walking => 8.0,
-            _ => 1.0,
+            Skill::Walking => (2.0, 4.0),
+            _ => (1.0, 1.0),
         }
     }
 
@@ -142,6 +145,18 @@ impl Skill {
             Skill::Reaching => goals::sample_wrists(rng, anchors),
             Skill::Squatting => goals::sample_height(rng),
             Skill::Stepping => goals::sample_feet(rng, anchors),
+        }
+    }
+
+    /// The goal from its raw form (the units of `VecEnv::goals`): walking (vx, vy, ωz), reaching
+    /// both wrist targets, squatting the pelvis height, stepping both foot xy targets.
+    pub fn goal_from_raw(self, g: &[f32]) -> Goal {
+        let v = |i: usize| Vector::new(g[i], g[i + 1], g[i + 2]);
+        match self {
+            Skill::Walking => Goal::Velocity { cmd: [g[0], g[1], g[2]], heading: None },
+            Skill::Reaching => Goal::Wrists { target: [v(0), v(3)] },
+            Skill::Squatting => Goal::Height { z: g[0] },
+            Skill::Stepping => Goal::Feet { target: [[g[0], g[1]], [g[2], g[3]]] },
         }
     }
 

@@ -77,10 +77,10 @@ impl Task {
     }
 
     /// FarReach: a new far target every 10 s; BoxPush: one goal per episode.
-    pub fn goal_period_s(self) -> f32 {
+    pub fn goal_period_s(self) -> (f32, f32) {
         match self {
-            Task::FarReach => 10.0,
-            Task::BoxPush => f32::INFINITY,
+            Task::FarReach => (10.0, 10.0),
+            Task::BoxPush => (f32::INFINITY, f32::INFINITY),
         }
     }
 

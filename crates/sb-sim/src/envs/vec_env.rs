@@ -179,6 +179,35 @@ impl VecEnv {
         out
     }
 
+    /// Holds the caller's goals (num_envs × goal_dim, in the units of [`VecEnv::goals`]) instead
+    /// of sampling, across goal switches and resets, until [`VecEnv::release_goals`]. Skills only.
+    pub fn set_goals(&mut self, goals: &[f32]) -> Result<()> {
+        let EnvKind::Skill(skill) = self.kind else {
+            return Err(SimError::Config(format!(
+                "{} is a task: its goal comes from the task, set_goals takes skill goals only",
+                self.kind.name()
+            )));
+        };
+        let c = self.kind.goal_dim();
+        if goals.len() != self.num_envs() * c {
+            return Err(SimError::Length { what: "goals", expected: self.num_envs() * c, got: goals.len() });
+        }
+        if let Some(k) = goals.iter().position(|g| !g.is_finite()) {
+            return Err(SimError::Config(format!("goal of env {} is not finite ({})", k / c, goals[k])));
+        }
+        for (e, g) in self.envs.iter_mut().zip(goals.chunks(c)) {
+            e.hold_goal(Some(skill.goal_from_raw(g)));
+        }
+        Ok(())
+    }
+
+    /// Goes back to sampling goals (from the next switch or reset on).
+    pub fn release_goals(&mut self) {
+        for e in &mut self.envs {
+            e.hold_goal(None);
+        }
+    }
+
     pub fn episode_lengths(&self) -> Vec<u32> {
         self.envs.iter().map(|e| e.episode_len()).collect()
     }

@@ -1,0 +1,110 @@
+"""Walking commands: the widened training distribution (vx, vy, yaw rate, standing), goal periods of
+2–4 s, and goals held by the caller through `set_goals`."""
+import itertools
+
+import numpy as np
+import pytest
+
+import skillblender as sb
+
+QUIET = dict(obs_noise=False, action_delay=False, action_noise=0, mass_randomization=0,
+             friction_randomization=0, push_interval_s=0)
+
+
+def test_sampled_commands_cover_the_widened_range_with_standing():
+    env = sb.make("h1_walking", num_envs=2000, seed=3, threads=2)
+    g = env.goals()
+    moving = np.abs(g[:, :2]).sum(axis=1) > 0
+    assert g[:, 0].min() < -0.45 and g[:, 0].max() > 1.45
+    assert g[:, 1].min() < -0.45 and g[:, 1].max() > 0.45
+    assert g[:, 2].min() < -0.95 and g[:, 2].max() > 0.95
+    assert np.all((g[:, 0] >= -0.5) & (g[:, 0] <= 1.5) & (np.abs(g[:, 1]) <= 0.5) & (np.abs(g[:, 2]) <= 1.0))
+    # Standing: 15 % explicit zeros (ωz = 0 too) plus the official zeroing of small planar commands.
+    standing = np.all(g == 0, axis=1)
+    assert 0.11 < standing.mean() < 0.20
+    # Every moving command is at least 0.2 m/s (the official zeroing).
+    assert np.all(np.linalg.norm(g[moving, :2], axis=1) >= 0.2)
+
+
+def test_commands_change_every_two_to_four_seconds():
+    from skillblender.export import load_policy
+    from skillblender.paths import policies_dir
+
+    walk = load_policy(policies_dir() / "h1_walking")  # keeps the robot up, so goals switch, not resets
+    # No standing commands: two in a row would look like one long goal.
+    env = sb.make("h1_walking", num_envs=8, seed=0, threads=2, episode_s=30.0, stand_prob=0.0, **QUIET)
+    obs, _ = env.reset()
+    last, since, intervals = env.goals(), np.zeros(8, int), []
+    clean = np.zeros(8, bool)  # the interval began at a goal switch, not at a reset
+    for _ in range(800):  # 16 s
+        obs, _, _, dones, _ = env.step(walk(obs))
+        g = env.goals()
+        since += 1
+        changed = np.any(g != last, axis=1)
+        for i in range(8):
+            if dones[i]:  # a fall: the reset draws a new goal at once
+                since[i], clean[i] = 0, False
+            elif changed[i]:
+                if clean[i]:
+                    intervals.append(since[i])
+                since[i], clean[i] = 0, True
+        last = g
+    assert len(intervals) > 8
+    assert all(100 <= n <= 200 for n in intervals), sorted(intervals)
+    assert max(intervals) - min(intervals) > 30  # drawn per goal, not one fixed period
+
+
+def test_set_goals_holds_commands_across_switches_and_resets():
+    env = sb.make("h1_walking", num_envs=3, seed=1, threads=1, episode_s=2.0, **QUIET)
+    cmd = np.array([[0.0, 0.0, 0.0], [1.2, -0.3, 0.5], [-0.4, 0.4, -1.0]], np.float32)
+    env.set_goals(cmd)
+    obs, _ = env.reset()
+    np.testing.assert_array_equal(env.goals(), cmd)
+    lo = env.obs_layout["goal"]
+    for _ in range(250):  # past several 2-s episodes (resets) and goal periods
+        obs, _, _, _, _ = env.step(np.zeros((3, 19), np.float32))
+        np.testing.assert_array_equal(env.goals(), cmd)
+    # The policy sees (2·vx, 2·vy, ωz), as policy.json's goal_scale says.
+    np.testing.assert_allclose(obs[:, lo], cmd * np.array([2, 2, 1], np.float32))
+    env.release_goals()
+    for _ in range(101):  # one more episode: sampling again
+        env.step(np.zeros((3, 19), np.float32))
+    assert not np.array_equal(env.goals(), cmd)
+
+
+def test_set_goals_refuses_bad_input_and_keeps_the_old_goals():
+    env = sb.make("h1_reaching", num_envs=2, seed=0, threads=1)
+    before = env.goals()
+    with pytest.raises(ValueError, match=r"shape \(2, 6\)"):
+        env.set_goals(np.zeros((2, 3)))
+    bad = before.copy()
+    bad[1, 2] = np.nan
+    with pytest.raises(ValueError, match="not finite"):
+        env.set_goals(bad)
+    np.testing.assert_array_equal(env.goals(), before)
+    task = sb.make("far_reach", num_envs=1, seed=0, threads=1)
+    with pytest.raises(ValueError, match="task"):
+        task.set_goals(np.zeros((1, 6)))
+
+
+def test_reaching_targets_can_be_set():
+    env = sb.make("h1_reaching", num_envs=1, seed=0, threads=1, **QUIET)
+    target = np.array([[0.5, 0.3, 1.3, 0.5, -0.3, 1.3]], np.float32)
+    env.set_goals(target)
+    env.step(np.zeros((1, 19), np.float32))
+    np.testing.assert_array_equal(env.goals(), target)
+
+
+@pytest.mark.parametrize("order", list(itertools.permutations(["vx_min", "vx_max", "vy_min", "vy_max"])))
+def test_overrides_apply_in_any_order(order):
+    values = {"vx_min": 1.3, "vx_max": 1.5, "vy_min": 0.6, "vy_max": 0.8}
+    env = sb.make("h1_walking", 16, seed=0, threads=1, stand_prob=0.0, **{k: values[k] for k in order})
+    g = env.goals()
+    assert np.all((g[:, 0] >= 1.3) & (g[:, 0] <= 1.5) & (g[:, 1] >= 0.6) & (g[:, 1] <= 0.8))
+
+
+def test_inconsistent_ranges_are_refused_whatever_the_order():
+    for order in itertools.permutations(["vx_min", "vx_max"]):
+        values = {"vx_min": 1.5, "vx_max": 1.3}
+        with pytest.raises(ValueError, match="vx_min .* must be ≤ vx_max"):
+            sb.make("h1_walking", 1, seed=0, **{k: values[k] for k in order})
