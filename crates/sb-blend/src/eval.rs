@@ -2,6 +2,7 @@
 //! evaluation protocol of reference spec §5.1, and the paper's metrics (§5.2 accuracy, §5.3
 //! feasibility).
 
+use sb_sim::envs::rng::Rng;
 use sb_sim::envs::{Buffers, EnvConfig, EnvKind, Skill, Task, VecEnv};
 use sb_sim::{h1::NUM_JOINTS, RobotModel, SimError};
 
@@ -45,6 +46,54 @@ pub struct EvalSpec {
     pub threads: Option<usize>,
     /// Walking: (vx, vy) held fixed with heading 0.
     pub command: Option<[f32; 2]>,
+    /// Walking: the command-grid protocol ([`COMMAND_GRID`]) instead of one command.
+    pub command_grid: bool,
+}
+
+/// The walking command grid: every combination of these body-frame vx, vy (m/s) and ωz (rad/s),
+/// the range the tasks command (45 commands, standing included).
+pub const COMMAND_GRID: ([f32; 5], [f32; 3], [f32; 3]) =
+    ([-0.5, 0.0, 0.5, 1.0, 1.5], [-0.5, 0.0, 0.5], [-1.0, 0.0, 1.0]);
+/// In the grid protocol each rollout holds a grid command for U[2, 4] s, then switches to
+/// another one drawn at random; errors are read from 1 s after each switch on.
+const GRID_HOLD_S: (f32, f32) = (2.0, 4.0);
+const GRID_SETTLE_S: f32 = 1.0;
+
+fn grid_commands() -> Vec<[f32; 3]> {
+    let (vx, vy, wz) = COMMAND_GRID;
+    let mut out = vec![];
+    for &x in &vx {
+        for &y in &vy {
+            for &w in &wz {
+                out.push([x, y, w]);
+            }
+        }
+    }
+    out
+}
+
+/// Tracking on the command grid: mean |v − cmd| per component, the base's planar speed at the
+/// zero command, and each grid command's errors.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct CommandGridMetrics {
+    pub vx_error: f64,
+    pub vy_error: f64,
+    pub yaw_rate_error: f64,
+    /// Mean ‖(vx, vy)‖ while commanded to stand (m/s).
+    pub zero_command_drift: f64,
+    pub hold_s: (f32, f32),
+    pub settle_s: f32,
+    pub cells: Vec<CommandCell>,
+}
+
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct CommandCell {
+    /// (vx, vy, ωz)
+    pub command: [f32; 3],
+    pub vx_error: f64,
+    pub vy_error: f64,
+    pub yaw_rate_error: f64,
+    pub samples: usize,
 }
 
 #[derive(Clone, Debug, Default, serde::Serialize)]
@@ -68,6 +117,9 @@ pub struct Metrics {
     pub falls: usize,
     pub env_steps: usize,
     pub wall_s: f64,
+    /// The command-grid protocol's tracking figures (walking with `command_grid`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub commands: Option<CommandGridMetrics>,
 }
 
 /// What a logger sees of rollout 0 after each control step.
@@ -136,6 +188,9 @@ pub fn evaluate(
         cfg.commands.stand_prob = 0.0;
     }
     let n = spec.rollouts;
+    if spec.command_grid && kind != EnvKind::Skill(Skill::Walking) {
+        return Err(SimError::Config("the command grid applies to h1_walking only".into()));
+    }
     let mut env = VecEnv::new(model, kind, &cfg, n, spec.seed, spec.threads)?;
     if controller.obs_dim() != env.num_obs() || controller.action_dim() != NUM_JOINTS {
         return Err(SimError::Config(format!(
@@ -171,11 +226,47 @@ pub fn evaluate(
     let (mut acc, mut sums, mut count) = (Vec::<f64>::new(), [0.0f64; 5], 0usize);
     let mut falls = 0;
     let start = std::time::Instant::now();
+    // Command grid: each rollout's current command, when it switches next, and when it switched.
+    let grid = grid_commands();
+    let mut schedule_rng = Rng::new(spec.seed, u64::MAX);
+    let dt = cfg.sim.policy_dt();
+    let hold_steps = |rng: &mut Rng| (rng.uniform(GRID_HOLD_S.0, GRID_HOLD_S.1) / dt).round() as usize;
+    let settle = (GRID_SETTLE_S / dt).round() as usize;
+    let mut cell = vec![0usize; n];
+    let mut switch_at = vec![0usize; n];
+    let mut since = vec![0usize; n];
+    // Per grid command: summed |errors| (vx, vy, ωz), planar speed, samples.
+    let mut cell_sums = vec![[0.0f64; 4]; grid.len()];
+    let mut cell_count = vec![0usize; grid.len()];
+    if spec.command_grid {
+        let mut goals = vec![0.0; n * 3];
+        for i in 0..n {
+            cell[i] = i % grid.len(); // every command starts somewhere
+            switch_at[i] = hold_steps(&mut schedule_rng);
+            goals[3 * i..3 * i + 3].copy_from_slice(&grid[cell[i]]);
+        }
+        env.set_goals(&goals)?;
+    }
     {
         let mut b = Buffers { obs: &mut obs, privileged: &mut pr, rewards: &mut rew, dones: &mut done, time_outs: &mut to, terms: &mut terms };
         env.reset(&mut b)?;
     }
     for t in 0..steps {
+        if spec.command_grid && t > 0 && (0..n).any(|i| switch_at[i] == t) {
+            let mut goals = env.goals();
+            for i in 0..n {
+                if switch_at[i] != t {
+                    continue;
+                }
+                // Another command than the current one.
+                let next = (cell[i] + 1 + (schedule_rng.unit() * (grid.len() - 1) as f32) as usize) % grid.len();
+                cell[i] = next.min(grid.len() - 1);
+                switch_at[i] = t + hold_steps(&mut schedule_rng);
+                since[i] = 0;
+                goals[3 * i..3 * i + 3].copy_from_slice(&grid[cell[i]]);
+            }
+            env.set_goals(&goals)?;
+        }
         let goals = env.goals();
         match controller {
             Controller::Skill(p) => p.act(&obs, n, &mut actions),
@@ -213,7 +304,22 @@ pub fn evaluate(
             sums[4] += j.tau.iter().map(|v| v.abs() as f64).sum::<f64>() / NUM_JOINTS as f64;
             count += 1;
             let g = &goals[i * c..(i + 1) * c];
+            since[i] += 1;
             let err = match kind {
+                EnvKind::Skill(Skill::Walking) if spec.command_grid => {
+                    let v = base.linvel_body;
+                    let e = [(v.x - g[0]).abs(), (v.y - g[1]).abs(), (base.angvel_body.z - g[2]).abs()];
+                    if since[i] > settle && t >= settle {
+                        let s = &mut cell_sums[cell[i]];
+                        for a in 0..3 {
+                            s[a] += e[a] as f64;
+                        }
+                        s[3] += (v.x * v.x + v.y * v.y).sqrt() as f64;
+                        cell_count[cell[i]] += 1;
+                        acc.push(e[0] as f64);
+                    }
+                    Some(e[0] as f64)
+                }
                 EnvKind::Skill(Skill::Walking) => {
                     let err = (base.linvel_body.x - g[0]).abs() as f64;
                     if t >= one_second {
@@ -264,6 +370,29 @@ pub fn evaluate(
     // BoxPush rollouts still running at the end (none with the protocol's 2.5-s time-out).
     acc.extend(last_error.iter().zip(&active).filter(|(e, &a)| a && e.is_finite()).map(|(e, _)| *e));
     let mean = |v: f64| if count > 0 { v / count as f64 } else { f64::NAN };
+    let commands = spec.command_grid.then(|| {
+        let cells: Vec<CommandCell> = grid
+            .iter()
+            .zip(&cell_sums)
+            .zip(&cell_count)
+            .map(|((c, s), &k)| {
+                let m = |x: f64| if k > 0 { x / k as f64 } else { f64::NAN };
+                CommandCell { command: *c, vx_error: m(s[0]), vy_error: m(s[1]), yaw_rate_error: m(s[2]), samples: k }
+            })
+            .collect();
+        let total: usize = cell_count.iter().sum();
+        let component = |a: usize| cell_sums.iter().map(|s| s[a]).sum::<f64>() / total.max(1) as f64;
+        let zero = grid.iter().position(|c| *c == [0.0; 3]).expect("the grid holds the zero command");
+        CommandGridMetrics {
+            vx_error: component(0),
+            vy_error: component(1),
+            yaw_rate_error: component(2),
+            zero_command_drift: if cell_count[zero] > 0 { cell_sums[zero][3] / cell_count[zero] as f64 } else { f64::NAN },
+            hold_s: GRID_HOLD_S,
+            settle_s: GRID_SETTLE_S,
+            cells,
+        }
+    });
     let m = acc.iter().sum::<f64>() / acc.len().max(1) as f64;
     let sd = (acc.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / acc.len().max(1) as f64).sqrt();
     Ok(Metrics {
@@ -272,7 +401,7 @@ pub fn evaluate(
         episode_s: cfg.episode_s,
         accuracy: if acc.is_empty() { f64::NAN } else { m },
         accuracy_std: sd,
-        accuracy_metric: accuracy_metric(kind).into(),
+        accuracy_metric: accuracy_metric(kind, spec.command_grid).into(),
         accuracy_samples: acc.len(),
         base_roll: mean(sums[0]),
         base_pitch: mean(sums[1]),
@@ -283,11 +412,13 @@ pub fn evaluate(
         falls,
         env_steps: n * steps,
         wall_s: start.elapsed().as_secs_f64(),
+        commands,
     })
 }
 
-fn accuracy_metric(kind: EnvKind) -> &'static str {
+fn accuracy_metric(kind: EnvKind, grid: bool) -> &'static str {
     match kind {
+        EnvKind::Skill(Skill::Walking) if grid => "mean |vx − cmd| (m/s) on the command grid, from 1 s after each change",
         EnvKind::Skill(Skill::Walking) => "mean |vx − cmd| (m/s) after the first second",
         EnvKind::Skill(Skill::Reaching) => "mean per-axis wrist error at target switches (m)",
         EnvKind::Skill(Skill::Squatting) => "|z_root − z*| at target switches (m)",

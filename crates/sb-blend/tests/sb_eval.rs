@@ -103,3 +103,38 @@ fn errors_are_one_line_with_status_2() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("takes 69 observations"));
     std::fs::remove_dir_all(&t).unwrap();
 }
+
+#[test]
+fn command_grid_reports_every_component_and_is_deterministic() {
+    let t = tmpdir("grid");
+    let mut runs = vec![];
+    for k in 0..2 {
+        let json = t.join(format!("grid{k}.json"));
+        let out = sb_eval(&[
+            "--skill", "h1_walking", "--commands", "grid", "--rollouts", "6", "--seed", "3", "--threads", "1",
+            "--json", json.to_str().unwrap(),
+        ]);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+        runs.push(m);
+    }
+    let c = &runs[0]["commands"];
+    assert_eq!(c["cells"].as_array().unwrap().len(), 45);
+    for key in ["vx_error", "vy_error", "yaw_rate_error", "zero_command_drift"] {
+        let v = c[key].as_f64().unwrap_or(f64::NAN);
+        assert!(v.is_finite() && v >= 0.0, "{key} = {v}");
+    }
+    // Six 24-s rollouts switching every 2–4 s visit many grid commands.
+    let visited = c["cells"].as_array().unwrap().iter().filter(|x| x["samples"].as_u64().unwrap() > 0).count();
+    assert!(visited >= 20, "{visited} commands visited");
+    assert_eq!(runs[0]["commands"], runs[1]["commands"]);
+    assert_eq!(runs[0]["accuracy"], runs[1]["accuracy"]);
+}
+
+#[test]
+fn command_grid_is_refused_outside_walking() {
+    let out = sb_eval(&["--skill", "h1_reaching", "--commands", "grid", "--rollouts", "1"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("applies to h1_walking") && err.lines().count() == 1, "{err}");
+}

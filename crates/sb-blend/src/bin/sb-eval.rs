@@ -45,6 +45,12 @@ struct Args {
     /// Walking command vx,vy in m/s (heading held at 0); default: the training distribution.
     #[arg(long, value_delimiter = ',')]
     command: Option<Vec<f32>>,
+    /// Walking: `grid` runs the command-grid protocol instead: every rollout walks through commands
+    /// of the grid vx ∈ {−0.5, 0, 0.5, 1, 1.5} × vy ∈ {−0.5, 0, 0.5} m/s × ωz ∈ {−1, 0, 1} rad/s,
+    /// each held 2–4 s; reports |v − cmd| per component (from 1 s after each change), drift at the
+    /// zero command, per-command errors (JSON) and falls.
+    #[arg(long, value_parser = ["grid"])]
+    commands: Option<String>,
     /// Write an MCAP log of rollout 0's episode here (Foxglove: 3D robot, reward terms, torque; docs/foxglove.md).
     #[arg(long)]
     mcap: Option<PathBuf>,
@@ -81,6 +87,10 @@ fn run(args: Args) -> Result<(), String> {
         Some(_) if kind != EnvKind::Skill(Skill::Walking) => return Err("--command applies to h1_walking only".into()),
         Some(c) => return Err(format!("--command takes vx,vy (got {c:?})")),
     };
+    let command_grid = args.commands.is_some();
+    if command_grid && (kind != EnvKind::Skill(Skill::Walking) || command.is_some()) {
+        return Err("--commands grid applies to h1_walking, without --command".into());
+    }
     if args.rollouts == 0 {
         return Err("--rollouts must be ≥ 1".into());
     }
@@ -93,7 +103,7 @@ fn run(args: Args) -> Result<(), String> {
         return Err(format!("policy {} was trained on {}, not {name}", dir.display(), controller.env_name()));
     }
     let model = RobotModel::load(args.urdf.unwrap_or_else(default_urdf_path)).map_err(|e| e.to_string())?;
-    let spec = EvalSpec { env: kind, rollouts: args.rollouts, seed: args.seed, threads: args.threads, command };
+    let spec = EvalSpec { env: kind, rollouts: args.rollouts, seed: args.seed, threads: args.threads, command, command_grid };
     let mut last = 0;
     let mut progress = |done: usize, total: usize| {
         let pct = done * 100 / total;
@@ -157,6 +167,20 @@ fn print_table(m: &Metrics) {
     println!("| mean \\|q̇\\| (rad/s) | {:.4} |", m.dof_vel);
     println!("| mean \\|τ\\| (N·m) | {:.4} |", m.dof_torque);
     println!("| energy = mean\\|q̇\\| × mean\\|τ\\| | {:.4} |", m.dof_energy);
+    if let Some(c) = &m.commands {
+        println!("| command grid: mean \\|vx − cmd\\| / \\|vy − cmd\\| (m/s) | {:.4} / {:.4} |", c.vx_error, c.vy_error);
+        println!("| command grid: mean \\|ωz − cmd\\| (rad/s) | {:.4} |", c.yaw_rate_error);
+        println!("| command grid: drift at the zero command (m/s) | {:.4} |", c.zero_command_drift);
+        let worst = c.cells.iter().filter(|x| x.samples > 0).max_by(|a, b| {
+            (a.vx_error + a.vy_error).total_cmp(&(b.vx_error + b.vy_error))
+        });
+        if let Some(w) = worst {
+            println!(
+                "| worst command {:?}: \\|vx − cmd\\|, \\|vy − cmd\\|, \\|ωz − cmd\\| | {:.3}, {:.3}, {:.3} |",
+                w.command, w.vx_error, w.vy_error, w.yaw_rate_error
+            );
+        }
+    }
     println!("| falls | {} / {} |", m.falls, m.rollouts);
     println!("| env steps, wall time | {}, {:.2} s ({:.0} env steps/s incl. inference) |", m.env_steps, m.wall_s, m.env_steps as f64 / m.wall_s);
 }
