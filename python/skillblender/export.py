@@ -138,6 +138,16 @@ def load_policy(path) -> Policy:
             raise PolicyError(f"{weights_path} lacks tensor {name}")
         if tuple(tensors[name].shape) != shape:
             raise PolicyError(f"{weights_path}: {name} has shape {tuple(tensors[name].shape)}, sidecar says {shape}")
+        # A NaN or inf weight makes every action that depends on it meaningless: refuse the file.
+        bad = np.flatnonzero(~np.isfinite(tensors[name]))
+        if bad.size:
+            i = int(bad[0])
+            raise PolicyError(f"corrupted weights {weights_path}: tensor {name} holds a non-finite value "
+                              f"({tensors[name].reshape(-1)[i]} at index {i})")
     if not layers or layers[0] != meta["obs_dim"] or layers[-1] != meta["action_dim"]:
         raise PolicyError(f"{meta_path}: layers {layers} do not match obs_dim/action_dim")
+    bad = np.flatnonzero(~(tensors["normalizer.std"] + float(meta.get("normalizer_eps", 0.01)) > 0))
+    if bad.size:
+        raise PolicyError(f"corrupted weights {weights_path}: tensor normalizer.std + normalizer_eps must be positive "
+                          f"(index {int(bad[0])}: {tensors['normalizer.std'][bad[0]]})")
     return Policy(meta, tensors)

@@ -151,7 +151,8 @@ fn exp_nonpositive(x: f32) -> f32 {
 fn elu(v: &mut [f32]) {
     for x in v {
         let e = exp_nonpositive(x.min(0.0)) - 1.0;
-        *x = if *x > 0.0 { *x } else { e };
+        // `x ≤ 0` is false for NaN, so a NaN passes through (`min` alone would make it 0).
+        *x = if *x <= 0.0 { e } else { *x };
     }
 }
 
@@ -266,6 +267,29 @@ mod tests {
         for (x, y) in xs.iter().zip(&ys) {
             let want = if *x > 0.0 { *x } else { x.exp_m1() };
             assert!((y - want).abs() <= 2e-7, "elu({x}) = {y}, want {want}");
+        }
+    }
+
+    #[test]
+    fn elu_keeps_nan_and_infinities() {
+        let mut v = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, -0.0];
+        elu(&mut v);
+        assert!(v[0].is_nan(), "elu(NaN) = {}", v[0]);
+        assert_eq!(&v[1..], &[f32::INFINITY, -1.0, 0.0]);
+    }
+
+    #[test]
+    fn a_nan_input_gives_nan_actions_on_every_path() {
+        let fast = random_mlp(&[69, 512, 256, 128, 19], 2);
+        let mut portable = fast.clone();
+        portable.layers.iter_mut().for_each(|l| l.packed = None);
+        for (m, batch) in [&fast, &portable].into_iter().flat_map(|m| [1, 16, 64].map(|b| (m, b))) {
+            let mut obs = vec![0.1; batch * 69];
+            obs[3] = f32::NAN; // row 0 only
+            let mut out = vec![0.0; batch * 19];
+            m.forward(&obs, batch, &mut out);
+            assert!(out[..19].iter().all(|a| a.is_nan()), "batch {batch}: {:?}", &out[..19]);
+            assert!(out[19..].iter().all(|a| a.is_finite()), "batch {batch}: other rows stay finite");
         }
     }
 

@@ -161,13 +161,37 @@ unsafe fn elu16(x: __m512) -> __m512 {
     }
     let e = _mm512_add_ps(_mm512_fmadd_ps(_mm512_mul_ps(p, r), r, r), _mm512_set1_ps(1.0));
     let em1 = _mm512_sub_ps(_mm512_scalef_ps(e, n), _mm512_set1_ps(1.0));
-    let positive = _mm512_cmp_ps_mask::<_CMP_GT_OQ>(x, _mm512_setzero_ps());
-    _mm512_mask_blend_ps(positive, em1, x)
+    // Lanes that are not ≤ 0 keep x: the positive ones and NaN (`min` above turned a NaN into 0,
+    // which would otherwise come out as a believable ELU(0) = 0).
+    let keep = _mm512_cmp_ps_mask::<_CMP_NLE_UQ>(x, _mm512_setzero_ps());
+    _mm512_mask_blend_ps(keep, em1, x)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn elu_propagates_nan() {
+        if !available() {
+            eprintln!("skipped: no AVX-512F on this CPU");
+            return;
+        }
+        // One input, identity weights: the output is ELU of the input, lane by lane.
+        let xs = [f32::NAN, 1.5, -1.0, f32::NEG_INFINITY, f32::INFINITY, 0.0];
+        let layer = PackedDense::new(1, 1, &[1.0], &[0.0]);
+        for x in xs {
+            let mut y = [0.0];
+            layer.forward(&[x], 1, &mut y, true);
+            let want = if x > 0.0 || x.is_nan() { x } else { x.exp_m1() };
+            assert!(y[0] == want || (y[0].is_nan() && want.is_nan()) || (y[0] - want).abs() < 1e-6, "elu({x}) = {}", y[0]);
+        }
+        // A NaN bias reaches its output whatever the input.
+        let layer = PackedDense::new(2, 3, &[0.5; 6], &[0.0, f32::NAN, 0.0]);
+        let mut y = [0.0; 3];
+        layer.forward(&[-1.0, -2.0], 1, &mut y, true);
+        assert!(y[1].is_nan() && y[0].is_finite() && y[2].is_finite(), "{y:?}");
+    }
 
     #[test]
     fn matches_a_plain_loop_at_every_edge() {

@@ -114,7 +114,12 @@ impl Policy {
             if t.shape() != shape {
                 return Err(bad(format!("{name} has shape {:?}, sidecar says {shape:?}", t.shape())));
             }
-            Ok(t.data().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect())
+            let v: Vec<f32> = t.data().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect();
+            // A NaN or inf weight makes every action that depends on it meaningless: refuse the file.
+            if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                return Err(bad(format!("tensor {name} holds a non-finite value ({} at index {i})", v[i])));
+            }
+            Ok(v)
         };
         let mean = tensor("normalizer.mean", &[l[0]])?;
         let std = tensor("normalizer.std", &[l[0]])?;
@@ -124,9 +129,8 @@ impl Policy {
             let b = tensor(&format!("mlp.{}.bias", 2 * i), &[l[i + 1]])?;
             layers.push(Dense::new(l[i], l[i + 1], w, b));
         }
-        let values = mean.iter().chain(&std).copied();
-        if values.clone().any(|v| !v.is_finite()) || std.iter().any(|s| *s + meta.normalizer_eps <= 0.0) {
-            return Err(bad("normaliser holds non-finite or non-positive values".into()));
+        if let Some(i) = std.iter().position(|s| !(*s + meta.normalizer_eps > 0.0)) {
+            return Err(bad(format!("tensor normalizer.std + normalizer_eps must be positive (index {i}: {})", std[i])));
         }
         let mlp = Mlp::new(mean, std, meta.normalizer_eps, layers);
         Ok(Self { meta, mlp })

@@ -109,3 +109,12 @@ fn errors_name_the_problem() {
     assert!(Policy::load(&d).unwrap_err().to_string().contains("do not match"));
     std::fs::remove_dir_all(&t).unwrap();
 }
+
+#[test]
+fn refuses_non_finite_weights_naming_the_tensor() {
+    // The fixture's first-layer biases are partly NaN (make_fixture.py); tests/test_bad_policy.py
+    // loads the same files with the Python loader.
+    let e = Policy::load(data().join("nan_policy")).unwrap_err().to_string();
+    assert!(e.contains("tensor mlp.0.bias holds a non-finite value (NaN at index 0)"), "{e}");
+    assert_eq!(e.lines().count(), 1, "{e}");
+}

@@ -1,7 +1,8 @@
 """Writes the parity fixtures of crates/sb-blend (`python crates/sb-blend/tests/data/make_fixture.py`):
 a small random policy in the export format with inputs and the outputs torch computes for them
 (tests/test_blend_fixture.py re-checks them against torch), and two tiny skills with blender
-outputs and what python/skillblender/blend.py composes from them."""
+outputs and what python/skillblender/blend.py composes from them, and a copy of the small policy
+with NaN biases (`nan_policy`, refused by both loaders)."""
 import json
 from pathlib import Path
 
@@ -63,6 +64,21 @@ def blend_fixture(rng):
     (HERE / "blend_io.json").write_text(json.dumps(record) + "\n")
 
 
+def nan_fixture():
+    """tiny_policy with a third of its first-layer biases NaN: both loaders must refuse it
+    (an ELU that turned NaN into 0 once let such a policy evaluate as a working one)."""
+    import shutil
+
+    from safetensors.numpy import load_file
+
+    tensors = load_file(str(HERE / "tiny_policy" / "policy.safetensors"))
+    tensors["mlp.0.bias"][::3] = np.nan
+    out = HERE / "nan_policy"
+    out.mkdir(exist_ok=True)
+    save_file(tensors, str(out / "policy.safetensors"))
+    shutil.copy(HERE / "tiny_policy" / "policy.json", out / "policy.json")
+
+
 def main():
     rng = np.random.default_rng(42)
     tensors = random_policy(rng, LAYERS, HERE / "tiny_policy")
@@ -71,6 +87,7 @@ def main():
     expected = torch_forward(t, obs, 0.01)
     (HERE / "tiny_io.json").write_text(json.dumps({"obs": obs.tolist(), "actions": expected.tolist()}) + "\n")
     blend_fixture(rng)
+    nan_fixture()
 
 
 if __name__ == "__main__":
