@@ -30,6 +30,9 @@ def make(name: str, num_envs: int, seed: int = 0, threads: int | None = None, ur
         raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
     if threads is not None and (not isinstance(threads, (int, np.integer)) or threads < 1):
         raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
+    # An integer, not truncated: `seed=1.5` would run seed 1 while `env.seed` said 1.5.
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2 ** 64:
+        raise ValueError(f"seed must be an integer in [0, 2**64), got {seed!r}")
     values = {}
     for k, v in overrides.items():
         if not isinstance(v, (bool, int, float, np.number)):
@@ -37,7 +40,7 @@ def make(name: str, num_envs: int, seed: int = 0, threads: int | None = None, ur
         values[k] = float(v)
     native = _native.VecEnv(name, int(num_envs), str(urdf or default_urdf()), int(seed),
                             None if threads is None else int(threads), values)
-    return VecEnv(native, seed)
+    return VecEnv(native, int(seed))
 
 
 class VecEnv:

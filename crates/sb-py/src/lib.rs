@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 use numpy::ndarray::{Array1, Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyKeyError, PyOSError, PyValueError};
+use pyo3::exceptions::{PyKeyError, PyMemoryError, PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use sb_sim::envs::{self, Buffers, EnvConfig, EnvKind};
@@ -16,6 +16,7 @@ use sb_sim::{h1, RobotModel, SimError};
 fn to_py(e: SimError) -> PyErr {
     match e {
         SimError::Io { .. } => PyOSError::new_err(e.to_string()),
+        SimError::Memory(_) => PyMemoryError::new_err(e.to_string()),
         _ => PyValueError::new_err(e.to_string()),
     }
 }

@@ -28,6 +28,7 @@ impl BatchSim {
         if num_envs == 0 {
             return Err(SimError::Config("num_envs must be ≥ 1".into()));
         }
+        crate::resources::check_memory(&format!("{num_envs} worlds"), num_envs, crate::resources::ENV_BYTES)?;
         let pool = thread_pool(threads)?;
         let worlds = pool.install(|| {
             (0..num_envs).into_par_iter().map(|_| World::new(model, cfg, scene)).collect::<Result<Vec<_>>>()
@@ -95,6 +96,9 @@ impl BatchSim {
 pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
     if threads == Some(0) {
         return Err(SimError::Config("threads must be ≥ 1".into()));
+    }
+    if let Some(t) = threads {
+        crate::resources::check_threads(t)?;
     }
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))

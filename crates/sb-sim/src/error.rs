@@ -18,6 +18,9 @@ pub enum SimError {
     UnknownLink(String),
     #[error("invalid simulator setting: {0}")]
     Config(String),
+    /// A batch too large for this machine's memory (refused before allocating it).
+    #[error("not enough memory: {0}")]
+    Memory(String),
     #[error("env index {index} out of range (num_envs = {num_envs})")]
     EnvIndex { index: usize, num_envs: usize },
     #[error("{what} must have length {expected}, got {got}")]

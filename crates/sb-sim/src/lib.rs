@@ -5,6 +5,7 @@
 //! - [`scene`]: tables, boxes and target markers,
 //! - [`world`]: one world with PD control,
 //! - [`batch`]: many independent worlds stepped in parallel,
+//! - [`resources`]: memory and thread limits, checked before a batch is built,
 //! - [`state`]: plain-data snapshots.
 
 pub mod batch;
@@ -12,6 +13,7 @@ pub mod config;
 pub mod envs;
 pub mod error;
 pub mod math;
+pub mod resources;
 pub mod robot;
 pub mod scene;
 pub mod state;

@@ -7,6 +7,11 @@ use crate::error::{Result, SimError};
 use super::goals::CommandRanges;
 use super::kind::EnvKind;
 
+/// Largest `init_q_noise` accepted, rad: already past the H1's narrowest joint ranges (hip roll
+/// ±0.43 rad); far larger offsets start the robot folded through its limits and the first steps
+/// give NaN observations (1e6 did).
+pub const MAX_INIT_Q_NOISE: f32 = 0.5;
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct EnvConfig {
     pub sim: SimConfig,
@@ -121,10 +126,18 @@ impl EnvConfig {
     pub fn set(&mut self, key: &str, value: f64) -> Result<()> {
         let v = value as f32;
         let on = value != 0.0;
+        let term = key.strip_prefix("reward_scale.");
+        // The name first: `kp=nan` is an unknown setting, not a setting that must be finite.
+        if term.is_none() && !Self::KEYS.contains(&key) {
+            return Err(SimError::Config(format!(
+                "unknown override `{key}` (known: {}, reward_scale.<term>)",
+                Self::KEYS.join(", ")
+            )));
+        }
         if !v.is_finite() {
             return Err(SimError::Config(format!("override `{key}` must be finite")));
         }
-        if let Some(term) = key.strip_prefix("reward_scale.") {
+        if let Some(term) = term {
             self.reward_scales.retain(|(t, _)| t != term);
             self.reward_scales.push((term.to_string(), v));
             return Ok(());
@@ -138,7 +151,7 @@ impl EnvConfig {
             "push_interval_s" => self.push_interval_s = (v > 0.0).then_some(v),
             "action_delay" => self.action_delay = on,
             "action_noise" if v >= 0.0 => self.action_noise = v,
-            "init_q_noise" if v >= 0.0 => self.init_q_noise = v,
+            "init_q_noise" if (0.0..=MAX_INIT_Q_NOISE).contains(&v) => self.init_q_noise = v,
             "vx_min" => self.commands.vx.0 = v,
             "vx_max" => self.commands.vx.1 = v,
             "vy_min" => self.commands.vy.0 = v,
@@ -155,15 +168,10 @@ impl EnvConfig {
                 let lo = self.goal_period_s.map_or(v, |(lo, _)| lo);
                 self.goal_period_s = Some((lo, v))
             }
-            k if Self::KEYS.contains(&k) => {
-                return Err(SimError::Config(format!("override `{key}` = {value} is out of range")))
+            "init_q_noise" => {
+                return Err(SimError::Config(format!("override `init_q_noise` = {value} is out of range [0, {MAX_INIT_Q_NOISE}] rad")))
             }
-            _ => {
-                return Err(SimError::Config(format!(
-                    "unknown override `{key}` (known: {}, reward_scale.<term>)",
-                    Self::KEYS.join(", ")
-                )))
-            }
+            _ => return Err(SimError::Config(format!("override `{key}` = {value} is out of range"))),
         }
         Ok(())
     }

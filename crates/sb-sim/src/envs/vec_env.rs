@@ -41,6 +41,9 @@ impl VecEnv {
         if num_envs == 0 {
             return Err(SimError::Config("num_envs must be ≥ 1".into()));
         }
+        // Before anything is allocated: 10⁷ envs must be an error, not an abort.
+        let what = format!("{num_envs} {} envs", kind.name());
+        crate::resources::check_memory(&what, num_envs, crate::resources::ENV_BYTES)?;
         let pool = thread_pool(threads)?;
         let envs = pool.install(|| {
             (0..num_envs)
