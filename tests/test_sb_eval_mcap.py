@@ -1,5 +1,5 @@
 """sb-eval writes an MCAP log that the `mcap` package reads back with the Foxglove topics, schema
-names, monotonic times and message counts expected."""
+names, monotonic times from t = 0 and message counts expected."""
 import json
 import shutil
 import subprocess
@@ -51,13 +51,15 @@ def test_mcap_topics_schemas_and_times(tmp_path):
         summary = reader.get_summary()
         topics = {c.topic: (summary.schemas[c.schema_id].name, summary.statistics.channel_message_counts[c.id])
                   for c in summary.channels.values()}
-        steps = topics["/tf"][1]  # rollout 0's episode: until it fell or timed out (8 s)
+        # The state after the reset (t = 0), then rollout 0's episode: until it fell or timed out (8 s).
+        steps = topics["/tf"][1] - 1
         assert 1 <= steps <= m["env_steps"] // m["rollouts"]
-        assert topics == {"/tf": ("foxglove.FrameTransforms", steps), "/scene": ("foxglove.SceneUpdate", 1),
-                          "/metrics": ("sb.Metrics", steps)}
-        last = {}
+        assert topics == {"/tf": ("foxglove.FrameTransforms", steps + 1), "/scene": ("foxglove.SceneUpdate", 1),
+                          "/metrics": ("sb.Metrics", steps + 1)}
+        first, last = {}, {}
         for schema, channel, msg in reader.iter_messages(log_time_order=False):  # as written
             assert msg.log_time >= last.get(channel.topic, 0)
+            first.setdefault(channel.topic, msg.log_time)
             last[channel.topic] = msg.log_time
             data = json.loads(msg.data)
             if channel.topic == "/tf":
@@ -67,6 +69,9 @@ def test_mcap_topics_schemas_and_times(tmp_path):
                 frames = {e["frame_id"] for e in data["entities"]}
                 assert "left_ankle_link" in frames and "world" in frames
                 assert all(e["frame_locked"] for e in data["entities"])
+            elif msg.log_time == 0:  # the state before any step: no reward yet
+                assert {"root_height", "torque_abs_mean"} <= set(data) and "reward" not in data
             else:
                 assert {"reward", "wrist_pos", "torque_abs_mean", "power"} <= set(data)
+    assert first == {"/tf": 0, "/scene": 0, "/metrics": 0}
     assert last["/tf"] == pytest.approx(steps * 0.02e9, rel=1e-6)

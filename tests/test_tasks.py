@@ -94,10 +94,12 @@ def test_sb_eval_on_a_blender_logs_weights_subgoals_and_objects(tmp_path):
     assert r.returncode == 0, r.stderr
     m = json.loads(metrics.read_text())
     assert m["env"] == "box_push" and m["accuracy_samples"] + m["falls"] >= 1 and m["accuracy"] >= 0
-    seen = {}
+    seen, metrics_msgs = {}, []
     with open(log, "rb") as f:
         for schema, channel, msg in mcap_reader.make_reader(f).iter_messages():
             seen.setdefault(channel.topic, (schema.name, json.loads(msg.data)))
+            if channel.topic == "/metrics":
+                metrics_msgs.append(json.loads(msg.data))
     assert seen["/blend/weights"][0] == "sb.BlendWeights" and seen["/blend/subgoals"][0] == "sb.BlendSubgoals"
     w = seen["/blend/weights"][1]
     assert set(w) == {"h1_walking", "h1_reaching"} and len(w["h1_walking"]) == 19
@@ -109,4 +111,5 @@ def test_sb_eval_on_a_blender_logs_weights_subgoals_and_objects(tmp_path):
     assert {"object/table", "object/box", "object/goal"} <= frames
     entities = {e["id"] for e in seen["/scene"][1]["entities"]}
     assert {"object/table", "object/box", "object/goal"} <= entities
-    assert "task_error" in seen["/metrics"][1]
+    # The first message is the state at t = 0 (no step yet); every step then has its task error.
+    assert "task_error" not in metrics_msgs[0] and all("task_error" in m for m in metrics_msgs[1:])

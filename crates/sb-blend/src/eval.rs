@@ -2,6 +2,9 @@
 //! evaluation protocol of reference spec §5.1, and the paper's metrics (§5.2 accuracy, §5.3
 //! feasibility).
 
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
+
 use sb_sim::envs::{Buffers, EnvConfig, EnvKind, Skill, Task, VecEnv};
 use sb_sim::{h1::NUM_JOINTS, RobotModel, SimError};
 
@@ -45,6 +48,9 @@ pub struct EvalSpec {
     pub threads: Option<usize>,
     /// Walking: (vx, vy) held fixed with heading 0.
     pub command: Option<[f32; 2]>,
+    /// Non-zero stops the rollouts before the next step (a signal handler sets it): the metrics
+    /// then cover the rollouts that had ended, marked `partial`.
+    pub stop: Option<Arc<AtomicUsize>>,
 }
 
 #[derive(Clone, Debug, Default, serde::Serialize)]
@@ -68,11 +74,14 @@ pub struct Metrics {
     pub falls: usize,
     pub env_steps: usize,
     pub wall_s: f64,
+    /// True when the evaluation was stopped early: `rollouts` counts only those that had ended.
+    pub partial: bool,
 }
 
-/// What a logger sees of rollout 0 after each control step.
+/// What a logger sees of rollout 0: its state after the reset, then after each control step.
 pub struct StepView<'a> {
     pub world: &'a sb_sim::World,
+    /// Control steps done: 0 is the state after the reset (reward and terms zero, no blend).
     pub step: usize,
     /// Time since the start of the rollouts, s (the world's own clock restarts at every reset).
     pub time: f64,
@@ -117,6 +126,20 @@ fn protocol(kind: EnvKind, cfg: &mut EnvConfig) {
 
 fn mean_abs(a: &[f32], b: &[f32]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y).abs() as f64).sum::<f64>() / a.len() as f64
+}
+
+/// What one rollout contributes to the metrics (kept per rollout, so that an interrupted
+/// evaluation can report exactly the rollouts that had ended).
+#[derive(Clone)]
+struct Rollout {
+    /// Sums over its steps of |roll|, |pitch|, root height, mean |q̇|, mean |τ|.
+    sums: [f64; 5],
+    steps: usize,
+    /// Accuracy samples.
+    acc: Vec<f64>,
+    fell: bool,
+    /// BoxPush: the error after its last non-done step.
+    last_error: f64,
 }
 
 pub fn evaluate(
@@ -166,16 +189,31 @@ pub fn evaluate(
     let one_second = (1.0 / cfg.sim.policy_dt()).round() as usize;
     let names = env.reward_names();
     let mut active = vec![true; n];
-    // BoxPush: the error of each rollout's last non-done step.
-    let mut last_error = vec![f64::NAN; n];
-    let (mut acc, mut sums, mut count) = (Vec::<f64>::new(), [0.0f64; 5], 0usize);
-    let mut falls = 0;
+    let mut rollouts = vec![Rollout { sums: [0.0; 5], steps: 0, acc: vec![], fell: false, last_error: f64::NAN }; n];
     let start = std::time::Instant::now();
     {
         let mut b = Buffers { obs: &mut obs, privileged: &mut pr, rewards: &mut rew, dones: &mut done, time_outs: &mut to, terms: &mut terms };
         env.reset(&mut b)?;
     }
+    // The log starts at t = 0: the state after the reset, before the first action.
+    observer(&StepView {
+        world: env.envs()[0].world(),
+        step: 0,
+        time: 0.0,
+        active: true,
+        reward: 0.0,
+        terms: &terms[..nt],
+        reward_names: &names,
+        task_error: None,
+        blend: None,
+    })
+    .map_err(SimError::Config)?;
+    let stopped = || spec.stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed) != 0);
+    let mut steps_done = 0;
     for t in 0..steps {
+        if stopped() {
+            break;
+        }
         let goals = env.goals();
         match controller {
             Controller::Skill(p) => p.act(&obs, n, &mut actions),
@@ -187,18 +225,17 @@ pub fn evaluate(
             let mut b = Buffers { obs: &mut obs, privileged: &mut pr, rewards: &mut rew, dones: &mut done, time_outs: &mut to, terms: &mut terms };
             env.step(&actions, &mut b)?;
         }
+        steps_done = t + 1;
         let mut step_error = None;
-        for i in 0..n {
+        for (i, r) in rollouts.iter_mut().enumerate() {
             if !active[i] {
                 continue;
             }
             if done[i] > 0.0 {
                 active[i] = false;
-                if to[i] == 0.0 {
-                    falls += 1;
-                }
-                if kind == EnvKind::Task(Task::BoxPush) && last_error[i].is_finite() {
-                    acc.push(last_error[i]);
+                r.fell = to[i] == 0.0;
+                if kind == EnvKind::Task(Task::BoxPush) && r.last_error.is_finite() {
+                    r.acc.push(r.last_error);
                 }
                 continue;
             }
@@ -206,31 +243,31 @@ pub fn evaluate(
             let w = e.world();
             let base = w.base();
             let j = w.joints();
-            sums[0] += base.rpy[0].abs() as f64;
-            sums[1] += base.rpy[1].abs() as f64;
-            sums[2] += base.position.z as f64;
-            sums[3] += j.qd.iter().map(|v| v.abs() as f64).sum::<f64>() / NUM_JOINTS as f64;
-            sums[4] += j.tau.iter().map(|v| v.abs() as f64).sum::<f64>() / NUM_JOINTS as f64;
-            count += 1;
+            r.sums[0] += base.rpy[0].abs() as f64;
+            r.sums[1] += base.rpy[1].abs() as f64;
+            r.sums[2] += base.position.z as f64;
+            r.sums[3] += j.qd.iter().map(|v| v.abs() as f64).sum::<f64>() / NUM_JOINTS as f64;
+            r.sums[4] += j.tau.iter().map(|v| v.abs() as f64).sum::<f64>() / NUM_JOINTS as f64;
+            r.steps += 1;
             let g = &goals[i * c..(i + 1) * c];
             let err = match kind {
                 EnvKind::Skill(Skill::Walking) => {
                     let err = (base.linvel_body.x - g[0]).abs() as f64;
                     if t >= one_second {
-                        acc.push(err);
+                        r.acc.push(err);
                     }
                     Some(err)
                 }
                 EnvKind::Task(Task::BoxPush) => {
                     // The cube after this step, against its goal (both in the raw goal).
                     let now = e.world().object_pose(e.world().object_index("box")?).translation.to_array();
-                    last_error[i] = mean_abs(&now, &g[..3]);
-                    Some(last_error[i])
+                    r.last_error = mean_abs(&now, &g[..3]);
+                    Some(r.last_error)
                 }
                 _ => {
                     let err = switch_error(kind, w, base.position.z, g)?;
                     if e.goal_age() == 0 {
-                        acc.push(err);
+                        r.acc.push(err);
                     }
                     Some(err)
                 }
@@ -241,7 +278,7 @@ pub fn evaluate(
         }
         let view = StepView {
             world: env.envs()[0].world(),
-            step: t,
+            step: t + 1,
             time: (t + 1) as f64 * cfg.sim.policy_dt() as f64,
             active: active[0],
             reward: rew[0],
@@ -261,14 +298,32 @@ pub fn evaluate(
         observer(&view).map_err(SimError::Config)?;
         progress(t + 1, steps);
     }
-    // BoxPush rollouts still running at the end (none with the protocol's 2.5-s time-out).
-    acc.extend(last_error.iter().zip(&active).filter(|(e, &a)| a && e.is_finite()).map(|(e, _)| *e));
+    let partial = steps_done < steps;
+    if !partial {
+        // BoxPush rollouts still running at the end (none with the protocol's 2.5-s time-out).
+        for (r, &running) in rollouts.iter_mut().zip(&active) {
+            if running && r.last_error.is_finite() {
+                r.acc.push(r.last_error);
+            }
+        }
+    }
+    // Stopped early: only the rollouts that had ended count (a running one would bias every mean).
+    let counted: Vec<&Rollout> = rollouts.iter().zip(&active).filter(|(_, &a)| !partial || !a).map(|(r, _)| r).collect();
+    let acc: Vec<f64> = counted.iter().flat_map(|r| r.acc.iter().copied()).collect();
+    let count: usize = counted.iter().map(|r| r.steps).sum();
+    let mut sums = [0.0f64; 5];
+    for r in &counted {
+        for (s, v) in sums.iter_mut().zip(r.sums) {
+            *s += v;
+        }
+    }
+    let falls = counted.iter().filter(|r| r.fell).count();
     let mean = |v: f64| if count > 0 { v / count as f64 } else { f64::NAN };
     let m = acc.iter().sum::<f64>() / acc.len().max(1) as f64;
     let sd = (acc.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / acc.len().max(1) as f64).sqrt();
     Ok(Metrics {
         env: kind.name().into(),
-        rollouts: n,
+        rollouts: counted.len(),
         episode_s: cfg.episode_s,
         accuracy: if acc.is_empty() { f64::NAN } else { m },
         accuracy_std: sd,
@@ -281,8 +336,9 @@ pub fn evaluate(
         dof_torque: mean(sums[4]),
         dof_energy: mean(sums[3]) * mean(sums[4]),
         falls,
-        env_steps: n * steps,
+        env_steps: n * steps_done,
         wall_s: start.elapsed().as_secs_f64(),
+        partial,
     })
 }
 

@@ -11,11 +11,14 @@
 //!
 //! Scene objects (tables, boxes, goal markers) get a frame of their own in `/tf` and a shape in
 //! `/scene`, which is rewritten whenever a marker moves (a new goal).
+//!
+//! The log is written to `<path>.part` and renamed to `<path>` by [`McapLog::finish`]: a file at
+//! `<path>` is always complete (footer and summary), whatever stopped the writer.
 
 use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::BufWriter;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use mcap::records::MessageHeader;
 use crate::eval::BlendView;
@@ -30,7 +33,11 @@ const BLEND_WEIGHTS: &str = r#"{"title":"sb.BlendWeights","type":"object","addit
 const BLEND_SUBGOALS: &str = r#"{"title":"sb.BlendSubgoals","type":"object","additionalProperties":{"type":"array","items":{"type":"number"}}}"#;
 
 pub struct McapLog {
-    writer: mcap::Writer<BufWriter<File>>,
+    /// Taken by `finish`.
+    writer: Option<mcap::Writer<BufWriter<File>>>,
+    /// Where the finished log goes, and the `.part` file written until then.
+    path: PathBuf,
+    part: PathBuf,
     tf: u16,
     scene: u16,
     metrics: u16,
@@ -88,7 +95,8 @@ fn marker_positions(world: &World) -> Vec<[f32; 3]> {
 
 impl McapLog {
     pub fn create(path: &Path) -> Result<Self, String> {
-        let file = File::create(path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
+        let part = part_path(path);
+        let file = File::create(&part).map_err(|e| format!("cannot create {}: {e}", part.display()))?;
         let err = |e: mcap::McapError| format!("mcap: {e}");
         let mut writer = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
@@ -102,7 +110,17 @@ impl McapLog {
         let tf = writer.add_channel(s_tf, "/tf", "json", &none).map_err(err)?;
         let scene = writer.add_channel(s_scene, "/scene", "json", &none).map_err(err)?;
         let metrics = writer.add_channel(s_metrics, "/metrics", "json", &none).map_err(err)?;
-        Ok(Self { writer, tf, scene, metrics, blend: None, sequence: 0, markers: vec![] })
+        Ok(Self {
+            writer: Some(writer),
+            path: path.to_path_buf(),
+            part,
+            tf,
+            scene,
+            metrics,
+            blend: None,
+            sequence: 0,
+            markers: vec![],
+        })
     }
 
     fn write(&mut self, channel: u16, t: f64, msg: &Value) -> Result<(), String> {
@@ -110,7 +128,7 @@ impl McapLog {
         self.sequence += 1;
         let header = MessageHeader { channel_id: channel, sequence: self.sequence, log_time: ns, publish_time: ns };
         let bytes = serde_json::to_vec(msg).map_err(|e| e.to_string())?;
-        self.writer.write_to_known_channel(&header, &bytes).map_err(|e| format!("mcap: {e}"))
+        self.writer().write_to_known_channel(&header, &bytes).map_err(|e| format!("mcap: {e}"))
     }
 
     /// The robot's collision boxes, each locked to its link frame, the scene objects and the floor.
@@ -171,7 +189,7 @@ impl McapLog {
             None => {
                 let err = |e: mcap::McapError| format!("mcap: {e}");
                 let none = BTreeMap::new();
-                let w = &mut self.writer;
+                let w = self.writer();
                 let s_w = w.add_schema("sb.BlendWeights", "jsonschema", BLEND_WEIGHTS.as_bytes()).map_err(err)?;
                 let s_g = w.add_schema("sb.BlendSubgoals", "jsonschema", BLEND_SUBGOALS.as_bytes()).map_err(err)?;
                 let c = (
@@ -202,7 +220,42 @@ impl McapLog {
         self.write(self.metrics, t, &Value::Object(map))
     }
 
-    pub fn finish(mut self) -> Result<(), String> {
-        self.writer.finish().map(|_| ()).map_err(|e| format!("mcap: {e}"))
+    fn writer(&mut self) -> &mut mcap::Writer<BufWriter<File>> {
+        self.writer.as_mut().expect("written after finish")
     }
+
+    /// Writes the summary and footer, flushes, and moves the log to its path.
+    pub fn finish(mut self) -> Result<(), String> {
+        let mut writer = self.writer.take().expect("finished once");
+        let written = |e: std::io::Error| format!("cannot write {}: {e}", self.part.display());
+        let done = writer
+            .finish()
+            .map_err(|e| format!("mcap: {e}"))
+            .and_then(|_| writer.into_inner().into_inner().map_err(|e| written(e.into_error())))
+            .and_then(|file| file.sync_all().map_err(written))
+            .and_then(|_| {
+                std::fs::rename(&self.part, &self.path)
+                    .map_err(|e| format!("cannot move the log to {}: {e}", self.path.display()))
+            });
+        if done.is_err() {
+            let _ = std::fs::remove_file(&self.part);
+        }
+        done
+    }
+}
+
+impl Drop for McapLog {
+    /// A log that was not finished (an error stopped the evaluation) leaves no file behind.
+    fn drop(&mut self) {
+        if self.writer.is_some() {
+            let _ = std::fs::remove_file(&self.part);
+        }
+    }
+}
+
+/// `<path>.part`: where a file is written before it is complete.
+pub fn part_path(path: &Path) -> PathBuf {
+    let mut name = path.file_name().unwrap_or_default().to_os_string();
+    name.push(".part");
+    path.with_file_name(name)
 }

@@ -77,6 +77,7 @@ fn errors_are_one_line_with_status_2() {
     std::fs::write(t.join("broken/policy.safetensors"), "x").unwrap();
     let p = t.to_str().unwrap();
     let broken = t.join("broken");
+    let nan = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/nan_policy");
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (vec!["--task", "cabinet_close"], "unknown task"),
         (vec!["--task", "h1_walking"], "unknown task"),
@@ -87,6 +88,9 @@ fn errors_are_one_line_with_status_2() {
         (vec!["--skill", "h1_reaching", "--policy", broken.to_str().unwrap()], "corrupted sidecar"),
         (vec!["--skill", "h1_walking", "--policy", p], "trained on h1_reaching"),
         (vec!["--skill", "h1_reaching", "--policy", p, "--rollouts", "0"], "rollouts"),
+        (vec!["--skill", "h1_reaching", "--policy", nan.to_str().unwrap()], "tensor mlp.0.bias holds a non-finite value"),
+        (vec!["--skill", "h1_reaching", "--policy", p, "--rollouts", "10000000"], "not enough memory"),
+        (vec!["--skill", "h1_reaching", "--policy", p, "--threads", "10000"], "threads = 10000 is more than"),
     ];
     for (args, needle) in cases {
         let out = sb_eval(&args);
@@ -95,6 +99,12 @@ fn errors_are_one_line_with_status_2() {
         assert!(err.contains(needle) && !err.contains("panicked"), "{args:?}: {err}");
         assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
     }
+    // An unwritable --json is found before the evaluation: no table, no rollouts run.
+    let out = sb_eval(&["--skill", "h1_reaching", "--policy", p, "--json", "/nonexistent/m.json"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("cannot write /nonexistent/m.json") && !err.contains("%"), "{err}");
+    assert!(out.stdout.is_empty(), "evaluated before failing: {}", String::from_utf8_lossy(&out.stdout));
     // A policy whose input width does not fit the env.
     let meta = std::fs::read_to_string(t.join("policy.json")).unwrap();
     std::fs::write(t.join("policy.json"), meta.replace("\"h1_reaching\"", "\"h1_squatting\"")).unwrap();

@@ -4,13 +4,16 @@
 //!     sb-eval --skill h1_reaching --policy assets/policies/h1_reaching
 //!     sb-eval --task far_reach --rollouts 20 --mcap far_reach.mcap
 
+use std::fs::File;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Arc;
 
 use clap::Parser;
 use sb_blend::eval::{evaluate, Controller, EvalSpec, Metrics, StepView};
-use sb_blend::mcap_log::McapLog;
+use sb_blend::mcap_log::{part_path, McapLog};
 use sb_blend::{BlendedPolicy, Policy};
 use sb_sim::envs::{EnvKind, Skill};
 use sb_sim::{assets_dir, default_urdf_path, RobotModel};
@@ -48,7 +51,7 @@ struct Args {
     /// Write an MCAP log of rollout 0's episode here (Foxglove: 3D robot, reward terms, torque; docs/foxglove.md).
     #[arg(long)]
     mcap: Option<PathBuf>,
-    /// Write the metrics as JSON here.
+    /// Write the metrics as JSON here (`"partial": true` if interrupted: the rollouts that had ended).
     #[arg(long)]
     json: Option<PathBuf>,
     /// Robot file.
@@ -57,8 +60,21 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    match run(Args::parse()) {
-        Ok(()) => ExitCode::SUCCESS,
+    // Ctrl-C or `kill` (SIGTERM) stops the rollouts at the next step; the log is finished and the
+    // metrics of the rollouts that had ended are written, marked partial.
+    let stop = Arc::new(AtomicUsize::new(0));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        if let Err(e) = signal_hook::flag::register_usize(sig, Arc::clone(&stop), sig as usize) {
+            eprintln!("sb-eval: error: cannot install the signal handler: {e}");
+            return ExitCode::from(2);
+        }
+    }
+    match run(Args::parse(), &stop) {
+        // Interrupted: 128 + the signal, as a shell reports a process killed by it.
+        Ok(()) => match stop.load(Ordering::Relaxed) {
+            0 => ExitCode::SUCCESS,
+            sig => ExitCode::from(128 + sig as u8),
+        },
         Err(e) => {
             eprintln!("sb-eval: error: {e}");
             ExitCode::from(2)
@@ -66,7 +82,44 @@ fn main() -> ExitCode {
     }
 }
 
-fn run(args: Args) -> Result<(), String> {
+/// A file written whole or not at all: `<path>.part`, created up front (so an unwritable path
+/// fails before the evaluation), renamed to `<path>` once complete, removed if never completed.
+struct PendingFile {
+    path: PathBuf,
+    part: PathBuf,
+    file: Option<File>,
+}
+
+impl PendingFile {
+    fn create(path: &Path) -> Result<Self, String> {
+        let part = part_path(path);
+        let file = File::create(&part).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        Ok(Self { path: path.to_path_buf(), part, file: Some(file) })
+    }
+
+    fn commit(mut self, text: &str) -> Result<(), String> {
+        let mut file = self.file.take().expect("committed once");
+        let done = file
+            .write_all(text.as_bytes())
+            .and_then(|_| file.sync_all())
+            .and_then(|_| std::fs::rename(&self.part, &self.path))
+            .map_err(|e| format!("cannot write {}: {e}", self.path.display()));
+        if done.is_err() {
+            let _ = std::fs::remove_file(&self.part);
+        }
+        done
+    }
+}
+
+impl Drop for PendingFile {
+    fn drop(&mut self) {
+        if self.file.is_some() {
+            let _ = std::fs::remove_file(&self.part);
+        }
+    }
+}
+
+fn run(args: Args, stop: &Arc<AtomicUsize>) -> Result<(), String> {
     let (name, kind) = match (&args.skill, &args.task) {
         (Some(_), Some(_)) => return Err("pass either --skill or --task, not both".into()),
         (None, None) => return Err("pass --skill <name> or --task <name>".into()),
@@ -93,7 +146,8 @@ fn run(args: Args) -> Result<(), String> {
         return Err(format!("policy {} was trained on {}, not {name}", dir.display(), controller.env_name()));
     }
     let model = RobotModel::load(args.urdf.unwrap_or_else(default_urdf_path)).map_err(|e| e.to_string())?;
-    let spec = EvalSpec { env: kind, rollouts: args.rollouts, seed: args.seed, threads: args.threads, command };
+    let json = args.json.as_deref().map(PendingFile::create).transpose()?;
+    let spec = EvalSpec { env: kind, rollouts: args.rollouts, seed: args.seed, threads: args.threads, command, stop: Some(Arc::clone(stop)) };
     let mut last = 0;
     let mut progress = |done: usize, total: usize| {
         let pct = done * 100 / total;
@@ -118,8 +172,12 @@ fn run(args: Args) -> Result<(), String> {
         }
         let j = v.world.joints();
         let b = v.world.base();
-        let mut values: Vec<(&str, f64)> = v.reward_names.iter().zip(v.terms).map(|(n, t)| (*n, *t as f64)).collect();
-        values.push(("reward", v.reward as f64));
+        let mut values: Vec<(&str, f64)> = vec![];
+        if v.step > 0 {
+            // Rewards belong to a step: the state at t = 0 has none.
+            values.extend(v.reward_names.iter().zip(v.terms).map(|(n, t)| (*n, *t as f64)));
+            values.push(("reward", v.reward as f64));
+        }
         values.push(("torque_abs_mean", j.tau.iter().map(|t| t.abs() as f64).sum::<f64>() / j.tau.len() as f64));
         values.push(("power", j.tau.iter().zip(&j.qd).map(|(t, q)| (t * q).abs() as f64).sum()));
         values.push(("root_height", b.position.z as f64));
@@ -135,10 +193,13 @@ fn run(args: Args) -> Result<(), String> {
         log.finish()?;
     }
     eprintln!();
+    if m.partial {
+        eprintln!("sb-eval: interrupted after {} steps: {} of {} rollouts had ended; the metrics cover those (partial)",
+            m.env_steps / args.rollouts, m.rollouts, args.rollouts);
+    }
     print_table(&m);
-    if let Some(path) = args.json {
-        let text = serde_json::to_string_pretty(&m).map_err(|e| e.to_string())?;
-        std::fs::write(&path, text + "\n").map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    if let Some(json) = json {
+        json.commit(&(serde_json::to_string_pretty(&m).map_err(|e| e.to_string())? + "\n"))?;
     }
     Ok(())
 }
@@ -148,7 +209,8 @@ fn names(tasks: bool) -> String {
 }
 
 fn print_table(m: &Metrics) {
-    println!("| {} ({} rollouts × {} s) | value |", m.env, m.rollouts, m.episode_s);
+    let partial = if m.partial { ", partial: interrupted" } else { "" };
+    println!("| {} ({} rollouts × {} s{partial}) | value |", m.env, m.rollouts, m.episode_s);
     println!("|---|---|");
     println!("| accuracy: {} | {:.4} ± {:.4} (n = {}) |", m.accuracy_metric, m.accuracy, m.accuracy_std, m.accuracy_samples);
     println!("| mean \\|roll\\| (rad) | {:.4} |", m.base_roll);
