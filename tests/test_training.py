@@ -163,6 +163,6 @@ def test_sigterm_saves_and_exports(tmp_path):
         time.sleep(0.2)
     p.send_signal(signal.SIGTERM)
     log = p.communicate(timeout=120)[0]
-    assert p.returncode == 0, log
-    assert "interrupted" in log
+    assert p.returncode == 143, log  # 128 + SIGTERM: interrupted, unlike a finished run
+    assert "interrupted by SIGTERM" in log
     assert (out / "checkpoint.pt").is_file() and (out / "policy" / "policy.json").is_file()

@@ -6,26 +6,56 @@ of the high-level tasks, with checkpoints and resume.
     sb-train skill h1_reaching --out runs/reaching --resume runs/reaching   # continue a run
     sb-train export runs/reaching --to assets/policies/h1_reaching          # policy + curve
     sb-train skill h1_walking --out runs/w2 --init-from assets/policies/h1_walking  # warm start
+
+A resumed run continues as it was: its config.json is the source of truth, a flag that
+contradicts it is refused (or, with --change, applied and recorded), and without --iterations it
+trains up to the iterations its first session planned. Ctrl-C or SIGTERM finishes the current
+iteration, saves, exports and exits 130 or 143. docs/reliability.md lists every promise.
 """
 from __future__ import annotations
 
 import argparse
 import contextlib
+import copy
 import csv
+import datetime
 import io
 import json
 import os
 import shutil
+import signal
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from .configs import train_config
+from .configs import TASKS, train_config
 
 CHECKPOINT = "checkpoint.pt"
 PROGRESS = "progress.csv"
+CONFIG = "config.json"
+PROGRESS_COLUMNS = ["iteration", "env_steps", "wall_s", "mean_reward", "mean_episode_length", "steps_per_s"]
+# What sb-train writes into a run folder (what --force replaces).
+RUN_FILES = (CONFIG, PROGRESS, CHECKPOINT, "checkpoints", "policy", "tensorboard", "skills")
+
+
+class CliError(SystemExit):
+    """A user error: main() prints it as one line, `sb-train: error: …`, and the exit status is 2."""
+
+    def __init__(self, message: str):
+        super().__init__(2)
+        self.message = message
+
+    def __str__(self) -> str:
+        return self.message
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    """Readers see the old file or the new one, never half of one (a kill can come at any time)."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
 
 
 def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Path | None = None,
@@ -40,18 +70,19 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
 
     torch.manual_seed(seed)
     np.random.seed(seed)
-    env = make(name, cfg["num_envs"], seed=seed, threads=threads, **cfg.get("env_overrides", {}))
+    try:
+        env = make(name, cfg["num_envs"], seed=seed, threads=threads, **cfg.get("env_overrides", {}))
+    except (ValueError, TypeError, MemoryError) as e:  # bad --env, --num-envs, --threads, --seed
+        raise CliError(str(e)) from None
     if is_task(name) and "skills" not in cfg["actor"]:
         # A new blender run copies its frozen skills into the run: resuming or exporting it later
         # uses exactly these, whatever happens to assets/policies meanwhile.
-        import shutil
-
         root = Path(skills_dir) if skills_dir else policies_dir()
         paths = []
         for s in env.task_skills:
             src = root / s
             if not (src / "policy.json").is_file():
-                sys.exit(f"error: skill policy {src} not found (train it, or pass --skills-dir)")
+                raise CliError(f"skill policy {src} not found (train it, or pass --skills-dir)")
             dst = (run_dir / "skills" / s) if run_dir else src
             if run_dir:
                 dst.mkdir(parents=True, exist_ok=True)
@@ -76,13 +107,13 @@ def warm_start(actor, policy_dir: Path, env) -> None:
     try:
         p = load_policy(policy_dir)
     except PolicyError as e:
-        sys.exit(f"error: --init-from: {e}")
+        raise CliError(f"--init-from: {e}") from None
     if p.meta["env"] != env.name or p.obs_dim != env.num_obs:
-        sys.exit(f"error: --init-from {policy_dir} is a {p.meta['env']} policy with {p.obs_dim} inputs, "
-                 f"not {env.name} with {env.num_obs}")
+        raise CliError(f"--init-from {policy_dir} is a {p.meta['env']} policy with {p.obs_dim} inputs, "
+                       f"not {env.name} with {env.num_obs}")
     linears = [m for m in actor.mlp if isinstance(m, torch.nn.Linear)]
     if [linears[0].in_features] + [l.out_features for l in linears] != p.meta["layers"]:
-        sys.exit(f"error: --init-from {policy_dir} has layers {p.meta['layers']}, the config builds others")
+        raise CliError(f"--init-from {policy_dir} has layers {p.meta['layers']}, the config builds others")
     with torch.no_grad():
         for layer, w, b in zip(linears, p.weights, p.biases):
             layer.weight.copy_(torch.from_numpy(w))
@@ -94,24 +125,74 @@ def warm_start(actor, policy_dir: Path, env) -> None:
         norm.count.fill_(10 ** 7)  # a long history: new data refines instead of replacing it
 
 
+def _kind(v) -> str:
+    if isinstance(v, bool):
+        return "true or false"
+    if isinstance(v, int):
+        return "an integer"
+    if isinstance(v, float):
+        return "a number"
+    return {str: "text", list: "a list", dict: "an object"}.get(type(v), type(v).__name__)
+
+
+def _same_kind(old, new) -> bool:
+    if old is None:
+        return True
+    if isinstance(old, bool) or isinstance(new, bool):
+        return isinstance(old, bool) and isinstance(new, bool)
+    if isinstance(old, float):
+        return isinstance(new, (int, float))
+    return type(old) is type(new)
+
+
 def _set_config(cfg: dict, kv: str) -> None:
-    """Applies one `--set a.b.c=VALUE` override to the runner config (VALUE read as JSON, else text);
-    only keys the config already has can be set, so a typo is an error instead of a silent no-op."""
+    """Applies one `--set a.b.c=VALUE` override to the runner config (VALUE read as JSON, else text).
+    Only keys the config already has can be set, with a value of the same kind, so a typo or
+    `learning_rate=fast` is an error here instead of a silent no-op or a crash inside rsl-rl."""
     key, sep, raw = kv.partition("=")
     if not sep:
-        sys.exit(f"error: --set {kv!r}: expected KEY=VALUE, e.g. algorithm.desired_kl=0.005")
+        raise CliError(f"--set {kv!r}: expected KEY=VALUE, e.g. algorithm.desired_kl=0.005")
     *parents, leaf = key.split(".")
     node = cfg
     for k in parents:
         if not isinstance(node.get(k), dict):
-            sys.exit(f"error: --set {kv!r}: the config has no section {k!r}")
+            raise CliError(f"--set {kv!r}: the config has no section {k!r}")
         node = node[k]
     if leaf not in node:
-        sys.exit(f"error: --set {kv!r}: unknown key {leaf!r} (known here: {', '.join(node)})")
+        raise CliError(f"--set {kv!r}: unknown key {leaf!r} (known here: {', '.join(node)})")
     try:
-        node[leaf] = json.loads(raw)
+        value = json.loads(raw)
     except json.JSONDecodeError:
-        node[leaf] = raw
+        value = raw
+    if not _same_kind(node[leaf], value):
+        raise CliError(f"--set {kv!r}: {key} takes {_kind(node[leaf])} (default {json.dumps(node[leaf])})")
+    node[leaf] = float(value) if isinstance(node[leaf], float) else value
+
+
+def _requested_config(base: dict, args) -> dict:
+    """`base` with the command line's --env, --set and --num-envs applied (a new dict)."""
+    cfg = copy.deepcopy(base)
+    for kv in getattr(args, "env", None) or []:
+        key, _, value = kv.partition("=")
+        try:
+            cfg.setdefault("env_overrides", {})[key] = float(value)
+        except ValueError:
+            raise CliError(f"--env {kv!r}: expected KEY=NUMBER") from None
+    for kv in getattr(args, "set", None) or []:
+        _set_config(cfg, kv)
+    if args.num_envs is not None:
+        cfg["num_envs"] = args.num_envs
+    return cfg
+
+
+def _changes(old, new, prefix="") -> dict:
+    """Dotted key → [old, new] for every value that differs."""
+    if isinstance(old, dict) and isinstance(new, dict):
+        out = {}
+        for k in sorted(set(old) | set(new), key=str):
+            out.update(_changes(old.get(k), new.get(k), f"{prefix}{k}."))
+        return out
+    return {} if old == new else {prefix[:-1]: [old, new]}
 
 
 def _save(runner, out: Path, env_steps: int, wall: float, keep: bool = False) -> None:
@@ -123,60 +204,215 @@ def _save(runner, out: Path, env_steps: int, wall: float, keep: bool = False) ->
     os.replace(tmp, out / CHECKPOINT)
 
 
-def _stop_on_signals() -> None:
-    """Ctrl-C and `kill` (SIGTERM) both stop a run cleanly: save, export, exit. Background jobs
-    start with SIGINT ignored, so the handler is installed explicitly."""
-    import signal
+class _Stop:
+    """Ctrl-C and `kill` (SIGTERM): the first lets the current iteration finish, then the run saves,
+    exports and exits 128 + the signal; a second stops at once, leaving the last checkpoint as it
+    was. Installed explicitly: background jobs start with SIGINT ignored."""
 
-    def stop(*_):
-        raise KeyboardInterrupt
+    def __init__(self):
+        self.signum = 0
+        self.previous = {s: signal.signal(s, self) for s in (signal.SIGINT, signal.SIGTERM)}
 
-    signal.signal(signal.SIGINT, stop)
-    signal.signal(signal.SIGTERM, stop)
+    def __call__(self, signum, frame):
+        if self.signum:
+            raise KeyboardInterrupt
+        self.signum = signum
+        print(f"\nsb-train: {signal.Signals(signum).name}: stopping after this iteration "
+              "(again to stop at once, without saving)", file=sys.stderr, flush=True)
+
+    def restore(self):
+        for s, h in self.previous.items():
+            signal.signal(s, h)
 
 
-def train(args) -> Path:
-    import torch
-    from tqdm import tqdm
+def _read_config(run: Path) -> dict:
+    try:
+        meta = json.loads((run / CONFIG).read_text())
+        if not isinstance(meta, dict) or not {"skill", "seed", "train"} <= set(meta):
+            raise ValueError("not an sb-train config")
+        return meta
+    except (OSError, ValueError) as e:
+        raise CliError(f"{run / CONFIG} is missing or unreadable ({e}); it is the run's record") from None
 
-    _stop_on_signals()
+
+def _is_run(d: Path) -> bool:
+    try:
+        _read_config(d)
+        return True
+    except CliError:
+        return (d / CHECKPOINT).is_file()
+
+
+def _check_new_out(out: Path, force: bool) -> None:
+    """A new run goes into a missing or empty folder; anything else only with --force."""
+    if out.exists() and not out.is_dir():
+        raise CliError(f"--out {out} is a file, not a folder")
+    if not out.is_dir() or not any(out.iterdir()) or force:
+        return
+    if (out / CHECKPOINT).exists():
+        raise CliError(f"{out} already holds a run; pass --resume {out} to continue it, --force to start it "
+                       "over, or pick a new --out")
+    if _is_run(out):
+        raise CliError(f"{out} holds a run stopped before its first checkpoint (nothing to resume); pass --force "
+                       "to start it over, or pick a new --out")
+    raise CliError(f"{out} is not empty and is not an sb-train run; pick a new --out (or pass --force to write "
+                   f"{', '.join(RUN_FILES)} into it)")
+
+
+def _clear_run_files(out: Path) -> None:
+    """--force on a new run: what an earlier run left is removed, so nothing old mixes in."""
+    for name in RUN_FILES:
+        p = out / name
+        if p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p)
+        elif p.exists() or p.is_symlink():
+            p.unlink()
+
+
+def _restore_progress(resume: Path, out: Path, last_it: int) -> None:
+    """progress.csv as of the restored checkpoint: rows after it (trained, then lost with the
+    process) are dropped, so the curve never shows an iteration twice or steps going back."""
+    rows = []
+    if (resume / PROGRESS).is_file():
+        with open(resume / PROGRESS, newline="") as f:
+            for row in csv.reader(f):
+                if len(row) == len(PROGRESS_COLUMNS) and row[0].isdigit() and int(row[0]) <= last_it:
+                    rows.append(row)
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(PROGRESS_COLUMNS)
+    w.writerows(rows)
+    _write_atomic(out / PROGRESS, buf.getvalue())
+
+
+def _check_args(args) -> None:
+    positive = {"--num-envs": args.num_envs, "--threads": args.threads, "--torch-threads": args.torch_threads,
+                "--iterations": args.iterations}
+    for flag, v in positive.items():
+        if v is not None and v < 1:
+            raise CliError(f"{flag} must be ≥ 1, got {v}")
+    if args.seed is not None and args.seed < 0:
+        raise CliError(f"--seed must be ≥ 0, got {args.seed}")
+    if args.max_hours is not None and not args.max_hours > 0:
+        raise CliError(f"--max-hours must be > 0, got {args.max_hours}")
+    if (args.critic_warmup or 0) < 0:
+        raise CliError(f"--critic-warmup must be ≥ 0, got {args.critic_warmup}")
+    if args.resume and args.init_from:
+        raise CliError("--init-from starts a new run from a policy; it cannot be combined with --resume")
+    if args.resume and getattr(args, "skills_dir", None):
+        raise CliError("--skills-dir applies to a new run; a resumed run keeps the skills it started with")
+
+
+def train(args, argv: list[str] | None = None) -> tuple[Path, int]:
+    """Runs (or resumes) a training run; returns its folder and the signal that stopped it (0: none)."""
+    stop = _Stop()  # from the start: a Ctrl-C during setup stops before the first iteration
+    try:
+        return _train(args, argv, stop), stop.signum
+    finally:
+        stop.restore()
+
+
+def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
+    _check_args(args)
     out = Path(args.out)
     resume = Path(args.resume) if args.resume else None
-    if resume is not None and not (resume / CHECKPOINT).is_file():
-        sys.exit(f"error: cannot resume: {resume / CHECKPOINT} does not exist")
-    if resume is None and (out / CHECKPOINT).exists():
-        sys.exit(f"error: {out} already holds a run; pass --resume {out} to continue it or pick a new --out")
-    out.mkdir(parents=True, exist_ok=True)
+    session = {"started": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+               "command": list(argv) if argv is not None else sys.argv[1:]}
+    if resume is None:
+        _check_new_out(out, args.force)
+        cfg = _requested_config(train_config(args.skill), args)
+        seed = cfg["seed"] if args.seed is None else args.seed
+        iterations = cfg["max_iterations"] if args.iterations is None else args.iterations
+        meta = {"skill": args.skill, "seed": seed, "train": cfg, "sessions": []}
+        if args.force:
+            _clear_run_files(out)
+    else:
+        if not (resume / CHECKPOINT).is_file():
+            raise CliError(f"cannot resume: {resume / CHECKPOINT} does not exist")
+        meta = _read_config(resume)
+        if meta["skill"] != args.skill:
+            kind = "task" if meta["skill"] in TASKS else "skill"
+            raise CliError(f"{resume} is a {meta['skill']} run, not {args.skill} "
+                           f"(sb-train {kind} {meta['skill']} --resume {resume})")
+        if out.resolve() != resume.resolve():
+            _check_new_out(out, args.force)
+            if args.force:
+                _clear_run_files(out)
+        # The saved config is the source of truth: flags may repeat it; changing it needs --change.
+        cfg = _requested_config(meta["train"], args)
+        changes = _changes(meta["train"], cfg)
+        if args.seed is not None and args.seed != meta["seed"]:
+            changes["seed"] = [meta["seed"], args.seed]
+        if changes and not args.change:
+            said = "; ".join(f"{k} = {json.dumps(v[0])}, asked {json.dumps(v[1])}" for k, v in changes.items())
+            raise CliError(f"--resume {resume}: the run was trained with {said}; a resumed run continues as it was "
+                           "(drop the flag, or pass --change to make the change and record it in config.json)")
+        seed = args.seed if args.seed is not None else meta["seed"]
+        meta = {**meta, "seed": seed, "train": cfg, "sessions": list(meta.get("sessions", []))}
+        if changes:
+            session["changes"] = changes
+        iterations = args.iterations
+    import torch  # after the checks: a bad flag is answered without loading torch
+    from tqdm import tqdm
+
     torch.set_num_threads(args.torch_threads)
 
-    cfg = train_config(args.skill)
-    for kv in getattr(args, "env", None) or []:
-        key, _, value = kv.partition("=")
-        try:
-            cfg.setdefault("env_overrides", {})[key] = float(value)
-        except ValueError:
-            sys.exit(f"error: --env {kv!r}: expected KEY=NUMBER")
-    for kv in getattr(args, "set", None) or []:
-        _set_config(cfg, kv)
-    if args.num_envs:
-        cfg["num_envs"] = args.num_envs
-    iterations = cfg["max_iterations"] if args.iterations is None else args.iterations
-    seed = cfg["seed"] if args.seed is None else args.seed
-    if resume is not None and (resume / "config.json").is_file():
-        # The frozen skills a run started with stay its skills (their copies are exported with it).
-        cfg["actor"] = json.loads((resume / "config.json").read_text())["train"]["actor"]
     env, rsl_env, runner = _build(args.skill, cfg, seed, args.threads, getattr(args, "skills_dir", None), out)
+    out.mkdir(parents=True, exist_ok=True)
     runner.logger.log_dir = str(out / "tensorboard")
-
     env_steps, wall0, start_it = 0, 0.0, 0
     if args.init_from:
         warm_start(runner.alg.actor, Path(args.init_from), env)
     if resume is not None:
-        infos = runner.load(str(resume / CHECKPOINT))
+        try:
+            infos = runner.load(str(resume / CHECKPOINT))
+        except Exception as e:  # noqa: BLE001 - torch raises many kinds; the message says which
+            raise CliError(f"cannot resume from {resume / CHECKPOINT}: {str(e).splitlines()[0]}") from None
         env_steps, wall0 = int(infos["env_steps"]), float(infos["wall_s"])
         start_it = runner.current_learning_iteration + 1
-    (out / "config.json").write_text(json.dumps({"skill": args.skill, "seed": seed, "train": cfg}, indent=2))
+        if iterations is None:
+            # Up to the total the run was started for: what "continue" means after an interruption.
+            planned = max((s.get("until_iteration", 0) for s in meta["sessions"]), default=0)
+            if planned == 0:
+                raise CliError(f"{resume} does not record how many iterations it was started for; "
+                               "pass --iterations N to train N more")
+            if planned <= start_it:
+                raise CliError(f"{resume} has completed the {planned} iterations it was started for; "
+                               "pass --iterations N to train N more")
+            iterations = planned - start_it
+        print(f"resuming {resume} after iteration {start_it - 1}: {iterations} more iteration"
+              f"{'s' if iterations != 1 else ''}, up to {start_it + iterations}")
+        _restore_progress(resume, out, start_it - 1)
+    else:
+        _write_atomic(out / PROGRESS, ",".join(PROGRESS_COLUMNS) + "\n")
+    session.update(start_iteration=start_it, until_iteration=start_it + iterations)
+    meta["sessions"].append(session)
+    _write_atomic(out / CONFIG, json.dumps(meta, indent=2) + "\n")
 
+    last_it, env_steps, wall, reason = _loop(args, cfg, env, rsl_env, runner, out, start_it, iterations,
+                                             env_steps, wall0, stop, tqdm, torch)
+    if runner.logger.writer is not None:
+        runner.logger.stop_logging_writer()
+    if last_it >= start_it:  # something was trained in this session: keep it
+        _save(runner, out, env_steps, wall)
+        from .export import export_actor
+        export_actor(runner.alg.get_policy(), out / "policy", env=env, iterations=last_it + 1, env_steps=env_steps,
+                     extra={"seed": seed, "wall_s": round(wall, 1)})
+    session.update(ended_iteration=last_it, env_steps=env_steps, stopped=reason)
+    _write_atomic(out / CONFIG, json.dumps(meta, indent=2) + "\n")
+    if stop.signum and last_it < start_it:
+        print(f"interrupted by {signal.Signals(stop.signum).name} before this session's first iteration; "
+              "nothing was trained or saved")
+    elif stop.signum:
+        print(f"interrupted by {signal.Signals(stop.signum).name}: saved and exported after iteration {last_it} "
+              f"({env_steps:,} env steps); continue with --resume {out}")
+    else:
+        print(f"done: {last_it + 1} iterations, {env_steps:,} env steps, {wall / 3600:.2f} h; policy in {out / 'policy'}")
+    return out
+
+
+def _loop(args, cfg, env, rsl_env, runner, out, start_it, iterations, env_steps, wall0, stop, tqdm, torch):
+    """The PPO iterations; returns the last completed iteration, env steps, wall time and why it ended."""
     # Random initial episode lengths spread resets and gait phases (as rsl-rl's runner does).
     rsl_env.episode_length_buf = torch.randint(0, env.max_episode_length, (env.num_envs,))
     obs = rsl_env.get_observations()
@@ -184,71 +420,77 @@ def train(args) -> Path:
     alg.train_mode()
     with contextlib.redirect_stdout(io.StringIO()):
         logger.init_logging_writer()
-    new_file = not (out / PROGRESS).exists()
     progress = open(out / PROGRESS, "a", newline="")
     writer = csv.writer(progress)
-    if new_file:
-        writer.writerow(["iteration", "env_steps", "wall_s", "mean_reward", "mean_episode_length", "steps_per_s"])
     steps_per_iter = cfg["num_steps_per_env"] * env.num_envs
     deadline = time.time() + args.max_hours * 3600 if args.max_hours else None
     t_start = time.time()
     bar = tqdm(range(start_it, start_it + iterations), desc=args.skill, unit="it", dynamic_ncols=True)
-    it = start_it - 1
+    last_it, reason = start_it - 1, "finished"
     # Critic warm-up: a warm-started actor meets a fresh critic whose first value estimates are
     # noise; PPO steps on those advantages wrecked a copied walking policy within 2 iterations
     # (10/10 falls). Freezing the actor while the critic learns avoids that.
     warmup_end = start_it + (getattr(args, "critic_warmup", 0) or 0)
     alg.actor.requires_grad_(start_it >= warmup_end)
-    try:
-        for it in bar:
-            if it == warmup_end and warmup_end > start_it:
-                alg.actor.requires_grad_(True)
-                bar.write(f"critic warm-up done after {it - start_it} iterations; training the actor too")
-            t0 = time.time()
-            with torch.inference_mode():
-                for _ in range(cfg["num_steps_per_env"]):
-                    actions = alg.act(obs)
-                    obs, rewards, dones, extras = rsl_env.step(actions)
-                    alg.process_env_step(obs, rewards, dones, extras)
-                    logger.process_env_step(rewards, dones, extras, None)
-                collect = time.time() - t0
-                alg.compute_returns(obs)
-            t1 = time.time()
-            losses = alg.update()
-            learn = time.time() - t1
-            runner.current_learning_iteration = it
-            env_steps += steps_per_iter
-            with contextlib.redirect_stdout(io.StringIO()):  # tensorboard only; the bar is the console
-                logger.log(it=it, start_it=start_it, total_it=start_it + iterations, collect_time=collect,
-                           learn_time=learn, loss_dict=losses, learning_rate=alg.learning_rate,
-                           action_std=alg.get_policy().output_std, rnd_weight=None)
-            mean_r = float(np.mean(logger.rewbuffer)) if logger.rewbuffer else float("nan")
-            mean_l = float(np.mean(logger.lenbuffer)) if logger.lenbuffer else float("nan")
-            sps = steps_per_iter / (collect + learn)
-            wall = wall0 + time.time() - t_start
-            writer.writerow([it, env_steps, f"{wall:.1f}", f"{mean_r:.4f}", f"{mean_l:.1f}", f"{sps:.0f}"])
-            progress.flush()
-            bar.set_postfix(reward=f"{mean_r:.3f}", ep_len=f"{mean_l:.0f}", steps_s=f"{sps:.0f}",
-                            collect=f"{collect:.2f}s", learn=f"{learn:.2f}s")
-            if (it + 1) % cfg["save_interval"] == 0:
-                _save(runner, out, env_steps, wall, keep=getattr(args, "keep_checkpoints", False))
-            if deadline and time.time() > deadline:
-                bar.write(f"--max-hours reached after iteration {it}; saving and exporting")
-                break
-    except KeyboardInterrupt:  # Ctrl-C or SIGTERM: keep what was learned (this iteration is dropped)
-        it -= 1
-        bar.write(f"interrupted; saving and exporting after iteration {it}")
+    for it in bar:
+        if stop.signum:
+            reason = "interrupted"
+            break
+        if it == warmup_end and warmup_end > start_it:
+            alg.actor.requires_grad_(True)
+            bar.write(f"critic warm-up done after {it - start_it} iterations; training the actor too")
+        t0 = time.time()
+        with torch.inference_mode():
+            for _ in range(cfg["num_steps_per_env"]):
+                actions = alg.act(obs)
+                obs, rewards, dones, extras = rsl_env.step(actions)
+                alg.process_env_step(obs, rewards, dones, extras)
+                logger.process_env_step(rewards, dones, extras, None)
+            collect = time.time() - t0
+            alg.compute_returns(obs)
+        t1 = time.time()
+        losses = alg.update()
+        learn = time.time() - t1
+        runner.current_learning_iteration = it
+        env_steps += steps_per_iter
+        with contextlib.redirect_stdout(io.StringIO()):  # tensorboard only; the bar is the console
+            logger.log(it=it, start_it=start_it, total_it=start_it + iterations, collect_time=collect,
+                       learn_time=learn, loss_dict=losses, learning_rate=alg.learning_rate,
+                       action_std=alg.get_policy().output_std, rnd_weight=None)
+        mean_r = float(np.mean(logger.rewbuffer)) if logger.rewbuffer else float("nan")
+        mean_l = float(np.mean(logger.lenbuffer)) if logger.lenbuffer else float("nan")
+        sps = steps_per_iter / (collect + learn)
+        wall = wall0 + time.time() - t_start
+        writer.writerow([it, env_steps, f"{wall:.1f}", f"{mean_r:.4f}", f"{mean_l:.1f}", f"{sps:.0f}"])
+        progress.flush()
+        last_it = it
+        bar.set_postfix(reward=f"{mean_r:.3f}", ep_len=f"{mean_l:.0f}", steps_s=f"{sps:.0f}",
+                        collect=f"{collect:.2f}s", learn=f"{learn:.2f}s")
+        if (it + 1) % cfg["save_interval"] == 0:
+            _save(runner, out, env_steps, wall, keep=getattr(args, "keep_checkpoints", False))
+        if deadline and time.time() > deadline:
+            reason = "max-hours"
+            bar.write(f"--max-hours reached after iteration {it}; saving and exporting")
+            break
+    else:
+        if stop.signum:  # arrived during the last iteration: it completed, the run still was interrupted
+            reason = "interrupted"
     bar.close()
     progress.close()
-    wall = wall0 + time.time() - t_start
-    _save(runner, out, env_steps, wall)
-    if logger.writer is not None:
-        logger.stop_logging_writer()
-    from .export import export_actor
-    export_actor(runner.alg.get_policy(), out / "policy", env=env, iterations=it + 1, env_steps=env_steps,
-                 extra={"seed": seed, "wall_s": round(wall, 1)})
-    print(f"done: {it + 1} iterations, {env_steps:,} env steps, {wall / 3600:.2f} h; policy in {out / 'policy'}")
-    return out
+    return last_it, env_steps, wall0 + time.time() - t_start, reason
+
+
+def _read_progress(run: Path) -> list[dict]:
+    try:
+        with open(run / PROGRESS, newline="") as f:
+            reader = csv.DictReader(f)
+            rows = list(reader)
+            columns = reader.fieldnames or []
+    except OSError as e:
+        raise CliError(f"cannot read {run / PROGRESS}: {e}") from None
+    if not {"env_steps", "mean_reward", "mean_episode_length"} <= set(columns):
+        raise CliError(f"{run / PROGRESS} is not an sb-train progress file (columns: {', '.join(columns) or 'none'})")
+    return rows
 
 
 def plot_curve(run: Path, png: Path, title: str, stages: list[dict] | None = None) -> None:
@@ -258,7 +500,7 @@ def plot_curve(run: Path, png: Path, title: str, stages: list[dict] | None = Non
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = list(csv.DictReader(open(run / PROGRESS)))
+    rows = _read_progress(run)
     steps = np.array([float(r["env_steps"]) for r in rows]) / 1e6
     rew = np.array([float(r["mean_reward"]) for r in rows])
     length = np.array([float(r["mean_episode_length"]) for r in rows])
@@ -289,7 +531,7 @@ def export_checkpoint(run: Path) -> None:
     from .export import export_actor
 
     if not (run / CHECKPOINT).is_file() or not (run / "config.json").is_file():
-        sys.exit(f"error: {run} has no {CHECKPOINT} and config.json")
+        raise CliError(f"{run} has no {CHECKPOINT} and config.json")
     meta = json.loads((run / "config.json").read_text())
     cfg = meta["train"]
     cfg["num_envs"] = 2
@@ -308,7 +550,8 @@ def export(args) -> None:
     if args.from_checkpoint:
         export_checkpoint(run)
     if not (run / "policy" / "policy.json").is_file():
-        sys.exit(f"error: {run} has no exported policy (train it first, or pass --from-checkpoint)")
+        raise CliError(f"{run} has no exported policy (train it first, or pass --from-checkpoint)")
+    _read_progress(run)  # checked before anything is copied
     to.mkdir(parents=True, exist_ok=True)
     for f in ("policy.json", "policy.safetensors"):
         shutil.copy(run / "policy" / f, to / f)
@@ -321,11 +564,21 @@ def export(args) -> None:
 
 
 def _run_args(s, what: str) -> None:
-    s.add_argument("--out", required=True, help="run directory (checkpoint, progress.csv, tensorboard, policy/)")
-    s.add_argument("--iterations", type=int, help=f"PPO iterations (default: the {what}'s config)")
-    s.add_argument("--num-envs", type=int, help=f"parallel envs (default: the {what}'s config)")
-    s.add_argument("--seed", type=int, help=f"random seed (default: the {what}'s config)")
-    s.add_argument("--resume", help="run directory to continue from (usually the same as --out)")
+    s.add_argument("--out", required=True, help="run directory (checkpoint, progress.csv, tensorboard, policy/); "
+                                                "a new run needs a missing or empty folder")
+    s.add_argument("--iterations", type=int,
+                   help=f"PPO iterations (default: the {what}'s config); with --resume, iterations to train more "
+                        "(default: up to the total the run was started for)")
+    s.add_argument("--num-envs", type=int, help=f"parallel envs (default: the {what}'s config, or the resumed run's)")
+    s.add_argument("--seed", type=int, help=f"random seed (default: the {what}'s config, or the resumed run's)")
+    s.add_argument("--resume", help="run directory to continue from (usually the same as --out); its config.json "
+                                    "is kept, and a flag that contradicts it is refused unless --change")
+    s.add_argument("--change", action="store_true",
+                   help="with --resume: apply flags that differ from the run's config.json, recording each change "
+                        "in its sessions list")
+    s.add_argument("--force", action="store_true",
+                   help="start a new run in a non-empty --out: what sb-train writes there (config.json, "
+                        "progress.csv, checkpoint.pt, checkpoints/, policy/, tensorboard/, skills/) is replaced")
     s.add_argument("--threads", type=int, help="simulator threads (default: all cores)")
     s.add_argument("--torch-threads", type=int, default=max(1, (os.cpu_count() or 2) // 2),
                    help="torch intra-op threads (default: half the cores)")
@@ -343,10 +596,31 @@ def _run_args(s, what: str) -> None:
                    help="also keep every saved checkpoint as checkpoints/model_<iteration>.pt")
 
 
-def main(argv=None) -> None:
-    from .configs import SKILLS, TASKS
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        """One line (argparse prints the usage first), exit status 2."""
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
-    p = argparse.ArgumentParser(prog="sb-train", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+
+def main(argv=None) -> None:
+    """Exit status: 0 finished (or stopped by --max-hours), 2 a usage error, 128 + signal when
+    interrupted (130 Ctrl-C, 143 SIGTERM) after saving."""
+    try:
+        signum = _main(argv)
+    except CliError as e:
+        print(f"sb-train: error: {e}", file=sys.stderr)
+        raise
+    except KeyboardInterrupt:  # a second Ctrl-C, or one before the handler was installed
+        print("sb-train: stopped at once; the run keeps its last checkpoint", file=sys.stderr)
+        raise SystemExit(128 + signal.SIGINT) from None
+    if signum:
+        raise SystemExit(128 + signum)
+
+
+def _main(argv) -> int:
+    from .configs import SKILLS
+
+    p = _Parser(prog="sb-train", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("skill", help="train a primitive skill with PPO")
     s.add_argument("skill", help=f"skill env: {', '.join(SKILLS)}")
@@ -368,9 +642,9 @@ def main(argv=None) -> None:
         p.error(f"unknown task {args.skill!r} (known: {', '.join(TASKS)})")
     if args.command == "export":
         export(args)
-    else:
-        args.init_from = getattr(args, "init_from", None)
-        train(args)
+        return 0
+    args.init_from = getattr(args, "init_from", None)
+    return train(args, sys.argv[1:] if argv is None else argv)[1]
 
 
 if __name__ == "__main__":
