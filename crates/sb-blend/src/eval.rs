@@ -260,8 +260,11 @@ pub fn evaluate(
     let mut cell_count = vec![0usize; grid.len()];
     if spec.command_grid {
         let mut goals = vec![0.0; n * 3];
+        // Rollout 0 starts standing (so the drift is always measured), the others spread over
+        // the grid.
+        let zero = grid.iter().position(|c| *c == [0.0; 3]).expect("the grid holds the zero command");
         for i in 0..n {
-            cell[i] = i % grid.len(); // every command starts somewhere
+            cell[i] = (zero + i) % grid.len();
             switch_at[i] = hold_steps(&mut schedule_rng);
             goals[3 * i..3 * i + 3].copy_from_slice(&grid[cell[i]]);
         }
