@@ -111,7 +111,9 @@ def test_state_contents(reaching):
         assert s[key].shape == shape, key
     assert s["link_pos"].shape == (4, len(s["link_names"]), 3)
     w = s["link_names"].index("left_wrist_link")
-    assert 0.2 < s["link_pos"][0, w, 0] < 0.4  # ahead of the pelvis
+    yaw = s["rpy"][0, 2]  # reaching spawns at any heading
+    ahead = np.cos(yaw) * s["link_pos"][0, w, 0] + np.sin(yaw) * s["link_pos"][0, w, 1]
+    assert 0.2 < ahead < 0.4  # ahead of the pelvis
 
 
 def test_episode_lengths_settable(reaching):

@@ -49,6 +49,8 @@ def test_export_reload_same_actions(run_dir):
     with torch.no_grad():
         ref = actor.as_jit()(torch.from_numpy(obs)).numpy()
     np.testing.assert_allclose(policy(obs), ref, atol=1e-5)
+    # The sidecar says how to fill the goal block.
+    assert policy.meta["goal"] == env.goal_encoding and policy.meta["goal"]["goal_scale"] == [1.0] * 6
 
 
 def test_resume_continues(run_dir, tmp_path):

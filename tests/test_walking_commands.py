@@ -64,8 +64,9 @@ def test_set_goals_holds_commands_across_switches_and_resets():
     for _ in range(250):  # past several 2-s episodes (resets) and goal periods
         obs, _, _, _, _ = env.step(np.zeros((3, 19), np.float32))
         np.testing.assert_array_equal(env.goals(), cmd)
-    # The policy sees (2·vx, 2·vy, ωz), as policy.json's goal_scale says.
-    np.testing.assert_allclose(obs[:, lo], cmd * np.array([2, 2, 1], np.float32))
+    # The policy sees (2·vx, 2·vy, ωz), as the goal encoding (policy.json's `goal`) says.
+    assert env.goal_encoding["goal_scale"] == [2.0, 2.0, 1.0] and "body frame" in env.goal_encoding["meaning"]
+    np.testing.assert_allclose(obs[:, lo], cmd * np.array(env.goal_encoding["goal_scale"], np.float32))
     env.release_goals()
     for _ in range(101):  # one more episode: sampling again
         env.step(np.zeros((3, 19), np.float32))
@@ -108,3 +109,15 @@ def test_inconsistent_ranges_are_refused_whatever_the_order():
         values = {"vx_min": 1.5, "vx_max": 1.3}
         with pytest.raises(ValueError, match="vx_min .* must be ≤ vx_max"):
             sb.make("h1_walking", 1, seed=0, **{k: values[k] for k in order})
+
+
+def test_walking_starts_at_any_heading_and_other_envs_at_zero():
+    # Walking's commands are body-frame, so it is trained from every heading (the yaw it
+    # observes must not matter); squatting, stepping and the tasks start at yaw 0.
+    yaw = sb.make("h1_walking", num_envs=400, seed=1, threads=2).state()["rpy"][:, 2]
+    assert yaw.min() < -3.0 and yaw.max() > 3.0 and abs(yaw.mean()) < 0.3
+    assert np.all(np.abs(sb.make("h1_stepping", num_envs=50, seed=1, threads=2).state()["rpy"][:, 2]) < 1e-3)
+    assert np.all(np.abs(sb.make("h1_walking", num_envs=50, seed=1, threads=2,
+                                 init_yaw_max=0).state()["rpy"][:, 2]) < 1e-3)
+    with pytest.raises(ValueError, match="init_yaw_max"):
+        sb.make("h1_walking", num_envs=1, init_yaw_max=4.0)

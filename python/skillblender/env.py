@@ -61,6 +61,10 @@ class VecEnv:
         self.obs_layout: dict[str, slice] = {n: slice(a, b) for n, a, b in native.obs_layout}
         # A task env names the skills its blender composes, in blend order; empty for a skill.
         self.task_skills: list[str] = list(native.task_skills)
+        # How a goal is written into the goal block: {"meaning": words with units and frame,
+        # "goal_scale": block = goal_scale * that quantity}; exported into policy.json.
+        meaning, scale = native.goal_encoding
+        self.goal_encoding: dict = {"meaning": meaning, "goal_scale": [float(v) for v in scale]}
         # Views fetched once: the memory never moves.
         self.obs = native.obs
         self.privileged_obs = native.privileged_obs

@@ -54,6 +54,7 @@ def export_actor(actor, out_dir, *, env, iterations: int, env_steps: int, extra:
         "obs_dim": env.num_obs,
         "action_dim": int(linears[-1].out_features),
         "obs_layout": {k: [s.start, s.stop] for k, s in env.obs_layout.items()},
+        "goal": env.goal_encoding,
         "joint_names": env.joint_names,
         "action_scale": 0.25,
         "policy_dt": env.dt,

@@ -146,6 +146,13 @@ impl VecEnv {
         self.inner.obs_layout().into_iter().map(|(n, r)| (n, r.start, r.end)).collect()
     }
 
+    /// (meaning, scale) of the goal block: block = scale ⊙ the quantity `meaning` names.
+    #[getter]
+    fn goal_encoding(&self) -> (&'static str, Vec<f32>) {
+        let e = self.inner.goal_encoding();
+        (e.meaning, e.scale.to_vec())
+    }
+
     // Views of the output buffers: the same memory for the env's whole life.
     #[getter]
     fn obs<'py>(slf: Bound<'py, Self>) -> Bound<'py, PyArray2<f32>> {

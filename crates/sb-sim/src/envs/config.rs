@@ -6,6 +6,7 @@ use crate::error::{Result, SimError};
 
 use super::goals::CommandRanges;
 use super::kind::EnvKind;
+use super::skills::Skill;
 
 /// Largest `init_q_noise` accepted, rad: already past the H1's narrowest joint ranges (hip roll
 /// ±0.43 rad); far larger offsets start the robot folded through its limits and the first steps
@@ -40,6 +41,11 @@ pub struct EnvConfig {
     pub action_noise: f32,
     /// Initial joint angles = default + U(−x, x).
     pub init_q_noise: f32,
+    /// Initial base yaw U(−x, x), rad; sampled goals are placed in the spawn heading's frame.
+    /// Walking and reaching start at any heading (π): both observe the absolute yaw, and a
+    /// skill composed in a task meets every heading once the robot has turned, so they must learn
+    /// not to depend on it (the official spawns at yaw 0). The other envs start at 0.
+    pub init_yaw_max: f32,
     /// Spawn height above standing, m (the official robot drops 2 cm onto the floor).
     pub spawn_drop: f32,
     /// Privileged (critic) frames stacked.
@@ -74,6 +80,7 @@ impl Default for EnvConfig {
             action_delay: true,
             action_noise: 0.02,
             init_q_noise: 0.1,
+            init_yaw_max: 0.0,
             spawn_drop: 0.02,
             critic_frames: 3,
             // Official: vx [−1, 2] shrunk to [−1, 1] by its curriculum (quirk 6), vy [−1, 1],
@@ -95,11 +102,13 @@ impl Default for EnvConfig {
 impl EnvConfig {
     /// Training defaults of one env (its episode length).
     pub fn for_env(kind: EnvKind) -> Self {
-        Self { episode_s: kind.episode_s(), ..Self::default() }
+        let any_heading = matches!(kind, EnvKind::Skill(Skill::Walking | Skill::Reaching));
+        let init_yaw_max = if any_heading { std::f32::consts::PI } else { 0.0 };
+        Self { episode_s: kind.episode_s(), init_yaw_max, ..Self::default() }
     }
 
     /// Names accepted by [`EnvConfig::set`].
-    pub const KEYS: [&'static str; 18] = [
+    pub const KEYS: [&'static str; 19] = [
         "episode_s",
         "only_positive_rewards",
         "obs_noise",
@@ -109,6 +118,7 @@ impl EnvConfig {
         "action_delay",
         "action_noise",
         "init_q_noise",
+        "init_yaw_max",
         "vx_min",
         "vx_max",
         "vy_max",
@@ -152,6 +162,7 @@ impl EnvConfig {
             "action_delay" => self.action_delay = on,
             "action_noise" if v >= 0.0 => self.action_noise = v,
             "init_q_noise" if (0.0..=MAX_INIT_Q_NOISE).contains(&v) => self.init_q_noise = v,
+            "init_yaw_max" if (0.0..=std::f32::consts::PI).contains(&v) => self.init_yaw_max = v,
             "vx_min" => self.commands.vx.0 = v,
             "vx_max" => self.commands.vx.1 = v,
             "vy_min" => self.commands.vy.0 = v,

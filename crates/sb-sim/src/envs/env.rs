@@ -68,6 +68,7 @@ impl Snapshot {
     fn goal_view(&self) -> GoalView {
         GoalView {
             base_z: self.base.position.z,
+            yaw: self.base.rpy[2],
             wrists: self.wrists,
             feet: self.feet.map(|f| f.position),
             object: self.object,
@@ -92,6 +93,8 @@ pub struct Env {
     /// A goal given by the caller, kept instead of sampling (across resets) until released.
     held_goal: Option<Goal>,
     // Per-episode state.
+    /// Base yaw at the reset: sampled goals are placed in this frame.
+    spawn_yaw: f32,
     goal: Goal,
     /// Policy steps since the goal was set, and how long it lasts.
     goal_age: u32,
@@ -142,6 +145,7 @@ impl Env {
             markers: find(&world, &["goal", "left_target", "right_target"]),
         };
         let wrists = bodies.wrists.map(|f| world.frame_pose(f).translation);
+        let shoulders = [frame(&world, h1::SHOULDERS[0])?, frame(&world, h1::SHOULDERS[1])?].map(|f| world.frame_pose(f).translation);
         let feet = bodies.feet.map(|f| world.frame_pose(f).translation.truncate().to_array());
         let mut rng = Rng::new(seed, stream);
         let friction = cfg.friction_range.map_or(cfg.sim.friction, |(lo, hi)| rng.uniform(lo, hi));
@@ -166,7 +170,7 @@ impl Env {
             world,
             rng,
             bodies,
-            anchors: Anchors { wrists: [wrists[0], wrists[1]], feet: [[feet[0][0], feet[0][1]], [feet[1][0], feet[1][1]]] },
+            anchors: Anchors { wrists, shoulders, feet: [[feet[0][0], feet[0][1]], [feet[1][0], feet[1][1]]] },
             max_steps: cfg.max_episode_steps(),
             goal_period: {
                 let (lo, hi) = cfg.goal_period_s.unwrap_or(kind.goal_period_s());
@@ -188,6 +192,7 @@ impl Env {
             feet_height: [0.0; 2],
             last_feet_z: [0.0; 2],
             push: [0.0; 5],
+            spawn_yaw: 0.0,
             friction,
             added_mass,
             history: vec![0.0; cfg.critic_frames * frame_dim],
@@ -271,7 +276,10 @@ impl Env {
             *q += self.rng.uniform(-self.cfg.init_q_noise, self.cfg.init_q_noise);
         }
         init.base_position.z += self.cfg.spawn_drop;
-        init.base_rotation = Rotation::IDENTITY;
+        // Drawn only where asked for, so the other envs keep their random streams.
+        let yaw = if self.cfg.init_yaw_max > 0.0 { self.rng.uniform(-self.cfg.init_yaw_max, self.cfg.init_yaw_max) } else { 0.0 };
+        init.base_rotation = Rotation::from_rotation_z(yaw);
+        self.spawn_yaw = yaw;
         self.world.reset(&init);
         self.episode_len = 0;
         self.actions = [0.0; NUM_JOINTS];
@@ -298,7 +306,7 @@ impl Env {
     fn new_goal(&mut self) {
         self.goal = match self.held_goal {
             Some(g) => g,
-            None => self.kind.sample_goal(&mut self.rng, &self.anchors, &self.cfg.commands),
+            None => self.kind.sample_goal(&mut self.rng, &self.anchors, &self.cfg.commands).rotated_z(self.spawn_yaw),
         };
         let (lo, hi) = self.goal_period;
         // A fixed period draws nothing, so those envs keep their random streams.

@@ -1,7 +1,7 @@
 //! Goals of the four skills: how they are sampled and how they enter the observation.
 
 use crate::math::wrap_angle;
-use crate::Vector;
+use crate::{Rotation, Vector};
 
 use super::rng::Rng;
 
@@ -23,6 +23,8 @@ pub enum Goal {
 #[derive(Clone, Copy, Debug, Default)]
 pub struct GoalView {
     pub base_z: f32,
+    /// Base yaw: wrist targets are observed in the heading frame.
+    pub yaw: f32,
     pub wrists: [Vector; 2],
     pub feet: [Vector; 2],
     /// The task's movable object (BoxPush cube): position and linear velocity.
@@ -47,6 +49,7 @@ pub struct CommandRanges {
 #[derive(Clone, Copy, Debug)]
 pub struct Anchors {
     pub wrists: [Vector; 2],
+    pub shoulders: [Vector; 2],
     pub feet: [[f32; 2]; 2],
 }
 
@@ -77,7 +80,8 @@ pub fn steer_heading(goal: &mut Goal, yaw: f32) {
 }
 
 /// A point on the 0.25 m sphere around the rest wrist, inside the hand's reachable box
-/// (left hand: y ∈ (−0.10, 0.25); right hand mirrored), as the official `sample_wp`.
+/// (left hand: y ∈ (−0.10, 0.25); right hand mirrored), as the official `sample_wp`. FarReach
+/// adds its centre offset to these.
 fn wrist_offset(rng: &mut Rng, side: f32) -> Vector {
     loop {
         let v = Vector::new(rng.normal(), rng.normal(), rng.normal());
@@ -92,8 +96,46 @@ fn wrist_offset(rng: &mut Rng, side: f32) -> Vector {
     }
 }
 
+/// The reaching skill's target space, as offsets from the rest wrist (x forward, y outward for
+/// either hand, z up). **Deviation** from the official 0.25-m sphere: it covers what the tasks ask
+/// of a hand once the robot stands near the goal (docs/deviations.md): FarReach's height band (up to
+/// +0.75 m), BoxPush's cube and table (forward past the cube centre, down to table height,
+/// sideways across the midline).
+pub const REACH_X: (f32, f32) = (-0.15, 0.50);
+pub const REACH_Y_OUTWARD: (f32, f32) = (-0.30, 0.35);
+pub const REACH_Z: (f32, f32) = (-0.25, 0.75);
+/// Targets farther than this from the shoulder are out of the arm's reach (0.61 m shoulder to
+/// wrist, fully stretched) and are drawn again; the shoulder may come forward by up to
+/// `REACH_LEAN` (the robot leans from the hips), which is what reaches past +0.3 m forward.
+pub const REACH_MAX_FROM_SHOULDER: f32 = 0.58;
+pub const REACH_LEAN: f32 = 0.20;
+/// Targets inside this box in front of the chest (robot frame: x below, |y| below) would drive
+/// the hand through the torso, and are drawn again.
+const CHEST: (f32, f32) = (0.15, 0.20);
+
+fn wide_wrist_target(rng: &mut Rng, wrist: Vector, shoulder: Vector, side: f32) -> Vector {
+    loop {
+        let d = Vector::new(
+            rng.uniform(REACH_X.0, REACH_X.1),
+            side * rng.uniform(REACH_Y_OUTWARD.0, REACH_Y_OUTWARD.1),
+            rng.uniform(REACH_Z.0, REACH_Z.1),
+        );
+        let p = wrist + d;
+        let in_chest = p.x < CHEST.0 && p.y.abs() < CHEST.1;
+        let leaned = shoulder + Vector::X * (p.x - shoulder.x).clamp(0.0, REACH_LEAN);
+        if (p - leaned).length() <= REACH_MAX_FROM_SHOULDER && !in_chest {
+            return p;
+        }
+    }
+}
+
 pub fn sample_wrists(rng: &mut Rng, a: &Anchors) -> Goal {
-    Goal::Wrists { target: [a.wrists[0] + wrist_offset(rng, 1.0), a.wrists[1] + wrist_offset(rng, -1.0)] }
+    Goal::Wrists {
+        target: [
+            wide_wrist_target(rng, a.wrists[0], a.shoulders[0], 1.0),
+            wide_wrist_target(rng, a.wrists[1], a.shoulders[1], -1.0),
+        ],
+    }
 }
 
 /// FarReach (spec §3.1): the reaching offsets plus a centre offset shared by both hands,
@@ -120,7 +162,60 @@ pub fn sample_feet(rng: &mut Rng, a: &Anchors) -> Goal {
     Goal::Feet { target }
 }
 
+/// How a goal is written into the goal block of the observation, for callers that command a
+/// skill without reading this code (exported as policy.json's `goal`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GoalEncoding {
+    /// What the block holds, in words, with units and frame.
+    pub meaning: &'static str,
+    /// Block = scale ⊙ (the quantity `meaning` names), per component.
+    pub scale: &'static [f32],
+}
+
+/// Walking's goal block is (2·vx, 2·vy, ωz): the official `obs_scales.lin_vel` = 2 on the command.
+pub const VELOCITY_GOAL_SCALE: [f32; 3] = [2.0, 2.0, 1.0];
+
 impl Goal {
+    pub fn encoding(&self) -> GoalEncoding {
+        let (meaning, scale): (&'static str, &'static [f32]) = match self {
+            Goal::Velocity { .. } => (
+                "velocity command (vx, vy in m/s, wz in rad/s), body frame; goal() holds the command, the block goal_scale * command",
+                &VELOCITY_GOAL_SCALE,
+            ),
+            Goal::Wrists { .. } => (
+                "wrist - target for the left then the right wrist (m), in the heading frame (the world frame turned by the base yaw); goal() holds both targets in the world frame",
+                &[1.0; 6],
+            ),
+            Goal::Height { .. } => ("pelvis height - target (m); goal() holds the target height", &[1.0]),
+            Goal::Feet { .. } => (
+                "foot - target (x, y) for the left then the right foot (m), world frame; goal() holds both foot targets",
+                &[1.0; 4],
+            ),
+            Goal::Box { .. } => ("[box - goal | left wrist - box | right wrist - box] (m), world frame", &[1.0; 9]),
+        };
+        GoalEncoding { meaning, scale }
+    }
+
+    /// The goal of a robot spawned at heading `yaw` at the env origin, from the one sampled at
+    /// heading 0 (velocity commands are body-frame and stay as they are; scene goals stay put).
+    pub fn rotated_z(self, yaw: f32) -> Goal {
+        if yaw == 0.0 {
+            return self;
+        }
+        let r = Rotation::from_rotation_z(yaw);
+        match self {
+            Goal::Wrists { target } => Goal::Wrists { target: target.map(|p| r * p) },
+            Goal::Feet { target } => Goal::Feet {
+                target: target.map(|[x, y]| {
+                    let p = r * Vector::new(x, y, 0.0);
+                    [p.x, p.y]
+                }),
+            },
+            // The table does not turn with the robot.
+            g @ (Goal::Velocity { .. } | Goal::Height { .. } | Goal::Box { .. }) => g,
+        }
+    }
+
     /// Width of the goal block at the front of the actor observation.
     pub fn obs_dim(&self) -> usize {
         match self {
@@ -136,12 +231,18 @@ impl Goal {
     pub fn write_obs(&self, v: &GoalView, out: &mut [f32]) {
         let (wrists, feet) = (&v.wrists, &v.feet);
         match self {
-            Goal::Velocity { cmd, .. } => out.copy_from_slice(&[2.0 * cmd[0], 2.0 * cmd[1], cmd[2]]),
+            Goal::Velocity { cmd, .. } => {
+                for a in 0..3 {
+                    out[a] = VELOCITY_GOAL_SCALE[a] * cmd[a];
+                }
+            }
+            // **Deviation:** in the heading frame (the world frame turned by the base yaw), so a
+            // reaching policy works at any heading; identical to the official world-frame
+            // difference at yaw 0.
             Goal::Wrists { target } => {
+                let to_heading = Rotation::from_rotation_z(-v.yaw);
                 for h in 0..2 {
-                    for a in 0..3 {
-                        out[3 * h + a] = wrists[h][a] - target[h][a];
-                    }
+                    out[3 * h..3 * h + 3].copy_from_slice(&(to_heading * (wrists[h] - target[h])).to_array());
                 }
             }
             Goal::Height { z } => out[0] = v.base_z - z,

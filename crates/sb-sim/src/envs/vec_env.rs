@@ -79,6 +79,10 @@ impl VecEnv {
     pub fn obs_layout(&self) -> Vec<(&'static str, std::ops::Range<usize>)> {
         obs_layout(self.kind)
     }
+    /// How the goal block is encoded (the same for every env of a batch).
+    pub fn goal_encoding(&self) -> super::goals::GoalEncoding {
+        self.envs[0].goal().encoding()
+    }
     pub fn envs(&self) -> &[Env] {
         &self.envs
     }

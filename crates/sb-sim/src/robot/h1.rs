@@ -66,3 +66,5 @@ pub const TORSO_LINK: &str = "torso_link";
 pub const FEET: [&str; 2] = ["left_ankle_link", "right_ankle_link"];
 pub const KNEES: [&str; 2] = ["left_knee_link", "right_knee_link"];
 pub const WRISTS: [&str; 2] = ["left_wrist_link", "right_wrist_link"];
+/// Where the shoulder pitch and roll axes meet (near enough): the centre of the arm's reach.
+pub const SHOULDERS: [&str; 2] = ["left_shoulder_roll_link", "right_shoulder_roll_link"];

@@ -1,0 +1,77 @@
+"""The reaching skill's widened target space: what FarReach and BoxPush ask of a hand once the
+robot stands near the goal, inside the arm's reach, a new target every second."""
+import numpy as np
+
+import skillblender as sb
+
+
+def _offsets(n=4000, seed=0):
+    env = sb.make("h1_reaching", num_envs=n, seed=seed, threads=2, init_q_noise=0, init_yaw_max=0)
+    s = env.state()
+    names = list(s["link_names"])
+    rest = np.stack([s["link_pos"][:, names.index(f"{side}_wrist_link")] for side in ("left", "right")], 1)
+    d = env.goals().reshape(-1, 2, 3) - rest
+    d[:, 1, 1] *= -1  # y outward for both hands
+    return env, d.reshape(-1, 3)
+
+
+def test_targets_cover_the_tasks_working_space():
+    _, d = _offsets()
+    # Forward past the cube centre (+0.45 m), FarReach's height band (+0.75 m), table height,
+    # and across the midline; never past the box the sampler draws from.
+    assert d[:, 0].max() > 0.45 and d[:, 2].max() > 0.70 and d[:, 2].min() < -0.20
+    assert d[:, 1].min() < -0.25 and d[:, 1].max() > 0.30
+    assert np.all((d[:, 0] >= -0.15) & (d[:, 0] <= 0.50) & (d[:, 2] >= -0.25) & (d[:, 2] <= 0.75))
+    # A real share of each region, not a tail: high (FarReach), forward (BoxPush), across.
+    assert (d[:, 2] > 0.5).mean() > 0.15 and (d[:, 0] > 0.3).mean() > 0.10 and (d[:, 1] < -0.2).mean() > 0.05
+    # Wider than the official 0.25-m sphere.
+    assert (np.linalg.norm(d, axis=1) > 0.3).mean() > 0.4
+
+
+def test_targets_stay_within_the_arms_reach():
+    env, _ = _offsets(n=2000, seed=5)
+    g = env.goals().reshape(-1, 2, 3)
+    # Shoulders of the default pose (rest-pose robot at the origin); reach 0.58 m with up to
+    # 0.20 m of forward lean.
+    for h, y in ((0, 1.0), (1, -1.0)):
+        p = g[:, h]
+        assert np.all(p[:, 1] * y > -0.12)  # never far across the midline
+        assert np.all(~((p[:, 0] < 0.15) & (np.abs(p[:, 1]) < 0.20)))  # never inside the chest
+
+
+def test_targets_turn_with_the_spawn_heading_and_are_observed_in_its_frame():
+    env = sb.make("h1_reaching", num_envs=500, seed=4, threads=2, init_q_noise=0)
+    s = env.state()
+    yaw = s["rpy"][:, 2]
+    assert yaw.min() < -3.0 and yaw.max() > 3.0
+    c, sn = np.cos(-yaw), np.sin(-yaw)
+    names = list(s["link_names"])
+    for h, side in enumerate(("left", "right")):
+        p = env.goals()[:, 3 * h:3 * h + 3]
+        local = np.stack([c * p[:, 0] - sn * p[:, 1], sn * p[:, 0] + c * p[:, 1], p[:, 2]], 1)
+        # In the robot's frame the targets lie where they do for a robot at yaw 0.
+        assert np.all(local[:, 0] > -0.2) and np.all(local[:, 0] < 0.85)
+        assert np.all(local[:, 1] * (1 if h == 0 else -1) > -0.12)
+        # The observation is the wrist-to-target difference in the heading frame.
+        w = s["link_pos"][:, names.index(f"{side}_wrist_link")]
+        d = w - p
+        expect = np.stack([c * d[:, 0] - sn * d[:, 1], sn * d[:, 0] + c * d[:, 1], d[:, 2]], 1)
+        np.testing.assert_allclose(env.obs[:, 3 * h:3 * h + 3], expect, atol=1e-4)
+
+
+def test_the_target_changes_every_second():
+    env = sb.make("h1_reaching", num_envs=4, seed=2, threads=2, obs_noise=False, push_interval_s=0)
+    env.reset()
+    first = env.goals()
+    for _ in range(49):
+        env.step(np.zeros((4, env.num_actions), np.float32))
+    assert np.array_equal(env.goals(), first)
+    env.step(np.zeros((4, env.num_actions), np.float32))
+    assert not np.any(np.all(env.goals() == first, axis=1))
+
+
+def test_sampling_is_deterministic_per_seed():
+    a = sb.make("h1_reaching", num_envs=64, seed=9, threads=2).goals()
+    b = sb.make("h1_reaching", num_envs=64, seed=9, threads=1).goals()
+    c = sb.make("h1_reaching", num_envs=64, seed=10, threads=2).goals()
+    assert np.array_equal(a, b) and not np.array_equal(a, c)
