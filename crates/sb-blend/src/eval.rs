@@ -9,13 +9,16 @@ use sb_sim::envs::rng::Rng;
 use sb_sim::envs::{Buffers, EnvConfig, EnvKind, Skill, Task, VecEnv};
 use sb_sim::{h1::NUM_JOINTS, RobotModel, SimError};
 
-use crate::blend::{BlendTrace, BlendedPolicy};
+use crate::blend::{BlendTrace, BlendedPolicy, Blender};
 use crate::policy::Policy;
+use crate::scripted::ScriptedBlender;
 
 /// What drives the env.
 pub enum Controller {
     Skill(Policy),
     Blend(BlendedPolicy),
+    /// A task's hand-written blender over the frozen skills (`--policy scripted`).
+    Scripted(ScriptedBlender),
 }
 
 impl Controller {
@@ -23,6 +26,7 @@ impl Controller {
         match self {
             Controller::Skill(p) => &p.meta.env,
             Controller::Blend(b) => &b.net.meta.env,
+            Controller::Scripted(s) => s.task.name(),
         }
     }
 
@@ -30,6 +34,7 @@ impl Controller {
         match self {
             Controller::Skill(p) => p.meta.obs_dim,
             Controller::Blend(b) => b.net.meta.obs_dim,
+            Controller::Scripted(s) => s.obs_dim(),
         }
     }
 
@@ -37,6 +42,24 @@ impl Controller {
         match self {
             Controller::Skill(p) => p.meta.action_dim,
             Controller::Blend(b) => b.blender.num_joints,
+            Controller::Scripted(s) => s.blender.num_joints,
+        }
+    }
+
+    /// The composition and skill names of a blending controller.
+    fn blend(&self) -> Option<(&Blender, &[String])> {
+        match self {
+            Controller::Skill(_) => None,
+            Controller::Blend(b) => Some((&b.blender, &b.skill_names)),
+            Controller::Scripted(s) => Some((&s.blender, &s.skill_names)),
+        }
+    }
+
+    fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: BlendTrace) {
+        match self {
+            Controller::Skill(p) => p.act(obs, batch, actions),
+            Controller::Blend(b) => b.act(obs, batch, actions, trace),
+            Controller::Scripted(s) => s.act(obs, batch, actions, trace),
         }
     }
 }
@@ -230,15 +253,9 @@ pub fn evaluate(
     let (mut obs, mut pr) = (vec![0.0; n * no], vec![0.0; n * np]);
     let (mut rew, mut done, mut to, mut terms) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n * nt]);
     let mut actions = vec![0.0; n * NUM_JOINTS];
-    let (k, ng) = match controller {
-        Controller::Blend(b) => (b.blender.skills.len(), b.blender.subgoal_dim()),
-        Controller::Skill(_) => (0, 0),
-    };
+    let (k, ng) = controller.blend().map_or((0, 0), |(b, _)| (b.skills.len(), b.subgoal_dim()));
     let (mut weights, mut subgoals) = (vec![0.0; n * k * NUM_JOINTS], vec![0.0; n * ng]);
-    let goal_dims: Vec<usize> = match controller {
-        Controller::Blend(b) => b.blender.skills.iter().map(|s| s.goal_dim).collect(),
-        Controller::Skill(_) => vec![],
-    };
+    let goal_dims: Vec<usize> = controller.blend().map_or(vec![], |(b, _)| b.skills.iter().map(|s| s.goal_dim).collect());
     let steps = env.max_episode_steps() as usize;
     let c = kind.goal_dim();
     let one_second = (1.0 / cfg.sim.policy_dt()).round() as usize;
@@ -309,12 +326,7 @@ pub fn evaluate(
             env.set_goals(&goals)?;
         }
         let goals = env.goals();
-        match controller {
-            Controller::Skill(p) => p.act(&obs, n, &mut actions),
-            Controller::Blend(b) => {
-                b.act(&obs, n, &mut actions, BlendTrace { weights: &mut weights, subgoals: &mut subgoals })
-            }
-        }
+        controller.act(&obs, n, &mut actions, BlendTrace { weights: &mut weights, subgoals: &mut subgoals });
         {
             let mut b = Buffers { obs: &mut obs, privileged: &mut pr, rewards: &mut rew, dones: &mut done, time_outs: &mut to, terms: &mut terms };
             env.step(&actions, &mut b)?;
@@ -394,15 +406,12 @@ pub fn evaluate(
             terms: &terms[..nt],
             reward_names: &names,
             task_error: step_error,
-            blend: match controller {
-                Controller::Blend(b) => Some(BlendView {
-                    skills: &b.skill_names,
-                    goal_dims: &goal_dims,
-                    weights: &weights[..k * NUM_JOINTS],
-                    subgoals: &subgoals[..ng],
-                }),
-                Controller::Skill(_) => None,
-            },
+            blend: controller.blend().map(|(_, names)| BlendView {
+                skills: names,
+                goal_dims: &goal_dims,
+                weights: &weights[..k * NUM_JOINTS],
+                subgoals: &subgoals[..ng],
+            }),
         };
         observer(&view).map_err(SimError::Config)?;
         progress(t + 1, steps);

@@ -7,6 +7,8 @@
 //! - [`packed`]: the AVX-512 dense-layer kernel with weights packed at load time (used by `mlp`
 //!   where the CPU has it);
 //! - [`blend`]: the blender composition over frozen skills, and a task's exported blender;
+//! - [`scripted`]: a hand-written blender per task over the shipped skills (the skills' ceiling
+//!   check);
 //! - [`eval`]: rollouts under the evaluation protocol with the paper's metrics;
 //! - [`mcap_log`]: MCAP logs for Foxglove.
 
@@ -16,7 +18,9 @@ pub mod mcap_log;
 pub mod mlp;
 pub mod packed;
 pub mod policy;
+pub mod scripted;
 
 pub use blend::{BlendSkill, BlendTrace, BlendedPolicy, Blender, Weighting};
 pub use mlp::Mlp;
 pub use policy::{Policy, PolicyError, PolicyMeta};
+pub use scripted::ScriptedBlender;

@@ -148,3 +148,50 @@ fn command_grid_is_refused_outside_walking() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("applies to h1_walking") && err.lines().count() == 1, "{err}");
 }
+
+#[test]
+fn scripted_blenders_run_every_task_deterministically_and_log_their_weights() {
+    let t = tmpdir("scripted");
+    for task in ["far_reach", "box_push"] {
+        let mut runs = vec![];
+        for k in 0..2 {
+            let json = t.join(format!("{task}{k}.json"));
+            let mcap = t.join(format!("{task}{k}.mcap"));
+            let out = sb_eval(&[
+                "--task", task, "--policy", "scripted", "--rollouts", "2", "--seed", "1", "--threads", "2",
+                "--json", json.to_str().unwrap(), "--mcap", mcap.to_str().unwrap(),
+            ]);
+            assert!(out.status.success(), "{task}: {}", String::from_utf8_lossy(&out.stderr));
+            let mut m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+            let acc = m["accuracy"].as_f64().unwrap();
+            assert!(acc.is_finite() && acc >= 0.0, "{task}: accuracy {acc}");
+            m.as_object_mut().unwrap().remove("wall_s");
+            runs.push(m);
+            // The log carries the blend (weights and subgoals), as for a learned blender.
+            let bytes = std::fs::read(&mcap).unwrap();
+            assert!(bytes.windows(b"/blend".len()).any(|w| w == b"/blend"), "{task}: no blend channel");
+        }
+        assert_eq!(runs[0], runs[1], "{task}: the script is deterministic");
+    }
+    std::fs::remove_dir_all(&t).unwrap();
+}
+
+#[test]
+fn scripted_is_refused_for_skills_and_needs_real_skills() {
+    let t = tmpdir("scripted_err");
+    std::fs::create_dir_all(t.join("h1_walking")).unwrap();
+    random_reaching_policy(&t.join("h1_walking"));
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["--skill", "h1_reaching", "--policy", "scripted"], "applies to tasks"),
+        (vec!["--task", "far_reach", "--skills-dir", "/tmp"], "goes with --policy scripted"),
+        (vec!["--task", "far_reach", "--policy", "scripted", "--skills-dir", "/nonexistent"], "missing policy file"),
+        (vec!["--task", "far_reach", "--policy", "scripted", "--skills-dir", t.to_str().unwrap()], "not an h1_walking skill policy"),
+    ];
+    for (args, needle) in cases {
+        let out = sb_eval(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle) && err.trim().lines().count() == 1, "{args:?}: {err}");
+    }
+    std::fs::remove_dir_all(&t).unwrap();
+}

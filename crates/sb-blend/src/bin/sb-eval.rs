@@ -3,6 +3,7 @@
 //!     sb-eval --skill h1_walking --command 1,0 --rollouts 20 --seed 0 --threads 2 --json metrics.json
 //!     sb-eval --skill h1_reaching --policy assets/policies/h1_reaching
 //!     sb-eval --task far_reach --rollouts 20 --mcap far_reach.mcap
+//!     sb-eval --task box_push --policy scripted
 
 use std::fs::File;
 use std::io::Write;
@@ -14,7 +15,7 @@ use std::sync::Arc;
 use clap::Parser;
 use sb_blend::eval::{evaluate, Controller, EvalSpec, Metrics, StepView};
 use sb_blend::mcap_log::{part_path, McapLog};
-use sb_blend::{BlendedPolicy, Policy};
+use sb_blend::{BlendedPolicy, Policy, ScriptedBlender};
 use sb_sim::envs::{EnvKind, Skill};
 use sb_sim::{assets_dir, default_urdf_path, RobotModel};
 
@@ -35,8 +36,13 @@ struct Args {
     #[arg(long)]
     task: Option<String>,
     /// Policy directory (policy.json + policy.safetensors); default: assets/policies/<skill or task>.
+    /// With --task, `scripted` runs the task's hand-written blender over the skills in
+    /// --skills-dir instead (deterministic, no learning: the ceiling check of the skills).
     #[arg(long)]
     policy: Option<PathBuf>,
+    /// Where `--policy scripted` finds its skills, one directory per skill (default: assets/policies).
+    #[arg(long)]
+    skills_dir: Option<PathBuf>,
     /// Number of rollouts (one env each, run in parallel).
     #[arg(long, default_value_t = 20)]
     rollouts: usize,
@@ -148,8 +154,17 @@ fn run(args: Args, stop: &Arc<AtomicUsize>) -> Result<(), String> {
         return Err("--rollouts must be ≥ 1".into());
     }
     let dir = args.policy.clone().unwrap_or_else(|| assets_dir().join("policies").join(name));
+    let scripted = args.policy.as_deref() == Some(Path::new("scripted"));
+    if args.skills_dir.is_some() && !scripted {
+        return Err("--skills-dir goes with --policy scripted".into());
+    }
     let controller = match kind {
+        EnvKind::Skill(_) if scripted => return Err("--policy scripted applies to tasks (--task)".into()),
         EnvKind::Skill(_) => Controller::Skill(Policy::load(&dir).map_err(|e| e.to_string())?),
+        EnvKind::Task(t) if scripted => {
+            let skills = args.skills_dir.clone().unwrap_or_else(|| assets_dir().join("policies"));
+            Controller::Scripted(ScriptedBlender::load(t, &skills).map_err(|e| e.to_string())?)
+        }
         EnvKind::Task(_) => Controller::Blend(BlendedPolicy::load(&dir).map_err(|e| e.to_string())?),
     };
     if controller.env_name() != name {

@@ -1,0 +1,240 @@
+//! Scripted blenders: a hand-written, deterministic controller per task that computes the
+//! subgoals and per-joint weights a learned blender would output, from the task observation
+//! alone, over today's frozen skills. It is the ceiling check of the skills: if a script cannot
+//! solve a task, no blender trained over the same skills will either (issue 10).
+//!
+//! Both scripts drive walking and reaching through the same composition as a learned blender
+//! ([`Blender::compose`]); they only replace its network.
+
+use std::path::Path;
+
+use sb_sim::envs::{obs_layout, EnvKind, Skill, Task};
+use sb_sim::{Rotation, Vector};
+
+use crate::blend::{BlendSkill, BlendTrace, Blender, Weighting};
+use crate::policy::{Policy, PolicyError};
+
+/// Weight logit that makes a skill's softmax share 0 or 1 to within e⁻³⁰.
+const SATURATED: f32 = 30.0;
+
+/// FarReach: the robot walks until the targets sit this far in front of its wrists (m), in the
+/// middle of the reaching skill's forward range, then reaches.
+const FAR_STAND_X: f32 = 0.15;
+/// Hand-over band: fully walking beyond `FAR_HANDOVER.1` m from the standing spot, fully
+/// reaching within `FAR_HANDOVER.0`.
+const FAR_HANDOVER: (f32, f32) = (0.12, 0.30);
+/// Walking command: proportional gain (1/s) and limits (m/s, rad/s), inside the trained range.
+const WALK_GAIN: f32 = 1.2;
+const WALK_VX: (f32, f32) = (-0.5, 1.0);
+const WALK_VY: f32 = 0.5;
+const WALK_YAW_GAIN: f32 = 1.5;
+
+/// BoxPush: the pushing hand's centre stops this far behind the cube's centre (m): the cube's
+/// half-width plus the hand's.
+const PUSH_CONTACT: f32 = 0.06;
+/// Approach point behind the cube, and the lift that takes a hand over it when it starts on the
+/// wrong side (m).
+const PUSH_APPROACH: f32 = 0.10;
+const PUSH_LIFT: f32 = 0.10;
+/// The hand counts as behind the cube (ready to push) within these distances (m).
+const PUSH_BEHIND: f32 = 0.03;
+const PUSH_ALIGNED: f32 = 0.05;
+/// Largest hand displacement asked for in one step (m): about what the reaching skill was trained
+/// to cover in a fraction of a second.
+const PUSH_MAX_STEP: f32 = 0.25;
+
+pub struct ScriptedBlender {
+    pub task: Task,
+    pub blender: Blender,
+    pub skill_names: Vec<String>,
+    /// Index of the base yaw in the task observation.
+    yaw_at: usize,
+    obs_dim: usize,
+}
+
+fn smoothstep(x: f32) -> f32 {
+    let x = x.clamp(0.0, 1.0);
+    x * x * (3.0 - 2.0 * x)
+}
+
+/// Softmax logits (walking, reaching) that give reaching the share `w`.
+fn logits(w: f32) -> (f32, f32) {
+    let w = w.clamp(0.0, 1.0);
+    let l = if w <= 0.0 { -SATURATED } else if w >= 1.0 { SATURATED } else { (w / (1.0 - w)).ln().clamp(-SATURATED, SATURATED) };
+    (0.0, l)
+}
+
+fn vec3(s: &[f32]) -> Vector {
+    Vector::new(s[0], s[1], s[2])
+}
+
+impl ScriptedBlender {
+    /// The task's script over the skill policies found in `policies_dir/<skill>` (the shipped
+    /// skills by default).
+    pub fn load(task: Task, policies_dir: &Path) -> Result<Self, PolicyError> {
+        let kind = EnvKind::Task(task);
+        let names = task.skills();
+        if names != ["h1_walking", "h1_reaching"] {
+            return Err(PolicyError::Sidecar {
+                path: policies_dir.to_path_buf(),
+                message: format!("no script for the skills {names:?} of {}", task.name()),
+            });
+        }
+        let mut skills = vec![];
+        for name in names {
+            let policy = Policy::load(policies_dir.join(name))?;
+            let goal_dim = Skill::from_name(name).expect("a task names known skills").goal_dim();
+            if policy.meta.env != *name || policy.meta.action_dim != sb_sim::h1::NUM_JOINTS {
+                return Err(PolicyError::Sidecar {
+                    path: policies_dir.join(name).join("policy.json"),
+                    message: format!("not an {name} skill policy (env {}, {} actions)", policy.meta.env, policy.meta.action_dim),
+                });
+            }
+            // The script limits its own subgoals; the composition adds no clamp.
+            skills.push(BlendSkill { policy, goal_dim, low: f32::NEG_INFINITY, high: f32::INFINITY });
+        }
+        let layout = obs_layout(kind);
+        let euler = layout.iter().find(|(n, _)| *n == "base_euler").expect("every env observes its base euler angles");
+        let blender = Blender { skills, task_goal_dim: kind.goal_dim(), weighting: Weighting::PerJoint, num_joints: sb_sim::h1::NUM_JOINTS };
+        Ok(Self { task, blender, skill_names: names.iter().map(|s| s.to_string()).collect(), yaw_at: euler.1.end - 1, obs_dim: layout.last().expect("a layout").1.end })
+    }
+
+    pub fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+
+    /// The blender output for one observation row: [walking subgoal 3 | reaching subgoal 6 |
+    /// walking logits 19 | reaching logits 19].
+    pub fn script(&self, obs: &[f32], out: &mut [f32]) {
+        let yaw = obs[self.yaw_at];
+        let (walk, reach, w_reach) = match self.task {
+            Task::FarReach => far_reach(obs, yaw),
+            Task::BoxPush => box_push(obs, yaw),
+        };
+        let j = self.blender.num_joints;
+        out[..3].copy_from_slice(&walk);
+        out[3..9].copy_from_slice(&reach);
+        let (lw, lr) = logits(w_reach);
+        out[9..9 + j].fill(lw);
+        out[9 + j..9 + 2 * j].fill(lr);
+    }
+
+    /// Blended actions for `batch` task observations, with weights and subgoals in `trace`.
+    pub fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: BlendTrace) {
+        let od = self.blender.output_dim();
+        let mut out = vec![0.0; batch * od];
+        for r in 0..batch {
+            self.script(&obs[r * self.obs_dim..(r + 1) * self.obs_dim], &mut out[r * od..(r + 1) * od]);
+        }
+        self.blender.compose(&out, obs, batch, actions, trace);
+    }
+}
+
+/// Walking goal block (2·vx, 2·vy, ωz) for a body-frame command.
+fn walking_goal(vx: f32, vy: f32, wz: f32) -> [f32; 3] {
+    [2.0 * vx, 2.0 * vy, wz]
+}
+
+/// FarReach: walk (holding the spawn heading, the frame the targets are laid out in) until the
+/// targets are in front of the wrists, then hand every joint over to reaching, whose subgoal is
+/// the task's own wrist − target difference (both are in the heading frame).
+fn far_reach(obs: &[f32], yaw: f32) -> ([f32; 3], [f32; 6], f32) {
+    let (dl, dr) = (vec3(&obs[0..3]), vec3(&obs[3..6]));
+    let to_targets = -(dl + dr) * 0.5;
+    let (px, py) = (to_targets.x - FAR_STAND_X, to_targets.y);
+    let dist = (px * px + py * py).sqrt();
+    let w = smoothstep((FAR_HANDOVER.1 - dist) / (FAR_HANDOVER.1 - FAR_HANDOVER.0));
+    let go = 1.0 - w;
+    let vx = (WALK_GAIN * px).clamp(WALK_VX.0, WALK_VX.1) * go;
+    let vy = (WALK_GAIN * py).clamp(-WALK_VY, WALK_VY) * go;
+    let wz = (-WALK_YAW_GAIN * yaw).clamp(-1.0, 1.0) * go;
+    let mut reach = [0.0; 6];
+    reach.copy_from_slice(&obs[0..6]);
+    (walking_goal(vx, vy, wz), reach, w)
+}
+
+/// BoxPush: the hand on the far side of the cube from its goal goes behind the cube (over it if
+/// it starts on the wrong side), then drives it to the goal; the other hand stays where it is.
+/// Reaching drives every joint (the walking skill is unused within the 2.5-s episode).
+fn box_push(obs: &[f32], yaw: f32) -> ([f32; 3], [f32; 6], f32) {
+    let box_to_goal = -vec3(&obs[0..3]);
+    let wrist_rel = [vec3(&obs[3..6]), vec3(&obs[6..9])]; // wrist − box, world frame
+    let planar = Vector::new(box_to_goal.x, box_to_goal.y, 0.0);
+    let mut reach = [0.0; 6];
+    if planar.length() > 1e-3 {
+        let u = planar.normalize();
+        // Pushing left (+y) takes the right hand, pushing right the left one.
+        let hand = if u.y >= 0.0 { 1 } else { 0 };
+        let rel = wrist_rel[hand];
+        let along = rel.x * u.x + rel.y * u.y;
+        let across = (Vector::new(rel.x, rel.y, 0.0) - u * along).length();
+        let behind = along < -PUSH_BEHIND && across < PUSH_ALIGNED && rel.z.abs() < PUSH_ALIGNED;
+        // Target of the hand relative to the cube.
+        let target = if behind {
+            box_to_goal - u * PUSH_CONTACT
+        } else if along > -PUSH_BEHIND && across < PUSH_APPROACH {
+            // On the goal side or level with the cube: go over it.
+            -u * PUSH_APPROACH + Vector::Z * PUSH_LIFT
+        } else {
+            -u * PUSH_APPROACH
+        };
+        let mut step = rel - target; // wrist − target, world frame
+        if step.length() > PUSH_MAX_STEP {
+            step = step.normalize() * PUSH_MAX_STEP;
+        }
+        let heading = Rotation::from_rotation_z(-yaw) * step;
+        reach[3 * hand..3 * hand + 3].copy_from_slice(&heading.to_array());
+    }
+    (walking_goal(0.0, 0.0, 0.0), reach, 1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn far_reach_walks_towards_distant_targets_and_reaches_near_ones() {
+        let mut obs = vec![0.0; 12];
+        // Targets 1.5 m ahead and 1 m to the left of both wrists.
+        for h in 0..2 {
+            obs[3 * h..3 * h + 3].copy_from_slice(&[-1.5, -1.0, -0.5]);
+        }
+        let (walk, _, w) = far_reach(&obs, 0.0);
+        assert_eq!(w, 0.0);
+        assert!(walk[0] > 1.9 && walk[1] > 0.99 && walk[2] == 0.0, "{walk:?}");
+        // Targets at the standing spot: all reaching, no walking.
+        for h in 0..2 {
+            obs[3 * h..3 * h + 3].copy_from_slice(&[-FAR_STAND_X, 0.0, -0.5]);
+        }
+        let (walk, reach, w) = far_reach(&obs, 0.3);
+        assert_eq!(w, 1.0);
+        assert_eq!(walk, [0.0; 3]);
+        assert_eq!(&reach[..3], &obs[..3]);
+        // A turned robot turns back to the spawn heading while walking.
+        obs[0] = -1.0;
+        obs[3] = -1.0;
+        assert!(far_reach(&obs, 0.3).0[2] < -0.4);
+    }
+
+    #[test]
+    fn box_push_goes_behind_the_cube_then_pushes_it_to_its_goal() {
+        // Goal 0.3 m to the left (+y) of the cube: the right hand pushes.
+        let mut obs = vec![0.0; 12];
+        obs[0..3].copy_from_slice(&[0.0, -0.3, 0.0]);
+        obs[3..6].copy_from_slice(&[-0.3, 0.22, 0.05]); // left wrist − box
+        obs[6..9].copy_from_slice(&[-0.3, -0.2, 0.05]); // right wrist − box: behind-right, not aligned
+        let (_, reach, w) = box_push(&obs, 0.0);
+        assert_eq!(w, 1.0);
+        assert_eq!(&reach[..3], &[0.0; 3]); // the left hand stays
+        // Approach: towards (0, −0.10, 0) relative to the cube, so wrist − target = (−0.3, −0.1, 0.05).
+        assert!((reach[3] + 0.25 * 0.3 / (0.3f32.powi(2) + 0.01 + 0.0025).sqrt()).abs() < 1e-4, "{reach:?}");
+        // Behind and aligned: push to the goal.
+        obs[6..9].copy_from_slice(&[0.0, -0.07, 0.0]);
+        let (_, reach, _) = box_push(&obs, 0.0);
+        // target = (0, 0.3 − 0.06, 0): wrist − target = (0, −0.31, 0), capped at 0.25.
+        assert!((reach[3]).abs() < 1e-6 && (reach[4] + 0.25).abs() < 1e-5, "{reach:?}");
+        // At the goal: nothing to do.
+        obs[0..3].copy_from_slice(&[0.0, 0.0, 0.0]);
+        assert_eq!(box_push(&obs, 0.0).1, [0.0; 6]);
+    }
+}
