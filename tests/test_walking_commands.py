@@ -121,3 +121,23 @@ def test_walking_starts_at_any_heading_and_other_envs_at_zero():
                                  init_yaw_max=0).state()["rpy"][:, 2]) < 1e-3)
     with pytest.raises(ValueError, match="init_yaw_max"):
         sb.make("h1_walking", num_envs=1, init_yaw_max=4.0)
+
+
+def test_the_gait_reference_swings_the_hip_yaws_with_the_turn_command():
+    # The critic sees q − q_ref (the last 19 privileged values): the hip yaws' reference is
+    # ∓0.3·ωz·sin φ (left, right), zero without a turn command.
+    env = sb.make("h1_walking", num_envs=2, seed=0, threads=1, **QUIET)
+    env.set_goals(np.array([[0.0, 0.0, 1.0], [0.5, 0.0, 0.0]], np.float32))
+    env.reset()
+    clock = env.obs_layout["clock"]
+    swings = []
+    for _ in range(20):
+        obs, priv, _, _, _ = env.step(np.zeros((2, 19), np.float32))
+        sin = obs[:, clock][:, 0]
+        q = env.state()["q"]
+        q_minus_ref = priv[:, -19:]
+        np.testing.assert_allclose(q_minus_ref[0, 0], q[0, 0] + 0.3 * sin[0], atol=1e-5)
+        np.testing.assert_allclose(q_minus_ref[0, 5], q[0, 5] - 0.3 * sin[0], atol=1e-5)
+        np.testing.assert_allclose(q_minus_ref[1, [0, 5]], q[1, [0, 5]], atol=1e-5)
+        swings.append(abs(sin[0]))
+    assert max(swings) > 0.9  # the phase went through a full swing

@@ -54,6 +54,13 @@ struct Bodies {
     markers: Vec<usize>,
 }
 
+/// Hip-yaw amplitude of the turning gait reference, rad per rad/s of commanded ωz: the left hip
+/// yaw follows −k·ωz·sin φ and the right +k·ωz·sin φ, so each foot turns towards the turn while it
+/// swings and the pelvis turns over it while it stands. Measured before it was added: a walking
+/// policy that never turned, with this pattern added open-loop at 0.3 rad, turned at +0.25 and
+/// −0.29 rad/s for the two signs without falling (other phases turned one way only or not at all).
+const TURN_HIP_YAW: f32 = 0.3;
+
 /// What a policy step observed of the robot.
 struct Snapshot {
     base: BaseState,
@@ -348,10 +355,20 @@ impl Env {
     }
 
     /// Gait reference: the default pose plus mirrored swing offsets (hip flexes, knee flexes twice
-    /// as much, ankle keeps the foot parallel), zero near double support.
+    /// as much, ankle keeps the foot parallel), zero near double support; and, for a turn, hip yaws
+    /// swinging with the commanded ωz (see `TURN_HIP_YAW`).
     fn gait_reference(&self, gait: &Gait) -> [f32; NUM_JOINTS] {
         let mut q = self.cfg.sim.gains.default_q;
-        if !self.kind.has_gait() || gait.sin.abs() < 0.1 {
+        if !self.kind.has_gait() {
+            return q;
+        }
+        let wz = match self.goal {
+            Goal::Velocity { cmd, .. } => cmd[2],
+            _ => 0.0,
+        };
+        q[0] -= TURN_HIP_YAW * wz * gait.sin;
+        q[5] += TURN_HIP_YAW * wz * gait.sin;
+        if gait.sin.abs() < 0.1 {
             return q;
         }
         let swing = [(-gait.sin).max(0.0), gait.sin.max(0.0)]; // left swings while sin < 0

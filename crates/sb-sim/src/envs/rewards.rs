@@ -79,15 +79,11 @@ pub fn track_vel_hard(c: &Ctx) -> f32 {
 
 // ------------------------------------------------------------------ gait shaping (walking)
 
-/// Hip yaw joints (left, right): turning moves them, so the gait reference leaves them free.
-const HIP_YAW: [usize; 2] = [0, 5];
-
-/// Tracks the gait reference. **Deviations:** the reference is the default pose plus physically
-/// consistent, mirrored swing offsets, not absolute zeros (quirk 3); and it leaves the hip yaws
-/// out: a turning gait swings them with the commanded ωz, and holding them at the straight-walking
-/// pose kept the policy from ever turning (docs/deviations.md).
+/// Tracks the gait reference. **Deviation (quirk 3):** the reference is the default pose plus
+/// physically consistent, mirrored swing offsets, and hip yaws that swing with the commanded ωz,
+/// not absolute zeros (docs/deviations.md).
 pub fn joint_pos(c: &Ctx) -> f32 {
-    let e = norm((0..c.q_ref.len()).filter(|k| !HIP_YAW.contains(k)).map(|k| c.joints.q[k] - c.q_ref[k]));
+    let e = norm((0..c.q_ref.len()).map(|k| c.joints.q[k] - c.q_ref[k]));
     (-2.0 * e).exp() - 0.2 * e.clamp(0.0, 0.5)
 }
 
@@ -394,11 +390,6 @@ mod tests {
         let mut f = fixture();
         f.joints.q[3] += 0.5;
         assert!(close(eval(&f, joint_pos), (-1.0f32).exp() - 0.1));
-        // The hip yaws are free: a turning gait swings them.
-        let mut f = fixture();
-        f.joints.q[0] += 0.3;
-        f.joints.q[5] -= 0.3;
-        assert!(close(eval(&f, joint_pos), 1.0));
     }
 
     #[test]
