@@ -212,8 +212,9 @@ def main():
     p.add_argument("--targets", type=int, default=20, help="reaching targets, one per second")
     p.add_argument("--seeds", type=int, default=3, help="rollouts per case (ours: seeds; MuJoCo is deterministic)")
     p.add_argument("--joints", nargs="+", default=["0,0", "0.1,1"], metavar="ARMATURE,DAMPING",
-                   help="MuJoCo joint armature (kg·m²) and damping (N·m·s/rad) to try: the URDF has neither "
-                        "(0,0, as the official IsaacGym asset); the official MJCF has 0.1,1")
+                   help="MuJoCo joint armature (kg·m²) and damping (N·m·s/rad) to try: 0.1,1 is what our "
+                        "simulator adds to every joint (like for like); 0,0 the bare URDF, as the official "
+                        "IsaacGym asset")
     p.add_argument("--json", metavar="PATH", help="write the results as JSON")
     args = p.parse_args()
     if abs(round(POLICY_DT / args.mujoco_dt) * args.mujoco_dt - POLICY_DT) > 1e-9:
