@@ -149,9 +149,33 @@ pub struct Metrics {
     /// The command-grid protocol's tracking figures (walking with `command_grid`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub commands: Option<CommandGridMetrics>,
+    /// Reaching: the per-hand error at target switches by region of the target space.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub regions: Option<Vec<RegionMetrics>>,
     /// True when the evaluation was stopped early: `rollouts` counts only those that had ended.
     pub partial: bool,
 }
+
+/// One region of the reaching target space (offsets from the rest wrist; y outward for either hand).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct RegionMetrics {
+    pub region: &'static str,
+    /// Mean per-axis error of one hand at the switch, m.
+    pub error: f64,
+    /// Hand targets in the region.
+    pub samples: usize,
+}
+
+/// Regions reported for reaching: the official sphere, and the parts the tasks need beyond it (a
+/// target can be in several).
+pub const REACH_REGIONS: [(&str, fn([f32; 3]) -> bool); 6] = [
+    ("all targets", |_| true),
+    ("within the official 0.25-m sphere", |d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() <= 0.25),
+    ("forward, x > +0.30 m", |d| d[0] > 0.30),
+    ("high, z > +0.50 m (FarReach)", |d| d[2] > 0.50),
+    ("low, z < -0.10 m (table)", |d| d[2] < -0.10),
+    ("across the midline, y < -0.15 m", |d| d[1] < -0.15),
+];
 
 /// What a logger sees of rollout 0: its state after the reset, then after each control step.
 pub struct StepView<'a> {
@@ -212,6 +236,8 @@ struct Rollout {
     steps: usize,
     /// Accuracy samples.
     acc: Vec<f64>,
+    /// Reaching: (region mask, error) per hand at each switch.
+    regions: Vec<(u32, f64)>,
     fell: bool,
     /// BoxPush: the error after its last non-done step.
     last_error: f64,
@@ -261,7 +287,7 @@ pub fn evaluate(
     let one_second = (1.0 / cfg.sim.policy_dt()).round() as usize;
     let names = env.reward_names();
     let mut active = vec![true; n];
-    let mut rollouts = vec![Rollout { sums: [0.0; 5], steps: 0, acc: vec![], fell: false, last_error: f64::NAN }; n];
+    let mut rollouts = vec![Rollout { sums: [0.0; 5], steps: 0, acc: vec![], regions: vec![], fell: false, last_error: f64::NAN }; n];
     let start = std::time::Instant::now();
     // Command grid: each rollout's current command, when it switches next, and when it switched.
     let grid = grid_commands();
@@ -389,6 +415,9 @@ pub fn evaluate(
                     let err = switch_error(kind, w, base.position.z, g)?;
                     if e.goal_age() == 0 {
                         r.acc.push(err);
+                        if kind == EnvKind::Skill(Skill::Reaching) {
+                            r.regions.extend(reach_regions(e, w, g)?);
+                        }
                     }
                     Some(err)
                 }
@@ -460,6 +489,18 @@ pub fn evaluate(
             cells,
         }
     });
+    let regions = (kind == EnvKind::Skill(Skill::Reaching)).then(|| {
+        REACH_REGIONS
+            .iter()
+            .enumerate()
+            .map(|(k, (name, _))| {
+                let errs: Vec<f64> =
+                    counted.iter().flat_map(|r| r.regions.iter()).filter(|(m, _)| m & (1 << k) != 0).map(|(_, e)| *e).collect();
+                let error = if errs.is_empty() { f64::NAN } else { errs.iter().sum::<f64>() / errs.len() as f64 };
+                RegionMetrics { region: name, error, samples: errs.len() }
+            })
+            .collect()
+    });
     let m = acc.iter().sum::<f64>() / acc.len().max(1) as f64;
     let sd = (acc.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / acc.len().max(1) as f64).sqrt();
     Ok(Metrics {
@@ -480,6 +521,7 @@ pub fn evaluate(
         env_steps: n * steps_done,
         wall_s: start.elapsed().as_secs_f64(),
         commands,
+        regions,
         partial,
     })
 }
@@ -494,6 +536,21 @@ fn accuracy_metric(kind: EnvKind, grid: bool) -> &'static str {
         EnvKind::Task(Task::FarReach) => "mean per-axis wrist error at target switches, every 5 s (m)",
         EnvKind::Task(Task::BoxPush) => "mean per-axis |box − goal| at the end of the rollout (m)",
     }
+}
+
+/// Each hand's (region mask, error) at a reaching switch against target pair `g`.
+fn reach_regions(e: &sb_sim::envs::Env, w: &sb_sim::World, g: &[f32]) -> Result<[(u32, f64); 2], SimError> {
+    let rest = e.anchors().wrists;
+    let mut out = [(0, 0.0); 2];
+    for (h, name) in ["left_wrist_link", "right_wrist_link"].into_iter().enumerate() {
+        let p = w.link_pose(name)?.translation;
+        let t = &g[3 * h..3 * h + 3];
+        let side = if h == 0 { 1.0 } else { -1.0 };
+        let d = [t[0] - rest[h].x, side * (t[1] - rest[h].y), t[2] - rest[h].z];
+        let mask = REACH_REGIONS.iter().enumerate().filter(|(_, (_, inside))| inside(d)).map(|(k, _)| 1 << k).sum();
+        out[h] = (mask, mean_abs(&[p.x, p.y, p.z], t));
+    }
+    Ok(out)
 }
 
 /// Error against the current target (read at a goal switch: the previous target, spec §5.2).

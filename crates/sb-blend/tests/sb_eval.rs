@@ -195,3 +195,27 @@ fn scripted_is_refused_for_skills_and_needs_real_skills() {
     }
     std::fs::remove_dir_all(&t).unwrap();
 }
+
+#[test]
+fn reaching_reports_its_error_by_region_of_the_target_space() {
+    let t = tmpdir("regions");
+    let json = t.join("m.json");
+    let out = sb_eval(&["--skill", "h1_reaching", "--rollouts", "4", "--seed", "2", "--threads", "2", "--json", json.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let regions = m["regions"].as_array().unwrap();
+    assert_eq!(regions.len(), 6);
+    // "all targets" holds both hands of every switch, and its mean is the accuracy.
+    let all = &regions[0];
+    assert_eq!(all["samples"].as_u64().unwrap(), 2 * m["accuracy_samples"].as_u64().unwrap());
+    assert!((all["error"].as_f64().unwrap() - m["accuracy"].as_f64().unwrap()).abs() < 1e-9);
+    let parts: u64 = regions[1..].iter().map(|r| r["samples"].as_u64().unwrap()).sum();
+    assert!(parts > 0 && regions.iter().all(|r| r["samples"].as_u64().unwrap() <= all["samples"].as_u64().unwrap()));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("| reaching, high, z > +0.50 m (FarReach) |"));
+    // Other envs have no regions.
+    let out = sb_eval(&["--skill", "h1_walking", "--rollouts", "1", "--json", json.to_str().unwrap()]);
+    assert!(out.status.success());
+    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert!(m.get("regions").is_none());
+    std::fs::remove_dir_all(&t).unwrap();
+}

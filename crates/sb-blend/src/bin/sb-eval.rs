@@ -266,6 +266,9 @@ fn print_table(m: &Metrics) {
             );
         }
     }
+    for r in m.regions.iter().flatten() {
+        println!("| reaching, {} | {:.4} m (n = {}) |", r.region, r.error, r.samples);
+    }
     println!("| falls | {} / {} |", m.falls, m.rollouts);
     println!("| env steps, wall time | {}, {:.2} s ({:.0} env steps/s incl. inference) |", m.env_steps, m.wall_s, m.env_steps as f64 / m.wall_s);
 }
