@@ -6,7 +6,8 @@ one run, written to docs/performance.md (+ docs/performance-growth.png).
 
 Builds what it needs (cargo --release), installs MuJoCo into the running interpreter if missing
 (benchmark-only dependency). Sections: physics vs MuJoCo (1/8/64 worlds, 1/2 threads), env through
-Python vs the raw Rust loop, a PPO iteration split, Rust MLP inference vs torch, sb-eval throughput
+Python vs the raw Rust loop, the rapier patch against stock rapier (a second build of sim_bench), a PPO
+iteration split, Rust MLP inference vs torch, sb-eval throughput
 and peak memory, and cost growth with worlds (1 → 1024) and scene complexity. Each figure is the
 median of repeated runs with min and max. Do not run it while anything else loads the machine.
 """
@@ -59,6 +60,53 @@ def sim_section(repeats, seconds):
     scaling = {r["worlds"]: r["steps_per_s_median"] / single[r["worlds"]] for r in ours if r["threads"] == 2}
     lines += ["", "sb-sim 2-thread scaling: " + ", ".join(f"{w} worlds {s:.2f}×" for w, s in scaling.items()) + "."]
     return lines, {"sim_vs_mujoco_64x2": ratios.get((64, 2)), "scaling_64": scaling.get(64)}
+
+
+def stock_sim_bench():
+    """`sim_bench` built against stock rapier3d 0.36.1: this commit's workspace without its
+    `[patch.crates-io]` section (docs/rapier-patch.md), exported to target/stock-rapier/src and built
+    into its own target directory (kept between runs, so only the first run compiles)."""
+    import re
+    import shutil
+    import tarfile
+    import io
+
+    base = os.path.join(REPO, "target", "stock-rapier")
+    src = os.path.join(base, "src")
+    shutil.rmtree(src, ignore_errors=True)
+    os.makedirs(src)
+    tar = subprocess.run(["git", "archive", "HEAD", "Cargo.toml", "Cargo.lock", ".cargo", "crates", "assets"], cwd=REPO, check=True,
+                         capture_output=True).stdout
+    tarfile.open(fileobj=io.BytesIO(tar)).extractall(src)
+    toml = open(os.path.join(src, "Cargo.toml")).read()
+    stock = re.sub(r"\n\[patch\.crates-io\][^\[]*", "\n", toml)
+    assert "[patch" not in stock, "could not remove the [patch.crates-io] section"
+    open(os.path.join(src, "Cargo.toml"), "w").write(stock)
+    subprocess.run(["cargo", "build", "-q", "--release", "-p", "sb-sim", "--example", "sim_bench",
+                    "--target-dir", os.path.join(base, "target")], cwd=src, check=True)
+    return os.path.join(base, "target", "release", "examples", "sim_bench")
+
+
+def patch_section(pairs, seconds):
+    stock = stock_sim_bench()
+    patched = os.path.join(REPO, "target", "release", "examples", "sim_bench")
+    rates = {"stock": {}, "patched": {}}
+    for _ in range(pairs):  # alternate, so drift in the machine's speed hits both alike
+        for name, exe in (("stock", stock), ("patched", patched)):
+            out = subprocess.run([exe, "--repeats", "1", "--seconds", str(seconds), "--worlds", "1,64",
+                                  "--threads", "1,2"], check=True, capture_output=True, text=True).stdout
+            for r in (json.loads(l) for l in out.splitlines() if l.startswith("{")):
+                rates[name].setdefault((r["worlds"], r["threads"]), []).append(r["steps_per_s_median"])
+    lines = ["## The rapier patch: stock 0.36.1 vs the vendored branch-sparse multibody code", "",
+             f"`sim_bench` (H1 holding its default pose, reset every simulated second) built from this commit with and "
+             f"without `[patch.crates-io]`; the two binaries alternate, {pairs} runs each (docs/rapier-patch.md).", "",
+             "| worlds | threads | stock physics steps/s | patched | patched / stock (medians) |", "|---|---|---|---|---|"]
+    ratios = {}
+    for key in sorted(rates["stock"]):
+        s, p = rates["stock"][key], rates["patched"][key]
+        ratios[key] = statistics.median(p) / statistics.median(s)
+        lines.append(f"| {key[0]} | {key[1]} | {med(s)} | {med(p)} | {ratios[key]:.2f}× |")
+    return lines, {f"patched_over_stock_{w}x{t}": r for (w, t), r in ratios.items()}
 
 
 def env_section(repeats, seconds):
@@ -172,15 +220,15 @@ def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--quick", action="store_true", help="fewer repeats and shorter runs (a smoke test, noisy)")
     p.add_argument("--out", default=os.path.join(REPO, "docs", "performance.md"))
-    p.add_argument("--only", help="comma-separated sections: sim,env,ppo,inference,eval,growth")
+    p.add_argument("--only", help="comma-separated sections: sim,patch,env,ppo,inference,eval,growth")
     a = p.parse_args()
     reps, secs = (2, 0.5) if a.quick else (5, 1.5)
-    only = set(a.only.split(",")) if a.only else {"sim", "env", "ppo", "inference", "eval", "growth"}
+    only = set(a.only.split(",")) if a.only else {"sim", "patch", "env", "ppo", "inference", "eval", "growth"}
     subprocess.run(["cargo", "build", "-q", "--release", "-p", "sb-sim", "--examples"], cwd=REPO, check=True)
     t0 = time.time()
     sections, headline = [], {}
     png = os.path.join(os.path.dirname(a.out), "performance-growth.png")
-    steps = [("sim", lambda: sim_section(reps, secs)), ("env", lambda: env_section(5 if not a.quick else 1, 5 if not a.quick else 1)),
+    steps = [("sim", lambda: sim_section(reps, secs)), ("patch", lambda: patch_section(3 if not a.quick else 1, secs)), ("env", lambda: env_section(5 if not a.quick else 1, 5 if not a.quick else 1)),
              ("ppo", lambda: ppo_section(5 if not a.quick else 1)), ("inference", lambda: inference_section(7 if not a.quick else 2)),
              ("eval", lambda: sb_eval_section(3 if not a.quick else 1)), ("growth", lambda: growth_section(3 if not a.quick else 1, 1.0 if not a.quick else 0.3, png))]
     for name, fn in steps:
