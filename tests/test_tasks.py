@@ -74,6 +74,33 @@ def test_blender_smoke_run_exports_its_skills(tmp_path):
     np.testing.assert_allclose(w.sum(axis=1), 1.0, atol=1e-6)
 
 
+def test_blender_with_noise_on_its_outputs_trains_exports_and_applies_the_blend(tmp_path):
+    # BlenderOutputModel: PPO's actions are the 47 blender outputs; the env blends them.
+    out = tmp_path / "outputs"
+    train_main(["task", "far_reach", "--out", str(out), "--iterations", "2", "--num-envs", "4", "--threads", "1",
+                "--torch-threads", "1", "--set", "actor.class_name=skillblender.hierarchical:BlenderOutputModel",
+                "--set", "actor.distribution_cfg.init_std=0.3"])
+    meta = json.loads((out / "policy" / "policy.json").read_text())
+    assert meta["action_dim"] == 3 + 6 + 2 * 19 and meta["blend"]["task_goal_dim"] == 6
+    from skillblender.blend import blend as compose
+    from skillblender.export import load_policy
+    from skillblender.rsl import BlendingEnv
+
+    cfg = json.loads((out / "config.json").read_text())["train"]["actor"]
+    env = sb.make("far_reach", num_envs=3, seed=0, threads=1, obs_noise=False, action_delay=False, action_noise=0)
+    wrapped = BlendingEnv(env, cfg["skills"], cfg["task_goal_dim"])
+    assert wrapped.num_actions == 47
+    net = load_policy(out / "policy")
+    skills = wrapped.blend_skills
+    obs = env.obs.copy()
+    outputs = net(obs)
+    want, _, _ = compose(outputs, obs, 6, [s.__class__(lambda x, p=s.policy: p(torch.from_numpy(x)).numpy(),
+                                                       s.goal_dim, s.low, s.high, s.obs_dim) for s in skills], 19)
+    wrapped.step(torch.from_numpy(outputs))
+    # The env was stepped with the blended joint actions (the last action it observes).
+    np.testing.assert_allclose(env.obs[:, env.obs_layout["last_action"]], want, atol=1e-5)
+
+
 def test_unknown_task_is_refused():
     with pytest.raises(SystemExit):
         train_main(["task", "cabinet_close", "--out", "/tmp/never"])

@@ -4,7 +4,12 @@ every frozen skill and per-joint weight logits, and whose action mean is a = Σ�
 `BlendedModel` plugs into rsl-rl-lib's PPO as the actor (`class_name`
 "skillblender.hierarchical:BlendedModel"); the critic stays a plain `MLPModel`. The frozen skills
 are kept outside the module tree (no parameters in the optimizer or the checkpoint, as the official
-code), but gradients flow through them into the blender's outputs.
+code), but gradients flow through them into the blender's outputs. Its exploration noise is on the
+19 blended joint actions (spec §4.2).
+
+`BlenderOutputModel` is the same network with the exploration noise on the blender's outputs
+instead (the subgoals and weight logits are PPO's actions): `BlendingEnv` then applies the blend
+inside the env step. Same export, same inference; only training differs.
 """
 from __future__ import annotations
 
@@ -47,6 +52,13 @@ class FrozenSkill:
         return Skill(self, self.goal_dim, low, high, self.obs_dim)
 
 
+def frozen_skills(skills: list[str]) -> list[FrozenSkill]:
+    frozen = [FrozenSkill(Path(d)) for d in skills]
+    if not frozen:
+        raise ValueError("a blender needs at least one skill")
+    return frozen
+
+
 class BlendedModel(MLPModel):
     """rsl-rl actor: blender MLP → (subgoals, weight logits) → blended action mean → Gaussian."""
 
@@ -55,9 +67,7 @@ class BlendedModel(MLPModel):
                  per_joint: bool = True):
         super().__init__(obs, obs_groups, obs_set, output_dim_, hidden_dims, activation, obs_normalization,
                          distribution_cfg)
-        frozen = [FrozenSkill(Path(d)) for d in skills]
-        if not frozen:
-            raise ValueError("a blender needs at least one skill")
+        frozen = frozen_skills(skills)
         # A plain attribute, not a submodule: frozen weights stay out of state_dict and optimizer.
         object.__setattr__(self, "frozen", frozen)
         self.blend_skills = [f.as_blend_skill() for f in frozen]
@@ -75,3 +85,22 @@ class BlendedModel(MLPModel):
             self.distribution.update(mean)
             return self.distribution.sample()
         return mean
+
+
+class BlenderOutputModel(MLPModel):
+    """rsl-rl actor whose actions are the blender's outputs (subgoals, weight logits): the Gaussian
+    exploration noise is on them, and `BlendingEnv` turns them into joint actions. The MLP is the
+    blender network itself, exported exactly as `BlendedModel`'s."""
+
+    def __init__(self, obs, obs_groups, obs_set, output_dim_: int, hidden_dims=(512, 256, 128), activation="elu",
+                 obs_normalization=True, distribution_cfg=None, skills: list[str] = (), task_goal_dim: int = 0,
+                 per_joint: bool = True, num_joints: int = 19):
+        super().__init__(obs, obs_groups, obs_set, output_dim_, hidden_dims, activation, obs_normalization,
+                         distribution_cfg)
+        frozen = frozen_skills(skills)
+        object.__setattr__(self, "frozen", frozen)
+        self.blend_skills = [f.as_blend_skill() for f in frozen]
+        self.num_joints, self.task_goal_dim, self.per_joint = num_joints, task_goal_dim, per_joint
+        if output_dim_ != output_dim(self.blend_skills, num_joints, per_joint):
+            raise ValueError(f"the env takes {output_dim_} blender outputs, the skills need "
+                             f"{output_dim(self.blend_skills, num_joints, per_joint)}")

@@ -48,3 +48,27 @@ class RslRlEnv(RslVecEnv):
             "log": {f"/reward/{k}": v for k, v in info["rewards"].items()},
         }
         return self._obs(), torch.from_numpy(rewards.copy()), torch.from_numpy(dones.copy()), extras
+
+
+class BlendingEnv(RslRlEnv):
+    """A task env whose actions are a blender's outputs ([subgoals | weight logits]): each step
+    blends the frozen skills' actions (no gradients) and steps the task env with them. For
+    `BlenderOutputModel`, which puts PPO's exploration noise on the blender's outputs."""
+
+    def __init__(self, env: VecEnv, skills: list[str], task_goal_dim: int, per_joint: bool = True):
+        from .blend import output_dim
+        from .hierarchical import frozen_skills
+
+        super().__init__(env)
+        self.blend_skills = [f.as_blend_skill() for f in frozen_skills(skills)]
+        self.task_goal_dim, self.per_joint, self.num_joints = task_goal_dim, per_joint, env.num_actions
+        self.num_actions = output_dim(self.blend_skills, env.num_actions, per_joint)
+
+    def step(self, actions: torch.Tensor):
+        from .blend import blend_torch
+
+        with torch.no_grad():
+            obs = torch.from_numpy(self.env.obs)  # read before the step overwrites it
+            joints, _, _ = blend_torch(actions.detach(), obs, self.task_goal_dim, self.blend_skills,
+                                       self.num_joints, self.per_joint)
+        return super().step(joints)

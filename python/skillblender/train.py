@@ -66,7 +66,7 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
     from . import make
     from .configs import is_task
     from .paths import policies_dir
-    from .rsl import RslRlEnv
+    from .rsl import BlendingEnv, RslRlEnv
 
     torch.manual_seed(seed)
     np.random.seed(seed)
@@ -91,7 +91,13 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
             paths.append(str(dst.resolve()))
         cfg["actor"]["skills"] = paths
         cfg["actor"]["task_goal_dim"] = env.obs_layout["goal"].stop
-    rsl_env = RslRlEnv(env)
+    if is_task(name) and cfg["actor"]["class_name"].endswith(":BlenderOutputModel"):
+        # Exploration noise on the blender's outputs: they are PPO's actions, the env blends.
+        a = cfg["actor"]
+        rsl_env = BlendingEnv(env, a["skills"], a["task_goal_dim"], a.get("per_joint", True))
+        a["num_joints"] = env.num_actions
+    else:
+        rsl_env = RslRlEnv(env)
     with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the model summaries
         runner = OnPolicyRunner(rsl_env, cfg, log_dir=None, device="cpu")
     return env, rsl_env, runner
