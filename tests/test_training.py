@@ -168,3 +168,11 @@ def test_sigterm_saves_and_exports(tmp_path):
     assert p.returncode == 143, log  # 128 + SIGTERM: interrupted, unlike a finished run
     assert "interrupted by SIGTERM" in log
     assert (out / "checkpoint.pt").is_file() and (out / "policy" / "policy.json").is_file()
+
+
+def test_export_with_onnx(run_dir, tmp_path):
+    ort = pytest.importorskip("onnxruntime")
+    sb_train(["export", str(run_dir), "--to", str(tmp_path / "o"), "--onnx"])
+    obs = np.random.default_rng(2).normal(size=(5, 69)).astype(np.float32)
+    got = ort.InferenceSession(str(tmp_path / "o" / "policy.onnx")).run(None, {"obs": obs})[0]
+    np.testing.assert_allclose(got, load_policy(tmp_path / "o")(obs), atol=1e-5)

@@ -49,8 +49,8 @@ def blend_torch(out, task_obs, task_goal_dim: int, skills: Sequence[Skill], num_
     if out.shape[-1] != output_dim(skills, num_joints, per_joint):
         raise ValueError(f"blender output has {out.shape[-1]} values, expected {output_dim(skills, num_joints, per_joint)}")
     n_goal = sum(s.goal_dim for s in skills)
-    logits = out[:, n_goal:].reshape(len(out), k, num_joints if per_joint else 1)
-    w = torch.softmax(logits, dim=1).expand(len(out), k, num_joints)
+    logits = out[:, n_goal:].reshape(-1, k, num_joints if per_joint else 1)  # -1: batch-size free (ONNX)
+    w = torch.softmax(logits, dim=1).expand(-1, k, num_joints)
     actions, goals, at = 0.0, [], 0
     for i, s in enumerate(skills):
         g = out[:, at:at + s.goal_dim].clamp(s.low, s.high)

@@ -566,7 +566,14 @@ def export(args) -> None:
         shutil.copytree(run / "policy" / "skills", to / "skills")
     meta = json.loads((to / "policy.json").read_text())
     plot_curve(run, to / "training_curve.png", f"{meta['env']}: PPO on CPU", meta["training"].get("stages"))
-    print(f"exported {run} to {to}")
+    if args.onnx:
+        from .onnx_export import export_onnx
+
+        try:
+            export_onnx(to)
+        except ImportError as e:
+            raise CliError(f"--onnx needs the {e.name} package: pip install -e .[onnx]") from None
+    print(f"exported {run} to {to}" + (" (+ policy.onnx)" if args.onnx else ""))
 
 
 def _run_args(s, what: str) -> None:
@@ -641,6 +648,9 @@ def _main(argv) -> int:
     e.add_argument("--to", required=True)
     e.add_argument("--from-checkpoint", action="store_true",
                    help="export the run's last checkpoint (for a run that was stopped before it finished)")
+    e.add_argument("--onnx", action="store_true",
+                   help="also write policy.onnx: obs → actions in one graph (a blender with its frozen skills; "
+                        "needs `pip install -e .[onnx]`; run it with onnxruntime)")
     args = p.parse_args(argv)
     if args.command == "skill" and args.skill not in SKILLS:
         p.error(f"unknown skill {args.skill!r} (known: {', '.join(SKILLS)})")
