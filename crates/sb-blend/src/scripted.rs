@@ -14,9 +14,6 @@ use sb_sim::{Rotation, Vector};
 use crate::blend::{BlendSkill, BlendTrace, Blender, Weighting};
 use crate::policy::{Policy, PolicyError};
 
-/// The arm joints (shoulders and elbows) in the action order.
-const ARMS: std::ops::Range<usize> = 11..19;
-
 /// Weight logit that makes a skill's softmax share 0 or 1 to within e⁻³⁰.
 const SATURATED: f32 = 30.0;
 
@@ -25,9 +22,11 @@ const SATURATED: f32 = 30.0;
 const FAR_STAND_X: f32 = 0.15;
 /// Hand-over band: fully walking beyond `FAR_HANDOVER.1` m from the standing spot, fully
 /// reaching within `FAR_HANDOVER.0`.
-const FAR_HANDOVER: (f32, f32) = (0.12, 0.30);
-/// Walking command: proportional gain (1/s) and limits (m/s, rad/s), inside the trained range.
-const WALK_GAIN: f32 = 1.2;
+const FAR_HANDOVER: (f32, f32) = (0.20, 0.35);
+/// Walking command: speed towards the standing spot, proportional to its distance (gain 1/s) and
+/// at least the training's smallest non-zero command; limits inside the trained range (m/s, rad/s).
+const WALK_GAIN: f32 = 0.6;
+const WALK_MIN_SPEED: f32 = 0.3;
 const WALK_VX: (f32, f32) = (-0.5, 1.0);
 const WALK_VY: f32 = 0.5;
 const WALK_YAW_GAIN: f32 = 1.5;
@@ -52,8 +51,6 @@ pub struct ScriptedBlender {
     pub skill_names: Vec<String>,
     /// Index of the base yaw in the task observation.
     yaw_at: usize,
-    /// Where q − q₀ (19 values) starts in the task observation.
-    dof_pos_at: usize,
     obs_dim: usize,
 }
 
@@ -102,7 +99,7 @@ impl ScriptedBlender {
         let block = |name: &str| layout.iter().find(|(n, _)| *n == name).map(|(_, r)| r.clone()).expect("every env observes its proprioception");
         let euler = ("base_euler", block("base_euler"));
         let blender = Blender { skills, task_goal_dim: kind.goal_dim(), weighting: Weighting::PerJoint, num_joints: sb_sim::h1::NUM_JOINTS };
-        Ok(Self { task, blender, skill_names: names.iter().map(|s| s.to_string()).collect(), yaw_at: euler.1.end - 1, dof_pos_at: block("dof_pos").start, obs_dim: layout.last().expect("a layout").1.end })
+        Ok(Self { task, blender, skill_names: names.iter().map(|s| s.to_string()).collect(), yaw_at: euler.1.end - 1, obs_dim: layout.last().expect("a layout").1.end })
     }
 
     pub fn obs_dim(&self) -> usize {
@@ -113,9 +110,8 @@ impl ScriptedBlender {
     /// walking logits 19 | reaching logits 19].
     pub fn script(&self, obs: &[f32], out: &mut [f32]) {
         let yaw = obs[self.yaw_at];
-        let q = &obs[self.dof_pos_at..self.dof_pos_at + self.blender.num_joints];
         let (walk, reach, w_reach) = match self.task {
-            Task::FarReach => far_reach(obs, yaw, q),
+            Task::FarReach => far_reach(obs, yaw),
             Task::BoxPush => box_push(obs, yaw),
         };
         let j = self.blender.num_joints;
@@ -142,26 +138,18 @@ fn walking_goal(vx: f32, vy: f32, wz: f32) -> [f32; 3] {
     [2.0 * vx, 2.0 * vy, wz]
 }
 
-fn knob(name: &str, default: f32) -> f32 {
-    std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
-}
-
 /// FarReach: walk (holding the spawn heading, the frame the targets are laid out in) until the
 /// targets are in front of the wrists, then hand every joint over to reaching, whose subgoal is
 /// the task's own wrist − target difference (both are in the heading frame).
-fn far_reach(obs: &[f32], yaw: f32, q: &[f32]) -> ([f32; 3], [f32; 6], f32) {
+fn far_reach(obs: &[f32], yaw: f32) -> ([f32; 3], [f32; 6], f32) {
     let (dl, dr) = (vec3(&obs[0..3]), vec3(&obs[3..6]));
     let to_targets = -(dl + dr) * 0.5;
-    let (px, py) = (to_targets.x - knob("SX", FAR_STAND_X), to_targets.y);
+    let (px, py) = (to_targets.x - FAR_STAND_X, to_targets.y);
     let dist = (px * px + py * py).sqrt();
-    let (r_in, r_out) = (knob("RIN", FAR_HANDOVER.0), knob("ROUT", FAR_HANDOVER.1));
-    let w = if r_out > r_in { smoothstep((r_out - dist) / (r_out - r_in)) } else { (dist < r_in) as u8 as f32 };
-    // Out of a reaching pose, stand on the walking skill until the joints are back near its
-    // pose, then walk: walking never saw a start from arms up and knees bent.
-    let arms = &q[ARMS];
-    let settled = arms.iter().map(|x| x.abs()).sum::<f32>() / arms.len() as f32 <= knob("SETTLE", 10.0);
-    let go = (1.0 - w) * settled as u8 as f32;
-    let speed = (knob("GAIN", WALK_GAIN) * dist).clamp(knob("VMIN", 0.0), 1.0);
+    let w = smoothstep((FAR_HANDOVER.1 - dist) / (FAR_HANDOVER.1 - FAR_HANDOVER.0));
+    let go = 1.0 - w;
+    // At least WALK_MIN_SPEED: the walking skill treats slower planar commands as "stand".
+    let speed = (WALK_GAIN * dist).clamp(WALK_MIN_SPEED, WALK_VX.1);
     let (ux, uy) = if dist > 1e-6 { (px / dist, py / dist) } else { (0.0, 0.0) };
     let vx = (speed * ux).clamp(WALK_VX.0, WALK_VX.1) * go;
     let vy = (speed * uy).clamp(-WALK_VY, WALK_VY) * go;
@@ -196,9 +184,9 @@ fn box_push(obs: &[f32], yaw: f32) -> ([f32; 3], [f32; 6], f32) {
         } else {
             -u * PUSH_APPROACH
         };
-        let mut step = (rel - target) * knob("PGAIN", 1.0); // wrist − target, world frame
-        if step.length() > knob("PMAX", PUSH_MAX_STEP) {
-            step = step.normalize() * knob("PMAX", PUSH_MAX_STEP);
+        let mut step = rel - target; // wrist − target, world frame
+        if step.length() > PUSH_MAX_STEP {
+            step = step.normalize() * PUSH_MAX_STEP;
         }
         let heading = Rotation::from_rotation_z(-yaw) * step;
         reach[3 * hand..3 * hand + 3].copy_from_slice(&heading.to_array());
@@ -217,21 +205,22 @@ mod tests {
         for h in 0..2 {
             obs[3 * h..3 * h + 3].copy_from_slice(&[-1.5, -1.0, -0.5]);
         }
-        let (walk, _, w) = far_reach(&obs, 0.0, &[0.0; 19]);
+        let (walk, _, w) = far_reach(&obs, 0.0);
         assert_eq!(w, 0.0);
-        assert!(walk[0] > 1.9 && walk[1] > 0.99 && walk[2] == 0.0, "{walk:?}");
+        // Towards the standing spot (1.35, 1.0) m away at 1 m/s, vy capped at 0.5 m/s; goal block = 2·v.
+        assert!((walk[0] - 2.0 * 1.35 / 1.35f32.hypot(1.0)).abs() < 1e-4 && walk[1] == 1.0 && walk[2] == 0.0, "{walk:?}");
         // Targets at the standing spot: all reaching, no walking.
         for h in 0..2 {
             obs[3 * h..3 * h + 3].copy_from_slice(&[-FAR_STAND_X, 0.0, -0.5]);
         }
-        let (walk, reach, w) = far_reach(&obs, 0.3, &[0.0; 19]);
+        let (walk, reach, w) = far_reach(&obs, 0.3);
         assert_eq!(w, 1.0);
         assert_eq!(walk, [0.0; 3]);
         assert_eq!(&reach[..3], &obs[..3]);
         // A turned robot turns back to the spawn heading while walking.
         obs[0] = -1.0;
         obs[3] = -1.0;
-        assert!(far_reach(&obs, 0.3, &[0.0; 19]).0[2] < -0.4);
+        assert!(far_reach(&obs, 0.3).0[2] < -0.4);
     }
 
     #[test]
