@@ -52,6 +52,11 @@ BASE = {
     },
 }
 
+# rsl-rl's symmetry extension for walking (`sb-train skill h1_walking --symmetry`): every PPO
+# mini-batch also holds its left-right mirror image (skillblender/symmetry.py).
+WALKING_SYMMETRY = {"use_data_augmentation": True, "use_mirror_loss": False,
+                    "data_augmentation_func": "skillblender.symmetry:mirror_walking"}
+
 # Per-skill differences (none of the official ones differ in PPO settings).
 SKILLS: dict[str, dict] = {
     "h1_walking": {"max_iterations": 6000},

@@ -186,6 +186,12 @@ def _requested_config(base: dict, args) -> dict:
             raise CliError(f"--env {kv!r}: expected KEY=NUMBER") from None
     for kv in getattr(args, "set", None) or []:
         _set_config(cfg, kv)
+    if getattr(args, "symmetry", False):  # on; without the flag a resumed run keeps what it had
+        if getattr(args, "skill", None) != "h1_walking":
+            raise CliError("--symmetry mirrors the h1_walking layouts only")
+        from .configs import WALKING_SYMMETRY
+
+        cfg["algorithm"]["symmetry_cfg"] = copy.deepcopy(WALKING_SYMMETRY)
     if args.num_envs is not None:
         cfg["num_envs"] = args.num_envs
     return cfg
@@ -607,6 +613,11 @@ def _run_args(s, what: str) -> None:
                         "whose fresh critic would otherwise steer the copied actor with noise")
     s.add_argument("--keep-checkpoints", action="store_true",
                    help="also keep every saved checkpoint as checkpoints/model_<iteration>.pt")
+    if what == "skill":
+        s.add_argument("--symmetry", action="store_true",
+                       help="h1_walking: left-right mirror data augmentation in every PPO mini-batch (rsl-rl's "
+                            "symmetry extension; skillblender/symmetry.py). Kept in config.json; a resumed run "
+                            "keeps it without the flag")
 
 
 class _Parser(argparse.ArgumentParser):

@@ -1,0 +1,105 @@
+"""Left-right mirror of the walking skill's observations and actions, for rsl-rl's symmetry data
+augmentation (Mittal et al., ICRA 2024): every PPO mini-batch also holds the mirrored samples, so
+the policy learns both sides of a gait from either.
+
+    sb-train skill h1_walking ... --symmetry
+
+Why: a walking policy trained without it learned to turn left only (+0.32 rad/s at ωz = +1, none
+at −1, although the robot and the command distribution are symmetric): it found one side of the
+turning gait first and never the other.
+
+The mirror is the reflection about the robot's sagittal (x–z) plane: left and right joints swap,
+the joints that rotate about x or z (hip yaw and roll, torso, shoulder roll and yaw) change sign;
+body-frame vectors v → (vx, −vy, vz), angular ω → (−ωx, ωy, −ωz), roll and yaw change sign; the
+command (vx, vy, ωz) → (vx, −vy, −ωz); the gait phase moves half a cycle (the other foot swings),
+so (sin, cos) → (−sin, −cos) and the stance flags swap. The world-frame push velocities are
+mirrored as if the robot faced +x (they are critic-only and small). Layouts: the actor's is
+`VecEnv.obs_layout`; the critic frame's is `privileged_frame_dim` in crates/sb-sim/src/envs/env.rs,
+pinned by tests/test_symmetry.py.
+"""
+from __future__ import annotations
+
+import torch
+
+# Joint order (sb_sim::h1::JOINT_NAMES): left leg 0–4, right leg 5–9, torso 10, left arm 11–14,
+# right arm 15–18. Mirror: swap sides; flip hip yaw/roll, torso, shoulder roll/yaw.
+JOINT_PERM = [5, 6, 7, 8, 9, 0, 1, 2, 3, 4, 10, 15, 16, 17, 18, 11, 12, 13, 14]
+_LEG_SIGN = [-1.0, -1.0, 1.0, 1.0, 1.0]
+_ARM_SIGN = [1.0, -1.0, -1.0, 1.0]
+JOINT_SIGN = _LEG_SIGN * 2 + [-1.0] + _ARM_SIGN * 2
+
+NUM_JOINTS = 19
+COMMAND_SIGN = [1.0, -1.0, -1.0]  # (vx, vy, ωz), also their scaled goal block
+LIN_SIGN = [1.0, -1.0, 1.0]
+ANG_SIGN = [-1.0, 1.0, -1.0]
+RPY_SIGN = [-1.0, 1.0, -1.0]
+PUSH_SIGN = [1.0, -1.0, -1.0, 1.0, -1.0]  # world (vx, vy, ωx, ωy, ωz)
+
+
+def _joints(x: torch.Tensor) -> torch.Tensor:
+    return x[:, JOINT_PERM] * x.new_tensor(JOINT_SIGN)
+
+
+def _signs(x: torch.Tensor, signs) -> torch.Tensor:
+    return x * x.new_tensor(signs)
+
+
+def mirror_actor_obs(obs: torch.Tensor) -> torch.Tensor:
+    """Actor observation [goal 3 | clock 2 | q 19 | q̇ 19 | last action 19 | ω 3 | rpy 3]."""
+    n = NUM_JOINTS
+    parts = [_signs(obs[:, 0:3], COMMAND_SIGN), -obs[:, 3:5]]
+    at = 5
+    for _ in range(3):
+        parts.append(_joints(obs[:, at:at + n]))
+        at += n
+    parts += [_signs(obs[:, at:at + 3], ANG_SIGN), _signs(obs[:, at + 3:at + 6], RPY_SIGN)]
+    assert at + 6 == obs.shape[1], "not the walking actor layout"
+    return torch.cat(parts, dim=1)
+
+
+CRITIC_FRAME = 105  # privileged_frame_dim(h1_walking)
+
+
+def _mirror_critic_frame(f: torch.Tensor) -> torch.Tensor:
+    """[raw goal 3 | goal obs 3 | q−q₀ 19 | 0.05·q̇ 19 | actions 19 | base z | 2·v 3 | ω 3 | rpy 3 |
+    push 5 | friction | added mass | foot contacts 2 | gait sin, cos | stance 2 | q − q_ref 19]."""
+    n = NUM_JOINTS
+    out = [_signs(f[:, 0:3], COMMAND_SIGN), _signs(f[:, 3:6], COMMAND_SIGN)]
+    at = 6
+    for _ in range(3):
+        out.append(_joints(f[:, at:at + n]))
+        at += n
+    out.append(f[:, at:at + 1])  # base height
+    out.append(_signs(f[:, at + 1:at + 4], LIN_SIGN))
+    out.append(_signs(f[:, at + 4:at + 7], ANG_SIGN))
+    out.append(_signs(f[:, at + 7:at + 10], RPY_SIGN))
+    out.append(_signs(f[:, at + 10:at + 15], PUSH_SIGN))
+    out.append(f[:, at + 15:at + 17])  # friction, added mass
+    at += 17
+    out.append(f[:, [at + 1, at]])  # foot contacts swap
+    out.append(-f[:, at + 2:at + 4])  # gait phase + half a cycle
+    out.append(f[:, [at + 5, at + 4]])  # stance swap
+    out.append(_joints(f[:, at + 6:at + 6 + n]))
+    assert at + 6 + n == CRITIC_FRAME, "not the walking critic layout"
+    return torch.cat(out, dim=1)
+
+
+def mirror_critic_obs(obs: torch.Tensor) -> torch.Tensor:
+    frames = obs.shape[1] // CRITIC_FRAME
+    assert frames * CRITIC_FRAME == obs.shape[1], "not the walking critic layout"
+    return torch.cat([_mirror_critic_frame(obs[:, k * CRITIC_FRAME:(k + 1) * CRITIC_FRAME]) for k in range(frames)],
+                     dim=1)
+
+
+def mirror_walking(env=None, obs=None, actions=None):
+    """rsl-rl's `data_augmentation_func`: the batch followed by its mirror image."""
+    out_obs = out_actions = None
+    if obs is not None:
+        out_obs = type(obs)({k: torch.cat([obs[k], MIRRORS[k](obs[k])], dim=0) for k in obs.keys()},
+                            batch_size=[2 * obs.batch_size[0]])
+    if actions is not None:
+        out_actions = torch.cat([actions, _joints(actions)], dim=0)
+    return out_obs, out_actions
+
+
+MIRRORS = {"policy": mirror_actor_obs, "critic": mirror_critic_obs}
