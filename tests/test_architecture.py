@@ -1,0 +1,32 @@
+"""ARCHITECTURE.md stays true: every repository path it names exists, and every symbol it quotes
+from a Rust or Python file is defined there."""
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+TEXT = (ROOT / "ARCHITECTURE.md").read_text()
+
+
+def test_every_path_it_names_exists():
+    paths = set(re.findall(r"`((?:crates|python|vendor|bench|assets|docs|tests)/[^`\s]+?)/?`", TEXT))
+    paths = {p for p in paths if "<" not in p}  # placeholders such as assets/policies/<name>
+    assert len(paths) > 30
+    missing = [p for p in sorted(paths) if not (ROOT / p).exists()]
+    assert not missing, f"ARCHITECTURE.md names paths that do not exist: {missing}"
+
+
+def test_the_types_and_functions_it_names_exist():
+    symbols = {
+        "crates/sb-sim/src/envs/goals.rs": ["pub struct GoalEncoding"],
+        "crates/sb-sim/src/envs/kind.rs": ["pub enum EnvKind"],
+        "crates/sb-sim/src/envs/skills.rs": ["pub enum Skill", "const fn term("],
+        "crates/sb-sim/src/envs/tasks.rs": ["pub enum Task"],
+        "crates/sb-sim/src/envs/env.rs": ["pub fn step(", "pub fn reset("],
+        "crates/sb-sim/src/world.rs": ["pub fn set_action(", "pub fn step_control("],
+        "python/skillblender/rsl.py": ["class RslRlEnv", "class BlendingEnv"],
+        "python/skillblender/configs.py": ["SKILLS", "TASKS"],
+    }
+    for path, needles in symbols.items():
+        src = (ROOT / path).read_text()
+        for n in needles:
+            assert n in src, f"{path} has no {n!r}, which ARCHITECTURE.md relies on"
