@@ -110,6 +110,12 @@ class VecEnv:
         """Per-env simulator state (copies): base pose/velocities, q, q̇, τ, link poses, foot contacts."""
         return self._env.state()
 
+    def final_obs(self) -> np.ndarray:
+        """The observation that ended each env's last episode (a copy, num_envs × num_obs, without
+        observation noise): after a step with `dones[i]`, row i is the terminal observation, while
+        `obs[i]` is already the next episode's first (the env resets itself inside `step`)."""
+        return self._env.final_obs()
+
     def goals(self) -> np.ndarray:
         """Current raw goal of every env (a copy): walking (vx, vy, ωz); reaching the left and right
         wrist targets (6); squatting the pelvis height (1); stepping the foot xy targets (4)."""

@@ -220,6 +220,14 @@ impl VecEnv {
         Ok(a.into_pyarray(py))
     }
 
+    /// The actor observation that ended each env's last episode (num_envs × num_obs, a copy;
+    /// noise-free), written by the step that ended it.
+    fn final_obs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let a = Array2::from_shape_vec((self.inner.num_envs(), self.inner.num_obs()), self.inner.final_obs().to_vec())
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok(a.into_pyarray(py))
+    }
+
     /// Holds the caller's goals (num_envs × goal_dim, the units of `goals()`) instead of
     /// sampling, until `release_goals()`. Skills only.
     fn set_goals(&mut self, goals: PyReadonlyArray2<'_, f32>) -> PyResult<()> {

@@ -382,7 +382,17 @@ impl Env {
 
     /// One policy step. Writes the next observation (after an automatic reset if the episode ended)
     /// and the dt-scaled value of every reward term.
-    pub fn step(&mut self, action: &[f32], obs: &mut [f32], privileged: &mut [f32], terms: &mut [f32]) -> StepResult {
+    /// `final_obs` receives the actor observation of the state that ended the episode (without
+    /// observation noise, so the random streams stay as they are) when the step ends one, and is
+    /// left alone otherwise; `obs` then already holds the next episode's first observation.
+    pub fn step(
+        &mut self,
+        action: &[f32],
+        obs: &mut [f32],
+        privileged: &mut [f32],
+        terms: &mut [f32],
+        final_obs: &mut [f32],
+    ) -> StepResult {
         let dt = self.cfg.sim.policy_dt();
         // Action delay and noise, as in training and evaluation of the official code (§1.3).
         let u = if self.cfg.action_delay { self.rng.unit() } else { 0.0 };
@@ -469,6 +479,7 @@ impl Env {
 
         let done = terminated || time_out;
         if done {
+            self.write_actor_obs(&s, final_obs, false);
             self.reset();
             self.write_observations(obs, privileged);
         } else {
@@ -503,7 +514,8 @@ impl Env {
         self.write_observations_of(&s, obs, privileged);
     }
 
-    fn write_observations_of(&mut self, s: &Snapshot, obs: &mut [f32], privileged: &mut [f32]) {
+    /// The actor observation of snapshot `s` (observation noise drawn only if `noise`).
+    fn write_actor_obs(&mut self, s: &Snapshot, obs: &mut [f32], noise: bool) {
         let c = self.kind.goal_dim();
         let view = s.goal_view();
         self.goal.write_obs(&view, &mut obs[..c]);
@@ -513,7 +525,6 @@ impl Env {
             obs[c + 1] = gait.cos;
         }
         let q0 = &self.cfg.sim.gains.default_q;
-        let noise = self.cfg.obs_noise;
         let mut at = c + self.kind.clock_dim();
         let mut put = |v: f32, sigma: f32, rng: &mut Rng, obs: &mut [f32]| {
             obs[at] = if noise && sigma > 0.0 { v + sigma * rng.normal() } else { v };
@@ -536,6 +547,15 @@ impl Env {
         }
         let clip = self.cfg.obs_clip;
         obs.iter_mut().for_each(|x| *x = x.clamp(-clip, clip));
+    }
+
+    fn write_observations_of(&mut self, s: &Snapshot, obs: &mut [f32], privileged: &mut [f32]) {
+        self.write_actor_obs(s, obs, self.cfg.obs_noise);
+        let c = self.kind.goal_dim();
+        let q0 = &self.cfg.sim.gains.default_q;
+        let view = s.goal_view();
+        let gait = Gait::at(self.episode_len as f32 * self.cfg.sim.policy_dt());
+        let clip = self.cfg.obs_clip;
 
         // Privileged frame (clean), appended to the history.
         let q_ref = self.gait_reference(&gait);

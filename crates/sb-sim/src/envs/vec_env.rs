@@ -27,6 +27,8 @@ pub struct VecEnv {
     kind: EnvKind,
     envs: Vec<Env>,
     pool: rayon::ThreadPool,
+    /// Per env, the actor observation that ended its last episode (see [`VecEnv::final_obs`]).
+    final_obs: Vec<f32>,
 }
 
 impl VecEnv {
@@ -51,7 +53,8 @@ impl VecEnv {
                 .map(|i| Env::new(model, kind, cfg, seed, i as u64))
                 .collect::<Result<Vec<_>>>()
         })?;
-        Ok(Self { kind, envs, pool })
+        let final_obs = vec![0.0; num_envs * envs[0].num_obs()];
+        Ok(Self { kind, envs, pool, final_obs })
     }
 
     pub fn kind(&self) -> EnvKind {
@@ -153,16 +156,23 @@ impl VecEnv {
                 .zip(actions.par_chunks(NUM_JOINTS))
                 .zip(b.obs.par_chunks_mut(no))
                 .zip(b.privileged.par_chunks_mut(np))
-                .zip(b.terms.par_chunks_mut(nt))
+                .zip(b.terms.par_chunks_mut(nt).zip(self.final_obs.par_chunks_mut(no)))
                 .zip(b.rewards.par_iter_mut().zip(b.dones.par_iter_mut().zip(b.time_outs.par_iter_mut())))
-                .for_each(|(((((e, a), o), p), t), (r, (d, to)))| {
-                    let StepResult { reward, done, time_out } = e.step(a, o, p, t);
+                .for_each(|(((((e, a), o), p), (t, f)), (r, (d, to)))| {
+                    let StepResult { reward, done, time_out } = e.step(a, o, p, t, f);
                     *r = reward;
                     *d = done as u8 as f32;
                     *to = time_out as u8 as f32;
                 })
         });
         Ok(())
+    }
+
+    /// Per env (`num_envs × num_obs`), the actor observation of the state that ended its last
+    /// episode, written by the step that ended it (noise-free); the step's `obs` already holds the
+    /// next episode's first observation (gymnasium's same-step autoreset).
+    pub fn final_obs(&self) -> &[f32] {
+        &self.final_obs
     }
 
     /// Sets every env's episode counter (e.g. random initial lengths for training).

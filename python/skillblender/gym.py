@@ -1,0 +1,108 @@
+"""gymnasium interfaces to the batched env, for Stable-Baselines3, CleanRL, skrl and the rest.
+
+    import skillblender.gym as sbg
+    envs = sbg.VectorEnv("h1_walking", num_envs=64)      # gymnasium.vector.VectorEnv
+    obs, info = envs.reset(seed=0)
+    obs, rew, terminated, truncated, info = envs.step(envs.action_space.sample())
+    env = sbg.Env("h1_reaching")                          # one env: gymnasium.Env (check_env passes)
+
+Differences from `skillblender.make` (whose `step` returns `(obs, privileged_obs, rewards, dones,
+info)`, the same length as gymnasium's tuple but another meaning):
+- `step` returns `(obs, reward, terminated, truncated, info)`: terminated = the episode ended by a
+  termination (a fall), truncated = by its time limit;
+- the arrays returned are copies (the native env overwrites its buffers in place);
+- the critic's privileged observation is in `info["privileged_obs"]`, the dt-scaled reward terms
+  (batch means) in `info["reward_terms"]`;
+- `VectorEnv` resets finished envs in the same step (gymnasium 1.x `AutoresetMode.SAME_STEP`): the
+  returned observation of a finished env is its next episode's first, and its terminal one is in
+  `info["final_obs"]` (masked by `info["_final_obs"]`), without observation noise;
+- `reset(seed=s)` rebuilds the batch with seed `s`: same seed, same episodes.
+"""
+from __future__ import annotations
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode
+from gymnasium.vector.utils import batch_space
+
+from .env import make
+
+# Observations and actions are clipped to ±18 by the env (the official obs and action clip).
+CLIP = 18.0
+
+
+def _spaces(native):
+    obs = spaces.Box(-CLIP, CLIP, (native.num_obs,), np.float32)
+    act = spaces.Box(-CLIP, CLIP, (native.num_actions,), np.float32)
+    return obs, act
+
+
+class VectorEnv(gymnasium.vector.VectorEnv):
+    """`num_envs` envs of skill or task `name` as one gymnasium vector env (see the module doc)."""
+
+    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+
+    def __init__(self, name: str, num_envs: int, seed: int = 0, threads: int | None = None, **overrides):
+        self._args = (name, num_envs, threads, overrides)
+        self._env = make(name, num_envs, seed=seed, threads=threads, **overrides)
+        self.num_envs = num_envs
+        self.single_observation_space, self.single_action_space = _spaces(self._env)
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self.spec = None
+
+    @property
+    def native(self):
+        """The underlying `skillblender.VecEnv` (layouts, goals, `set_goals`, state)."""
+        return self._env
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            name, n, threads, overrides = self._args
+            self._env = make(name, n, seed=int(seed), threads=threads, **overrides)
+            self.action_space.seed(int(seed))
+        obs, priv = self._env.reset()
+        return obs.copy(), {"privileged_obs": priv.copy()}
+
+    def step(self, actions):
+        obs, priv, rew, dones, info = self._env.step(np.asarray(actions, dtype=np.float32))
+        done = dones > 0
+        truncated = info["time_outs"] > 0
+        terminated = done & ~truncated
+        infos = {"privileged_obs": priv.copy(), "reward_terms": info["rewards"]}
+        if done.any():
+            infos["final_obs"] = np.where(done[:, None], self._env.final_obs(), 0.0).astype(np.float32)
+            infos["_final_obs"] = done.copy()
+        return obs.copy(), rew.copy(), terminated, truncated, infos
+
+    def close_extras(self, **kwargs):
+        self._env = None
+
+
+class Env(gymnasium.Env):
+    """One env of skill or task `name` as a gymnasium env (for single-env libraries and
+    `gymnasium.utils.env_checker.check_env`). After `terminated` or `truncated`, call `reset()`."""
+
+    metadata = {"render_modes": []}
+
+    def __init__(self, name: str, seed: int = 0, threads: int | None = 1, **overrides):
+        self._vec = VectorEnv(name, 1, seed=seed, threads=threads, **overrides)
+        self.observation_space = self._vec.single_observation_space
+        self.action_space = self._vec.single_action_space
+
+    @property
+    def native(self):
+        return self._vec.native
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        obs, info = self._vec.reset(seed=seed)
+        return obs[0], {"privileged_obs": info["privileged_obs"][0]}
+
+    def step(self, action):
+        obs, rew, terminated, truncated, info = self._vec.step(np.asarray(action, dtype=np.float32)[None])
+        # The batch has already started the next episode: report the one that ended.
+        ob = info["final_obs"][0] if "final_obs" in info else obs[0]
+        return ob, float(rew[0]), bool(terminated[0]), bool(truncated[0]), {
+            "privileged_obs": info["privileged_obs"][0], "reward_terms": info["reward_terms"]}
