@@ -176,3 +176,24 @@ def test_export_with_onnx(run_dir, tmp_path):
     obs = np.random.default_rng(2).normal(size=(5, 69)).astype(np.float32)
     got = ort.InferenceSession(str(tmp_path / "o" / "policy.onnx")).run(None, {"obs": obs})[0]
     np.testing.assert_allclose(got, load_policy(tmp_path / "o")(obs), atol=1e-5)
+
+
+def test_reward_tags_have_no_leading_slash(run_dir):
+    from tensorboard.backend.event_processing import event_accumulator
+
+    files = list((run_dir / "tensorboard").rglob("events*"))
+    acc = event_accumulator.EventAccumulator(str(files[0]))
+    acc.Reload()
+    tags = acc.Tags()["scalars"]
+    assert "reward/wrist_pos" in tags and not any(t.startswith("/") for t in tags)
+
+
+def test_logger_choice_is_checked_up_front(tmp_path, monkeypatch, capsys):
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *a: None if name == "wandb" else real(name, *a))
+    with pytest.raises(SystemExit) as e:
+        sb_train(["skill", "h1_reaching", "--out", str(tmp_path / "w"), "--iterations", "1", "--logger", "wandb"])
+    assert e.value.code == 2 and "needs the wandb package" in capsys.readouterr().err
+    assert not (tmp_path / "w").exists()

@@ -45,7 +45,7 @@ class RslRlEnv(RslVecEnv):
         _, _, rewards, dones, info = self.env.step(actions.detach().cpu().numpy())
         extras = {
             "time_outs": torch.from_numpy(info["time_outs"].copy()),
-            "log": {f"/reward/{k}": v for k, v in info["rewards"].items()},
+            "log": {f"reward/{k}": v for k, v in info["rewards"].items()},
         }
         return self._obs(), torch.from_numpy(rewards.copy()), torch.from_numpy(dones.copy()), extras
 

@@ -175,6 +175,22 @@ def _set_config(cfg: dict, kv: str) -> None:
     node[leaf] = float(value) if isinstance(node[leaf], float) else value
 
 
+LOG_WRITERS = {"wandb": ("WandbLogWriter", "wandb"), "neptune": ("NeptuneLogWriter", "neptune")}
+
+
+def _logger_config(name: str, project: str | None):
+    """rsl-rl's `logger` setting for `--logger`: TensorBoard (the default, under <run>/tensorboard),
+    or Weights & Biases / Neptune, whose package must be installed."""
+    if name == "tensorboard":
+        return "tensorboard"
+    writer, module = LOG_WRITERS[name]
+    import importlib.util
+
+    if importlib.util.find_spec(module) is None:
+        raise CliError(f"--logger {name} needs the {module} package: pip install {module}")
+    return {"class_name": writer, "project_name": project or "skillblender"}
+
+
 def _requested_config(base: dict, args) -> dict:
     """`base` with the command line's --env, --set and --num-envs applied (a new dict)."""
     cfg = copy.deepcopy(base)
@@ -186,6 +202,8 @@ def _requested_config(base: dict, args) -> dict:
             raise CliError(f"--env {kv!r}: expected KEY=NUMBER") from None
     for kv in getattr(args, "set", None) or []:
         _set_config(cfg, kv)
+    if getattr(args, "logger", None):
+        cfg["logger"] = _logger_config(args.logger, args.log_project)
     if getattr(args, "symmetry", False):  # on; without the flag a resumed run keeps what it had
         if getattr(args, "skill", None) != "h1_walking":
             raise CliError("--symmetry mirrors the h1_walking layouts only")
@@ -613,6 +631,10 @@ def _run_args(s, what: str) -> None:
                         "whose fresh critic would otherwise steer the copied actor with noise")
     s.add_argument("--keep-checkpoints", action="store_true",
                    help="also keep every saved checkpoint as checkpoints/model_<iteration>.pt")
+    s.add_argument("--logger", choices=["tensorboard", *LOG_WRITERS],
+                   help="where rsl-rl logs the training curves (default tensorboard, in <out>/tensorboard: "
+                        "`tensorboard --logdir <out>`); wandb and neptune need their package and login")
+    s.add_argument("--log-project", metavar="NAME", help="wandb / neptune project (default: skillblender)")
     if what == "skill":
         s.add_argument("--symmetry", action="store_true",
                        help="h1_walking: left-right mirror data augmentation in every PPO mini-batch (rsl-rl's "
