@@ -11,7 +11,6 @@ import subprocess
 import time
 
 import numpy as np
-
 import skillblender as sb
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))

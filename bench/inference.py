@@ -31,7 +31,6 @@ def rust_times(policy, threads, repeats, batches):
 def torch_times(policy, threads, repeats, batches):
     import numpy as np
     import torch
-
     from skillblender.export import load_policy
 
     p = load_policy(policy)
@@ -75,7 +74,8 @@ def run(policy, repeats=7, batches=(1, 64, 1024), threads=(1, 2)):
 
 
 def markdown(rows):
-    fmt = lambda v: f"{statistics.median(v):.1f} ({min(v):.1f}–{max(v):.1f})"
+    def fmt(v):
+        return f"{statistics.median(v):.1f} ({min(v):.1f}–{max(v):.1f})"
     out = ["| batch | threads | Rust µs/call | torch µs/call | Rust speed-up |", "|---|---|---|---|---|"]
     for r in rows:
         out.append(f"| {r['batch']} | {r['threads']} | {fmt(r['rust_us'])} | {fmt(r['torch_us'])} | {r['speedup']:.2f}× |")

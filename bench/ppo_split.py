@@ -19,7 +19,6 @@ sys.path.insert(0, os.path.join(REPO, "python"))
 
 def run(skill="h1_walking", iterations=5, threads=2):
     import torch
-
     from skillblender.configs import train_config
     from skillblender.train import _build
 

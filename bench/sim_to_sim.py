@@ -26,7 +26,6 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import mujoco  # noqa: E402
 import mujoco_h1  # noqa: E402
-
 import skillblender as sb  # noqa: E402
 from skillblender.export import load_policy  # noqa: E402
 from skillblender.paths import policies_dir  # noqa: E402

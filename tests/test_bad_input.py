@@ -1,7 +1,6 @@
 """Bad input gets a clear Python error and changes nothing."""
 import numpy as np
 import pytest
-
 import skillblender as sb
 from conftest import zeros
 

@@ -1,7 +1,6 @@
 """The Python blend (reference spec §4.3): softmax weights per joint, clamped subgoals, shared proprio."""
 import numpy as np
 import pytest
-
 from skillblender.blend import Skill, blend, output_dim
 
 

@@ -1,7 +1,6 @@
 """API contract of the batched env: names, layouts, zero-copy buffers, determinism, auto-reset."""
 import numpy as np
 import pytest
-
 import skillblender as sb
 from conftest import zeros
 
@@ -81,7 +80,7 @@ def test_auto_reset_after_fall():
     env = sb.make("h1_reaching", num_envs=2, seed=0, threads=1)
     env.reset()
     # Zero actions with the official gains: the robot sits down and falls over within seconds.
-    for t in range(400):
+    for _ in range(400):
         o, p, r, d, info = env.step(zeros(env))
         if d.any():
             i = int(np.argmax(d))

@@ -4,11 +4,11 @@ import json
 
 import numpy as np
 import pytest
-
 import skillblender as sb
 from skillblender.blend import Skill, blend
 from skillblender.export import load_policy
-from skillblender.onnx_export import export_onnx, main as onnx_main
+from skillblender.onnx_export import export_onnx
+from skillblender.onnx_export import main as onnx_main
 from skillblender.paths import policies_dir
 
 ort = pytest.importorskip("onnxruntime")

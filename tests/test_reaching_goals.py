@@ -1,7 +1,6 @@
 """The reaching skill's widened target space: what FarReach and BoxPush ask of a hand once the
 robot stands near the goal, inside the arm's reach, a new target every second."""
 import numpy as np
-
 import skillblender as sb
 
 

@@ -12,7 +12,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 import skillblender as sb
 from skillblender.export import PolicyError, load_policy
 from skillblender.train import main as sb_train

@@ -1,7 +1,6 @@
 """sb-eval writes an MCAP log that the `mcap` package reads back with the Foxglove topics, schema
 names, monotonic times from t = 0 and message counts expected."""
 import json
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -57,7 +56,7 @@ def test_mcap_topics_schemas_and_times(tmp_path):
         assert topics == {"/tf": ("foxglove.FrameTransforms", steps + 1), "/scene": ("foxglove.SceneUpdate", 1),
                           "/metrics": ("sb.Metrics", steps + 1)}
         first, last = {}, {}
-        for schema, channel, msg in reader.iter_messages(log_time_order=False):  # as written
+        for _schema, channel, msg in reader.iter_messages(log_time_order=False):  # as written
             assert msg.log_time >= last.get(channel.topic, 0)
             first.setdefault(channel.topic, msg.log_time)
             last[channel.topic] = msg.log_time

@@ -3,12 +3,11 @@ fields that must change sign or swap doing so, and a smoke run with it on."""
 import json
 
 import numpy as np
-import torch
-from tensordict import TensorDict
-
 import skillblender as sb
+import torch
 from skillblender.symmetry import CRITIC_FRAME, JOINT_PERM, mirror_actor_obs, mirror_critic_obs, mirror_walking
 from skillblender.train import main as train_main
+from tensordict import TensorDict
 
 
 def _batch(n=16):

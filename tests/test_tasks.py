@@ -4,9 +4,8 @@ import json
 
 import numpy as np
 import pytest
-import torch
-
 import skillblender as sb
+import torch
 from conftest import zeros
 from skillblender.train import main as train_main
 
@@ -51,7 +50,8 @@ def test_blender_smoke_run_exports_its_skills(tmp_path):
     for s in blend["skills"]:
         assert (out / "policy" / s["dir"] / "policy.safetensors").is_file()
     # The exported blender composes the same actions as the trained torch model.
-    from skillblender.blend import Skill, blend as compose
+    from skillblender.blend import Skill
+    from skillblender.blend import blend as compose
     from skillblender.export import load_policy
     from skillblender.hierarchical import BlendedModel
 
@@ -108,6 +108,7 @@ def test_unknown_task_is_refused():
 
 def test_sb_eval_on_a_blender_logs_weights_subgoals_and_objects(tmp_path):
     import subprocess
+
     from mcap import reader as mcap_reader
     from test_sb_eval_mcap import sb_eval_binary
 

@@ -34,7 +34,6 @@ def test_smoke_run_writes_everything(run_dir):
 
 def test_export_reload_same_actions(run_dir):
     from rsl_rl.runners import OnPolicyRunner
-
     from skillblender.configs import train_config
     from skillblender.rsl import RslRlEnv
 
@@ -127,7 +126,6 @@ def test_set_refuses_unknown_keys(tmp_path):
 
 def test_warm_start_copies_the_policy(run_dir):
     from rsl_rl.runners import OnPolicyRunner
-
     from skillblender.configs import train_config
     from skillblender.rsl import RslRlEnv
     from skillblender.train import warm_start

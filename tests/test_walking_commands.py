@@ -4,7 +4,6 @@ import itertools
 
 import numpy as np
 import pytest
-
 import skillblender as sb
 
 QUIET = dict(obs_noise=False, action_delay=False, action_noise=0, mass_randomization=0,

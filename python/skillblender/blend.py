@@ -15,8 +15,8 @@ A task observation is [task goal | clock | proprio]; a skill's tail is [proprio]
 """
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Callable, Sequence
 
 import numpy as np
 

@@ -18,7 +18,7 @@ def list_envs() -> list[str]:
     return list(_native.list_envs())
 
 
-def make(name: str, num_envs: int, seed: int = 0, threads: int | None = None, urdf=None, **overrides) -> "VecEnv":
+def make(name: str, num_envs: int, seed: int = 0, threads: int | None = None, urdf=None, **overrides) -> VecEnv:
     """Build `num_envs` independent envs of skill or task `name`.
 
     threads: rayon worker threads (default: all cores). overrides: named settings of the Rust

@@ -115,7 +115,7 @@ def results_markdown(res: dict, meta: dict, args) -> str:
              + "`",
              ""]
     if res["skill"] == "h1_reaching":
-        lines += [f"| metric | value | target |", "|---|---|---|",
+        lines += ["| metric | value | target |", "|---|---|---|",
                   f"| {res['metric']} | {res['value']:.4f} ± {res['std']:.4f} ({res['switches']} switches) | ≤ 0.05 |",
                   f"| falls in {res['episodes']} episodes of 8 s | {res['falls']} | 0 |"]
     else:

@@ -58,11 +58,11 @@ def export_actor(actor, out_dir, *, env, iterations: int, env_steps: int, extra:
         "joint_names": env.joint_names,
         "action_scale": 0.25,
         "policy_dt": env.dt,
-        "layers": [int(linears[0].in_features)] + [int(l.out_features) for l in linears],
+        "layers": [int(linears[0].in_features)] + [int(layer.out_features) for layer in linears],
         "activation": "elu",
         "normalizer_eps": eps,
         "training": {"iterations": iterations, "env_steps": env_steps, "git_commit": git_commit(),
-                     "exported": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")},
+                     "exported": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")},
     }
     if hasattr(actor, "blend_skills"):  # a blender: its output feeds the frozen skills it carries
         skills = []

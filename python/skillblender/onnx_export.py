@@ -19,8 +19,6 @@ import logging
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from .export import PolicyError, load_policy
 
 

@@ -118,7 +118,7 @@ def warm_start(actor, policy_dir: Path, env) -> None:
         raise CliError(f"--init-from {policy_dir} is a {p.meta['env']} policy with {p.obs_dim} inputs, "
                        f"not {env.name} with {env.num_obs}")
     linears = [m for m in actor.mlp if isinstance(m, torch.nn.Linear)]
-    if [linears[0].in_features] + [l.out_features for l in linears] != p.meta["layers"]:
+    if [linears[0].in_features] + [layer.out_features for layer in linears] != p.meta["layers"]:
         raise CliError(f"--init-from {policy_dir} has layers {p.meta['layers']}, the config builds others")
     with torch.no_grad():
         for layer, w, b in zip(linears, p.weights, p.biases):
@@ -346,7 +346,7 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
     _check_args(args)
     out = Path(args.out)
     resume = Path(args.resume) if args.resume else None
-    session = {"started": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+    session = {"started": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
                "command": list(argv) if argv is not None else sys.argv[1:]}
     if resume is None:
         _check_new_out(out, args.force)

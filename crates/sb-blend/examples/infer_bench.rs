@@ -41,6 +41,9 @@ fn main() {
             });
             us.push(t.elapsed().as_secs_f64() / calls as f64 * 1e6);
         }
-        println!("{{\"batch\": {batch}, \"threads\": {threads}, \"us_per_call\": {us:?}, \"checksum\": {}}}", out.iter().sum::<f32>());
+        println!(
+            "{{\"batch\": {batch}, \"threads\": {threads}, \"us_per_call\": {us:?}, \"checksum\": {}}}",
+            out.iter().sum::<f32>()
+        );
     }
 }

@@ -154,16 +154,25 @@ impl BlendedPolicy {
         for s in &meta.skills {
             let policy = Policy::load(dir.join(&s.dir))?;
             if policy.meta.obs_dim < s.goal_dim || policy.meta.action_dim != meta.num_joints {
-                return Err(sidecar(format!("skill {} does not fit the blend ({} inputs, {} actions)", s.name, policy.meta.obs_dim, policy.meta.action_dim)));
+                return Err(sidecar(format!(
+                    "skill {} does not fit the blend ({} inputs, {} actions)",
+                    s.name, policy.meta.obs_dim, policy.meta.action_dim
+                )));
             }
             skills.push(BlendSkill { policy, goal_dim: s.goal_dim, low: s.low, high: s.high });
         }
         let blender = Blender { skills, task_goal_dim: meta.task_goal_dim, weighting, num_joints: meta.num_joints };
         if blender.output_dim() != net.meta.action_dim {
-            return Err(sidecar(format!("the network gives {} values, the blend needs {}", net.meta.action_dim, blender.output_dim())));
+            return Err(sidecar(format!(
+                "the network gives {} values, the blend needs {}",
+                net.meta.action_dim,
+                blender.output_dim()
+            )));
         }
         let proprio = net.meta.obs_dim - meta.task_goal_dim;
-        if let Some(s) = blender.skills.iter().zip(&meta.skills).find(|(b, _)| b.policy.meta.obs_dim - b.goal_dim > proprio) {
+        if let Some(s) =
+            blender.skills.iter().zip(&meta.skills).find(|(b, _)| b.policy.meta.obs_dim - b.goal_dim > proprio)
+        {
             return Err(sidecar(format!("skill {} needs more shared observations than the task has", s.1.name)));
         }
         Ok(Self { net, blender, skill_names: meta.skills.iter().map(|s| s.name.clone()).collect() })

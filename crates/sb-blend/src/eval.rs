@@ -166,9 +166,12 @@ pub struct RegionMetrics {
     pub samples: usize,
 }
 
+/// Whether a hand target (offset from the rest wrist, y outward) lies in a region.
+pub type RegionTest = fn([f32; 3]) -> bool;
+
 /// Regions reported for reaching: the official sphere, and the parts the tasks need beyond it (a
 /// target can be in several).
-pub const REACH_REGIONS: [(&str, fn([f32; 3]) -> bool); 6] = [
+pub const REACH_REGIONS: [(&str, RegionTest); 6] = [
     ("all targets", |_| true),
     ("within the official 0.25-m sphere", |d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() <= 0.25),
     ("forward, x > +0.30 m", |d| d[0] > 0.30),
@@ -281,13 +284,15 @@ pub fn evaluate(
     let mut actions = vec![0.0; n * NUM_JOINTS];
     let (k, ng) = controller.blend().map_or((0, 0), |(b, _)| (b.skills.len(), b.subgoal_dim()));
     let (mut weights, mut subgoals) = (vec![0.0; n * k * NUM_JOINTS], vec![0.0; n * ng]);
-    let goal_dims: Vec<usize> = controller.blend().map_or(vec![], |(b, _)| b.skills.iter().map(|s| s.goal_dim).collect());
+    let goal_dims: Vec<usize> =
+        controller.blend().map_or(vec![], |(b, _)| b.skills.iter().map(|s| s.goal_dim).collect());
     let steps = env.max_episode_steps() as usize;
     let c = kind.goal_dim();
     let one_second = (1.0 / cfg.sim.policy_dt()).round() as usize;
     let names = env.reward_names();
     let mut active = vec![true; n];
-    let mut rollouts = vec![Rollout { sums: [0.0; 5], steps: 0, acc: vec![], regions: vec![], fell: false, last_error: f64::NAN }; n];
+    let mut rollouts =
+        vec![Rollout { sums: [0.0; 5], steps: 0, acc: vec![], regions: vec![], fell: false, last_error: f64::NAN }; n];
     let start = std::time::Instant::now();
     // Command grid: each rollout's current command, when it switches next, and when it switched.
     let grid = grid_commands();
@@ -314,7 +319,14 @@ pub fn evaluate(
         env.set_goals(&goals)?;
     }
     {
-        let mut b = Buffers { obs: &mut obs, privileged: &mut pr, rewards: &mut rew, dones: &mut done, time_outs: &mut to, terms: &mut terms };
+        let mut b = Buffers {
+            obs: &mut obs,
+            privileged: &mut pr,
+            rewards: &mut rew,
+            dones: &mut done,
+            time_outs: &mut to,
+            terms: &mut terms,
+        };
         env.reset(&mut b)?;
     }
     // The log starts at t = 0: the state after the reset, before the first action.
@@ -354,7 +366,14 @@ pub fn evaluate(
         let goals = env.goals();
         controller.act(&obs, n, &mut actions, BlendTrace { weights: &mut weights, subgoals: &mut subgoals });
         {
-            let mut b = Buffers { obs: &mut obs, privileged: &mut pr, rewards: &mut rew, dones: &mut done, time_outs: &mut to, terms: &mut terms };
+            let mut b = Buffers {
+                obs: &mut obs,
+                privileged: &mut pr,
+                rewards: &mut rew,
+                dones: &mut done,
+                time_outs: &mut to,
+                terms: &mut terms,
+            };
             env.step(&actions, &mut b)?;
         }
         steps_done = t + 1;
@@ -455,7 +474,8 @@ pub fn evaluate(
         }
     }
     // Stopped early: only the rollouts that had ended count (a running one would bias every mean).
-    let counted: Vec<&Rollout> = rollouts.iter().zip(&active).filter(|(_, &a)| !partial || !a).map(|(r, _)| r).collect();
+    let counted: Vec<&Rollout> =
+        rollouts.iter().zip(&active).filter(|(_, &a)| !partial || !a).map(|(r, _)| r).collect();
     let acc: Vec<f64> = counted.iter().flat_map(|r| r.acc.iter().copied()).collect();
     let count: usize = counted.iter().map(|r| r.steps).sum();
     let mut sums = [0.0f64; 5];
@@ -483,7 +503,11 @@ pub fn evaluate(
             vx_error: component(0),
             vy_error: component(1),
             yaw_rate_error: component(2),
-            zero_command_drift: if cell_count[zero] > 0 { cell_sums[zero][3] / cell_count[zero] as f64 } else { f64::NAN },
+            zero_command_drift: if cell_count[zero] > 0 {
+                cell_sums[zero][3] / cell_count[zero] as f64
+            } else {
+                f64::NAN
+            },
             hold_s: GRID_HOLD_S,
             settle_s: GRID_SETTLE_S,
             cells,
@@ -494,8 +518,12 @@ pub fn evaluate(
             .iter()
             .enumerate()
             .map(|(k, (name, _))| {
-                let errs: Vec<f64> =
-                    counted.iter().flat_map(|r| r.regions.iter()).filter(|(m, _)| m & (1 << k) != 0).map(|(_, e)| *e).collect();
+                let errs: Vec<f64> = counted
+                    .iter()
+                    .flat_map(|r| r.regions.iter())
+                    .filter(|(m, _)| m & (1 << k) != 0)
+                    .map(|(_, e)| *e)
+                    .collect();
                 let error = if errs.is_empty() { f64::NAN } else { errs.iter().sum::<f64>() / errs.len() as f64 };
                 RegionMetrics { region: name, error, samples: errs.len() }
             })
@@ -528,7 +556,9 @@ pub fn evaluate(
 
 fn accuracy_metric(kind: EnvKind, grid: bool) -> &'static str {
     match kind {
-        EnvKind::Skill(Skill::Walking) if grid => "mean |vx − cmd| (m/s) on the command grid, from 1 s after each change",
+        EnvKind::Skill(Skill::Walking) if grid => {
+            "mean |vx − cmd| (m/s) on the command grid, from 1 s after each change"
+        }
         EnvKind::Skill(Skill::Walking) => "mean |vx − cmd| (m/s) after the first second",
         EnvKind::Skill(Skill::Reaching) => "mean per-axis wrist error at target switches (m)",
         EnvKind::Skill(Skill::Squatting) => "|z_root − z*| at target switches (m)",

@@ -20,8 +20,8 @@ use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
-use mcap::records::MessageHeader;
 use crate::eval::BlendView;
+use mcap::records::MessageHeader;
 use sb_sim::scene::{ObjectKind, ObjectSpec, Shape};
 use sb_sim::{Pose, World};
 use serde_json::{json, Value};
@@ -30,7 +30,8 @@ const FRAME_TRANSFORMS: &str = r#"{"title":"foxglove.FrameTransforms","type":"ob
 const SCENE_UPDATE: &str = r#"{"title":"foxglove.SceneUpdate","type":"object","properties":{"deletions":{"type":"array"},"entities":{"type":"array"}}}"#;
 const METRICS: &str = r#"{"title":"sb.Metrics","type":"object","additionalProperties":{"type":"number"}}"#;
 const BLEND_WEIGHTS: &str = r#"{"title":"sb.BlendWeights","type":"object","additionalProperties":{"type":"object","additionalProperties":{"type":"number"}}}"#;
-const BLEND_SUBGOALS: &str = r#"{"title":"sb.BlendSubgoals","type":"object","additionalProperties":{"type":"array","items":{"type":"number"}}}"#;
+const BLEND_SUBGOALS: &str =
+    r#"{"title":"sb.BlendSubgoals","type":"object","additionalProperties":{"type":"array","items":{"type":"number"}}}"#;
 
 pub struct McapLog {
     /// Taken by `finish`.
@@ -104,7 +105,8 @@ impl McapLog {
             .create(BufWriter::new(file))
             .map_err(err)?;
         let none = BTreeMap::new();
-        let s_tf = writer.add_schema("foxglove.FrameTransforms", "jsonschema", FRAME_TRANSFORMS.as_bytes()).map_err(err)?;
+        let s_tf =
+            writer.add_schema("foxglove.FrameTransforms", "jsonschema", FRAME_TRANSFORMS.as_bytes()).map_err(err)?;
         let s_scene = writer.add_schema("foxglove.SceneUpdate", "jsonschema", SCENE_UPDATE.as_bytes()).map_err(err)?;
         let s_metrics = writer.add_schema("sb.Metrics", "jsonschema", METRICS.as_bytes()).map_err(err)?;
         let tf = writer.add_channel(s_tf, "/tf", "json", &none).map_err(err)?;

@@ -140,10 +140,9 @@ fn exp_nonpositive(x: f32) -> f32 {
     let x = x.max(-87.0);
     let n = (x * std::f32::consts::LOG2_E + 0.5).floor();
     let r = x - n * 0.693_359_4 + n * 2.121_944_4e-4;
-    let p = ((((1.987_569_1e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r
-        + 1.666_666_5e-1)
+    let p = ((((1.987_569_1e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r + 1.666_666_5e-1)
         * r
-        + 5.000_000_1e-1;
+        + 0.5;
     let y = p * r * r + r + 1.0;
     y * f32::from_bits(((n as i32 + 127) << 23) as u32)
 }
@@ -298,12 +297,13 @@ mod tests {
         let fast = random_mlp(&[69, 512, 256, 128, 19], 1);
         let mut portable = fast.clone();
         portable.layers.iter_mut().for_each(|l| l.packed = None);
-        for (m, batch) in [&fast, &portable].into_iter().flat_map(|m| [1, 3, 15, 16, 17, 64, 300, 1024].map(|b| (m, b))) {
+        for (m, batch) in [&fast, &portable].into_iter().flat_map(|m| [1, 3, 15, 16, 17, 64, 300, 1024].map(|b| (m, b)))
+        {
             let obs: Vec<f32> = (0..batch * 69).map(|i| ((i * 37) % 101) as f32 / 50.0 - 1.0).collect();
             let mut out = vec![0.0; batch * 19];
             m.forward(&obs, batch, &mut out);
             for r in 0..batch {
-                let want = naive(&m, &obs[r * 69..(r + 1) * 69]);
+                let want = naive(m, &obs[r * 69..(r + 1) * 69]);
                 for (a, b) in out[r * 19..(r + 1) * 19].iter().zip(&want) {
                     assert!((a - b).abs() < 1e-4 * (1.0 + b.abs()), "batch {batch} row {r}: {a} vs {b}");
                 }

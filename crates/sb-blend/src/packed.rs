@@ -131,7 +131,13 @@ unsafe fn tile<const R: usize>(
     }
     // Column masks for the last, partial panel (e.g. the 19 joint actions).
     let mask_lo: __mmask16 = if cols >= 16 { 0xFFFF } else { (1u16 << cols) - 1 };
-    let mask_hi: __mmask16 = if cols >= 32 { 0xFFFF } else if cols > 16 { (1u16 << (cols - 16)) - 1 } else { 0 };
+    let mask_hi: __mmask16 = if cols >= 32 {
+        0xFFFF
+    } else if cols > 16 {
+        (1u16 << (cols - 16)) - 1
+    } else {
+        0
+    };
     for i in 0..R {
         let (mut v0, mut v1) = (lo[i], hi[i]);
         if elu {
@@ -156,7 +162,7 @@ unsafe fn elu16(x: __m512) -> __m512 {
     ));
     let r = _mm512_fmadd_ps(n, _mm512_set1_ps(2.121_944_4e-4), _mm512_fnmadd_ps(n, _mm512_set1_ps(0.693_359_4), neg));
     let mut p = _mm512_set1_ps(1.987_569_1e-4);
-    for c in [1.398_199_9e-3, 8.333_452e-3, 4.166_579_6e-2, 1.666_666_5e-1, 5.000_000_1e-1] {
+    for c in [1.398_199_9e-3, 8.333_452e-3, 4.166_579_6e-2, 1.666_666_5e-1, 0.5] {
         p = _mm512_fmadd_ps(p, r, _mm512_set1_ps(c));
     }
     let e = _mm512_add_ps(_mm512_fmadd_ps(_mm512_mul_ps(p, r), r, r), _mm512_set1_ps(1.0));
@@ -184,7 +190,11 @@ mod tests {
             let mut y = [0.0];
             layer.forward(&[x], 1, &mut y, true);
             let want = if x > 0.0 || x.is_nan() { x } else { x.exp_m1() };
-            assert!(y[0] == want || (y[0].is_nan() && want.is_nan()) || (y[0] - want).abs() < 1e-6, "elu({x}) = {}", y[0]);
+            assert!(
+                y[0] == want || (y[0].is_nan() && want.is_nan()) || (y[0] - want).abs() < 1e-6,
+                "elu({x}) = {}",
+                y[0]
+            );
         }
         // A NaN bias reaches its output whatever the input.
         let layer = PackedDense::new(2, 3, &[0.5; 6], &[0.0, f32::NAN, 0.0]);
@@ -225,7 +235,10 @@ mod tests {
                                 want = want.exp_m1();
                             }
                             let got = y[r * n_out + o];
-                            assert!((got - want).abs() < 1e-5 * (1.0 + want.abs()), "{n_in}→{n_out} b{batch} ({r},{o}): {got} vs {want}");
+                            assert!(
+                                (got - want).abs() < 1e-5 * (1.0 + want.abs()),
+                                "{n_in}→{n_out} b{batch} ({r},{o}): {got} vs {want}"
+                            );
                         }
                     }
                 }

@@ -101,7 +101,10 @@ impl Policy {
         }
         let l = &meta.layers;
         if l.len() < 2 || l[0] != meta.obs_dim || l[l.len() - 1] != meta.action_dim || l.contains(&0) {
-            return Err(sidecar(format!("layers {l:?} do not match obs_dim {} / action_dim {}", meta.obs_dim, meta.action_dim)));
+            return Err(sidecar(format!(
+                "layers {l:?} do not match obs_dim {} / action_dim {}",
+                meta.obs_dim, meta.action_dim
+            )));
         }
 
         let bad = |message: String| PolicyError::Weights { path: weights_path.clone(), message };
@@ -130,7 +133,10 @@ impl Policy {
             layers.push(Dense::new(l[i], l[i + 1], w, b));
         }
         if let Some(i) = std.iter().position(|s| !(*s + meta.normalizer_eps > 0.0)) {
-            return Err(bad(format!("tensor normalizer.std + normalizer_eps must be positive (index {i}: {})", std[i])));
+            return Err(bad(format!(
+                "tensor normalizer.std + normalizer_eps must be positive (index {i}: {})",
+                std[i]
+            )));
         }
         let mlp = Mlp::new(mean, std, meta.normalizer_eps, layers);
         Ok(Self { meta, mlp })

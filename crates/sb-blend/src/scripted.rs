@@ -62,7 +62,13 @@ fn smoothstep(x: f32) -> f32 {
 /// Softmax logits (walking, reaching) that give reaching the share `w`.
 fn logits(w: f32) -> (f32, f32) {
     let w = w.clamp(0.0, 1.0);
-    let l = if w <= 0.0 { -SATURATED } else if w >= 1.0 { SATURATED } else { (w / (1.0 - w)).ln().clamp(-SATURATED, SATURATED) };
+    let l = if w <= 0.0 {
+        -SATURATED
+    } else if w >= 1.0 {
+        SATURATED
+    } else {
+        (w / (1.0 - w)).ln().clamp(-SATURATED, SATURATED)
+    };
     (0.0, l)
 }
 
@@ -89,17 +95,37 @@ impl ScriptedBlender {
             if policy.meta.env != *name || policy.meta.action_dim != sb_sim::h1::NUM_JOINTS {
                 return Err(PolicyError::Sidecar {
                     path: policies_dir.join(name).join("policy.json"),
-                    message: format!("not an {name} skill policy (env {}, {} actions)", policy.meta.env, policy.meta.action_dim),
+                    message: format!(
+                        "not an {name} skill policy (env {}, {} actions)",
+                        policy.meta.env, policy.meta.action_dim
+                    ),
                 });
             }
             // The script limits its own subgoals; the composition adds no clamp.
             skills.push(BlendSkill { policy, goal_dim, low: f32::NEG_INFINITY, high: f32::INFINITY });
         }
         let layout = obs_layout(kind);
-        let block = |name: &str| layout.iter().find(|(n, _)| *n == name).map(|(_, r)| r.clone()).expect("every env observes its proprioception");
+        let block = |name: &str| {
+            layout
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map(|(_, r)| r.clone())
+                .expect("every env observes its proprioception")
+        };
         let euler = ("base_euler", block("base_euler"));
-        let blender = Blender { skills, task_goal_dim: kind.goal_dim(), weighting: Weighting::PerJoint, num_joints: sb_sim::h1::NUM_JOINTS };
-        Ok(Self { task, blender, skill_names: names.iter().map(|s| s.to_string()).collect(), yaw_at: euler.1.end - 1, obs_dim: layout.last().expect("a layout").1.end })
+        let blender = Blender {
+            skills,
+            task_goal_dim: kind.goal_dim(),
+            weighting: Weighting::PerJoint,
+            num_joints: sb_sim::h1::NUM_JOINTS,
+        };
+        Ok(Self {
+            task,
+            blender,
+            skill_names: names.iter().map(|s| s.to_string()).collect(),
+            yaw_at: euler.1.end - 1,
+            obs_dim: layout.last().expect("a layout").1.end,
+        })
     }
 
     pub fn obs_dim(&self) -> usize {
@@ -208,7 +234,10 @@ mod tests {
         let (walk, _, w) = far_reach(&obs, 0.0);
         assert_eq!(w, 0.0);
         // Towards the standing spot (1.35, 1.0) m away at 1 m/s, vy capped at 0.5 m/s; goal block = 2·v.
-        assert!((walk[0] - 2.0 * 1.35 / 1.35f32.hypot(1.0)).abs() < 1e-4 && walk[1] == 1.0 && walk[2] == 0.0, "{walk:?}");
+        assert!(
+            (walk[0] - 2.0 * 1.35 / 1.35f32.hypot(1.0)).abs() < 1e-4 && walk[1] == 1.0 && walk[2] == 0.0,
+            "{walk:?}"
+        );
         // Targets at the standing spot: all reaching, no walking.
         for h in 0..2 {
             obs[3 * h..3 * h + 3].copy_from_slice(&[-FAR_STAND_X, 0.0, -0.5]);
@@ -233,7 +262,7 @@ mod tests {
         let (_, reach, w) = box_push(&obs, 0.0);
         assert_eq!(w, 1.0);
         assert_eq!(&reach[..3], &[0.0; 3]); // the left hand stays
-        // Approach: towards (0, −0.10, 0) relative to the cube, so wrist − target = (−0.3, −0.1, 0.05).
+                                            // Approach: towards (0, −0.10, 0) relative to the cube, so wrist − target = (−0.3, −0.1, 0.05).
         assert!((reach[3] + 0.25 * 0.3 / (0.3f32.powi(2) + 0.01 + 0.0025).sqrt()).abs() < 1e-4, "{reach:?}");
         // Behind and aligned: push to the goal.
         obs[6..9].copy_from_slice(&[0.0, -0.07, 0.0]);

@@ -60,8 +60,11 @@ fn matches_python_blend() {
         assert_eq!(b.output_dim(), case.out[0].len());
         let out: Vec<f32> = case.out.iter().flatten().copied().collect();
         let obs: Vec<f32> = io.task_obs.iter().flatten().copied().collect();
-        let (mut a, mut w, mut g) =
-            (vec![0.0; batch * io.num_joints], vec![0.0; batch * 2 * io.num_joints], vec![0.0; batch * b.subgoal_dim()]);
+        let (mut a, mut w, mut g) = (
+            vec![0.0; batch * io.num_joints],
+            vec![0.0; batch * 2 * io.num_joints],
+            vec![0.0; batch * b.subgoal_dim()],
+        );
         b.compose(&out, &obs, batch, &mut a, BlendTrace { weights: &mut w, subgoals: &mut g });
         close(&a, case.actions.iter().flatten().copied(), "actions");
         close(&w, case.weights.iter().flatten().flatten().copied(), "weights");

@@ -96,7 +96,11 @@ fn errors_name_the_problem() {
 
     let d = copy_fixture(&t);
     let meta = std::fs::read_to_string(d.join("policy.json")).unwrap();
-    std::fs::write(d.join("policy.json"), meta.replace("\"layers\": [\n    12,\n    32", "\"layers\": [\n    12,\n    31")).unwrap();
+    std::fs::write(
+        d.join("policy.json"),
+        meta.replace("\"layers\": [\n    12,\n    32", "\"layers\": [\n    12,\n    31"),
+    )
+    .unwrap();
     let e = Policy::load(&d).unwrap_err();
     assert!(e.to_string().contains("shape"), "{e}");
 

@@ -50,12 +50,34 @@ fn writes_metrics_and_is_deterministic_per_seed() {
     let mut runs = vec![];
     for (seed, name) in [("3", "a.json"), ("3", "b.json"), ("4", "c.json")] {
         let json = t.join(name);
-        let out = sb_eval(&["--skill", "h1_reaching", "--policy", p, "--rollouts", "3", "--seed", seed, "--threads", "2",
-            "--json", json.to_str().unwrap()]);
+        let out = sb_eval(&[
+            "--skill",
+            "h1_reaching",
+            "--policy",
+            p,
+            "--rollouts",
+            "3",
+            "--seed",
+            seed,
+            "--threads",
+            "2",
+            "--json",
+            json.to_str().unwrap(),
+        ]);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         assert!(String::from_utf8_lossy(&out.stdout).contains("| falls |"));
         let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-        for key in ["accuracy", "base_roll", "base_pitch", "root_height", "dof_vel", "dof_torque", "dof_energy", "falls", "env_steps"] {
+        for key in [
+            "accuracy",
+            "base_roll",
+            "base_pitch",
+            "root_height",
+            "dof_vel",
+            "dof_torque",
+            "dof_energy",
+            "falls",
+            "env_steps",
+        ] {
             assert!(v.get(key).is_some(), "missing {key}");
         }
         let energy = v["dof_vel"].as_f64().unwrap() * v["dof_torque"].as_f64().unwrap();
@@ -88,7 +110,10 @@ fn errors_are_one_line_with_status_2() {
         (vec!["--skill", "h1_reaching", "--policy", broken.to_str().unwrap()], "corrupted sidecar"),
         (vec!["--skill", "h1_walking", "--policy", p], "trained on h1_reaching"),
         (vec!["--skill", "h1_reaching", "--policy", p, "--rollouts", "0"], "rollouts"),
-        (vec!["--skill", "h1_reaching", "--policy", nan.to_str().unwrap()], "tensor mlp.0.bias holds a non-finite value"),
+        (
+            vec!["--skill", "h1_reaching", "--policy", nan.to_str().unwrap()],
+            "tensor mlp.0.bias holds a non-finite value",
+        ),
         (vec!["--skill", "h1_reaching", "--policy", p, "--rollouts", "10000000"], "not enough memory"),
         (vec!["--skill", "h1_reaching", "--policy", p, "--threads", "10000"], "threads = 10000 is more than"),
     ];
@@ -121,8 +146,18 @@ fn command_grid_reports_every_component_and_is_deterministic() {
     for k in 0..2 {
         let json = t.join(format!("grid{k}.json"));
         let out = sb_eval(&[
-            "--skill", "h1_walking", "--commands", "grid", "--rollouts", "6", "--seed", "3", "--threads", "1",
-            "--json", json.to_str().unwrap(),
+            "--skill",
+            "h1_walking",
+            "--commands",
+            "grid",
+            "--rollouts",
+            "6",
+            "--seed",
+            "3",
+            "--threads",
+            "1",
+            "--json",
+            json.to_str().unwrap(),
         ]);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
@@ -158,8 +193,20 @@ fn scripted_blenders_run_every_task_deterministically_and_log_their_weights() {
             let json = t.join(format!("{task}{k}.json"));
             let mcap = t.join(format!("{task}{k}.mcap"));
             let out = sb_eval(&[
-                "--task", task, "--policy", "scripted", "--rollouts", "2", "--seed", "1", "--threads", "2",
-                "--json", json.to_str().unwrap(), "--mcap", mcap.to_str().unwrap(),
+                "--task",
+                task,
+                "--policy",
+                "scripted",
+                "--rollouts",
+                "2",
+                "--seed",
+                "1",
+                "--threads",
+                "2",
+                "--json",
+                json.to_str().unwrap(),
+                "--mcap",
+                mcap.to_str().unwrap(),
             ]);
             assert!(out.status.success(), "{task}: {}", String::from_utf8_lossy(&out.stderr));
             let mut m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
@@ -185,7 +232,10 @@ fn scripted_is_refused_for_skills_and_needs_real_skills() {
         (vec!["--skill", "h1_reaching", "--policy", "scripted"], "applies to tasks"),
         (vec!["--task", "far_reach", "--skills-dir", "/tmp"], "goes with --policy scripted"),
         (vec!["--task", "far_reach", "--policy", "scripted", "--skills-dir", "/nonexistent"], "missing policy file"),
-        (vec!["--task", "far_reach", "--policy", "scripted", "--skills-dir", t.to_str().unwrap()], "not an h1_walking skill policy"),
+        (
+            vec!["--task", "far_reach", "--policy", "scripted", "--skills-dir", t.to_str().unwrap()],
+            "not an h1_walking skill policy",
+        ),
     ];
     for (args, needle) in cases {
         let out = sb_eval(&args);
@@ -200,7 +250,18 @@ fn scripted_is_refused_for_skills_and_needs_real_skills() {
 fn reaching_reports_its_error_by_region_of_the_target_space() {
     let t = tmpdir("regions");
     let json = t.join("m.json");
-    let out = sb_eval(&["--skill", "h1_reaching", "--rollouts", "4", "--seed", "2", "--threads", "2", "--json", json.to_str().unwrap()]);
+    let out = sb_eval(&[
+        "--skill",
+        "h1_reaching",
+        "--rollouts",
+        "4",
+        "--seed",
+        "2",
+        "--threads",
+        "2",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let regions = m["regions"].as_array().unwrap();

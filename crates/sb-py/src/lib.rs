@@ -282,7 +282,8 @@ impl VecEnv {
         let mut quat = Array2::<f32>::zeros((n, 4));
         let (mut q, mut qd, mut tau) = (Array2::<f32>::zeros((n, nj)), Array2::zeros((n, nj)), Array2::zeros((n, nj)));
         let (mut lp, mut lq) = (Array3::<f32>::zeros((n, nl, 3)), Array3::<f32>::zeros((n, nl, 4)));
-        let (mut ff, mut fc, mut time) = (Array3::<f32>::zeros((n, 2, 3)), Array2::<f32>::zeros((n, 2)), Array1::<f64>::zeros(n));
+        let (mut ff, mut fc, mut time) =
+            (Array3::<f32>::zeros((n, 2, 3)), Array2::<f32>::zeros((n, 2)), Array1::<f64>::zeros(n));
         for (i, e) in envs.iter().enumerate() {
             let w = e.world();
             let r = w.base().rotation;

@@ -31,7 +31,23 @@ unsafe impl GlobalAlloc for Counting {
                 .lines()
                 .filter(|l| l.trim_start().chars().next().is_some_and(|c| c.is_ascii_digit()))
                 .map(|l| l.split_once(": ").map_or(l, |x| x.1).trim().to_string())
-                .filter(|f| !["alloc_probe::", "alloc::", "std::", "core::", "<alloc", "<core", "<T as alloc", "__rust", "nalgebra::base", "<nalgebra::base", "backtrace"].iter().any(|p| f.starts_with(p)))
+                .filter(|f| {
+                    ![
+                        "alloc_probe::",
+                        "alloc::",
+                        "std::",
+                        "core::",
+                        "<alloc",
+                        "<core",
+                        "<T as alloc",
+                        "__rust",
+                        "nalgebra::base",
+                        "<nalgebra::base",
+                        "backtrace",
+                    ]
+                    .iter()
+                    .any(|p| f.starts_with(p))
+                })
                 .take(2)
                 .collect::<Vec<_>>()
                 .join("  ←  ");
@@ -57,13 +73,21 @@ fn main() {
     let a: Vec<String> = std::env::args().collect();
     let kind = EnvKind::from_name(a.get(1).map_or("h1_walking", |s| s)).expect("env name");
     let n: usize = a.get(2).map_or(8, |s| s.parse().expect("num_envs"));
-    let sites: usize = a.iter().position(|x| x == "--sites").and_then(|i| a.get(i + 1)).map_or(0, |s| s.parse().unwrap());
+    let sites: usize =
+        a.iter().position(|x| x == "--sites").and_then(|i| a.get(i + 1)).map_or(0, |s| s.parse().unwrap());
     let model = RobotModel::load(default_urdf_path()).unwrap();
     let mut env = VecEnv::new(&model, kind, &EnvConfig::for_env(kind), n, 0, Some(1)).unwrap();
     let nt = kind.rewards().len();
     let (mut obs, mut pr) = (vec![0.0; n * env.num_obs()], vec![0.0; n * env.num_privileged_obs()]);
     let (mut r, mut d, mut t, mut terms) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n * nt]);
-    let mut b = Buffers { obs: &mut obs, privileged: &mut pr, rewards: &mut r, dones: &mut d, time_outs: &mut t, terms: &mut terms };
+    let mut b = Buffers {
+        obs: &mut obs,
+        privileged: &mut pr,
+        rewards: &mut r,
+        dones: &mut d,
+        time_outs: &mut t,
+        terms: &mut terms,
+    };
     env.reset(&mut b).unwrap();
     let actions = vec![0.0f32; n * 19];
     for _ in 0..200 {
@@ -76,7 +100,12 @@ fn main() {
     }
     let (da, db) = (ALLOCS.load(Ordering::Relaxed) - a0, BYTES.load(Ordering::Relaxed) - b0);
     let per = (steps * n) as f64;
-    println!("{} × {n} envs: {:.1} allocations and {:.0} bytes per env step (policy step)", kind.name(), da as f64 / per, db as f64 / per);
+    println!(
+        "{} × {n} envs: {:.1} allocations and {:.0} bytes per env step (policy step)",
+        kind.name(),
+        da as f64 / per,
+        db as f64 / per
+    );
     if sites > 0 {
         TRACE.store(true, Ordering::Relaxed);
         for _ in 0..2 {
@@ -84,7 +113,7 @@ fn main() {
         }
         TRACE.store(false, Ordering::Relaxed);
         let mut v: Vec<_> = SITES.lock().unwrap().take().unwrap_or_default().into_iter().collect();
-        v.sort_by(|x, y| y.1.cmp(&x.1));
+        v.sort_by_key(|x| std::cmp::Reverse(x.1));
         // Which crate's code asked for the memory (the allocating frame, first of each site).
         let mut by_crate: Vec<(&str, usize)> = ["sb_sim", "rapier3d", "parry3d", "nalgebra"].map(|c| (c, 0)).to_vec();
         let mut other = 0;

@@ -19,7 +19,14 @@ fn main() {
     let nt = skill.rewards().len();
     let (mut obs, mut pr) = (vec![0.0; n * env.num_obs()], vec![0.0; n * env.num_privileged_obs()]);
     let (mut r, mut d, mut t, mut terms) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n * nt]);
-    let mut b = Buffers { obs: &mut obs, privileged: &mut pr, rewards: &mut r, dones: &mut d, time_outs: &mut t, terms: &mut terms };
+    let mut b = Buffers {
+        obs: &mut obs,
+        privileged: &mut pr,
+        rewards: &mut r,
+        dones: &mut d,
+        time_outs: &mut t,
+        terms: &mut terms,
+    };
     env.reset(&mut b).unwrap();
     let actions = vec![0.0f32; n * 19];
     let (mut steps, mut reward, mut dones) = (0usize, 0.0f64, 0.0f64);
@@ -33,7 +40,10 @@ fn main() {
     let el = start.elapsed().as_secs_f64();
     println!(
         "{} × {n} envs, {threads} threads: {:.0} env steps/s; mean reward {:.4}/step, {:.0} episodes ended",
-        skill.name(), steps as f64 / el, reward / steps as f64, dones
+        skill.name(),
+        steps as f64 / el,
+        reward / steps as f64,
+        dones
     );
     let names = env.reward_names();
     for (k, name) in names.iter().enumerate() {

@@ -158,16 +158,25 @@ fn main() {
     let r = run(&model, reference);
     let mut candidates = vec![];
     for pd in [PdMode::Explicit, PdMode::Motor] {
-        for (dt, substeps) in [(0.005, 1), (0.005, 2), (0.005, 4), (0.01, 1), (0.01, 2), (0.02, 1), (0.02, 2), (0.02, 4)] {
+        for (dt, substeps) in
+            [(0.005, 1), (0.005, 2), (0.005, 4), (0.01, 1), (0.01, 2), (0.02, 1), (0.02, 2), (0.02, 4)]
+        {
             for pgs in [1, 4] {
                 candidates.push(Candidate { dt, substeps, pgs, pd });
             }
         }
     }
-    println!("Reference: rapier dt 0.001 s, 8 substeps, explicit PD: standing z {:.4} m, drift {:.1} mm, \
+    println!(
+        "Reference: rapier dt 0.001 s, 8 substeps, explicit PD: standing z {:.4} m, drift {:.1} mm, \
               tilt {:.1} mrad, energy {:.1} J; free-fall error {:.2} mm; box slid {:.1} mm (Coulomb: {:.1} mm).\n",
-             r.stand_z, r.stand_drift * 1e3, r.stand_tilt * 1e3, r.stand_energy, r.fall_err, r.box_dist * 1e3,
-             2.0f32 * 2.0 / (2.0 * 9.81) * 1e3);
+        r.stand_z,
+        r.stand_drift * 1e3,
+        r.stand_tilt * 1e3,
+        r.stand_energy,
+        r.fall_err,
+        r.box_dist * 1e3,
+        2.0f32 * 2.0 / (2.0 * 9.81) * 1e3
+    );
     println!("| dt (s) | substeps | PGS | PD | physics steps/s | policy steps/s (50 Hz) | stands | Δz stand (mm) | foot drift (mm) | max tilt (mrad) | energy 10 s (J) | knee RMS (mrad) | elbow RMS (mrad) | free fall (mm) | box slide Δ (mm) |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for c in candidates {

@@ -7,7 +7,6 @@
 
 use std::time::Instant;
 
-
 use sb_sim::{default_urdf_path, h1::NUM_JOINTS, BatchSim, RobotModel, SceneSpec, SimConfig};
 
 fn arg(name: &str, default: f64) -> f64 {

@@ -179,7 +179,7 @@ impl World {
         probe.base_position = Vector::ZERO;
         self.reset(&probe);
         let mut lowest = f32::INFINITY;
-        for (&handle, _) in &self.robot.collider_body {
+        for &handle in self.robot.collider_body.keys() {
             let c = &self.physics.colliders[handle];
             let parent = &self.physics.bodies[c.parent().unwrap()];
             let pose = parent.position() * c.position_wrt_parent().copied().unwrap_or(Pose::IDENTITY);
@@ -467,10 +467,7 @@ impl World {
     }
 
     pub fn object_index(&self, name: &str) -> Result<usize> {
-        self.objects
-            .iter()
-            .position(|o| o.spec.name == name)
-            .ok_or_else(|| SimError::UnknownLink(name.to_string()))
+        self.objects.iter().position(|o| o.spec.name == name).ok_or_else(|| SimError::UnknownLink(name.to_string()))
     }
 
     pub fn object_pose(&self, index: usize) -> Pose {

@@ -135,12 +135,26 @@ fn run(args: Args, stop: &Arc<AtomicUsize>) -> Result<(), String> {
     let (name, kind) = match (&args.skill, &args.task) {
         (Some(_), Some(_)) => return Err("pass either --skill or --task, not both".into()),
         (None, None) => return Err("pass --skill <name> or --task <name>".into()),
-        (Some(s), None) => (s.as_str(), Skill::from_name(s).map(EnvKind::Skill).ok_or_else(|| format!("unknown skill `{s}` (known: {})", names(false)))?),
-        (None, Some(t)) => (t.as_str(), EnvKind::from_name(t).filter(|k| k.task().is_some()).ok_or_else(|| format!("unknown task `{t}` (known: {})", names(true)))?),
+        (Some(s), None) => (
+            s.as_str(),
+            Skill::from_name(s)
+                .map(EnvKind::Skill)
+                .ok_or_else(|| format!("unknown skill `{s}` (known: {})", names(false)))?,
+        ),
+        (None, Some(t)) => (
+            t.as_str(),
+            EnvKind::from_name(t)
+                .filter(|k| k.task().is_some())
+                .ok_or_else(|| format!("unknown task `{t}` (known: {})", names(true)))?,
+        ),
     };
     let command = match &args.command {
         None => None,
-        Some(c) if kind == EnvKind::Skill(Skill::Walking) && (c.len() == 2 || c.len() == 3) && c.iter().all(|v| v.is_finite()) => {
+        Some(c)
+            if kind == EnvKind::Skill(Skill::Walking)
+                && (c.len() == 2 || c.len() == 3)
+                && c.iter().all(|v| v.is_finite()) =>
+        {
             Some([c[0], c[1]])
         }
         Some(_) if kind != EnvKind::Skill(Skill::Walking) => return Err("--command applies to h1_walking only".into()),
@@ -227,8 +241,12 @@ fn run(args: Args, stop: &Arc<AtomicUsize>) -> Result<(), String> {
     }
     eprintln!();
     if m.partial {
-        eprintln!("sb-eval: interrupted after {} steps: {} of {} rollouts had ended; the metrics cover those (partial)",
-            m.env_steps / args.rollouts, m.rollouts, args.rollouts);
+        eprintln!(
+            "sb-eval: interrupted after {} steps: {} of {} rollouts had ended; the metrics cover those (partial)",
+            m.env_steps / args.rollouts,
+            m.rollouts,
+            args.rollouts
+        );
     }
     print_table(&m);
     if let Some(json) = json {
@@ -245,7 +263,10 @@ fn print_table(m: &Metrics) {
     let partial = if m.partial { ", partial: interrupted" } else { "" };
     println!("| {} ({} rollouts × {} s{partial}) | value |", m.env, m.rollouts, m.episode_s);
     println!("|---|---|");
-    println!("| accuracy: {} | {:.4} ± {:.4} (n = {}) |", m.accuracy_metric, m.accuracy, m.accuracy_std, m.accuracy_samples);
+    println!(
+        "| accuracy: {} | {:.4} ± {:.4} (n = {}) |",
+        m.accuracy_metric, m.accuracy, m.accuracy_std, m.accuracy_samples
+    );
     println!("| mean \\|roll\\| (rad) | {:.4} |", m.base_roll);
     println!("| mean \\|pitch\\| (rad) | {:.4} |", m.base_pitch);
     println!("| root height (m) | {:.4} |", m.root_height);
@@ -253,12 +274,17 @@ fn print_table(m: &Metrics) {
     println!("| mean \\|τ\\| (N·m) | {:.4} |", m.dof_torque);
     println!("| energy = mean\\|q̇\\| × mean\\|τ\\| | {:.4} |", m.dof_energy);
     if let Some(c) = &m.commands {
-        println!("| command grid: mean \\|vx − cmd\\| / \\|vy − cmd\\| (m/s) | {:.4} / {:.4} |", c.vx_error, c.vy_error);
+        println!(
+            "| command grid: mean \\|vx − cmd\\| / \\|vy − cmd\\| (m/s) | {:.4} / {:.4} |",
+            c.vx_error, c.vy_error
+        );
         println!("| command grid: mean \\|ωz − cmd\\| (rad/s) | {:.4} |", c.yaw_rate_error);
         println!("| command grid: drift at the zero command (m/s) | {:.4} |", c.zero_command_drift);
-        let worst = c.cells.iter().filter(|x| x.samples > 0).max_by(|a, b| {
-            (a.vx_error + a.vy_error).total_cmp(&(b.vx_error + b.vy_error))
-        });
+        let worst = c
+            .cells
+            .iter()
+            .filter(|x| x.samples > 0)
+            .max_by(|a, b| (a.vx_error + a.vy_error).total_cmp(&(b.vx_error + b.vy_error)));
         if let Some(w) = worst {
             println!(
                 "| worst command {:?}: \\|vx − cmd\\|, \\|vy − cmd\\|, \\|ωz − cmd\\| | {:.3}, {:.3}, {:.3} |",
@@ -270,5 +296,10 @@ fn print_table(m: &Metrics) {
         println!("| reaching, {} | {:.4} m (n = {}) |", r.region, r.error, r.samples);
     }
     println!("| falls | {} / {} |", m.falls, m.rollouts);
-    println!("| env steps, wall time | {}, {:.2} s ({:.0} env steps/s incl. inference) |", m.env_steps, m.wall_s, m.env_steps as f64 / m.wall_s);
+    println!(
+        "| env steps, wall time | {}, {:.2} s ({:.0} env steps/s incl. inference) |",
+        m.env_steps,
+        m.wall_s,
+        m.env_steps as f64 / m.wall_s
+    );
 }

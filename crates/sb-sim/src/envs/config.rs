@@ -180,7 +180,9 @@ impl EnvConfig {
                 self.goal_period_s = Some((lo, v))
             }
             "init_q_noise" => {
-                return Err(SimError::Config(format!("override `init_q_noise` = {value} is out of range [0, {MAX_INIT_Q_NOISE}] rad")))
+                return Err(SimError::Config(format!(
+                    "override `init_q_noise` = {value} is out of range [0, {MAX_INIT_Q_NOISE}] rad"
+                )))
             }
             _ => return Err(SimError::Config(format!("override `{key}` = {value} is out of range"))),
         }

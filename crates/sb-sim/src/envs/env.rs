@@ -152,7 +152,8 @@ impl Env {
             markers: find(&world, &["goal", "left_target", "right_target"]),
         };
         let wrists = bodies.wrists.map(|f| world.frame_pose(f).translation);
-        let shoulders = [frame(&world, h1::SHOULDERS[0])?, frame(&world, h1::SHOULDERS[1])?].map(|f| world.frame_pose(f).translation);
+        let shoulders = [frame(&world, h1::SHOULDERS[0])?, frame(&world, h1::SHOULDERS[1])?]
+            .map(|f| world.frame_pose(f).translation);
         let feet = bodies.feet.map(|f| world.frame_pose(f).translation.truncate().to_array());
         let mut rng = Rng::new(seed, stream);
         let friction = cfg.friction_range.map_or(cfg.sim.friction, |(lo, hi)| rng.uniform(lo, hi));
@@ -211,7 +212,6 @@ impl Env {
     pub fn kind(&self) -> EnvKind {
         self.kind
     }
-
 
     pub fn world(&self) -> &World {
         &self.world
@@ -284,7 +284,11 @@ impl Env {
         }
         init.base_position.z += self.cfg.spawn_drop;
         // Drawn only where asked for, so the other envs keep their random streams.
-        let yaw = if self.cfg.init_yaw_max > 0.0 { self.rng.uniform(-self.cfg.init_yaw_max, self.cfg.init_yaw_max) } else { 0.0 };
+        let yaw = if self.cfg.init_yaw_max > 0.0 {
+            self.rng.uniform(-self.cfg.init_yaw_max, self.cfg.init_yaw_max)
+        } else {
+            0.0
+        };
         init.base_rotation = Rotation::from_rotation_z(yaw);
         self.spawn_yaw = yaw;
         self.world.reset(&init);
@@ -350,7 +354,10 @@ impl Env {
             feet: self.bodies.feet.map(foot),
             knees: self.bodies.knees.map(|f| w.frame_pose(f).translation),
             wrists: self.bodies.wrists.map(|f| w.frame_pose(f).translation),
-            object: self.bodies.object.map_or([Vector::ZERO; 2], |i| [w.object_pose(i).translation, w.object_linvel(i)]),
+            object: self
+                .bodies
+                .object
+                .map_or([Vector::ZERO; 2], |i| [w.object_pose(i).translation, w.object_linvel(i)]),
         }
     }
 
@@ -471,8 +478,8 @@ impl Env {
             }
         }
 
-        let terminated = self.bodies.terminate.iter().any(|&b| contacts[b].magnitude() > 1.0)
-            || !s.base.position.is_finite();
+        let terminated =
+            self.bodies.terminate.iter().any(|&b| contacts[b].magnitude() > 1.0) || !s.base.position.is_finite();
         let time_out = self.episode_len >= self.max_steps;
         self.last_qd = s.joints.qd;
         self.last_base_vel = [s.base.linvel_world, s.base.angvel_world];
@@ -487,7 +494,7 @@ impl Env {
             if self.goal_age >= self.goal_steps {
                 self.new_goal();
             }
-            if self.push_period.is_some_and(|p| self.episode_len % p == 0) {
+            if self.push_period.is_some_and(|p| self.episode_len.is_multiple_of(p)) {
                 self.push_robot(&s.base);
             }
             // Observations of the state the rewards saw (as the official code: a push shows next step).

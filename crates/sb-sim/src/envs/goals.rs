@@ -142,9 +142,7 @@ pub fn sample_wrists(rng: &mut Rng, a: &Anchors) -> Goal {
 /// c = (U[0, 2], U[0, 2], min(U[0, 2], 0.5)): up to ~2.25 m forward and to the left.
 pub fn sample_far_wrists(rng: &mut Rng, a: &Anchors) -> Goal {
     let c = Vector::new(rng.uniform(0.0, 2.0), rng.uniform(0.0, 2.0), rng.uniform(0.0, 2.0).min(0.5));
-    Goal::Wrists {
-        target: [a.wrists[0] + c + wrist_offset(rng, 1.0), a.wrists[1] + c + wrist_offset(rng, -1.0)],
-    }
+    Goal::Wrists { target: [a.wrists[0] + c + wrist_offset(rng, 1.0), a.wrists[1] + c + wrist_offset(rng, -1.0)] }
 }
 
 /// Pelvis height ~ N(0.89, 0.2²) clamped to [0.2, 1.1] m.

@@ -88,9 +88,7 @@ pub fn joint_pos(c: &Ctx) -> f32 {
 }
 
 pub fn feet_clearance(c: &Ctx) -> f32 {
-    (0..2)
-        .filter(|&i| !c.gait.stance[i] && (c.feet_height[i] - 0.06).abs() < 0.01)
-        .count() as f32
+    (0..2).filter(|&i| !c.gait.stance[i] && (c.feet_height[i] - 0.06).abs() < 0.01).count() as f32
 }
 
 pub fn feet_contact_number(c: &Ctx) -> f32 {
@@ -103,11 +101,7 @@ pub fn feet_air_time(c: &Ctx) -> f32 {
 
 /// **Deviation (quirk 4):** uses the foot's linear velocity (the official code reads its angular one).
 pub fn foot_slip(c: &Ctx) -> f32 {
-    c.feet
-        .iter()
-        .filter(|f| f.contact)
-        .map(|f| (f.linvel.x * f.linvel.x + f.linvel.y * f.linvel.y).sqrt().sqrt())
-        .sum()
+    c.feet.iter().filter(|f| f.contact).map(|f| (f.linvel.x * f.linvel.x + f.linvel.y * f.linvel.y).sqrt().sqrt()).sum()
 }
 
 fn distance_band(d: f32, min: f32, max: f32) -> f32 {
@@ -240,7 +234,8 @@ pub fn squatting(c: &Ctx) -> f32 {
 
 pub fn feet_pos(c: &Ctx) -> f32 {
     let Goal::Feet { target } = c.goal else { return 0.0 };
-    let e = mean_abs((0..2).flat_map(|f| (0..2).map(move |a| (f, a))).map(|(f, a)| c.feet[f].position[a] - target[f][a]));
+    let e =
+        mean_abs((0..2).flat_map(|f| (0..2).map(move |a| (f, a))).map(|(f, a)| c.feet[f].position[a] - target[f][a]));
     (-4.0 * e).exp()
 }
 
@@ -330,7 +325,7 @@ mod tests {
         f.object = Vector::new(0.6, 0.0, 1.05);
         f.goal = Goal::Box { spawn: f.object, target: Vector::new(0.6, 0.3, 1.05) };
         assert!(close(eval(&f, box_pos), (-4.0f32 * 0.1).exp())); // mean of (0, 0.3, 0)
-        // Wrists at (0.3, ±0.2, 1.07): mean |Δ| = (0.3 + 0.2 + 0.02) / 3.
+                                                                  // Wrists at (0.3, ±0.2, 1.07): mean |Δ| = (0.3 + 0.2 + 0.02) / 3.
         assert!(close(eval(&f, wrist_box_distance), (-4.0f32 * 0.52 / 3.0).exp()));
         f.goal = Goal::Height { z: 0.9 };
         assert_eq!(eval(&f, box_pos), 0.0);

@@ -147,7 +147,11 @@ impl VecEnv {
         }
         if let Some(i) = actions.iter().position(|a| !a.is_finite()) {
             let joint = i % NUM_JOINTS;
-            return Err(SimError::NonFiniteAction { env: i / NUM_JOINTS, joint, joint_name: crate::h1::JOINT_NAMES[joint] });
+            return Err(SimError::NonFiniteAction {
+                env: i / NUM_JOINTS,
+                joint,
+                joint_name: crate::h1::JOINT_NAMES[joint],
+            });
         }
         let (no, np, nt) = (self.num_obs(), self.num_privileged_obs(), self.kind.rewards().len());
         self.pool.install(|| {

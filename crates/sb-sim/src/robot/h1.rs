@@ -30,7 +30,7 @@ pub const JOINT_NAMES: [&str; NUM_JOINTS] = [
 /// Proportional gains, N·m/rad.
 pub const KP: [f32; NUM_JOINTS] = [
     200.0, 200.0, 200.0, 300.0, 40.0, // left leg
-    200.0, 200.0, 200.0, 300.0, 40.0, // right leg
+    200.0, 200.0, 200.0, 300.0, 40.0,  // right leg
     300.0, // torso
     100.0, 100.0, 100.0, 100.0, // left arm
     100.0, 100.0, 100.0, 100.0, // right arm
@@ -49,7 +49,7 @@ pub const KD: [f32; NUM_JOINTS] = [
 pub const DEFAULT_Q: [f32; NUM_JOINTS] = [
     0.0, 0.0, -0.4, 0.8, -0.4, //
     0.0, 0.0, -0.4, 0.8, -0.4, //
-    0.0, //
+    0.0,  //
     0.0, 0.0, 0.0, 0.0, //
     0.0, 0.0, 0.0, 0.0,
 ];

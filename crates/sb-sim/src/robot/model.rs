@@ -74,12 +74,7 @@ impl RobotInstance {
 fn to_pose(p: &urdf_rs::Pose) -> Pose {
     Pose::from_parts(
         Vector::new(p.xyz[0] as f32, p.xyz[1] as f32, p.xyz[2] as f32),
-        Rotation::from_euler(
-            rapier3d::glamx::EulerRot::ZYX,
-            p.rpy[2] as f32,
-            p.rpy[1] as f32,
-            p.rpy[0] as f32,
-        ),
+        Rotation::from_euler(rapier3d::glamx::EulerRot::ZYX, p.rpy[2] as f32, p.rpy[1] as f32, p.rpy[0] as f32),
     )
 }
 
@@ -87,18 +82,15 @@ impl RobotModel {
     /// Reads and validates a URDF file.
     pub fn load(path: impl AsRef<Path>) -> Result<Self> {
         let path = path.as_ref().to_path_buf();
-        let text = std::fs::read_to_string(&path)
-            .map_err(|source| SimError::Io { path: path.clone(), source })?;
+        let text = std::fs::read_to_string(&path).map_err(|source| SimError::Io { path: path.clone(), source })?;
         Self::from_urdf_str(&text, &path)
     }
 
     /// Parses URDF text; `path` is only used in error messages.
     pub fn from_urdf_str(text: &str, path: &Path) -> Result<Self> {
         let path = path.to_path_buf();
-        let urdf = urdf_rs::read_from_string(text).map_err(|e| SimError::MalformedUrdf {
-            path: path.clone(),
-            message: e.to_string(),
-        })?;
+        let urdf = urdf_rs::read_from_string(text)
+            .map_err(|e| SimError::MalformedUrdf { path: path.clone(), message: e.to_string() })?;
         let invalid = |message: String| SimError::InvalidRobot { path: path.clone(), message };
 
         // The rapier loader indexes links by name without checking: validate the graph first.
@@ -114,12 +106,9 @@ impl RobotModel {
                 return Err(invalid(format!("link `{}` has two parent joints", j.child.link)));
             }
         }
-        let roots: Vec<&String> =
-            link_names.iter().filter(|n| !is_child.contains_key(n.as_str())).collect();
+        let roots: Vec<&String> = link_names.iter().filter(|n| !is_child.contains_key(n.as_str())).collect();
         if roots.len() != 1 || roots[0] != ROOT_LINK {
-            return Err(invalid(format!(
-                "expected a single root link `{ROOT_LINK}`, found roots {roots:?}"
-            )));
+            return Err(invalid(format!("expected a single root link `{ROOT_LINK}`, found roots {roots:?}")));
         }
         // With one parent per link and a single root, a link that does not lead up to the root
         // lies on a joint cycle, which the loader accepts but the solver cannot handle.
@@ -150,9 +139,11 @@ impl RobotModel {
 
         let mut limits = [JointLimits { lower: 0.0, upper: 0.0, effort: 0.0, velocity: 0.0 }; NUM_JOINTS];
         for (i, name) in JOINT_NAMES.iter().enumerate() {
-            let j = urdf.joints.iter().find(|j| j.name == *name).ok_or_else(|| {
-                SimError::MissingJoint { path: path.clone(), joint: name.to_string() }
-            })?;
+            let j = urdf
+                .joints
+                .iter()
+                .find(|j| j.name == *name)
+                .ok_or_else(|| SimError::MissingJoint { path: path.clone(), joint: name.to_string() })?;
             if !matches!(j.joint_type, urdf_rs::JointType::Revolute) {
                 return Err(SimError::NotRevolute {
                     path: path.clone(),
@@ -208,19 +199,12 @@ impl RobotModel {
         let loaded = UrdfRobot::from_robot(&self.urdf, options, self.path.parent().unwrap_or(Path::new(".")));
         let link_index: Vec<usize> = loaded.links.iter().map(|l| l.urdf_link_index).collect();
         let joint_index: Vec<usize> = loaded.joints.iter().map(|j| j.urdf_joint_index).collect();
-        let mb_options = if self_collisions {
-            UrdfMultibodyOptions::empty()
-        } else {
-            UrdfMultibodyOptions::DISABLE_SELF_CONTACTS
-        };
+        let mb_options =
+            if self_collisions { UrdfMultibodyOptions::empty() } else { UrdfMultibodyOptions::DISABLE_SELF_CONTACTS };
         let handles = loaded.insert_using_multibody_joints(bodies, colliders, multibodies, mb_options);
 
-        let body_names: Vec<(String, RigidBodyHandle)> = handles
-            .links
-            .iter()
-            .zip(&link_index)
-            .map(|(h, &i)| (self.urdf.links[i].name.clone(), h.body))
-            .collect();
+        let body_names: Vec<(String, RigidBodyHandle)> =
+            handles.links.iter().zip(&link_index).map(|(h, &i)| (self.urdf.links[i].name.clone(), h.body)).collect();
         let body_of = |name: &str| body_names.iter().position(|(n, _)| n == name);
         let root = body_names[body_of(ROOT_LINK).expect("validated root")].1;
         let multibody = multibodies.rigid_body_link(root).expect("root is in a multibody").multibody;
@@ -246,14 +230,7 @@ impl RobotModel {
             }
         });
 
-        RobotInstance {
-            multibody,
-            root,
-            frames: self.frames(&body_names),
-            bodies: body_names,
-            joints,
-            collider_body,
-        }
+        RobotInstance { multibody, root, frames: self.frames(&body_names), bodies: body_names, joints, collider_body }
     }
 
     /// Every URDF link name → (kept body, fixed offset). Merged links are found by walking fixed

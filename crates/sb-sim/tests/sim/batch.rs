@@ -72,7 +72,7 @@ fn batch_worlds_match_single_worlds() {
     let mut sim = BatchSim::new(&m, &cfg, &SceneSpec::empty(), 3, Some(2)).unwrap();
     let mut single: Vec<sb_sim::World> =
         (0..3).map(|_| sb_sim::World::new(&m, &cfg, &SceneSpec::empty()).unwrap()).collect();
-    let mut rngs: Vec<XorShift> = (0..3).map(|i| XorShift::new(i)).collect();
+    let mut rngs: Vec<XorShift> = (0..3).map(XorShift::new).collect();
     for _ in 0..30 {
         let actions: Vec<[f32; h1::NUM_JOINTS]> = rngs.iter_mut().map(|r| r.action(0.5)).collect();
         sim.step_control(&actions.concat()).unwrap();
