@@ -61,7 +61,7 @@ def test_walking_trains_with_symmetry_and_keeps_it_on_resume(tmp_path):
             "--torch-threads", "1", "--symmetry"]
     train_main(args)
     cfg = json.loads((out / "config.json").read_text())["train"]["algorithm"]["symmetry_cfg"]
-    assert cfg["use_data_augmentation"] and cfg["data_augmentation_func"].endswith(":mirror_walking")
+    assert cfg["use_mirror_loss"] and cfg["data_augmentation_func"].endswith(":mirror_walking")
     train_main(["skill", "h1_walking", "--out", str(out), "--resume", str(out), "--iterations", "1",
                 "--threads", "1", "--torch-threads", "1"])
     assert json.loads((out / "config.json").read_text())["train"]["algorithm"]["symmetry_cfg"] == cfg

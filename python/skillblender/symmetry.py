@@ -1,6 +1,7 @@
-"""Left-right mirror of the walking skill's observations and actions, for rsl-rl's symmetry data
-augmentation (Mittal et al., ICRA 2024): every PPO mini-batch also holds the mirrored samples, so
-the policy learns both sides of a gait from either.
+"""Left-right mirror of the walking skill's observations and actions, for rsl-rl's symmetry
+extension (Mittal et al., ICRA 2024): `--symmetry` adds its mirror loss, which asks the policy to
+answer a mirrored observation with the mirrored action, so it learns both sides of a gait from
+either (configs.WALKING_SYMMETRY; data augmentation is the extension's other mode).
 
     sb-train skill h1_walking ... --symmetry
 

@@ -637,9 +637,9 @@ def _run_args(s, what: str) -> None:
     s.add_argument("--log-project", metavar="NAME", help="wandb / neptune project (default: skillblender)")
     if what == "skill":
         s.add_argument("--symmetry", action="store_true",
-                       help="h1_walking: left-right mirror data augmentation in every PPO mini-batch (rsl-rl's "
-                            "symmetry extension; skillblender/symmetry.py). Kept in config.json; a resumed run "
-                            "keeps it without the flag")
+                       help="h1_walking: rsl-rl's symmetry extension with a left-right mirror loss (the policy "
+                            "must answer a mirrored observation with the mirrored action; skillblender/symmetry.py). "
+                            "Kept in config.json; a resumed run keeps it without the flag")
 
 
 class _Parser(argparse.ArgumentParser):
