@@ -108,8 +108,12 @@ pub struct CommandGridMetrics {
     pub vx_error: f64,
     pub vy_error: f64,
     pub yaw_rate_error: f64,
-    /// Mean ‖(vx, vy)‖ while commanded to stand (m/s).
+    /// Net drift while commanded to stand (m/s): the base's planar displacement over each zero-command
+    /// hold (from `settle_s` after the change to the next change or the end), over the time held.
     pub zero_command_drift: f64,
+    /// Mean instantaneous ‖(vx, vy)‖ while commanded to stand (m/s): drift plus the sway of
+    /// stepping in place.
+    pub zero_command_speed: f64,
     pub hold_s: (f32, f32),
     pub settle_s: f32,
     pub cells: Vec<CommandCell>,
@@ -123,6 +127,8 @@ pub struct CommandCell {
     pub vy_error: f64,
     pub yaw_rate_error: f64,
     pub samples: usize,
+    /// Rollouts that fell while this command was held.
+    pub falls: usize,
 }
 
 #[derive(Clone, Debug, Default, serde::Serialize)]
@@ -244,6 +250,19 @@ struct Rollout {
     fell: bool,
     /// BoxPush: the error after its last non-done step.
     last_error: f64,
+    /// Command grid: the planar base position and step where the current zero-command hold started
+    /// counting, and the latest counted ones.
+    stand_from: Option<([f32; 2], usize)>,
+    position: ([f32; 2], usize),
+}
+
+/// Adds the planar displacement and steps of a zero-command hold that is ending to `drift`.
+fn end_stand(r: &mut Rollout, drift: &mut [f64; 2]) {
+    if let Some((p, t0)) = r.stand_from.take() {
+        let (q, t) = r.position;
+        drift[0] += (q[0] - p[0]).hypot(q[1] - p[1]) as f64;
+        drift[1] += (t - t0) as f64;
+    }
 }
 
 pub fn evaluate(
@@ -292,7 +311,7 @@ pub fn evaluate(
     let names = env.reward_names();
     let mut active = vec![true; n];
     let mut rollouts =
-        vec![Rollout { sums: [0.0; 5], steps: 0, acc: vec![], regions: vec![], fell: false, last_error: f64::NAN }; n];
+        vec![Rollout { sums: [0.0; 5], steps: 0, acc: vec![], regions: vec![], fell: false, last_error: f64::NAN, stand_from: None, position: ([0.0; 2], 0) }; n];
     let start = std::time::Instant::now();
     // Command grid: each rollout's current command, when it switches next, and when it switched.
     let grid = grid_commands();
@@ -306,6 +325,9 @@ pub fn evaluate(
     // Per grid command: summed |errors| (vx, vy, ωz), planar speed, samples.
     let mut cell_sums = vec![[0.0f64; 4]; grid.len()];
     let mut cell_count = vec![0usize; grid.len()];
+    let mut cell_falls = vec![0usize; grid.len()];
+    // Zero-command holds: summed planar displacement (m) and steps.
+    let mut drift = [0.0f64; 2];
     if spec.command_grid {
         let mut goals = vec![0.0; n * 3];
         // Rollout 0 starts standing (so the drift is always measured), the others spread over
@@ -354,6 +376,7 @@ pub fn evaluate(
                 if switch_at[i] != t {
                     continue;
                 }
+                end_stand(&mut rollouts[i], &mut drift);
                 // Another command than the current one.
                 let next = (cell[i] + 1 + (schedule_rng.unit() * (grid.len() - 1) as f32) as usize) % grid.len();
                 cell[i] = next.min(grid.len() - 1);
@@ -385,6 +408,10 @@ pub fn evaluate(
             if done[i] > 0.0 {
                 active[i] = false;
                 r.fell = to[i] == 0.0;
+                if spec.command_grid {
+                    cell_falls[cell[i]] += usize::from(r.fell);
+                    end_stand(r, &mut drift);
+                }
                 if kind == EnvKind::Task(Task::BoxPush) && r.last_error.is_finite() {
                     r.acc.push(r.last_error);
                 }
@@ -407,6 +434,10 @@ pub fn evaluate(
                     let v = base.linvel_body;
                     let e = [(v.x - g[0]).abs(), (v.y - g[1]).abs(), (base.angvel_body.z - g[2]).abs()];
                     if since[i] > settle && t >= settle {
+                        r.position = ([base.position.x, base.position.y], t);
+                        if grid[cell[i]] == [0.0; 3] && r.stand_from.is_none() {
+                            r.stand_from = Some(r.position);
+                        }
                         let s = &mut cell_sums[cell[i]];
                         for a in 0..3 {
                             s[a] += e[a] as f64;
@@ -465,6 +496,9 @@ pub fn evaluate(
         progress(t + 1, steps);
     }
     let partial = steps_done < steps;
+    for r in rollouts.iter_mut() {
+        end_stand(r, &mut drift);
+    }
     if !partial {
         // BoxPush rollouts still running at the end (none with the protocol's 2.5-s time-out).
         for (r, &running) in rollouts.iter_mut().zip(&active) {
@@ -491,9 +525,17 @@ pub fn evaluate(
             .iter()
             .zip(&cell_sums)
             .zip(&cell_count)
-            .map(|((c, s), &k)| {
+            .zip(&cell_falls)
+            .map(|(((c, s), &k), &falls)| {
                 let m = |x: f64| if k > 0 { x / k as f64 } else { f64::NAN };
-                CommandCell { command: *c, vx_error: m(s[0]), vy_error: m(s[1]), yaw_rate_error: m(s[2]), samples: k }
+                CommandCell {
+                    command: *c,
+                    vx_error: m(s[0]),
+                    vy_error: m(s[1]),
+                    yaw_rate_error: m(s[2]),
+                    samples: k,
+                    falls,
+                }
             })
             .collect();
         let total: usize = cell_count.iter().sum();
@@ -503,7 +545,8 @@ pub fn evaluate(
             vx_error: component(0),
             vy_error: component(1),
             yaw_rate_error: component(2),
-            zero_command_drift: if cell_count[zero] > 0 {
+            zero_command_drift: if drift[1] > 0.0 { drift[0] / (drift[1] * dt as f64) } else { f64::NAN },
+            zero_command_speed: if cell_count[zero] > 0 {
                 cell_sums[zero][3] / cell_count[zero] as f64
             } else {
                 f64::NAN

@@ -165,10 +165,15 @@ fn command_grid_reports_every_component_and_is_deterministic() {
     }
     let c = &runs[0]["commands"];
     assert_eq!(c["cells"].as_array().unwrap().len(), 45);
-    for key in ["vx_error", "vy_error", "yaw_rate_error", "zero_command_drift"] {
+    for key in ["vx_error", "vy_error", "yaw_rate_error", "zero_command_drift", "zero_command_speed"] {
         let v = c[key].as_f64().unwrap_or(f64::NAN);
         assert!(v.is_finite() && v >= 0.0, "{key} = {v}");
     }
+    // A net displacement is never longer than the path: drift ≤ mean speed (up to sampling).
+    let (drift, speed) = (c["zero_command_drift"].as_f64().unwrap(), c["zero_command_speed"].as_f64().unwrap());
+    assert!(drift <= speed + 0.01, "drift {drift} > speed {speed}");
+    let cell_falls: u64 = c["cells"].as_array().unwrap().iter().map(|x| x["falls"].as_u64().unwrap()).sum();
+    assert_eq!(cell_falls, runs[0]["falls"].as_u64().unwrap());
     // Six 24-s rollouts switching every 2–4 s visit many grid commands.
     let visited = c["cells"].as_array().unwrap().iter().filter(|x| x["samples"].as_u64().unwrap() > 0).count();
     assert!(visited >= 20, "{visited} commands visited");

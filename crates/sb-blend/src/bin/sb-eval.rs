@@ -279,7 +279,10 @@ fn print_table(m: &Metrics) {
             c.vx_error, c.vy_error
         );
         println!("| command grid: mean \\|ωz − cmd\\| (rad/s) | {:.4} |", c.yaw_rate_error);
-        println!("| command grid: drift at the zero command (m/s) | {:.4} |", c.zero_command_drift);
+        println!(
+            "| command grid: zero command: net drift / mean planar speed (m/s) | {:.4} / {:.4} |",
+            c.zero_command_drift, c.zero_command_speed
+        );
         let worst = c
             .cells
             .iter()

@@ -127,8 +127,12 @@ pub fn feet_contact_forces(c: &Ctx) -> f32 {
 
 // ------------------------------------------------------------------ posture
 
+/// **Deviation:** the hip yaw/roll dead band is centred on the gait reference, which carries the
+/// turning hip yaw (`q_ref`, the default pose for skills without a gait), not on the default pose:
+/// the official centring penalises every turn the reference asks for (docs/deviations.md).
 pub fn default_joint_pos(c: &Ctx) -> f32 {
-    let yaw_roll = norm([c.dq(0), c.dq(1)].into_iter()) + norm([c.dq(5), c.dq(6)].into_iter());
+    let off_ref = |k: usize| c.joints.q[k] - c.q_ref[k];
+    let yaw_roll = norm([off_ref(0), off_ref(1)].into_iter()) + norm([off_ref(5), off_ref(6)].into_iter());
     let all = norm((0..c.default_q.len()).map(|k| c.dq(k)));
     (-100.0 * (yaw_roll - 0.1).clamp(0.0, 50.0)).exp() - 0.01 * all
 }
@@ -258,6 +262,7 @@ mod tests {
         contacts: Vec<f32>,
         goal: Goal,
         gait: Gait,
+        q_ref: [f32; NUM_JOINTS],
         object: Vector,
     }
 
@@ -286,6 +291,7 @@ mod tests {
             contacts: vec![0.0; 4],
             goal: Goal::Velocity { cmd: [0.0; 3], heading: None },
             gait: Gait { sin: 0.0, cos: 1.0, stance: [true, true] },
+            q_ref: DEFAULT_Q,
             object: Vector::ZERO,
         }
     }
@@ -306,7 +312,7 @@ mod tests {
             wrists: [Vector::new(0.3, 0.2, 1.07), Vector::new(0.3, -0.2, 1.07)],
             penalized_contacts: &f.contacts,
             gait: f.gait,
-            q_ref: &DEFAULT_Q,
+            q_ref: &f.q_ref,
             feet_height: [0.0; 2],
             air_time_reward: 0.0,
             goal: &f.goal,
@@ -378,6 +384,10 @@ mod tests {
         let mut f = fixture();
         f.joints.q[0] = 0.3; // hip yaw beyond the 0.1 rad dead band
         assert!(close(eval(&f, default_joint_pos), (-20.0f32).exp() - 0.003));
+        // A turning gait reference moves the dead band with it: the same hip yaw is then on the
+        // reference and costs only the small whole-pose term.
+        f.q_ref[0] = 0.3;
+        assert!(close(eval(&f, default_joint_pos), 1.0 - 0.003));
         let mut f = fixture();
         f.base.rpy = [0.1, 0.0, 0.0];
         f.base.projected_gravity = Vector::new(0.0, 0.0998, -0.995);
