@@ -210,10 +210,20 @@ fn mean_abs(d: impl Iterator<Item = f32>) -> f32 {
     s / n
 }
 
+/// Mean per-axis |wrist − target| over both hands (m); `None` outside reaching.
+fn wrist_error(c: &Ctx) -> Option<f32> {
+    let Goal::Wrists { target } = c.goal else { return None };
+    Some(mean_abs((0..2).flat_map(|h| (0..3).map(move |a| (h, a))).map(|(h, a)| c.wrists[h][a] - target[h][a])))
+}
+
 pub fn wrist_pos(c: &Ctx) -> f32 {
-    let Goal::Wrists { target } = c.goal else { return 0.0 };
-    let e = mean_abs((0..2).flat_map(|h| (0..3).map(move |a| (h, a))).map(|(h, a)| c.wrists[h][a] - target[h][a]));
-    (-4.0 * e).exp()
+    wrist_error(c).map_or(0.0, |e| (-4.0 * e).exp())
+}
+
+/// **Deviation:** a sharp companion of `wrist_pos`, exp(−20·e): the official exp(−4·e) is nearly flat
+/// below 5 cm (0.80 at 5.6 cm, 0.89 at 3 cm), so it barely rewards the last few centimetres.
+pub fn wrist_pos_fine(c: &Ctx) -> f32 {
+    wrist_error(c).map_or(0.0, |e| (-20.0 * e).exp())
 }
 
 // ------------------------------------------------------------------ tasks
@@ -445,6 +455,7 @@ mod tests {
         let mut f = fixture();
         f.goal = Goal::Wrists { target: [Vector::new(0.3, 0.2, 1.07), Vector::new(0.3, -0.2, 1.37)] };
         assert!(close(eval(&f, wrist_pos), (-4.0f32 * 0.3 / 6.0).exp()));
+        assert!(close(eval(&f, wrist_pos_fine), (-20.0f32 * 0.3 / 6.0).exp()));
         f.goal = Goal::Height { z: 0.78 };
         assert!(close(eval(&f, squatting), (-0.8f32).exp()));
         f.goal = Goal::Feet { target: [[0.04, 0.2], [0.04, -0.4]] };

@@ -50,6 +50,7 @@ const WALKING: &[RewardTerm] = &[
 
 const REACHING: &[RewardTerm] = &[
     term("wrist_pos", 5.0, r::wrist_pos),
+    term("wrist_pos_fine", 2.0, r::wrist_pos_fine),
     term("feet_distance", 0.5, r::feet_distance),
     term("default_joint_pos", 0.5, r::default_joint_pos),
     term("upper_body_pos", 0.5, r::torso_pos),
