@@ -8,13 +8,16 @@ through Python), policy forward (rsl-rl `act`, incl. the critic and storage book
 import argparse
 import contextlib
 import io
+import json
 import os
 import statistics
 import sys
 import time
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-sys.path.insert(0, os.path.join(REPO, "python"))
+# `--python-dir` picks the package (and so the extension build) before anything imports it.
+_dir = sys.argv[sys.argv.index("--python-dir") + 1] if "--python-dir" in sys.argv[:-1] else os.path.join(REPO, "python")
+sys.path.insert(0, _dir)
 
 
 def run(skill="h1_walking", iterations=5, threads=2):
@@ -59,8 +62,14 @@ def main():
     p.add_argument("--skill", default="h1_walking")
     p.add_argument("--iterations", type=int, default=5)
     p.add_argument("--threads", type=int, default=2)
+    p.add_argument("--python-dir", default=os.path.join(REPO, "python"),
+                   help="directory holding the skillblender package to measure (e.g. one built against stock rapier)")
+    p.add_argument("--json", action="store_true", help="print the per-iteration figures as one JSON line")
     a = p.parse_args()
     r = run(a.skill, a.iterations, a.threads)
+    if a.json:
+        print(json.dumps(r))
+        return
     for k in ("simulation_s", "policy_forward_s", "update_s"):
         print(f"{k:18s} {statistics.median(r[k]):.3f} s (min {min(r[k]):.3f}, max {max(r[k]):.3f})")
 

@@ -62,10 +62,12 @@ def sim_section(repeats, seconds):
     return lines, {"sim_vs_mujoco_64x2": ratios.get((64, 2)), "scaling_64": scaling.get(64)}
 
 
-def stock_sim_bench():
-    """`sim_bench` built against stock rapier3d 0.36.1: this commit's workspace without its
-    `[patch.crates-io]` section (docs/rapier-patch.md), exported to target/stock-rapier/src and built
-    into its own target directory (kept between runs, so only the first run compiles)."""
+def stock_build():
+    """`sim_bench` and the Python extension built against stock rapier3d 0.36.1: this commit's
+    workspace without its `[patch.crates-io]` section (docs/rapier-patch.md), exported to
+    target/stock-rapier/src and built into its own target directory (kept between runs, so only the
+    first run compiles). Returns the stock `sim_bench` and a `python/` directory whose
+    `skillblender` package carries the stock extension."""
     import io
     import re
     import shutil
@@ -75,20 +77,40 @@ def stock_sim_bench():
     src = os.path.join(base, "src")
     shutil.rmtree(src, ignore_errors=True)
     os.makedirs(src)
-    tar = subprocess.run(["git", "archive", "HEAD", "Cargo.toml", "Cargo.lock", ".cargo", "crates", "assets"], cwd=REPO, check=True,
-                         capture_output=True).stdout
+    tar = subprocess.run(["git", "archive", "HEAD", "Cargo.toml", "Cargo.lock", ".cargo", "crates", "assets", "python"],
+                         cwd=REPO, check=True, capture_output=True).stdout
     tarfile.open(fileobj=io.BytesIO(tar)).extractall(src)
     toml = open(os.path.join(src, "Cargo.toml")).read()
     stock = re.sub(r"\n\[patch\.crates-io\][^\[]*", "\n", toml)
     assert "[patch" not in stock, "could not remove the [patch.crates-io] section"
     open(os.path.join(src, "Cargo.toml"), "w").write(stock)
-    subprocess.run(["cargo", "build", "-q", "--release", "-p", "sb-sim", "--example", "sim_bench",
-                    "--target-dir", os.path.join(base, "target")], cwd=src, check=True)
-    return os.path.join(base, "target", "release", "examples", "sim_bench")
+    target = os.path.join(base, "target")
+    for what in (["-p", "sb-sim", "--example", "sim_bench"], ["-p", "sb-py"]):
+        subprocess.run(["cargo", "build", "-q", "--release", *what, "--target-dir", target], cwd=src, check=True)
+    # The package as maturin lays it out: the sources with the extension beside them.
+    shutil.copy(os.path.join(target, "release", "lib_native.so"),
+                os.path.join(src, "python", "skillblender", "_native.abi3.so"))
+    return os.path.join(target, "release", "examples", "sim_bench"), os.path.join(src, "python")
 
 
-def patch_section(pairs, seconds):
-    stock = stock_sim_bench()
+def ppo_pairs(pairs, iterations, stock_python):
+    """One PPO iteration through Python (bench/ppo_split.py), stock vs patched extension,
+    alternating in subprocesses; per build, the per-iteration lists of the split."""
+    runs = {"stock": {}, "patched": {}}
+    script = os.path.join(REPO, "bench", "ppo_split.py")
+    for _ in range(pairs):
+        for name, python_dir in (("stock", stock_python), ("patched", os.path.join(REPO, "python"))):
+            out = subprocess.run([sys.executable, script, "--python-dir", python_dir, "--iterations", str(iterations),
+                                  "--json"], check=True, capture_output=True, text=True).stdout
+            r = json.loads(out.splitlines()[-1])
+            for k in ("simulation_s", "policy_forward_s", "update_s"):
+                runs[name].setdefault(k, []).extend(r[k])
+            runs[name]["transitions"] = r["transitions"]
+    return runs
+
+
+def patch_section(pairs, seconds, ppo_iterations):
+    stock, stock_python = stock_build()
     patched = os.path.join(REPO, "target", "release", "examples", "sim_bench")
     rates = {"stock": {}, "patched": {}}
     for _ in range(pairs):  # alternate, so drift in the machine's speed hits both alike
@@ -106,7 +128,28 @@ def patch_section(pairs, seconds):
         s, p = rates["stock"][key], rates["patched"][key]
         ratios[key] = statistics.median(p) / statistics.median(s)
         lines.append(f"| {key[0]} | {key[1]} | {med(s)} | {med(p)} | {ratios[key]:.2f}× |")
-    return lines, {f"patched_over_stock_{w}x{t}": r for (w, t), r in ratios.items()}
+    headline = {f"patched_over_stock_{w}x{t}": r for (w, t), r in ratios.items()}
+    runs = ppo_pairs(pairs, ppo_iterations, stock_python)
+    n = runs["stock"]["transitions"]
+    lines += ["", f"One PPO iteration of `sb-train skill h1_walking` (default config, {n:,} transitions, 2 threads; "
+              f"bench/ppo_split.py with each build's extension, alternating, {pairs} × {ppo_iterations} iterations): "
+              "seconds per iteration, medians (min–max).", "",
+              "| part | stock | patched | stock / patched |", "|---|---|---|---|"]
+    parts = (("simulation_s", "simulation (env step via Python)"),
+             ("policy_forward_s", "policy forward + storage"), ("update_s", "returns + PPO update"))
+    for r in runs.values():
+        r["total_s"] = [a + b + c for a, b, c in zip(*(r[k] for k, _ in parts))]
+    for k, name in parts + (("total_s", "**total**"),):
+        s, p = runs["stock"][k], runs["patched"][k]
+        lines.append(f"| {name} | {med3(s)} | {med3(p)} | {statistics.median(s) / statistics.median(p):.2f}× |")
+    env_rates = {b: n / statistics.median(runs[b]["simulation_s"]) for b in runs}
+    lines += ["", f"h1_walking env steps/s through Python (256 envs, 2 threads, inside the PPO loop): stock "
+              f"{env_rates['stock']:,.0f}, patched {env_rates['patched']:,.0f}, "
+              f"**{env_rates['patched'] / env_rates['stock']:.2f}×**."]
+    headline |= {"python_env_patched_over_stock": env_rates["patched"] / env_rates["stock"],
+                 "ppo_iteration_stock_over_patched": statistics.median(runs["stock"]["total_s"])
+                 / statistics.median(runs["patched"]["total_s"])}
+    return lines, headline
 
 
 def env_section(repeats, seconds):
@@ -228,7 +271,7 @@ def main():
     t0 = time.time()
     sections, headline = [], {}
     png = os.path.join(os.path.dirname(a.out), "performance-growth.png")
-    steps = [("sim", lambda: sim_section(reps, secs)), ("patch", lambda: patch_section(3 if not a.quick else 1, secs)), ("env", lambda: env_section(5 if not a.quick else 1, 5 if not a.quick else 1)),
+    steps = [("sim", lambda: sim_section(reps, secs)), ("patch", lambda: patch_section(3 if not a.quick else 1, secs, 3 if not a.quick else 1)), ("env", lambda: env_section(5 if not a.quick else 1, 5 if not a.quick else 1)),
              ("ppo", lambda: ppo_section(5 if not a.quick else 1)), ("inference", lambda: inference_section(7 if not a.quick else 2)),
              ("eval", lambda: sb_eval_section(3 if not a.quick else 1)), ("growth", lambda: growth_section(3 if not a.quick else 1, 1.0 if not a.quick else 0.3, png))]
     for name, fn in steps:
