@@ -66,7 +66,9 @@ def default_target(name, stiff=False):
     return 0.0
 
 
-def build_model(args, stiff):
+def build_model(args, stiff, pinned_at=None):
+    """The H1 on a ground plane under PD position actuators; `pinned_at`: the pelvis welded to
+    the world at that height (m) instead of floating."""
     spec = mujoco.MjSpec.from_file(args.urdf)
     # The URDF importer welds the root link to the world; with fusestatic on,
     # the compiler would then merge pelvis into the world body.  Adding a
@@ -74,7 +76,10 @@ def build_model(args, stiff):
     # (wrists, imu) get fused, which is harmless.
     spec.compiler.fusestatic = True
     spec.compiler.discardvisual = True
-    spec.body("pelvis").add_freejoint()
+    if pinned_at is None:
+        spec.body("pelvis").add_freejoint()
+    else:
+        spec.body("pelvis").pos = [0.0, 0.0, pinned_at]
     spec.option.gravity = [0.0, 0.0, -9.81]
     spec.option.integrator = getattr(mujoco.mjtIntegrator, "mjINT_" + args.integrator.upper())
     # Infinite ground plane (size 0 => infinite); MuJoCo takes the max of

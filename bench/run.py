@@ -85,7 +85,7 @@ def stock_build():
     assert "[patch" not in stock, "could not remove the [patch.crates-io] section"
     open(os.path.join(src, "Cargo.toml"), "w").write(stock)
     target = os.path.join(base, "target")
-    for what in (["-p", "sb-sim", "--example", "sim_bench"], ["-p", "sb-py"]):
+    for what in (["-p", "sb-sim", "--example", "sim_bench", "--example", "crosscheck"], ["-p", "sb-py"]):
         subprocess.run(["cargo", "build", "-q", "--release", *what, "--target-dir", target], cwd=src, check=True)
     # The package as maturin lays it out: the sources with the extension beside them.
     shutil.copy(os.path.join(target, "release", "lib_native.so"),

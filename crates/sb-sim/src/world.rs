@@ -83,7 +83,11 @@ impl World {
             if cfg.pd_mode == PdMode::Motor {
                 let data = &mut mb.link_mut(j.link_id).unwrap().joint.data;
                 data.set_motor_model(JointAxis::AngX, MotorModel::ForceBased);
-                data.set_motor_max_force(JointAxis::AngX, torque_limit[k]);
+                // rapier reads stiffness = damping = 0 as an infinitely stiff motor (its `inv(0)`
+                // is 0, so the constraint gets no compliance): a velocity lock up to the torque
+                // limit. A joint with no gains must be unactuated, so it gets no motor force.
+                let unactuated = cfg.gains.kp[k] == 0.0 && cfg.gains.kd[k] == 0.0;
+                data.set_motor_max_force(JointAxis::AngX, if unactuated { 0.0 } else { torque_limit[k] });
             }
         }
 

@@ -167,3 +167,22 @@ fn spec_gains_stay_finite_and_bounded_for_10_s() {
     assert!(max_ke > 0.0);
     assert!(w.base().position.z > 0.0, "pelvis below the floor: {:?}", w.base().position);
 }
+
+/// With every gain zero the robot is unactuated and collapses within about a second, as in MuJoCo
+/// on the same URDF (bench/physics_crosscheck.py: pelvis 0.60 m at 0.5 s, 0.10 m at 1.0 s). rapier
+/// reads a motor with zero stiffness and damping as infinitely stiff, which used to hold it up
+/// (pelvis still at 0.97 m after 1 s) while reporting zero torque.
+#[test]
+fn zero_gains_leave_the_robot_unactuated() {
+    let m = model();
+    let zero = Gains { kp: [0.0; h1::NUM_JOINTS], kd: [0.0; h1::NUM_JOINTS], ..Gains::default() };
+    let cfg = config(zero);
+    let mut w = world(&m, &cfg);
+    w.reset(&w.default_init_state());
+    for _ in 0..steps(1.0, cfg.dt) {
+        w.step_physics();
+        assert!(w.joints().tau.iter().all(|t| *t == 0.0));
+    }
+    let z = w.base().position.z;
+    assert!(z < 0.3, "pelvis at {z} m after 1 s without actuation");
+}
