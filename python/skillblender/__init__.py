@@ -7,5 +7,6 @@
 See `skillblender.env.VecEnv` for the buffer aliasing rule.
 """
 from .env import VecEnv, list_envs, make
+from .evaluation import evaluate
 
-__all__ = ["VecEnv", "list_envs", "make"]
+__all__ = ["VecEnv", "evaluate", "list_envs", "make"]

@@ -2,12 +2,13 @@
 //! evaluation protocol of reference spec §5.1, and the paper's metrics (§5.2 accuracy, §5.3
 //! feasibility).
 
+use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
 use sb_sim::envs::rng::Rng;
 use sb_sim::envs::{Buffers, EnvConfig, EnvKind, Skill, Task, VecEnv};
-use sb_sim::{h1::NUM_JOINTS, RobotModel, SimError};
+use sb_sim::{assets_dir, h1::NUM_JOINTS, RobotModel, SimError};
 
 use crate::blend::{BlendTrace, BlendedPolicy, Blender};
 use crate::policy::Policy;
@@ -22,6 +23,32 @@ pub enum Controller {
 }
 
 impl Controller {
+    /// The controller of env `kind` stored in `policy` (default: the shipped one under
+    /// `assets/policies/<env>`); for a task, `policy` = `scripted` picks its scripted blender
+    /// over the skills in `skills_dir` (default: the shipped skills). Checks that the policy was
+    /// trained on `kind`.
+    pub fn load(kind: EnvKind, policy: Option<&Path>, skills_dir: Option<&Path>) -> Result<Controller, String> {
+        let name = kind.name();
+        let scripted = policy == Some(Path::new("scripted"));
+        if skills_dir.is_some() && !scripted {
+            return Err("a skills directory goes with the scripted policy".into());
+        }
+        let dir = policy.map_or_else(|| assets_dir().join("policies").join(name), Path::to_path_buf);
+        let controller = match kind {
+            EnvKind::Skill(_) if scripted => return Err("the scripted policy applies to tasks".into()),
+            EnvKind::Skill(_) => Controller::Skill(Policy::load(&dir).map_err(|e| e.to_string())?),
+            EnvKind::Task(t) if scripted => {
+                let skills = skills_dir.map_or_else(|| assets_dir().join("policies"), Path::to_path_buf);
+                Controller::Scripted(ScriptedBlender::load(t, &skills).map_err(|e| e.to_string())?)
+            }
+            EnvKind::Task(_) => Controller::Blend(BlendedPolicy::load(&dir).map_err(|e| e.to_string())?),
+        };
+        if controller.env_name() != name {
+            return Err(format!("policy {} was trained on {}, not {name}", dir.display(), controller.env_name()));
+        }
+        Ok(controller)
+    }
+
     pub fn env_name(&self) -> &str {
         match self {
             Controller::Skill(p) => &p.meta.env,
@@ -310,8 +337,19 @@ pub fn evaluate(
     let one_second = (1.0 / cfg.sim.policy_dt()).round() as usize;
     let names = env.reward_names();
     let mut active = vec![true; n];
-    let mut rollouts =
-        vec![Rollout { sums: [0.0; 5], steps: 0, acc: vec![], regions: vec![], fell: false, last_error: f64::NAN, stand_from: None, position: ([0.0; 2], 0) }; n];
+    let mut rollouts = vec![
+        Rollout {
+            sums: [0.0; 5],
+            steps: 0,
+            acc: vec![],
+            regions: vec![],
+            fell: false,
+            last_error: f64::NAN,
+            stand_from: None,
+            position: ([0.0; 2], 0)
+        };
+        n
+    ];
     let start = std::time::Instant::now();
     // Command grid: each rollout's current command, when it switches next, and when it switched.
     let grid = grid_commands();

@@ -10,6 +10,7 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2,
 use pyo3::exceptions::{PyKeyError, PyMemoryError, PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use sb_blend::eval::{evaluate as evaluate_policy, Controller, EvalSpec};
 use sb_sim::envs::{self, Buffers, EnvConfig, EnvKind};
 use sb_sim::{h1, RobotModel, SimError};
 
@@ -339,10 +340,45 @@ fn list_envs() -> Vec<&'static str> {
     envs::list_envs()
 }
 
+/// Runs the evaluation protocol of `sb-eval` (one implementation, in sb-blend) on a frozen policy
+/// and returns its metrics as JSON. `policy`: a policy directory, or `scripted` for a task's
+/// scripted blender over the skills in `skills_dir`. Releases the GIL while the rollouts run.
+#[pyfunction]
+#[pyo3(signature = (env, urdf, policy, rollouts=20, seed=0, threads=None, command=None, command_grid=false, skills_dir=None))]
+#[allow(clippy::too_many_arguments)] // mirrors sb-eval's flags, one keyword each
+fn evaluate(
+    py: Python<'_>,
+    env: &str,
+    urdf: PathBuf,
+    policy: PathBuf,
+    rollouts: usize,
+    seed: u64,
+    threads: Option<usize>,
+    command: Option<[f32; 2]>,
+    command_grid: bool,
+    skills_dir: Option<PathBuf>,
+) -> PyResult<String> {
+    let kind = EnvKind::from_name(env)
+        .ok_or_else(|| PyKeyError::new_err(format!("unknown env `{env}` (known: {})", envs::list_envs().join(", "))))?;
+    if rollouts == 0 {
+        return Err(PyValueError::new_err("rollouts must be ≥ 1"));
+    }
+    if command.is_some_and(|c| !c.iter().all(|v| v.is_finite())) {
+        return Err(PyValueError::new_err("command must be finite"));
+    }
+    let controller = Controller::load(kind, Some(&policy), skills_dir.as_deref()).map_err(PyValueError::new_err)?;
+    let model = RobotModel::load(&urdf).map_err(to_py)?;
+    let spec = EvalSpec { env: kind, rollouts, seed, threads, command, command_grid, stop: None };
+    let metrics =
+        py.detach(|| evaluate_policy(&model, &controller, &spec, &mut |_, _| {}, &mut |_| Ok(()))).map_err(to_py)?;
+    serde_json::to_string(&metrics).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<VecEnv>()?;
     m.add_function(wrap_pyfunction!(list_envs, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add("POLICY_DT", sb_sim::SimConfig::default().policy_dt())?;
     Ok(())
 }

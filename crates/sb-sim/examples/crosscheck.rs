@@ -22,7 +22,12 @@ fn joint(name: &str) -> usize {
 }
 
 /// Runs `seconds` of physics, recording `probe` after every policy step.
-fn record<const N: usize>(w: &mut World, cfg: &SimConfig, seconds: f32, probe: impl Fn(&World) -> [f32; N]) -> Vec<Vec<f32>> {
+fn record<const N: usize>(
+    w: &mut World,
+    cfg: &SimConfig,
+    seconds: f32,
+    probe: impl Fn(&World) -> [f32; N],
+) -> Vec<Vec<f32>> {
     let mut out = vec![vec![]; N];
     for _ in 0..(seconds / cfg.policy_dt()).round() as usize {
         for _ in 0..cfg.decimation {

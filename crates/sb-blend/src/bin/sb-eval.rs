@@ -15,9 +15,8 @@ use std::sync::Arc;
 use clap::Parser;
 use sb_blend::eval::{evaluate, Controller, EvalSpec, Metrics, StepView};
 use sb_blend::mcap_log::{part_path, McapLog};
-use sb_blend::{BlendedPolicy, Policy, ScriptedBlender};
 use sb_sim::envs::{EnvKind, Skill};
-use sb_sim::{assets_dir, default_urdf_path, RobotModel};
+use sb_sim::{default_urdf_path, RobotModel};
 
 #[derive(Parser)]
 #[command(
@@ -167,23 +166,13 @@ fn run(args: Args, stop: &Arc<AtomicUsize>) -> Result<(), String> {
     if args.rollouts == 0 {
         return Err("--rollouts must be ≥ 1".into());
     }
-    let dir = args.policy.clone().unwrap_or_else(|| assets_dir().join("policies").join(name));
-    let scripted = args.policy.as_deref() == Some(Path::new("scripted"));
-    if args.skills_dir.is_some() && !scripted {
+    if args.skills_dir.is_some() && args.policy.as_deref() != Some(Path::new("scripted")) {
         return Err("--skills-dir goes with --policy scripted".into());
     }
-    let controller = match kind {
-        EnvKind::Skill(_) if scripted => return Err("--policy scripted applies to tasks (--task)".into()),
-        EnvKind::Skill(_) => Controller::Skill(Policy::load(&dir).map_err(|e| e.to_string())?),
-        EnvKind::Task(t) if scripted => {
-            let skills = args.skills_dir.clone().unwrap_or_else(|| assets_dir().join("policies"));
-            Controller::Scripted(ScriptedBlender::load(t, &skills).map_err(|e| e.to_string())?)
-        }
-        EnvKind::Task(_) => Controller::Blend(BlendedPolicy::load(&dir).map_err(|e| e.to_string())?),
-    };
-    if controller.env_name() != name {
-        return Err(format!("policy {} was trained on {}, not {name}", dir.display(), controller.env_name()));
+    if kind.task().is_none() && args.policy.as_deref() == Some(Path::new("scripted")) {
+        return Err("--policy scripted applies to tasks (--task)".into());
     }
+    let controller = Controller::load(kind, args.policy.as_deref(), args.skills_dir.as_deref())?;
     let model = RobotModel::load(args.urdf.unwrap_or_else(default_urdf_path)).map_err(|e| e.to_string())?;
     let json = args.json.as_deref().map(PendingFile::create).transpose()?;
     let spec = EvalSpec {
