@@ -5,6 +5,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from mlp_reference import policy_forward
 
 torch = pytest.importorskip("torch")
 REPO = Path(__file__).resolve().parents[1]
@@ -15,15 +16,6 @@ POLICIES = sorted(p.parent for p in (REPO / "assets" / "policies").glob("*/polic
 def act_exe():
     subprocess.run(["cargo", "build", "-q", "--release", "-p", "sb-blend", "--example", "act"], cwd=REPO, check=True)
     return REPO / "target" / "release" / "examples" / "act"
-
-
-def torch_forward(p, obs):
-    x = (torch.from_numpy(obs) - torch.from_numpy(p.mean)) / (torch.from_numpy(p.std) + p.eps)
-    for i, (w, b) in enumerate(zip(p.weights, p.biases)):
-        x = torch.nn.functional.linear(x, torch.from_numpy(w), torch.from_numpy(b))
-        if i < len(p.weights) - 1:
-            x = torch.nn.functional.elu(x)
-    return x.numpy()
 
 
 @pytest.mark.parametrize("policy", POLICIES, ids=[p.name for p in POLICIES])
@@ -38,7 +30,7 @@ def test_rust_matches_torch_on_shipped_policy(policy, act_exe):
         obs = (p.mean + 2.0 * p.std * rng.standard_normal((batch, p.obs_dim))).astype(np.float32)
         out = subprocess.run([act_exe, policy, str(batch), "2"], input=obs.tobytes(), capture_output=True, check=True)
         rust = np.frombuffer(out.stdout, np.float32).reshape(batch, -1)
-        want = torch_forward(p, obs)
+        want = policy_forward(policy, obs)
         err = float(np.abs(rust - want).max())
         assert err <= 1e-5, f"{policy.name} batch {batch}: max |rust − torch| = {err:.2e}"
 

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from skillblender.export import FORMAT
 
 mcap_reader = pytest.importorskip("mcap.reader")
 REPO = Path(__file__).resolve().parents[1]
@@ -32,7 +33,7 @@ def random_policy(d: Path, env="h1_reaching", obs_dim=69):
     d.mkdir(parents=True, exist_ok=True)
     save_file(t, str(d / "policy.safetensors"))
     (d / "policy.json").write_text(json.dumps({
-        "format": "skillblender-policy/1", "env": env, "obs_dim": obs_dim, "action_dim": 19,
+        "format": FORMAT, "env": env, "obs_dim": obs_dim, "action_dim": 19,
         "obs_layout": {}, "action_scale": 0.25, "policy_dt": 0.02, "layers": layers, "activation": "elu",
         "normalizer_eps": 0.01}))
 

@@ -105,7 +105,7 @@ fn errors_name_the_problem() {
     assert!(e.to_string().contains("shape"), "{e}");
 
     let d = copy_fixture(&t);
-    std::fs::write(d.join("policy.json"), meta.replace("skillblender-policy/1", "other/9")).unwrap();
+    std::fs::write(d.join("policy.json"), meta.replace(sb_blend::policy::FORMAT, "other/9")).unwrap();
     assert!(Policy::load(&d).unwrap_err().to_string().contains("format"));
 
     let d = copy_fixture(&t);

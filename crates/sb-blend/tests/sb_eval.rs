@@ -32,9 +32,10 @@ fn random_reaching_policy(dir: &Path) {
     let views: Vec<(String, TensorView)> =
         data.iter().map(|(n, sh, b)| (n.clone(), TensorView::new(Dtype::F32, sh.clone(), b).unwrap())).collect();
     safetensors::serialize_to_file(views, None, &dir.join("policy.safetensors")).unwrap();
-    let meta = r#"{"format": "skillblender-policy/1", "env": "h1_reaching", "obs_dim": 69, "action_dim": 19,
+    let meta = r#"{"format": "FORMAT", "env": "h1_reaching", "obs_dim": 69, "action_dim": 19,
       "obs_layout": {"goal": [0, 6]}, "action_scale": 0.25, "policy_dt": 0.02, "layers": [69, 32, 19],
-      "activation": "elu", "normalizer_eps": 0.01}"#;
+      "activation": "elu", "normalizer_eps": 0.01}"#
+        .replace("FORMAT", sb_blend::policy::FORMAT);
     std::fs::write(dir.join("policy.json"), meta).unwrap();
 }
 

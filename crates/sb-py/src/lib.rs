@@ -380,5 +380,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(list_envs, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add("POLICY_DT", sb_sim::SimConfig::default().policy_dt())?;
+    // The policy format tag, Rust's definition (Python's `export.FORMAT` is checked against it).
+    m.add("POLICY_FORMAT", sb_blend::policy::FORMAT)?;
     Ok(())
 }

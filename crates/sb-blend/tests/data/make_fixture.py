@@ -4,24 +4,18 @@ a small random policy in the export format with inputs and the outputs torch com
 outputs and what python/skillblender/blend.py composes from them, and a copy of the small policy
 with NaN biases (`nan_policy`, refused by both loaders)."""
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
-import torch
 from safetensors.numpy import save_file
 
 HERE = Path(__file__).parent
 LAYERS = [12, 32, 16, 5]
-
-
-def torch_forward(t, obs, eps):
-    x = (torch.from_numpy(obs) - t["normalizer.mean"]) / (t["normalizer.std"] + eps)
-    n = len(LAYERS) - 1
-    for i in range(n):
-        x = torch.nn.functional.linear(x, t[f"mlp.{2 * i}.weight"], t[f"mlp.{2 * i}.bias"])
-        if i < n - 1:
-            x = torch.nn.functional.elu(x)
-    return x.numpy()
+sys.path.insert(0, str(HERE.parents[3] / "python"))
+sys.path.insert(0, str(HERE.parents[3] / "tests"))
+from mlp_reference import torch_forward  # noqa: E402  (the tests' one reference forward pass)
+from skillblender.export import FORMAT  # noqa: E402
 
 
 def random_policy(rng, layers, out: Path):
@@ -32,7 +26,7 @@ def random_policy(rng, layers, out: Path):
         tensors[f"mlp.{2 * i}.bias"] = rng.normal(scale=0.1, size=layers[i + 1]).astype(np.float32)
     out.mkdir(exist_ok=True)
     save_file(tensors, str(out / "policy.safetensors"))
-    meta = {"format": "skillblender-policy/1", "env": "fixture", "obs_dim": layers[0], "action_dim": layers[-1],
+    meta = {"format": FORMAT, "env": "fixture", "obs_dim": layers[0], "action_dim": layers[-1],
             "obs_layout": {"all": [0, layers[0]]}, "joint_names": [], "action_scale": 0.25, "policy_dt": 0.02,
             "layers": layers, "activation": "elu", "normalizer_eps": 0.01,
             "training": {"iterations": 0, "env_steps": 0, "git_commit": None}}
@@ -41,8 +35,6 @@ def random_policy(rng, layers, out: Path):
 
 
 def blend_fixture(rng):
-    import sys
-    sys.path.insert(0, str(HERE.parents[3] / "python"))
     from skillblender.blend import Skill, blend
     from skillblender.export import load_policy
 
@@ -83,8 +75,7 @@ def main():
     rng = np.random.default_rng(42)
     tensors = random_policy(rng, LAYERS, HERE / "tiny_policy")
     obs = rng.normal(scale=2.0, size=(40, LAYERS[0])).astype(np.float32)
-    t = {k: torch.from_numpy(v) for k, v in tensors.items()}
-    expected = torch_forward(t, obs, 0.01)
+    expected = torch_forward(tensors, obs, 0.01)
     (HERE / "tiny_io.json").write_text(json.dumps({"obs": obs.tolist(), "actions": expected.tolist()}) + "\n")
     blend_fixture(rng)
     nan_fixture()
