@@ -6,7 +6,7 @@
 
 See `skillblender.env.VecEnv` for the buffer aliasing rule.
 """
-from .env import VecEnv, list_envs, make
+from .env import VecEnv, env_spec, list_envs, make
 from .evaluation import evaluate
 
-__all__ = ["VecEnv", "evaluate", "list_envs", "make"]
+__all__ = ["VecEnv", "env_spec", "evaluate", "list_envs", "make"]

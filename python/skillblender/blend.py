@@ -20,10 +20,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-# Subgoal clamp per skill (official `low_high`).
-SKILL_CLAMP = {"h1_walking": (-2.0, 2.0), "h1_reaching": (-1.0, 1.0),
-               "h1_squatting": (-1.0, 1.0), "h1_stepping": (-1.0, 1.0)}
-
 
 @dataclass
 class Skill:

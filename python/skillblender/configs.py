@@ -105,4 +105,7 @@ def train_config(name: str) -> dict:
 
 
 def is_task(name: str) -> bool:
-    return name in TASKS
+    """Whether `name` is a task (a blender over skills), from the env's Rust spec."""
+    from .env import env_spec
+
+    return env_spec(name)["kind"] == "task"

@@ -18,6 +18,15 @@ def list_envs() -> list[str]:
     return list(_native.list_envs())
 
 
+def env_spec(name: str) -> dict:
+    """The facts of env `name` from its Rust spec, without building it: `kind` ("skill" or
+    "task"), `goal_dim`, `episode_s`, `goal_period_s`, `action_scale`, `policy_dt`, and
+    `subgoal_clamp` (a skill) or `skills` (a task's skills, in blending order). KeyError if unknown."""
+    spec = dict(_native.env_spec(name))
+    spec["policy_dt"] = round(float(spec["policy_dt"]), 6)  # an f32 in Rust: 0.02, not 0.0199999…
+    return spec
+
+
 def make(name: str, num_envs: int, seed: int = 0, threads: int | None = None, urdf=None, **overrides) -> VecEnv:
     """Build `num_envs` independent envs of skill or task `name`.
 

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .env import env_spec
+
 FORMAT = "skillblender-policy/1"
 
 
@@ -56,7 +58,7 @@ def export_actor(actor, out_dir, *, env, iterations: int, env_steps: int, extra:
         "obs_layout": {k: [s.start, s.stop] for k, s in env.obs_layout.items()},
         "goal": env.goal_encoding,
         "joint_names": env.joint_names,
-        "action_scale": 0.25,
+        "action_scale": env_spec(env.name)["action_scale"],
         "policy_dt": env.dt,
         "layers": [int(linears[0].in_features)] + [int(layer.out_features) for layer in linears],
         "activation": "elu",

@@ -20,7 +20,8 @@ import torch.nn as nn
 from rsl_rl.models import MLPModel
 from rsl_rl.modules import MLP
 
-from .blend import SKILL_CLAMP, Skill, blend_torch, output_dim
+from . import _native
+from .blend import Skill, blend_torch, output_dim
 from .export import load_policy
 
 
@@ -48,7 +49,7 @@ class FrozenSkill:
         return x
 
     def as_blend_skill(self) -> Skill:
-        low, high = SKILL_CLAMP[self.name]
+        low, high = _native.env_spec(self.name)["subgoal_clamp"]  # the skill's Rust spec
         return Skill(self, self.goal_dim, low, high, self.obs_dim)
 
 

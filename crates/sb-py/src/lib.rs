@@ -340,6 +340,36 @@ fn list_envs() -> Vec<&'static str> {
     envs::list_envs()
 }
 
+/// The facts of one env that Python needs without building it (one place: the Rust spec):
+/// `kind` ("skill" or "task"), `goal_dim`, `episode_s`, `goal_period_s`, `action_scale`,
+/// `policy_dt`, and `subgoal_clamp` (skills: the range a blender's subgoal is clamped to) or
+/// `skills` (tasks: the skills its blender composes, in order).
+#[pyfunction]
+fn env_spec<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyDict>> {
+    let kind = EnvKind::from_name(name).ok_or_else(|| {
+        PyKeyError::new_err(format!("unknown env `{name}` (known: {})", envs::list_envs().join(", ")))
+    })?;
+    let cfg = EnvConfig::for_env(kind);
+    let d = PyDict::new(py);
+    d.set_item("name", kind.name())?;
+    d.set_item("goal_dim", kind.goal_dim())?;
+    d.set_item("episode_s", kind.episode_s())?;
+    d.set_item("goal_period_s", kind.goal_period_s())?;
+    d.set_item("action_scale", cfg.sim.action_scale)?;
+    d.set_item("policy_dt", cfg.sim.policy_dt())?;
+    match kind {
+        EnvKind::Skill(s) => {
+            d.set_item("kind", "skill")?;
+            d.set_item("subgoal_clamp", s.subgoal_clamp())?;
+        }
+        EnvKind::Task(t) => {
+            d.set_item("kind", "task")?;
+            d.set_item("skills", t.skills().to_vec())?;
+        }
+    }
+    Ok(d)
+}
+
 /// Runs the evaluation protocol of `sb-eval` (one implementation, in sb-blend) on a frozen policy
 /// and returns its metrics as JSON. `policy`: a policy directory, or `scripted` for a task's
 /// scripted blender over the skills in `skills_dir`. Releases the GIL while the rollouts run.
@@ -379,6 +409,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<VecEnv>()?;
     m.add_function(wrap_pyfunction!(list_envs, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(env_spec, m)?)?;
     m.add("POLICY_DT", sb_sim::SimConfig::default().policy_dt())?;
     // The policy format tag, Rust's definition (Python's `export.FORMAT` is checked against it).
     m.add("POLICY_FORMAT", sb_blend::policy::FORMAT)?;

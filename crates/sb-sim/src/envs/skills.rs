@@ -131,6 +131,15 @@ impl Skill {
         }
     }
 
+    /// Range a blender's subgoal for this skill is clamped to, in the units of its goal block
+    /// (official `low_high`): walking's scaled command ±2, the others ±1.
+    pub fn subgoal_clamp(self) -> (f32, f32) {
+        match self {
+            Skill::Walking => (-2.0, 2.0),
+            Skill::Reaching | Skill::Squatting | Skill::Stepping => (-1.0, 1.0),
+        }
+    }
+
     pub fn goal_dim(self) -> usize {
         match self {
             Skill::Walking => 3,
