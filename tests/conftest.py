@@ -1,6 +1,12 @@
-import numpy as np
-import pytest
-import skillblender as sb
+import os
+
+# Headless rendering (tests/test_render.py): MuJoCo picks its GL backend when first imported,
+# and other tests import it too.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+import skillblender as sb  # noqa: E402
 
 
 @pytest.fixture

@@ -119,6 +119,23 @@ class VecEnv:
         """Per-env simulator state (copies): base pose/velocities, q, q̇, τ, link poses, foot contacts."""
         return self._env.state()
 
+    def render(self, env_ids=None, width: int = 480, height: int = 360) -> np.ndarray:
+        """RGB pictures of envs `env_ids` (default: all) as (len, height, width, 3) uint8, gymnasium's
+        `rgb_array`: the current state replayed in MuJoCo's offscreen renderer (needs the `render`
+        extra; see `skillblender.render`). Reaching's wrist targets are drawn as spheres."""
+        from .render import Renderer, reach_markers
+
+        ids = range(self.num_envs) if env_ids is None else [int(i) for i in np.atleast_1d(env_ids)]
+        if any(not 0 <= i < self.num_envs for i in ids):
+            raise IndexError(f"env_ids must lie in [0, {self.num_envs})")
+        state = self.state()
+        key = (width, height)
+        if getattr(self, "_renderer_key", None) != key:
+            self._renderer = Renderer(self.joint_names, state["objects"], width, height)
+            self._renderer_key = key
+        goals = self.goals()
+        return np.stack([self._renderer.frame(state, i, reach_markers(self, goals, i)) for i in ids])
+
     def final_obs(self) -> np.ndarray:
         """The observation that ended each env's last episode (a copy, num_envs × num_obs, without
         observation noise): after a step with `dones[i]`, row i is the terminal observation, while

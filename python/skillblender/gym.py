@@ -41,9 +41,13 @@ def _spaces(native):
 class VectorEnv(gymnasium.vector.VectorEnv):
     """`num_envs` envs of skill or task `name` as one gymnasium vector env (see the module doc)."""
 
-    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": []}
+    metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": ["rgb_array"]}
 
-    def __init__(self, name: str, num_envs: int, seed: int = 0, threads: int | None = None, **overrides):
+    def __init__(self, name: str, num_envs: int, seed: int = 0, threads: int | None = None,
+                 render_mode: str | None = None, **overrides):
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
+        self.render_mode = render_mode
         self._args = (name, num_envs, threads, overrides)
         self._env = make(name, num_envs, seed=seed, threads=threads, **overrides)
         self.num_envs = num_envs
@@ -56,6 +60,10 @@ class VectorEnv(gymnasium.vector.VectorEnv):
     def native(self):
         """The underlying `skillblender.VecEnv` (layouts, goals, `set_goals`, state)."""
         return self._env
+
+    def render(self):
+        """One (H, W, 3) uint8 picture per env when `render_mode="rgb_array"`, else None."""
+        return None if self.render_mode is None else tuple(self._env.render())
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         if seed is not None:
@@ -84,16 +92,22 @@ class Env(gymnasium.Env):
     """One env of skill or task `name` as a gymnasium env (for single-env libraries and
     `gymnasium.utils.env_checker.check_env`). After `terminated` or `truncated`, call `reset()`."""
 
-    metadata = {"render_modes": []}
+    metadata = {"render_modes": ["rgb_array"]}
 
-    def __init__(self, name: str, seed: int = 0, threads: int | None = 1, **overrides):
-        self._vec = VectorEnv(name, 1, seed=seed, threads=threads, **overrides)
+    def __init__(self, name: str, seed: int = 0, threads: int | None = 1, render_mode: str | None = None,
+                 **overrides):
+        self._vec = VectorEnv(name, 1, seed=seed, threads=threads, render_mode=render_mode, **overrides)
+        self.render_mode = render_mode
         self.observation_space = self._vec.single_observation_space
         self.action_space = self._vec.single_action_space
 
     @property
     def native(self):
         return self._vec.native
+
+    def render(self):
+        """The current state as an (H, W, 3) uint8 picture when `render_mode="rgb_array"`, else None."""
+        return None if self.render_mode is None else self._vec.native.render([0])[0]
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)

@@ -12,6 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use sb_blend::eval::{evaluate as evaluate_policy, Controller, EvalSpec};
 use sb_sim::envs::{self, Buffers, EnvConfig, EnvKind};
+use sb_sim::scene::{ObjectKind, Shape};
 use sb_sim::{h1, RobotModel, SimError};
 
 fn to_py(e: SimError) -> PyErr {
@@ -321,6 +322,35 @@ impl VecEnv {
         d.set_item("foot_contact_forces", ff.into_pyarray(py))?;
         d.set_item("foot_contact", fc.into_pyarray(py))?;
         d.set_item("time", time.into_pyarray(py))?;
+        // Scene objects (tables, boxes, target markers): what they are, and where in each env.
+        let objects = envs.first().map_or(&[][..], |e| e.world().objects());
+        let k = objects.len();
+        let (mut op, mut oq) = (Array3::<f32>::zeros((n, k, 3)), Array3::<f32>::zeros((n, k, 4)));
+        for (i, e) in envs.iter().enumerate() {
+            for o in 0..k {
+                let p = e.world().object_pose(o);
+                for a in 0..3 {
+                    op[[i, o, a]] = p.translation[a];
+                }
+                for (a, v) in [p.rotation.x, p.rotation.y, p.rotation.z, p.rotation.w].into_iter().enumerate() {
+                    oq[[i, o, a]] = v;
+                }
+            }
+        }
+        let describe = |o: &sb_sim::world::Object| -> PyResult<Bound<'py, PyDict>> {
+            let od = PyDict::new(py);
+            od.set_item("name", o.spec.name.as_str())?;
+            match o.spec.shape {
+                Shape::Cuboid { half_extents } => od.set_item("box_half_extents", half_extents.to_array())?,
+                Shape::Sphere { radius } => od.set_item("sphere_radius", radius)?,
+            }
+            od.set_item("marker", matches!(o.spec.kind, ObjectKind::Marker))?;
+            od.set_item("rgba", o.spec.color)?;
+            Ok(od)
+        };
+        d.set_item("objects", objects.iter().map(describe).collect::<PyResult<Vec<_>>>()?)?;
+        d.set_item("object_pos", op.into_pyarray(py))?;
+        d.set_item("object_quat_xyzw", oq.into_pyarray(py))?;
         Ok(d)
     }
 }

@@ -1,0 +1,232 @@
+"""Pictures and videos of rollouts: our simulator's states replayed in MuJoCo's offscreen renderer
+on the same URDF (headless through EGL, or OSMesa with MUJOCO_GL=osmesa), encoded with imageio.
+
+    python -m skillblender.render h1_walking --out walking.mp4              # shipped policy, 8 s
+    python -m skillblender.render h1_reaching --out reaching.gif --seconds 4
+    python -m skillblender.render far_reach --policy runs/far_reach/policy --out far_reach.mp4
+    python -m skillblender.render h1_walking --command 0.5 0 0.5 --out turn.gif
+
+    env = sb.make("box_push", num_envs=4); env.reset()
+    frames = env.render()          # (4, H, W, 3) uint8, gymnasium's rgb_array
+
+The robot is drawn from its collision boxes (the URDF has no visual geometry), coloured per body
+group; scene objects (table, box, goal and target markers) from the env's scene; reaching's wrist
+targets as spheres. The camera follows the pelvis. Only drawing: nothing here feeds back into the
+simulation.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # headless; must be set before mujoco is imported
+
+from .paths import default_urdf  # noqa: E402
+
+# Body colours by name fragment, first match wins (RGBA).
+COLORS = [("ankle", (0.25, 0.25, 0.28, 1)), ("knee", (0.55, 0.57, 0.62, 1)), ("hip", (0.75, 0.77, 0.8, 1)),
+          ("elbow", (0.8, 0.5, 0.2, 1)), ("shoulder", (0.75, 0.77, 0.8, 1)), ("torso", (0.85, 0.86, 0.88, 1)),
+          ("pelvis", (0.3, 0.32, 0.36, 1))]
+MARKERS = 4  # spheres available for caller-supplied markers (e.g. wrist targets)
+
+
+def _mujoco():
+    try:
+        import mujoco
+    except ImportError as e:
+        raise ImportError("rendering needs MuJoCo: pip install 'skillblender[render]' (or pip install mujoco)") from e
+    return mujoco
+
+
+class Renderer:
+    """Draws env states. `objects`: the `state()["objects"]` list of the env being drawn."""
+
+    def __init__(self, joint_names, objects=(), width=480, height=360, urdf=None):
+        mujoco = _mujoco()
+        self.mujoco = mujoco
+        spec = mujoco.MjSpec.from_file(str(urdf or default_urdf()))
+        spec.compiler.fusestatic = True
+        # Every geom here is drawing-only (contype = conaffinity = 0), which MuJoCo calls "visual"
+        # and the URDF importer would discard.
+        spec.compiler.discardvisual = False
+        spec.body("pelvis").add_freejoint()
+        for body in spec.bodies:
+            rgba = next((c for key, c in COLORS if key in body.name), (0.7, 0.7, 0.72, 1))
+            for g in body.geoms:
+                g.rgba = rgba
+                g.contype = g.conaffinity = 0  # drawing only
+        tex = spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
+                               builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.82, 0.84, 0.86],
+                               rgb2=[0.7, 0.72, 0.75], width=256, height=256)
+        mat = spec.add_material(name="grid", texrepeat=[1, 1], texuniform=True, reflectance=0.05)
+        mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
+        spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+                         rgb1=[0.62, 0.72, 0.86], rgb2=[0.96, 0.96, 0.98], width=256, height=256)
+        spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[30, 30, 0.05], material="grid",
+                                contype=0, conaffinity=0)
+        spec.worldbody.add_light(pos=[0, 0, 5], dir=[0.3, 0.2, -1], diffuse=[0.6, 0.6, 0.6], castshadow=True,
+                                 type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+        spec.worldbody.add_light(pos=[0, 0, 5], dir=[-0.5, 0.5, -1], diffuse=[0.3, 0.3, 0.3], castshadow=False,
+                                 type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+        self.object_bodies = []
+        for o in objects:
+            b = spec.worldbody.add_body(name=f"obj_{o['name']}", mocap=True)
+            if "box_half_extents" in o:
+                b.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=o["box_half_extents"], rgba=o["rgba"],
+                           contype=0, conaffinity=0)
+            else:
+                b.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[o["sphere_radius"], 0, 0], rgba=o["rgba"],
+                           contype=0, conaffinity=0)
+            self.object_bodies.append(b.name)
+        for k in range(MARKERS):
+            b = spec.worldbody.add_body(name=f"marker_{k}", mocap=True, pos=[0, 0, -10])
+            b.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.04, 0, 0], rgba=[0.9, 0.2, 0.2, 0.8],
+                       contype=0, conaffinity=0)
+        self.model = spec.compile()
+        self.model.vis.global_.offwidth = max(width, 640)
+        self.model.vis.global_.offheight = max(height, 480)
+        self.model.vis.quality.shadowsize = 2048
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in joint_names])
+        self.object_mocap = [m.body_mocapid[m.body(n).id] for n in self.object_bodies]
+        self.marker_mocap = [m.body_mocapid[m.body(f"marker_{k}").id] for k in range(MARKERS)]
+        self.marker_geoms = [m.body_geomadr[m.body(f"marker_{k}").id] for k in range(MARKERS)]
+        self.renderer = mujoco.Renderer(m, height, width)
+        self.camera = mujoco.MjvCamera()
+        self.camera.distance, self.camera.azimuth, self.camera.elevation = 3.2, 140.0, -18.0
+
+    def frame(self, state: dict, env: int = 0, markers=()) -> np.ndarray:
+        """One (H, W, 3) uint8 picture of env `env` in `state` (an env's `state()`); `markers`:
+        up to four (position, rgba) spheres, e.g. reaching targets."""
+        d = self.data
+        d.qpos[0:3] = state["base_pos"][env]
+        x, y, z, w = state["base_quat_xyzw"][env]
+        d.qpos[3:7] = [w, x, y, z]
+        d.qpos[self.qadr] = state["q"][env]
+        for k, mid in enumerate(self.object_mocap):
+            d.mocap_pos[mid] = state["object_pos"][env, k]
+            x, y, z, w = state["object_quat_xyzw"][env, k]
+            d.mocap_quat[mid] = [w, x, y, z]
+        for k, mid in enumerate(self.marker_mocap):
+            if k < len(markers):
+                d.mocap_pos[mid] = markers[k][0]
+                self.model.geom_rgba[self.marker_geoms[k]] = markers[k][1]
+            else:
+                d.mocap_pos[mid] = [0, 0, -10]
+        self.mujoco.mj_forward(self.model, d)
+        self.camera.lookat[:] = [d.qpos[0], d.qpos[1], 0.8]
+        self.renderer.update_scene(d, self.camera)
+        return self.renderer.render().copy()
+
+    def close(self):
+        self.renderer.close()
+
+
+def reach_markers(env, goals, i):
+    """Reaching's two wrist targets (world frame, from the env's goals) as red/blue spheres."""
+    if env.name != "h1_reaching":
+        return ()
+    g = goals[i]
+    return [(g[0:3], (0.9, 0.2, 0.2, 0.8)), (g[3:6], (0.2, 0.3, 0.9, 0.8))]
+
+
+def write_video(frames, path: Path, fps: float):
+    """mp4 (H.264 through imageio-ffmpeg) or gif, by the file's extension."""
+    try:
+        import imageio.v3 as iio
+    except ImportError as e:
+        raise ImportError("writing videos needs imageio: pip install 'skillblender[render]'") from e
+    path = Path(path)
+    if path.suffix.lower() == ".gif":
+        iio.imwrite(path, np.stack(frames), duration=1000 / fps, loop=0)
+    elif path.suffix.lower() in (".mp4", ".mkv", ".webm", ".mov"):
+        iio.imwrite(path, np.stack(frames), fps=fps, codec="libx264" if path.suffix.lower() == ".mp4" else None,
+                    macro_block_size=8)
+    else:
+        raise ValueError(f"unknown video format {path.suffix!r} (use .mp4 or .gif)")
+
+
+def rollout_frames(env_name: str, policy, seconds: float, seed: int, width: int, height: int, fps: float,
+                   command=None):
+    """Frames of one rollout of `policy` (a loaded policy: numpy obs → actions) under the evaluation
+    settings (no observation noise, no pushes, no friction randomisation)."""
+    from . import make
+
+    env = make(env_name, 1, seed=seed, threads=1, obs_noise=False, push_interval_s=0, friction_randomization=0,
+               episode_s=seconds + 1.0)
+    if command is not None:
+        env.set_goals(np.array([command], np.float32))
+    obs, _ = env.reset()
+    state = env.state()
+    r = Renderer(env.joint_names, state["objects"], width, height)
+    every = max(1, round(1.0 / (fps * env.dt)))
+    frames = [r.frame(state, 0, reach_markers(env, env.goals(), 0))]
+    for t in range(round(seconds / env.dt)):
+        obs, _, _, done, _ = env.step(policy(obs).astype(np.float32))
+        if (t + 1) % every == 0:
+            frames.append(r.frame(env.state(), 0, reach_markers(env, env.goals(), 0)))
+        if done[0]:
+            break
+    r.close()
+    return frames, 1.0 / (every * env.dt)
+
+
+def torch_policy(directory):
+    """numpy obs → actions of the exported policy in `directory`; a blender with its frozen skills."""
+    import torch
+
+    from .onnx_export import policy_module
+
+    module, _ = policy_module(directory)
+    module.eval()
+
+    def act(obs):
+        with torch.inference_mode():
+            out = module(torch.from_numpy(np.ascontiguousarray(obs, np.float32)))
+        return (out[0] if isinstance(out, tuple) else out).numpy()
+
+    return act
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("env", help="skill or task (h1_walking, h1_reaching, far_reach, box_push, …)")
+    p.add_argument("--policy", type=Path, help="policy directory (default: the shipped one)")
+    p.add_argument("--out", type=Path, required=True, help="video file: .mp4 or .gif; .png writes the first frame")
+    p.add_argument("--seconds", type=float, default=8.0)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--fps", type=float, default=25.0)
+    p.add_argument("--size", type=int, nargs=2, default=[480, 360], metavar=("W", "H"))
+    p.add_argument("--command", type=float, nargs=3, metavar=("VX", "VY", "WZ"),
+                   help="walking: hold this command (m/s, m/s, rad/s) in the units of env.goals()")
+    a = p.parse_args(argv)
+    from .export import PolicyError, load_policy
+    from .paths import policies_dir
+
+    try:
+        directory = a.policy or policies_dir() / a.env
+        trained_on = load_policy(directory).meta["env"]  # also refuses a diverged (NaN) policy
+        if trained_on != a.env:
+            raise PolicyError(f"policy {directory} was trained on {trained_on}, not {a.env}")
+        policy = torch_policy(directory)
+        frames, fps = rollout_frames(a.env, policy, a.seconds, a.seed, a.size[0], a.size[1], a.fps, a.command)
+        if a.out.suffix.lower() == ".png":
+            import imageio.v3 as iio
+
+            iio.imwrite(a.out, frames[0])
+        else:
+            write_video(frames, a.out, fps)
+    except (PolicyError, ValueError, KeyError, OSError, ImportError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(f"{a.out}: {len(frames)} frames at {fps:g} fps")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
