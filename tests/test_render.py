@@ -51,3 +51,22 @@ def test_videos_are_written(tmp_path):
     assert main(["h1_walking", "--out", str(tmp_path / "x.avi"), "--seconds", "0.1"]) == 2
     assert main(["h1_walking", "--policy", str(sb.paths.policies_dir() / "h1_reaching"), "--out",
                  str(tmp_path / "y.gif")]) == 2
+
+
+def test_sb_eval_writes_a_video(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    pytest.importorskip("imageio")
+    from test_sb_eval_mcap import sb_eval_binary
+
+    out = tmp_path / "box_push.gif"
+    env = dict(os.environ, SKILLBLENDER_PYTHON=sys.executable)
+    r = subprocess.run([str(sb_eval_binary()), "--task", "box_push", "--rollouts", "1", "--video", str(out)],
+                       capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stderr
+    assert out.stat().st_size > 1000 and not (tmp_path / "box_push.states.json").exists()
+    r = subprocess.run([str(sb_eval_binary()), "--task", "box_push", "--video", str(tmp_path / "x.avi")],
+                       capture_output=True, text=True, env=env)
+    assert r.returncode == 2 and "--video writes .mp4 or .gif" in r.stderr

@@ -176,6 +176,28 @@ def rollout_frames(env_name: str, policy, seconds: float, seed: int, width: int,
     return frames, 1.0 / (every * env.dt)
 
 
+def replay(states: Path, out: Path, size) -> int:
+    """Encodes the states recorded by `sb-eval --video` (one env) as a video."""
+    import json
+
+    try:
+        rec = json.loads(Path(states).read_text())
+        r = Renderer(rec["joint_names"], rec["objects"], size[0], size[1])
+        frames = []
+        for f in rec["frames"]:
+            st = {k: np.asarray(v, np.float64)[None] for k, v in f.items()}
+            frames.append(r.frame(st, 0))
+        r.close()
+        if not frames:
+            raise ValueError(f"{states} holds no frames")
+        write_video(frames, out, rec["fps"])
+    except (ValueError, KeyError, OSError, ImportError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(f"{out}: {len(frames)} frames at {rec['fps']:g} fps")
+    return 0
+
+
 def torch_policy(directory):
     """numpy obs → actions of the exported policy in `directory`; a blender with its frozen skills."""
     import torch
@@ -195,7 +217,9 @@ def torch_policy(directory):
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("env", help="skill or task (h1_walking, h1_reaching, far_reach, box_push, …)")
+    p.add_argument("env", nargs="?", help="skill or task (h1_walking, h1_reaching, far_reach, box_push, …)")
+    p.add_argument("--replay", type=Path, help="draw recorded states instead of running a policy "
+                   "(the file `sb-eval --video` writes: joint names, objects, fps, frames)")
     p.add_argument("--policy", type=Path, help="policy directory (default: the shipped one)")
     p.add_argument("--out", type=Path, required=True, help="video file: .mp4 or .gif; .png writes the first frame")
     p.add_argument("--seconds", type=float, default=8.0)
@@ -205,6 +229,10 @@ def main(argv=None) -> int:
     p.add_argument("--command", type=float, nargs=3, metavar=("VX", "VY", "WZ"),
                    help="walking: hold this command (m/s, m/s, rad/s) in the units of env.goals()")
     a = p.parse_args(argv)
+    if a.replay:
+        return replay(a.replay, a.out, a.size)
+    if a.env is None:
+        p.error("name an env, or --replay a states file")
     from .export import PolicyError, load_policy
     from .paths import policies_dir
 

@@ -62,6 +62,11 @@ struct Args {
     /// Write an MCAP log of rollout 0's episode here (Foxglove: 3D robot, reward terms, torque; docs/foxglove.md).
     #[arg(long)]
     mcap: Option<PathBuf>,
+    /// Write a video of rollout 0's episode here (.mp4 or .gif): its states replayed in MuJoCo's
+    /// offscreen renderer by `python3 -m skillblender.render --replay` (the package's `render`
+    /// extra; `SKILLBLENDER_PYTHON` names another interpreter).
+    #[arg(long)]
+    video: Option<PathBuf>,
     /// Write the metrics as JSON here (`"partial": true` if interrupted: the rollouts that had ended).
     #[arg(long)]
     json: Option<PathBuf>,
@@ -163,6 +168,12 @@ fn run(args: Args, stop: &Arc<AtomicUsize>) -> Result<(), String> {
     if command_grid && (kind != EnvKind::Skill(Skill::Walking) || command.is_some()) {
         return Err("--commands grid applies to h1_walking, without --command".into());
     }
+    if let Some(v) = &args.video {
+        let ext = v.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+        if ext != "mp4" && ext != "gif" {
+            return Err(format!("--video writes .mp4 or .gif, not {}", v.display()));
+        }
+    }
     if args.rollouts == 0 {
         return Err("--rollouts must be ≥ 1".into());
     }
@@ -194,7 +205,16 @@ fn run(args: Args, stop: &Arc<AtomicUsize>) -> Result<(), String> {
         }
     };
     let mut log = args.mcap.as_deref().map(McapLog::create).transpose()?;
+    let mut frames: Vec<serde_json::Value> = vec![];
+    let mut scene = serde_json::Value::Null;
     let mut observer = |v: &StepView| -> Result<(), String> {
+        // Video: rollout 0's state every other policy step (25 fps).
+        if args.video.is_some() && v.active && v.step.is_multiple_of(2) {
+            if v.step == 0 {
+                scene = describe_objects(v.world);
+            }
+            frames.push(video_frame(v.world));
+        }
         let Some(log) = log.as_mut() else { return Ok(()) };
         if !v.active {
             return Ok(()); // rollout 0 ended: the log holds exactly its episode
@@ -238,9 +258,93 @@ fn run(args: Args, stop: &Arc<AtomicUsize>) -> Result<(), String> {
         );
     }
     print_table(&m);
+    if let Some(video) = &args.video {
+        let fps = 0.5 / controller_dt();
+        write_video(video, scene, frames, fps)?;
+    }
     if let Some(json) = json {
         json.commit(&(serde_json::to_string_pretty(&m).map_err(|e| e.to_string())? + "\n"))?;
     }
+    Ok(())
+}
+
+fn controller_dt() -> f64 {
+    sb_sim::SimConfig::default().policy_dt() as f64
+}
+
+/// The scene's objects as `skillblender.render.Renderer` takes them (`VecEnv.state()["objects"]`).
+fn describe_objects(w: &sb_sim::World) -> serde_json::Value {
+    use sb_sim::scene::{ObjectKind, Shape};
+    let objects: Vec<serde_json::Value> = w
+        .objects()
+        .iter()
+        .map(|o| {
+            let mut d = serde_json::json!({
+                "name": o.spec.name,
+                "marker": matches!(o.spec.kind, ObjectKind::Marker),
+                "rgba": o.spec.color,
+            });
+            match o.spec.shape {
+                Shape::Cuboid { half_extents } => d["box_half_extents"] = serde_json::json!(half_extents.to_array()),
+                Shape::Sphere { radius } => d["sphere_radius"] = serde_json::json!(radius),
+            }
+            d
+        })
+        .collect();
+    serde_json::Value::Array(objects)
+}
+
+/// One replay frame: base pose, joint angles, object poses.
+fn video_frame(w: &sb_sim::World) -> serde_json::Value {
+    let b = w.base();
+    let r = b.rotation;
+    let (pos, quat): (Vec<[f32; 3]>, Vec<[f32; 4]>) = (0..w.objects().len())
+        .map(|k| {
+            let p = w.object_pose(k);
+            (p.translation.to_array(), [p.rotation.x, p.rotation.y, p.rotation.z, p.rotation.w])
+        })
+        .unzip();
+    serde_json::json!({
+        "base_pos": b.position.to_array(),
+        "base_quat_xyzw": [r.x, r.y, r.z, r.w],
+        "q": w.joints().q,
+        "object_pos": pos,
+        "object_quat_xyzw": quat,
+    })
+}
+
+/// Writes the recorded states next to `video` and has the Python renderer encode them.
+fn write_video(
+    video: &Path,
+    objects: serde_json::Value,
+    frames: Vec<serde_json::Value>,
+    fps: f64,
+) -> Result<(), String> {
+    let states = video.with_extension("states.json");
+    let record = serde_json::json!({
+        "joint_names": sb_sim::h1::JOINT_NAMES,
+        "objects": objects,
+        "fps": fps,
+        "frames": frames,
+    });
+    std::fs::write(&states, record.to_string()).map_err(|e| format!("cannot write {}: {e}", states.display()))?;
+    let python = std::env::var("SKILLBLENDER_PYTHON").unwrap_or_else(|_| "python3".into());
+    let out = std::process::Command::new(&python)
+        .args(["-m", "skillblender.render", "--replay"])
+        .arg(&states)
+        .arg("--out")
+        .arg(video)
+        .output()
+        .map_err(|e| format!("cannot run `{python} -m skillblender.render` for --video: {e}"))?;
+    if !out.status.success() {
+        return Err(format!(
+            "--video: `{python} -m skillblender.render` failed (the states are kept in {}): {}",
+            states.display(),
+            String::from_utf8_lossy(&out.stderr).trim()
+        ));
+    }
+    let _ = std::fs::remove_file(&states);
+    eprintln!("sb-eval: video of rollout 0 written to {}", video.display());
     Ok(())
 }
 
