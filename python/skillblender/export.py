@@ -112,10 +112,39 @@ class Policy:
         return x.astype(np.float32)
 
 
-def load_policy(path) -> Policy:
-    """Loads `policy.json` + `policy.safetensors` from a directory; clear errors for bad files."""
-    from safetensors.numpy import load_file
+_SAFETENSORS_DTYPES = {"F32": "<f4", "F64": "<f8", "F16": "<f2", "I64": "<i8", "I32": "<i4"}
 
+
+def read_safetensors(path) -> dict[str, np.ndarray]:
+    """The tensors of a .safetensors file with numpy alone (an 8-byte little-endian header length,
+    a JSON header of name → dtype, shape, byte offsets, then the raw data), so loading a policy
+    needs no extra package. ValueError for anything malformed."""
+    raw = Path(path).read_bytes()
+    if len(raw) < 8:
+        raise ValueError("shorter than the 8-byte header length")
+    n = int.from_bytes(raw[:8], "little")
+    if n > len(raw) - 8:
+        raise ValueError(f"header length {n} runs past the end of the file")
+    header = json.loads(raw[8:8 + n])
+    data = memoryview(raw)[8 + n:]
+    out = {}
+    for name, info in header.items():
+        if name == "__metadata__":
+            continue
+        dtype = _SAFETENSORS_DTYPES.get(info.get("dtype"))
+        if dtype is None:
+            raise ValueError(f"tensor {name}: unsupported dtype {info.get('dtype')!r}")
+        begin, end = info["data_offsets"]
+        shape = tuple(int(d) for d in info["shape"])
+        if not 0 <= begin <= end <= len(data) or end - begin != int(np.prod(shape)) * np.dtype(dtype).itemsize:
+            raise ValueError(f"tensor {name}: byte range {begin}..{end} does not fit shape {shape} or the file")
+        out[name] = np.frombuffer(data[begin:end], dtype=dtype).reshape(shape).astype(dtype[1:], copy=True)
+    return out
+
+
+def load_policy(path) -> Policy:
+    """Loads `policy.json` + `policy.safetensors` from a directory (numpy only); clear errors for
+    bad files."""
     d = Path(path)
     meta_path, weights_path = d / "policy.json", d / "policy.safetensors"
     for p in (meta_path, weights_path):
@@ -128,8 +157,8 @@ def load_policy(path) -> Policy:
     if meta.get("format") != FORMAT:
         raise PolicyError(f"{meta_path} is not a {FORMAT} sidecar (format={meta.get('format')!r})")
     try:
-        tensors = load_file(str(weights_path))
-    except Exception as e:  # noqa: BLE001 - safetensors raises several error types
+        tensors = read_safetensors(weights_path)
+    except (ValueError, KeyError, TypeError, UnicodeDecodeError) as e:
         raise PolicyError(f"corrupted weights {weights_path}: {e}") from e
     layers = meta.get("layers", [])
     expected = {"normalizer.mean": (layers[0],), "normalizer.std": (layers[0],)} if layers else {}

@@ -27,9 +27,17 @@ pub use robot::{h1, RobotModel};
 pub use scene::SceneSpec;
 pub use world::World;
 
-/// The repository's `assets/` folder, for tools run from a checkout.
+/// The `assets/` folder (robot, shipped policies): `SKILLBLENDER_ASSETS` if set, else the one
+/// found above the running executable (a binary inside a checkout, wherever it was built), else
+/// the checkout this crate was compiled in.
 pub fn assets_dir() -> std::path::PathBuf {
-    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets")
+    if let Some(dir) = std::env::var_os("SKILLBLENDER_ASSETS") {
+        return dir.into();
+    }
+    let found = std::env::current_exe()
+        .ok()
+        .and_then(|exe| exe.ancestors().map(|a| a.join("assets")).find(|a| a.join("h1/h1.urdf").is_file()));
+    found.unwrap_or_else(|| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets"))
 }
 
 /// Path of the shipped H1 URDF.
