@@ -140,3 +140,23 @@ def test_the_gait_reference_swings_the_hip_yaws_with_the_turn_command():
         np.testing.assert_allclose(q_minus_ref[1, [0, 5]], q[1, [0, 5]], atol=1e-5)
         swings.append(abs(sin[0]))
     assert max(swings) > 0.9  # the phase went through a full swing
+
+
+def test_walking_starts_from_random_upper_body_postures():
+    """Half the walking episodes start with torso and arms in a reaching-like posture (so walking can
+    take over from reaching); the others, and every other env, from the default posture."""
+    default = np.asarray(sb.make("h1_walking", num_envs=1, init_q_noise=0, init_upper_body_prob=0).state()["q"][0])
+    env = sb.make("h1_walking", num_envs=64, seed=1, init_q_noise=0, threads=1)
+    env.reset()
+    q = env.state()["q"]
+    moved = np.abs(q[:, 10:] - default[10:]).max(axis=1) > 1e-4
+    assert 20 <= moved.sum() <= 44, moved.sum()  # about half of 64
+    assert np.abs(q[:, :10] - default[:10]).max() < 1e-4  # legs untouched
+    assert q[moved, 11].min() >= -1.6 - 1e-5 and q[moved, 14].max() <= 1.6 + 1e-5
+    # Mirrored ranges: left roll/yaw outwards positive, right negative.
+    assert q[moved, 12].max() > 0.3 and q[moved, 16].min() < -0.3
+    reach = sb.make("h1_reaching", num_envs=16, seed=1, init_q_noise=0, threads=1)
+    reach.reset()
+    assert np.abs(reach.state()["q"][:, 10:] - default[10:]).max() < 1e-4
+    with pytest.raises(ValueError, match="init_upper_body_prob"):
+        sb.make("h1_walking", num_envs=1, init_upper_body_prob=1.5)

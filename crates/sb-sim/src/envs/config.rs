@@ -48,6 +48,11 @@ pub struct EnvConfig {
     pub init_yaw_max: f32,
     /// Spawn height above standing, m (the official robot drops 2 cm onto the floor).
     pub spawn_drop: f32,
+    /// Share of episodes that start with the torso and arms in a random reaching-like posture
+    /// (`UPPER_BODY_RANGES`) instead of the default one. **Deviation:** walking (0.5) must take
+    /// over from another skill, e.g. reaching, whose arm postures it has otherwise never seen
+    /// (docs/deviations.md); 0 for the other envs.
+    pub init_upper_body_prob: f32,
     /// Privileged (critic) frames stacked.
     pub critic_frames: usize,
     pub commands: CommandRanges,
@@ -82,6 +87,7 @@ impl Default for EnvConfig {
             init_q_noise: 0.1,
             init_yaw_max: 0.0,
             spawn_drop: 0.02,
+            init_upper_body_prob: 0.0,
             critic_frames: 3,
             // Official: vx [−1, 2] shrunk to [−1, 1] by its curriculum (quirk 6), vy [−1, 1],
             // heading ±π. Ours: the range the tasks command, in yaw-rate mode (the blender and any
@@ -104,11 +110,12 @@ impl EnvConfig {
     pub fn for_env(kind: EnvKind) -> Self {
         let any_heading = matches!(kind, EnvKind::Skill(Skill::Walking | Skill::Reaching));
         let init_yaw_max = if any_heading { std::f32::consts::PI } else { 0.0 };
-        Self { episode_s: kind.episode_s(), init_yaw_max, ..Self::default() }
+        let init_upper_body_prob = if kind == EnvKind::Skill(Skill::Walking) { 0.5 } else { 0.0 };
+        Self { episode_s: kind.episode_s(), init_yaw_max, init_upper_body_prob, ..Self::default() }
     }
 
     /// Names accepted by [`EnvConfig::set`].
-    pub const KEYS: [&'static str; 19] = [
+    pub const KEYS: [&'static str; 20] = [
         "episode_s",
         "only_positive_rewards",
         "obs_noise",
@@ -119,6 +126,7 @@ impl EnvConfig {
         "action_noise",
         "init_q_noise",
         "init_yaw_max",
+        "init_upper_body_prob",
         "vx_min",
         "vx_max",
         "vy_max",
@@ -163,6 +171,7 @@ impl EnvConfig {
             "action_noise" if v >= 0.0 => self.action_noise = v,
             "init_q_noise" if (0.0..=MAX_INIT_Q_NOISE).contains(&v) => self.init_q_noise = v,
             "init_yaw_max" if (0.0..=std::f32::consts::PI).contains(&v) => self.init_yaw_max = v,
+            "init_upper_body_prob" if (0.0..=1.0).contains(&v) => self.init_upper_body_prob = v,
             "vx_min" => self.commands.vx.0 = v,
             "vx_max" => self.commands.vx.1 = v,
             "vy_min" => self.commands.vy.0 = v,

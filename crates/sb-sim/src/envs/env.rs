@@ -61,6 +61,21 @@ struct Bodies {
 /// −0.29 rad/s for the two signs without falling (other phases turned one way only or not at all).
 const TURN_HIP_YAW: f32 = 0.3;
 
+/// Torso and arm angles (joint index, low, high; rad) of a randomised upper-body start
+/// (`init_upper_body_prob`): the postures the reaching skill takes over the tasks' working space,
+/// mirrored left/right (the URDF's left roll/yaw are positive outwards, the right negative).
+pub const UPPER_BODY_RANGES: &[(usize, f32, f32)] = &[
+    (10, -0.4, 0.4),  // torso
+    (11, -1.6, 0.6),  // left shoulder pitch
+    (12, -0.3, 0.8),  // left shoulder roll
+    (13, -0.6, 0.8),  // left shoulder yaw
+    (14, -0.3, 1.6),  // left elbow
+    (15, -1.6, 0.6),  // right shoulder pitch
+    (16, -0.8, 0.3),  // right shoulder roll
+    (17, -0.8, 0.6),  // right shoulder yaw
+    (18, -0.3, 1.6),  // right elbow
+];
+
 /// What a policy step observed of the robot.
 struct Snapshot {
     base: BaseState,
@@ -281,6 +296,12 @@ impl Env {
         let mut init: InitState = self.world.default_init_state();
         for q in init.q.iter_mut() {
             *q += self.rng.uniform(-self.cfg.init_q_noise, self.cfg.init_q_noise);
+        }
+        // Drawn only where asked for, so the other envs keep their random streams.
+        if self.cfg.init_upper_body_prob > 0.0 && self.rng.unit() < self.cfg.init_upper_body_prob {
+            for &(k, lo, hi) in UPPER_BODY_RANGES {
+                init.q[k] = self.rng.uniform(lo, hi);
+            }
         }
         init.base_position.z += self.cfg.spawn_drop;
         // Drawn only where asked for, so the other envs keep their random streams.
