@@ -195,3 +195,27 @@ def test_logger_choice_is_checked_up_front(tmp_path, monkeypatch, capsys):
         sb_train(["skill", "h1_reaching", "--out", str(tmp_path / "w"), "--iterations", "1", "--logger", "wandb"])
     assert e.value.code == 2 and "needs the wandb package" in capsys.readouterr().err
     assert not (tmp_path / "w").exists()
+
+
+def test_the_loop_is_rsl_rls_runner(tmp_path, monkeypatch):
+    """sb-train drives rsl-rl's `OnPolicyRunner.learn()` (hooked, not re-implemented): it is called
+    once per session with the session's iterations; checkpoints land in the run folder only."""
+    from rsl_rl.runners import OnPolicyRunner
+
+    calls = []
+    learn = OnPolicyRunner.learn
+
+    def counting(self, n, init_at_random_ep_len=False):
+        calls.append((self.current_learning_iteration, n, init_at_random_ep_len))
+        return learn(self, n, init_at_random_ep_len)
+
+    monkeypatch.setattr(OnPolicyRunner, "learn", counting)
+    out = tmp_path / "r"
+    sb_train(["skill", "h1_reaching", "--out", str(out), "--iterations", "3", "--num-envs", "8", "--threads", "1",
+              "--torch-threads", "1", "--set", "save_interval=2"])
+    sb_train(["skill", "h1_reaching", "--out", str(out), "--resume", str(out), "--iterations", "2", "--threads", "1",
+              "--torch-threads", "1"])
+    assert calls == [(0, 3, True), (3, 2, True)]
+    assert torch.load(out / "checkpoint.pt", weights_only=False)["iter"] == 4
+    assert not list((out / "tensorboard").glob("*.pt"))
+    assert len((out / "progress.csv").read_text().strip().splitlines()) == 1 + 5

@@ -40,8 +40,13 @@ PROGRESS_COLUMNS = ["iteration", "env_steps", "wall_s", "mean_reward", "mean_epi
 RUN_FILES = (CONFIG, PROGRESS, CHECKPOINT, "checkpoints", "policy", "tensorboard", "skills")
 
 
-class CliError(SystemExit):
-    """A user error: main() prints it as one line, `sb-train: error: …`, and the exit status is 2."""
+class CliError(Exception):
+    """A user error (bad flag, run folder or policy file). Raised where it is found; only `main()`
+    turns it into the one-line `sb-train: error: …` and exit status 2 (`UsageExit`)."""
+
+
+class UsageExit(SystemExit):
+    """Exit status 2 carrying the error's message (what `main()` raises for a `CliError`)."""
 
     def __init__(self, message: str):
         super().__init__(2)
@@ -61,13 +66,13 @@ def _write_atomic(path: Path, text: str) -> None:
 def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Path | None = None,
            run_dir: Path | None = None):
     import torch
-    from rsl_rl.runners import OnPolicyRunner
 
     from . import make
     from .configs import is_task
     from .paths import policies_dir
     from .rsl import BlendingEnv, RslRlEnv
 
+    runner_class = _runner_class()
     torch.manual_seed(seed)
     np.random.seed(seed)
     try:
@@ -99,8 +104,23 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
     else:
         rsl_env = RslRlEnv(env)
     with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the model summaries
-        runner = OnPolicyRunner(rsl_env, cfg, log_dir=None, device="cpu")
+        runner = runner_class(rsl_env, cfg, log_dir=None, device="cpu")
     return env, rsl_env, runner
+
+
+def _runner_class():
+    from rsl_rl.runners import OnPolicyRunner
+
+    class Runner(OnPolicyRunner):
+        """rsl-rl's runner. Checkpoints live in the run folder, written by `_save` with their
+        training infos; the saves `learn()` makes on its own (no infos, into the logger's folder)
+        are skipped."""
+
+        def save(self, path: str, infos: dict | None = None) -> None:
+            if infos is not None:
+                super().save(path, infos)
+
+    return Runner
 
 
 def warm_start(actor, policy_dir: Path, env) -> None:
@@ -124,11 +144,14 @@ def warm_start(actor, policy_dir: Path, env) -> None:
         for layer, w, b in zip(linears, p.weights, p.biases):
             layer.weight.copy_(torch.from_numpy(w))
             layer.bias.copy_(torch.from_numpy(b))
+        # Through the normaliser's state dict (its saved form), shaped as it stores them; a long
+        # history (count) so that new data refines the statistics instead of replacing them.
         norm = actor.obs_normalizer
-        norm._mean.copy_(torch.from_numpy(p.mean).reshape(norm._mean.shape))
-        norm._std.copy_(torch.from_numpy(p.std).reshape(norm._std.shape))
-        norm._var.copy_(norm._std ** 2)
-        norm.count.fill_(10 ** 7)  # a long history: new data refines instead of replacing it
+        state = norm.state_dict()
+        mean, std = torch.from_numpy(p.mean), torch.from_numpy(p.std)
+        state.update(_mean=mean.reshape(state["_mean"].shape), _std=std.reshape(state["_std"].shape),
+                     _var=(std ** 2).reshape(state["_var"].shape), count=torch.tensor(10 ** 7))
+        norm.load_state_dict(state)
 
 
 def _kind(v) -> str:
@@ -441,73 +464,94 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
     return out
 
 
-def _loop(args, cfg, env, rsl_env, runner, out, start_it, iterations, env_steps, wall0, stop, tqdm, torch):
-    """The PPO iterations; returns the last completed iteration, env steps, wall time and why it ended."""
-    # Random initial episode lengths spread resets and gait phases (as rsl-rl's runner does).
-    rsl_env.episode_length_buf = torch.randint(0, env.max_episode_length, (env.num_envs,))
-    obs = rsl_env.get_observations()
-    alg, logger = runner.alg, runner.logger
-    alg.train_mode()
-    with contextlib.redirect_stdout(io.StringIO()):
-        logger.init_logging_writer()
-    progress = open(out / PROGRESS, "a", newline="")
-    writer = csv.writer(progress)
-    steps_per_iter = cfg["num_steps_per_env"] * env.num_envs
-    deadline = time.time() + args.max_hours * 3600 if args.max_hours else None
-    t_start = time.time()
-    bar = tqdm(range(start_it, start_it + iterations), desc=args.skill, unit="it", dynamic_ncols=True)
-    last_it, reason = start_it - 1, "finished"
-    # Critic warm-up: a warm-started actor meets a fresh critic whose first value estimates are
-    # noise; PPO steps on those advantages wrecked a copied walking policy within 2 iterations
-    # (10/10 falls). Freezing the actor while the critic learns avoids that.
-    warmup_end = start_it + (getattr(args, "critic_warmup", 0) or 0)
-    alg.actor.requires_grad_(start_it >= warmup_end)
-    for it in bar:
-        if stop.signum:
-            reason = "interrupted"
-            break
-        if it == warmup_end and warmup_end > start_it:
-            alg.actor.requires_grad_(True)
-            bar.write(f"critic warm-up done after {it - start_it} iterations; training the actor too")
-        t0 = time.time()
-        with torch.inference_mode():
-            for _ in range(cfg["num_steps_per_env"]):
-                actions = alg.act(obs)
-                obs, rewards, dones, extras = rsl_env.step(actions)
-                alg.process_env_step(obs, rewards, dones, extras)
-                logger.process_env_step(rewards, dones, extras, None)
-            collect = time.time() - t0
-            alg.compute_returns(obs)
-        t1 = time.time()
-        losses = alg.update()
-        learn = time.time() - t1
-        runner.current_learning_iteration = it
-        env_steps += steps_per_iter
-        with contextlib.redirect_stdout(io.StringIO()):  # tensorboard only; the bar is the console
-            logger.log(it=it, start_it=start_it, total_it=start_it + iterations, collect_time=collect,
-                       learn_time=learn, loss_dict=losses, learning_rate=alg.learning_rate,
-                       action_std=alg.get_policy().output_std, rnd_weight=None)
+class _StopTraining(Exception):
+    """Leaves rsl-rl's `learn()` after a completed iteration: finished, --max-hours or a signal."""
+
+    def __init__(self, reason: str):
+        super().__init__(reason)
+        self.reason = reason
+
+
+class _IterationHook:
+    """SkillBlender's bookkeeping after every iteration of rsl-rl's `OnPolicyRunner.learn()`,
+    hooked onto its logger call: the progress row and bar, checkpoints in the run folder, the
+    end of the critic warm-up, and the stop conditions. It leaves `learn()` by raising
+    `_StopTraining`, so rsl-rl's own end-of-run save (into the TensorBoard folder) never runs."""
+
+    def __init__(self, args, cfg, env, runner, out, start_it, iterations, env_steps, wall0, stop, tqdm):
+        self.args, self.runner, self.out, self.stop = args, runner, out, stop
+        self.end_it, self.env_steps, self.wall0 = start_it + iterations, env_steps, wall0
+        self.last_it = start_it - 1
+        self.steps_per_iter = cfg["num_steps_per_env"] * env.num_envs
+        self.deadline = time.time() + args.max_hours * 3600 if args.max_hours else None
+        self.t_start = time.time()
+        # Critic warm-up: a warm-started actor meets a fresh critic whose first value estimates are
+        # noise; PPO steps on those advantages wrecked a copied walking policy within 2 iterations
+        # (10/10 falls). Freezing the actor while the critic learns avoids that.
+        self.warmup = getattr(args, "critic_warmup", 0) or 0
+        self.warmup_end = start_it + self.warmup
+        runner.alg.actor.requires_grad_(start_it >= self.warmup_end)
+        self.save_interval = cfg["save_interval"]
+        self.progress = open(out / PROGRESS, "a", newline="")
+        self.writer = csv.writer(self.progress)
+        self.console = sys.stdout  # learn() runs with stdout captured (rsl-rl's own printout)
+        self.bar = tqdm(total=iterations, desc=args.skill, unit="it", dynamic_ncols=True)
+        self.log = runner.logger.log
+        runner.logger.log = self
+
+    @property
+    def wall(self) -> float:
+        return self.wall0 + time.time() - self.t_start
+
+    def __call__(self, *, it, collect_time, learn_time, **kw):
+        logger = self.runner.logger
+        self.log(it=it, collect_time=collect_time, learn_time=learn_time, **kw)  # TensorBoard etc.
+        self.env_steps += self.steps_per_iter
+        self.last_it = it
         mean_r = float(np.mean(logger.rewbuffer)) if logger.rewbuffer else float("nan")
         mean_l = float(np.mean(logger.lenbuffer)) if logger.lenbuffer else float("nan")
-        sps = steps_per_iter / (collect + learn)
-        wall = wall0 + time.time() - t_start
-        writer.writerow([it, env_steps, f"{wall:.1f}", f"{mean_r:.4f}", f"{mean_l:.1f}", f"{sps:.0f}"])
-        progress.flush()
-        last_it = it
-        bar.set_postfix(reward=f"{mean_r:.3f}", ep_len=f"{mean_l:.0f}", steps_s=f"{sps:.0f}",
-                        collect=f"{collect:.2f}s", learn=f"{learn:.2f}s")
-        if (it + 1) % cfg["save_interval"] == 0:
-            _save(runner, out, env_steps, wall, keep=getattr(args, "keep_checkpoints", False))
-        if deadline and time.time() > deadline:
-            reason = "max-hours"
-            bar.write(f"--max-hours reached after iteration {it}; saving and exporting")
-            break
-    else:
-        if stop.signum:  # arrived during the last iteration: it completed, the run still was interrupted
-            reason = "interrupted"
-    bar.close()
-    progress.close()
-    return last_it, env_steps, wall0 + time.time() - t_start, reason
+        sps = self.steps_per_iter / (collect_time + learn_time)
+        self.writer.writerow([it, self.env_steps, f"{self.wall:.1f}", f"{mean_r:.4f}", f"{mean_l:.1f}", f"{sps:.0f}"])
+        self.progress.flush()
+        self.bar.update(1)
+        self.bar.set_postfix(reward=f"{mean_r:.3f}", ep_len=f"{mean_l:.0f}", steps_s=f"{sps:.0f}",
+                             collect=f"{collect_time:.2f}s", learn=f"{learn_time:.2f}s")
+        if (it + 1) % self.save_interval == 0:
+            _save(self.runner, self.out, self.env_steps, self.wall, keep=getattr(self.args, "keep_checkpoints", False))
+        if it + 1 == self.warmup_end:
+            self.runner.alg.actor.requires_grad_(True)
+            self.bar.write(f"critic warm-up done after {self.warmup} iterations; training the actor too",
+                           file=self.console)
+        if self.stop.signum:
+            raise _StopTraining("interrupted")
+        if it + 1 >= self.end_it:
+            raise _StopTraining("finished")
+        if self.deadline and time.time() > self.deadline:
+            self.bar.write(f"--max-hours reached after iteration {it}; saving and exporting", file=self.console)
+            raise _StopTraining("max-hours")
+
+    def close(self):
+        self.runner.logger.log = self.log
+        self.bar.close()
+        self.progress.close()
+
+
+def _loop(args, cfg, env, rsl_env, runner, out, start_it, iterations, env_steps, wall0, stop, tqdm, torch):
+    """The PPO iterations: rsl-rl's `OnPolicyRunner.learn()` with `_IterationHook`; returns the last
+    completed iteration, env steps, wall time and why it ended."""
+    hook = _IterationHook(args, cfg, env, runner, out, start_it, iterations, env_steps, wall0, stop, tqdm)
+    reason = "interrupted" if stop.signum else "finished"  # a signal during set-up: train nothing
+    runner.current_learning_iteration = start_it
+    try:
+        if not stop.signum:
+            with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl's printout; the bar is the console
+                # Random initial episode lengths spread resets and gait phases.
+                runner.learn(iterations, init_at_random_ep_len=True)
+    except _StopTraining as e:
+        reason = e.reason
+    finally:
+        hook.close()
+    return hook.last_it, hook.env_steps, hook.wall, reason
 
 
 def _read_progress(run: Path) -> list[dict]:
@@ -655,7 +699,7 @@ def main(argv=None) -> None:
         signum = _main(argv)
     except CliError as e:
         print(f"sb-train: error: {e}", file=sys.stderr)
-        raise
+        raise UsageExit(str(e)) from None
     except KeyboardInterrupt:  # a second Ctrl-C, or one before the handler was installed
         print("sb-train: stopped at once; the run keeps its last checkpoint", file=sys.stderr)
         raise SystemExit(128 + signal.SIGINT) from None
