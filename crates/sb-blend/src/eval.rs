@@ -245,17 +245,12 @@ pub struct BlendView<'a> {
 /// Per-step hook for loggers; an error stops the evaluation.
 pub type Observer<'a> = dyn FnMut(&StepView) -> Result<(), String> + 'a;
 
-/// Episode length and goal period of the evaluation protocol (spec §5.1).
+/// Episode length and goal period of the evaluation protocol (spec §5.1), from the env's spec.
 fn protocol(kind: EnvKind, cfg: &mut EnvConfig) {
-    match kind {
-        EnvKind::Skill(Skill::Walking) => cfg.episode_s = 24.0,
-        EnvKind::Skill(_) => cfg.episode_s = 8.0,
-        // A new far target every 5 s (official: 2000-s episodes); five per rollout.
-        EnvKind::Task(Task::FarReach) => {
-            cfg.episode_s = 25.0;
-            cfg.goal_period_s = Some((5.0, 5.0));
-        }
-        EnvKind::Task(Task::BoxPush) => cfg.episode_s = 2.5,
+    let p = &kind.spec().eval;
+    cfg.episode_s = p.episode_s;
+    if let Some(period) = p.goal_period_s {
+        cfg.goal_period_s = Some(period);
     }
 }
 

@@ -65,15 +65,15 @@ const TURN_HIP_YAW: f32 = 0.3;
 /// (`init_upper_body_prob`): the postures the reaching skill takes over the tasks' working space,
 /// mirrored left/right (the URDF's left roll/yaw are positive outwards, the right negative).
 pub const UPPER_BODY_RANGES: &[(usize, f32, f32)] = &[
-    (10, -0.4, 0.4),  // torso
-    (11, -1.6, 0.6),  // left shoulder pitch
-    (12, -0.3, 0.8),  // left shoulder roll
-    (13, -0.6, 0.8),  // left shoulder yaw
-    (14, -0.3, 1.6),  // left elbow
-    (15, -1.6, 0.6),  // right shoulder pitch
-    (16, -0.8, 0.3),  // right shoulder roll
-    (17, -0.8, 0.6),  // right shoulder yaw
-    (18, -0.3, 1.6),  // right elbow
+    (10, -0.4, 0.4), // torso
+    (11, -1.6, 0.6), // left shoulder pitch
+    (12, -0.3, 0.8), // left shoulder roll
+    (13, -0.6, 0.8), // left shoulder yaw
+    (14, -0.3, 1.6), // left elbow
+    (15, -1.6, 0.6), // right shoulder pitch
+    (16, -0.8, 0.3), // right shoulder roll
+    (17, -0.8, 0.6), // right shoulder yaw
+    (18, -0.3, 1.6), // right elbow
 ];
 
 /// What a policy step observed of the robot.

@@ -1,4 +1,5 @@
-//! Every env `make` knows: a primitive skill or a high-level task, behind one interface.
+//! Every env `make` knows: a primitive skill or a high-level task, behind one interface that reads
+//! the env's spec (`spec.rs`).
 
 use crate::scene::SceneSpec;
 
@@ -6,6 +7,7 @@ use super::goals::{Anchors, CommandRanges, Goal};
 use super::rewards::RewardTerm;
 use super::rng::Rng;
 use super::skills::Skill;
+use super::spec::EnvSpec;
 use super::tasks::Task;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -23,11 +25,16 @@ impl EnvKind {
         Self::all().into_iter().find(|k| k.name() == name)
     }
 
-    pub fn name(self) -> &'static str {
+    /// The env's spec (the part skills and tasks share).
+    pub fn spec(self) -> &'static EnvSpec {
         match self {
-            EnvKind::Skill(s) => s.name(),
-            EnvKind::Task(t) => t.name(),
+            EnvKind::Skill(s) => &s.spec().env,
+            EnvKind::Task(t) => &t.spec().env,
         }
+    }
+
+    pub fn name(self) -> &'static str {
+        self.spec().name
     }
 
     pub fn skill(self) -> Option<Skill> {
@@ -45,73 +52,72 @@ impl EnvKind {
     }
 
     pub fn rewards(self) -> &'static [RewardTerm] {
-        match self {
-            EnvKind::Skill(s) => s.rewards(),
-            EnvKind::Task(t) => t.rewards(),
-        }
+        self.spec().rewards
     }
 
     pub fn terminate_on(self) -> &'static [&'static str] {
-        match self {
-            EnvKind::Skill(s) => s.terminate_on(),
-            EnvKind::Task(t) => t.terminate_on(),
-        }
+        self.spec().terminate_on
     }
 
     pub fn penalize_on(self) -> &'static [&'static str] {
-        match self {
-            EnvKind::Skill(s) => s.penalize_on(),
-            EnvKind::Task(_) => &[],
-        }
+        self.spec().penalize_on
     }
 
     pub fn goal_period_s(self) -> (f32, f32) {
-        match self {
-            EnvKind::Skill(s) => s.goal_period_s(),
-            EnvKind::Task(t) => t.goal_period_s(),
-        }
+        self.spec().goal_period_s
     }
 
     pub fn goal_dim(self) -> usize {
-        match self {
-            EnvKind::Skill(s) => s.goal_dim(),
-            EnvKind::Task(t) => t.goal_dim(),
-        }
+        self.spec().goal_dim
     }
 
-    /// Width of the `clock` block between goal and proprioception: walking's, and every task's
-    /// (so a blended walking skill sees the clock it was trained with).
     pub fn clock_dim(self) -> usize {
-        match self {
-            EnvKind::Skill(s) => s.clock_dim(),
-            EnvKind::Task(_) => 2,
-        }
+        self.spec().clock_dim
     }
 
-    /// Gait-phase reward shaping and its critic inputs (walking only).
     pub fn has_gait(self) -> bool {
-        self == EnvKind::Skill(Skill::Walking)
+        self.spec().gait
     }
 
     pub fn scene(self) -> SceneSpec {
-        match self {
-            EnvKind::Skill(_) => SceneSpec::empty(),
-            EnvKind::Task(t) => t.scene(),
-        }
+        (self.spec().scene)()
     }
 
-    /// Training episode length, s.
     pub fn episode_s(self) -> f32 {
-        match self {
-            EnvKind::Skill(_) => 24.0,
-            EnvKind::Task(t) => t.episode_s(),
-        }
+        self.spec().episode_s
     }
 
     pub fn sample_goal(self, rng: &mut Rng, anchors: &Anchors, commands: &CommandRanges) -> Goal {
-        match self {
-            EnvKind::Skill(s) => s.sample_goal(rng, anchors, commands),
-            EnvKind::Task(t) => t.sample_goal(rng, anchors),
+        (self.spec().sample_goal)(rng, anchors, commands)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_env_is_registered_once_under_its_own_name() {
+        let all = EnvKind::all();
+        for k in &all {
+            assert_eq!(EnvKind::from_name(k.name()), Some(*k));
+            assert!(k.goal_dim() > 0 && k.episode_s() > 0.0 && !k.rewards().is_empty(), "{}", k.name());
+        }
+        let mut names: Vec<_> = all.iter().map(|k| k.name()).collect();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), all.len(), "two envs share a name");
+    }
+
+    #[test]
+    fn tasks_compose_known_skills_and_see_the_gait_clock() {
+        for t in Task::ALL {
+            assert!(!t.skills().is_empty());
+            for s in t.skills() {
+                assert!(Skill::from_name(s).is_some(), "{} composes unknown skill {s}", t.name());
+            }
+            // A blended walking skill observes the clock it was trained with.
+            assert_eq!(EnvKind::Task(t).clock_dim(), EnvKind::Skill(Skill::Walking).clock_dim());
         }
     }
 }

@@ -10,6 +10,7 @@ pub mod kind;
 pub mod rewards;
 pub mod rng;
 pub mod skills;
+pub mod spec;
 pub mod tasks;
 pub mod vec_env;
 
@@ -18,6 +19,7 @@ pub use env::{obs_layout, Env, StepResult, PROPRIO_DIM};
 pub use goals::Goal;
 pub use kind::EnvKind;
 pub use skills::Skill;
+pub use spec::{EnvSpec, EvalProtocol, SkillSpec, TaskSpec};
 pub use tasks::Task;
 pub use vec_env::{Buffers, VecEnv};
 

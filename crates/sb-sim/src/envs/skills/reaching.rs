@@ -1,0 +1,39 @@
+//! Reaching: both wrists to world-frame targets, standing.
+
+use crate::scene::SceneSpec;
+use crate::Vector;
+
+use super::super::goals::{self, Goal};
+use super::super::rewards::{self as r, RewardTerm};
+use super::super::spec::{term, EnvSpec, EvalProtocol, SkillSpec, REGULARISATION};
+
+const REWARDS: &[RewardTerm] = &[
+    term("wrist_pos", 5.0, r::wrist_pos),
+    term("wrist_pos_fine", 2.0, r::wrist_pos_fine),
+    term("feet_distance", 0.5, r::feet_distance),
+    term("default_joint_pos", 0.5, r::default_joint_pos),
+    term("upper_body_pos", 0.5, r::torso_pos),
+    term("orientation", 1.0, r::orientation),
+    REGULARISATION[0],
+    REGULARISATION[1],
+    REGULARISATION[2],
+];
+
+pub const SPEC: SkillSpec = SkillSpec {
+    env: EnvSpec {
+        name: "h1_reaching",
+        rewards: REWARDS,
+        terminate_on: &["pelvis", "torso", "shoulder", "elbow"],
+        penalize_on: &[],
+        goal_dim: 6,
+        goal_period_s: (1.0, 1.0),
+        episode_s: 24.0,
+        gait: false,
+        clock_dim: 0,
+        scene: SceneSpec::empty,
+        sample_goal: |rng, anchors, _| goals::sample_wrists(rng, anchors),
+        eval: EvalProtocol { episode_s: 8.0, goal_period_s: None },
+    },
+    goal_from_raw: |g| Goal::Wrists { target: [Vector::new(g[0], g[1], g[2]), Vector::new(g[3], g[4], g[5])] },
+    subgoal_clamp: (-1.0, 1.0),
+};

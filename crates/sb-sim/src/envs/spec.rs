@@ -1,0 +1,66 @@
+//! The declarative spec of one env: everything that differs between skills and tasks, as one
+//! value per env (`skills/<skill>.rs`, `tasks/<task>.rs`), registered once in `Skill::spec` /
+//! `Task::spec`. The code that runs envs reads these fields; a new env that leaves one out does
+//! not compile.
+
+use crate::scene::SceneSpec;
+
+use super::goals::{Anchors, CommandRanges, Goal};
+use super::rewards::{self as r, RewardTerm};
+use super::rng::Rng;
+
+pub struct EnvSpec {
+    pub name: &'static str,
+    /// Named reward terms with their scales (per second; the env multiplies by the policy dt).
+    pub rewards: &'static [RewardTerm],
+    /// Contact above 1 N on a body whose name contains one of these ends the episode.
+    pub terminate_on: &'static [&'static str],
+    /// Bodies counted by the `collision` term.
+    pub penalize_on: &'static [&'static str],
+    /// Width of the goal block the actor observes (and of `VecEnv::goals`).
+    pub goal_dim: usize,
+    /// Each goal lasts U[lo, hi] s (a new one is also drawn at every reset).
+    pub goal_period_s: (f32, f32),
+    /// Training episode length, s (evaluation sets its own, `sb_blend::eval`).
+    pub episode_s: f32,
+    /// Gait-phase reward shaping and its critic inputs (walking).
+    pub gait: bool,
+    /// Width of the actor's `clock` block (sin, cos of the gait phase) between goal and
+    /// proprioception: walking's, and every task's (a blended walking skill sees its clock).
+    pub clock_dim: usize,
+    pub scene: fn() -> SceneSpec,
+    pub sample_goal: fn(&mut Rng, &Anchors, &CommandRanges) -> Goal,
+    /// The evaluation protocol's episode (`sb-eval`, reference spec §5.1).
+    pub eval: EvalProtocol,
+}
+
+/// How `sb-eval` runs the env (no noise or pushes: `EnvConfig::evaluation`).
+pub struct EvalProtocol {
+    pub episode_s: f32,
+    /// Goal period replacing `goal_period_s`, if the protocol sets its own.
+    pub goal_period_s: Option<(f32, f32)>,
+}
+
+/// A primitive skill: its env, and what a caller or a blender needs to drive it.
+pub struct SkillSpec {
+    pub env: EnvSpec,
+    /// The goal from its raw form (the units of `VecEnv::goals`), for caller-held goals.
+    pub goal_from_raw: fn(&[f32]) -> Goal,
+    /// Range a blender's subgoal for this skill is clamped to, in goal-block units (official
+    /// `low_high`).
+    pub subgoal_clamp: (f32, f32),
+}
+
+/// A high-level task: its env, and the skills its blender composes, in blend order.
+pub struct TaskSpec {
+    pub env: EnvSpec,
+    pub skills: &'static [&'static str],
+}
+
+pub(crate) const fn term(name: &'static str, scale: f32, f: r::RewardFn) -> RewardTerm {
+    RewardTerm { name, scale, f }
+}
+
+/// The regularisation terms every skill carries (official scales).
+pub(crate) const REGULARISATION: [RewardTerm; 3] =
+    [term("torques", -1e-5, r::torques), term("dof_vel", -5e-4, r::dof_vel), term("dof_acc", -1e-7, r::dof_acc)];

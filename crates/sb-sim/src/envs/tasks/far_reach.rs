@@ -1,0 +1,30 @@
+//! FarReach (reference spec §3.1): both wrists to targets up to ~2.25 m away: walk, then reach.
+
+use crate::scene::SceneSpec;
+
+use super::super::goals;
+use super::super::rewards::{self as r, RewardTerm};
+use super::super::spec::{term, EnvSpec, EvalProtocol, TaskSpec};
+
+// Task rewards carry no regularisation terms, as the official tasks.
+const REWARDS: &[RewardTerm] = &[term("wrist_pos", 5.0, r::wrist_pos)];
+
+pub const SPEC: TaskSpec = TaskSpec {
+    env: EnvSpec {
+        name: "far_reach",
+        rewards: REWARDS,
+        terminate_on: &["pelvis", "torso", "shoulder", "elbow"],
+        penalize_on: &[],
+        goal_dim: 6,
+        // A new far target every 10 s.
+        goal_period_s: (10.0, 10.0),
+        episode_s: 24.0,
+        gait: false,
+        clock_dim: 2,
+        scene: SceneSpec::far_reach,
+        sample_goal: |rng, anchors, _| goals::sample_far_wrists(rng, anchors),
+        // A new far target every 5 s, five per rollout (official: 2000-s episodes).
+        eval: EvalProtocol { episode_s: 25.0, goal_period_s: Some((5.0, 5.0)) },
+    },
+    skills: &["h1_walking", "h1_reaching"],
+};
