@@ -60,6 +60,15 @@ def frozen_skills(skills: list[str]) -> list[FrozenSkill]:
     return frozen
 
 
+def _carry_skills(model, skills, num_joints: int, task_goal_dim: int, per_joint: bool) -> None:
+    """Gives a blender actor its frozen skills, as a plain attribute and not a submodule (frozen
+    weights stay out of state_dict and optimizer), their blend specs and the blend's shape."""
+    frozen = frozen_skills(skills)
+    object.__setattr__(model, "frozen", frozen)
+    model.blend_skills = [f.as_blend_skill() for f in frozen]
+    model.num_joints, model.task_goal_dim, model.per_joint = num_joints, task_goal_dim, per_joint
+
+
 class BlendedModel(MLPModel):
     """rsl-rl actor: blender MLP → (subgoals, weight logits) → blended action mean → Gaussian."""
 
@@ -68,11 +77,7 @@ class BlendedModel(MLPModel):
                  per_joint: bool = True):
         super().__init__(obs, obs_groups, obs_set, output_dim_, hidden_dims, activation, obs_normalization,
                          distribution_cfg)
-        frozen = frozen_skills(skills)
-        # A plain attribute, not a submodule: frozen weights stay out of state_dict and optimizer.
-        object.__setattr__(self, "frozen", frozen)
-        self.blend_skills = [f.as_blend_skill() for f in frozen]
-        self.num_joints, self.task_goal_dim, self.per_joint = output_dim_, task_goal_dim, per_joint
+        _carry_skills(self, skills, output_dim_, task_goal_dim, per_joint)
         self.mlp = MLP(self._get_latent_dim(), output_dim(self.blend_skills, output_dim_, per_joint), hidden_dims,
                        activation)
         self.last_weights = self.last_subgoals = None
@@ -98,10 +103,7 @@ class BlenderOutputModel(MLPModel):
                  per_joint: bool = True, num_joints: int = 19):
         super().__init__(obs, obs_groups, obs_set, output_dim_, hidden_dims, activation, obs_normalization,
                          distribution_cfg)
-        frozen = frozen_skills(skills)
-        object.__setattr__(self, "frozen", frozen)
-        self.blend_skills = [f.as_blend_skill() for f in frozen]
-        self.num_joints, self.task_goal_dim, self.per_joint = num_joints, task_goal_dim, per_joint
+        _carry_skills(self, skills, num_joints, task_goal_dim, per_joint)
         if output_dim_ != output_dim(self.blend_skills, num_joints, per_joint):
             raise ValueError(f"the env takes {output_dim_} blender outputs, the skills need "
                              f"{output_dim(self.blend_skills, num_joints, per_joint)}")
