@@ -1,0 +1,31 @@
+"""The source distribution builds anywhere: it carries the licences, the README, the robot and the
+shipped policies, and the vendored rapier that its `[patch.crates-io]` points at."""
+import json
+import shutil
+import subprocess
+import sys
+import tarfile
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_the_sdist_is_complete(tmp_path):
+    maturin = shutil.which("maturin") or str(Path(sys.executable).parent / "maturin")
+    if not Path(maturin).exists():
+        pytest.skip("maturin not installed")
+    subprocess.run([maturin, "sdist", "-o", str(tmp_path)], cwd=REPO, check=True, capture_output=True)
+    (sdist,) = tmp_path.glob("skillblender-*.tar.gz")
+    with tarfile.open(sdist) as t:
+        names = {n.split("/", 1)[1] for n in t.getnames() if "/" in n}
+        t.extractall(tmp_path / "x", filter="data")
+    for f in ("LICENSE-MIT", "LICENSE-APACHE", "README.md", "assets/h1/h1.urdf",
+              "assets/policies/h1_walking/policy.json", "vendor/rapier3d/Cargo.toml", "pyproject.toml"):
+        assert f in names, f"the sdist lacks {f}"
+    root = next((tmp_path / "x").iterdir())
+    meta = subprocess.run(["cargo", "metadata", "--format-version", "1", "--offline"], cwd=root, check=True,
+                          capture_output=True, text=True).stdout
+    rapier = [p["manifest_path"] for p in json.loads(meta)["packages"] if p["name"] == "rapier3d"]
+    assert rapier == [str(root / "vendor" / "rapier3d" / "Cargo.toml")]
