@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
 use sb_sim::envs::rng::Rng;
-use sb_sim::envs::{Buffers, EnvConfig, EnvKind, Skill, Task, VecEnv};
+use sb_sim::envs::{EnvConfig, EnvKind, OwnedBuffers, Skill, Task, VecEnv};
 use sb_sim::{assets_dir, h1::NUM_JOINTS, RobotModel, SimError};
 
 use crate::blend::{BlendTrace, BlendedPolicy, Blender};
@@ -319,9 +319,8 @@ pub fn evaluate(
             NUM_JOINTS
         )));
     }
-    let (no, np, nt) = (env.num_obs(), env.num_privileged_obs(), kind.rewards().len());
-    let (mut obs, mut pr) = (vec![0.0; n * no], vec![0.0; n * np]);
-    let (mut rew, mut done, mut to, mut terms) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n * nt]);
+    let nt = kind.rewards().len();
+    let mut bufs = OwnedBuffers::for_env(&env);
     let mut actions = vec![0.0; n * NUM_JOINTS];
     let (k, ng) = controller.blend().map_or((0, 0), |(b, _)| (b.skills.len(), b.subgoal_dim()));
     let (mut weights, mut subgoals) = (vec![0.0; n * k * NUM_JOINTS], vec![0.0; n * ng]);
@@ -373,17 +372,7 @@ pub fn evaluate(
         }
         env.set_goals(&goals)?;
     }
-    {
-        let mut b = Buffers {
-            obs: &mut obs,
-            privileged: &mut pr,
-            rewards: &mut rew,
-            dones: &mut done,
-            time_outs: &mut to,
-            terms: &mut terms,
-        };
-        env.reset(&mut b)?;
-    }
+    env.reset(&mut bufs.view())?;
     // The log starts at t = 0: the state after the reset, before the first action.
     observer(&StepView {
         world: env.envs()[0].world(),
@@ -391,7 +380,7 @@ pub fn evaluate(
         time: 0.0,
         active: true,
         reward: 0.0,
-        terms: &terms[..nt],
+        terms: &bufs.terms[..nt],
         reward_names: &names,
         task_error: None,
         blend: None,
@@ -420,27 +409,17 @@ pub fn evaluate(
             env.set_goals(&goals)?;
         }
         let goals = env.goals();
-        controller.act(&obs, n, &mut actions, BlendTrace { weights: &mut weights, subgoals: &mut subgoals });
-        {
-            let mut b = Buffers {
-                obs: &mut obs,
-                privileged: &mut pr,
-                rewards: &mut rew,
-                dones: &mut done,
-                time_outs: &mut to,
-                terms: &mut terms,
-            };
-            env.step(&actions, &mut b)?;
-        }
+        controller.act(&bufs.obs, n, &mut actions, BlendTrace { weights: &mut weights, subgoals: &mut subgoals });
+        env.step(&actions, &mut bufs.view())?;
         steps_done = t + 1;
         let mut step_error = None;
         for (i, r) in rollouts.iter_mut().enumerate() {
             if !active[i] {
                 continue;
             }
-            if done[i] > 0.0 {
+            if bufs.dones[i] > 0.0 {
                 active[i] = false;
-                r.fell = to[i] == 0.0;
+                r.fell = bufs.time_outs[i] == 0.0;
                 if spec.command_grid {
                     cell_falls[cell[i]] += usize::from(r.fell);
                     end_stand(r, &mut drift);
@@ -514,8 +493,8 @@ pub fn evaluate(
             step: t + 1,
             time: (t + 1) as f64 * cfg.sim.policy_dt() as f64,
             active: active[0],
-            reward: rew[0],
-            terms: &terms[..nt],
+            reward: bufs.rewards[0],
+            terms: &bufs.terms[..nt],
             reward_names: &names,
             task_error: step_error,
             blend: controller.blend().map(|(_, names)| BlendView {

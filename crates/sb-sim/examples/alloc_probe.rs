@@ -10,7 +10,7 @@ use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-use sb_sim::envs::{Buffers, EnvConfig, EnvKind, VecEnv};
+use sb_sim::envs::{EnvConfig, EnvKind, OwnedBuffers, VecEnv};
 use sb_sim::{default_urdf_path, RobotModel};
 
 struct Counting;
@@ -77,17 +77,8 @@ fn main() {
         a.iter().position(|x| x == "--sites").and_then(|i| a.get(i + 1)).map_or(0, |s| s.parse().unwrap());
     let model = RobotModel::load(default_urdf_path()).unwrap();
     let mut env = VecEnv::new(&model, kind, &EnvConfig::for_env(kind), n, 0, Some(1)).unwrap();
-    let nt = kind.rewards().len();
-    let (mut obs, mut pr) = (vec![0.0; n * env.num_obs()], vec![0.0; n * env.num_privileged_obs()]);
-    let (mut r, mut d, mut t, mut terms) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n * nt]);
-    let mut b = Buffers {
-        obs: &mut obs,
-        privileged: &mut pr,
-        rewards: &mut r,
-        dones: &mut d,
-        time_outs: &mut t,
-        terms: &mut terms,
-    };
+    let mut bufs = OwnedBuffers::for_env(&env);
+    let mut b = bufs.view();
     env.reset(&mut b).unwrap();
     let actions = vec![0.0f32; n * 19];
     for _ in 0..200 {

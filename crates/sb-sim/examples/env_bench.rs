@@ -5,7 +5,7 @@
 
 use std::time::Instant;
 
-use sb_sim::envs::{Buffers, EnvConfig, EnvKind, VecEnv};
+use sb_sim::envs::{EnvConfig, EnvKind, OwnedBuffers, VecEnv};
 use sb_sim::{default_urdf_path, RobotModel};
 
 fn main() {
@@ -17,16 +17,8 @@ fn main() {
     let model = RobotModel::load(default_urdf_path()).unwrap();
     let mut env = VecEnv::new(&model, skill, &EnvConfig::for_env(skill), n, 0, Some(threads)).unwrap();
     let nt = skill.rewards().len();
-    let (mut obs, mut pr) = (vec![0.0; n * env.num_obs()], vec![0.0; n * env.num_privileged_obs()]);
-    let (mut r, mut d, mut t, mut terms) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n * nt]);
-    let mut b = Buffers {
-        obs: &mut obs,
-        privileged: &mut pr,
-        rewards: &mut r,
-        dones: &mut d,
-        time_outs: &mut t,
-        terms: &mut terms,
-    };
+    let mut bufs = OwnedBuffers::for_env(&env);
+    let mut b = bufs.view();
     env.reset(&mut b).unwrap();
     let actions = vec![0.0f32; n * 19];
     let (mut steps, mut reward, mut dones) = (0usize, 0.0f64, 0.0f64);

@@ -21,7 +21,7 @@ pub use kind::EnvKind;
 pub use skills::Skill;
 pub use spec::{EnvSpec, EvalProtocol, SkillSpec, TaskSpec};
 pub use tasks::Task;
-pub use vec_env::{Buffers, VecEnv};
+pub use vec_env::{Buffers, OwnedBuffers, VecEnv};
 
 /// Names of every env `make` accepts.
 pub fn list_envs() -> Vec<&'static str> {

@@ -23,6 +23,42 @@ pub struct Buffers<'a> {
     pub terms: &'a mut [f32],
 }
 
+/// Output buffers owned by the caller's side, sized for one `VecEnv` (Rust callers: the
+/// evaluator, benchmarks); `view` lends them to `reset`/`step`.
+pub struct OwnedBuffers {
+    pub obs: Vec<f32>,
+    pub privileged: Vec<f32>,
+    pub rewards: Vec<f32>,
+    pub dones: Vec<f32>,
+    pub time_outs: Vec<f32>,
+    pub terms: Vec<f32>,
+}
+
+impl OwnedBuffers {
+    pub fn for_env(env: &VecEnv) -> Self {
+        let n = env.num_envs();
+        Self {
+            obs: vec![0.0; n * env.num_obs()],
+            privileged: vec![0.0; n * env.num_privileged_obs()],
+            rewards: vec![0.0; n],
+            dones: vec![0.0; n],
+            time_outs: vec![0.0; n],
+            terms: vec![0.0; n * env.reward_names().len()],
+        }
+    }
+
+    pub fn view(&mut self) -> Buffers<'_> {
+        Buffers {
+            obs: &mut self.obs,
+            privileged: &mut self.privileged,
+            rewards: &mut self.rewards,
+            dones: &mut self.dones,
+            time_outs: &mut self.time_outs,
+            terms: &mut self.terms,
+        }
+    }
+}
+
 pub struct VecEnv {
     kind: EnvKind,
     envs: Vec<Env>,
