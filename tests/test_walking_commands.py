@@ -160,3 +160,26 @@ def test_walking_starts_from_random_upper_body_postures():
     assert np.abs(reach.state()["q"][:, 10:] - default[10:]).max() < 1e-4
     with pytest.raises(ValueError, match="init_upper_body_prob"):
         sb.make("h1_walking", num_envs=1, init_upper_body_prob=1.5)
+
+
+def test_reaching_starts_half_its_episodes_as_walking_hands_over():
+    """Half the reaching episodes start in a walking stance (feet turned out, knees bent) with the
+    base still moving, as the tasks hand over from walking; the others, and walking, standing still."""
+    default = np.asarray(sb.make("h1_reaching", num_envs=1, init_q_noise=0, init_walking_prob=0).state()["q"][0])
+    env = sb.make("h1_reaching", num_envs=64, seed=2, init_q_noise=0, threads=1)
+    env.reset()
+    s = env.state()
+    legs = s["q"][:, :10] - default[:10]
+    moved = np.abs(legs).max(axis=1) > 1e-4
+    assert 20 <= moved.sum() <= 44, moved.sum()  # about half of 64
+    assert legs[moved, 0].min() >= -1e-5 and legs[moved, 0].max() > 0.3  # left hip yaw turned out
+    assert legs[moved, 5].max() <= 1e-5 and legs[moved, 5].min() < -0.3  # right, mirrored
+    assert np.abs(s["q"][:, 10:] - default[10:]).max() < 1e-4  # upper body untouched
+    speed = np.linalg.norm(s["base_lin_vel_world"][:, :2], axis=1)
+    assert speed[~moved].max() < 1e-6 and 0.2 < speed[moved].max() <= 0.4 + 1e-4
+    assert tuple(sb.env_spec("h1_reaching")["goal_period_s"]) == (1.0, 4.0)  # targets held up to 4 s
+    walk = sb.make("h1_walking", num_envs=16, seed=2, init_q_noise=0, threads=1)
+    walk.reset()
+    assert np.abs(walk.state()["q"][:, :10] - default[:10]).max() < 1e-4
+    with pytest.raises(ValueError, match="init_walking_prob"):
+        sb.make("h1_reaching", num_envs=1, init_walking_prob=-0.1)

@@ -53,6 +53,11 @@ pub struct EnvConfig {
     /// over from another skill, e.g. reaching, whose arm postures it has otherwise never seen
     /// (docs/deviations.md); 0 for the other envs.
     pub init_upper_body_prob: f32,
+    /// Share of episodes that start as the walking skill hands over to another: legs in a
+    /// walking stance (`HANDOVER_LEG_RANGES`) and the base still moving (`HANDOVER_BASE_SPEED`).
+    /// **Deviation:** reaching (0.5) takes over from walking in the tasks, from postures and
+    /// velocities it has otherwise never seen (docs/deviations.md); 0 for the other envs.
+    pub init_walking_prob: f32,
     /// Privileged (critic) frames stacked.
     pub critic_frames: usize,
     pub commands: CommandRanges,
@@ -88,6 +93,7 @@ impl Default for EnvConfig {
             init_yaw_max: 0.0,
             spawn_drop: 0.02,
             init_upper_body_prob: 0.0,
+            init_walking_prob: 0.0,
             critic_frames: 3,
             // Official: vx [−1, 2] shrunk to [−1, 1] by its curriculum (quirk 6), vy [−1, 1],
             // heading ±π. Ours: the range the tasks command, in yaw-rate mode (the blender and any
@@ -111,11 +117,12 @@ impl EnvConfig {
         let any_heading = matches!(kind, EnvKind::Skill(Skill::Walking | Skill::Reaching));
         let init_yaw_max = if any_heading { std::f32::consts::PI } else { 0.0 };
         let init_upper_body_prob = if kind == EnvKind::Skill(Skill::Walking) { 0.5 } else { 0.0 };
-        Self { episode_s: kind.episode_s(), init_yaw_max, init_upper_body_prob, ..Self::default() }
+        let init_walking_prob = if kind == EnvKind::Skill(Skill::Reaching) { 0.5 } else { 0.0 };
+        Self { episode_s: kind.episode_s(), init_yaw_max, init_upper_body_prob, init_walking_prob, ..Self::default() }
     }
 
     /// Names accepted by [`EnvConfig::set`].
-    pub const KEYS: [&'static str; 20] = [
+    pub const KEYS: [&'static str; 21] = [
         "episode_s",
         "only_positive_rewards",
         "obs_noise",
@@ -127,6 +134,7 @@ impl EnvConfig {
         "init_q_noise",
         "init_yaw_max",
         "init_upper_body_prob",
+        "init_walking_prob",
         "vx_min",
         "vx_max",
         "vy_max",
@@ -172,6 +180,7 @@ impl EnvConfig {
             "init_q_noise" if (0.0..=MAX_INIT_Q_NOISE).contains(&v) => self.init_q_noise = v,
             "init_yaw_max" if (0.0..=std::f32::consts::PI).contains(&v) => self.init_yaw_max = v,
             "init_upper_body_prob" if (0.0..=1.0).contains(&v) => self.init_upper_body_prob = v,
+            "init_walking_prob" if (0.0..=1.0).contains(&v) => self.init_walking_prob = v,
             "vx_min" => self.commands.vx.0 = v,
             "vx_max" => self.commands.vx.1 = v,
             "vy_min" => self.commands.vy.0 = v,

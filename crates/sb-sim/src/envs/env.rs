@@ -76,6 +76,27 @@ pub const UPPER_BODY_RANGES: &[(usize, f32, f32)] = &[
     (18, -0.3, 1.6), // right elbow
 ];
 
+/// Leg angles (joint index, low, high; rad, offsets from the default pose) of a start as walking
+/// hands over (`init_walking_prob`): the 5–95 % range of the walking skill's legs at a 0.3 m/s
+/// command, the speed the scripted tasks hand over at (`bench/handover_stats.py`, walking
+/// iteration 6,749). It walks with its feet turned out, hip yaws near ±0.43.
+pub const HANDOVER_LEG_RANGES: &[(usize, f32, f32)] = &[
+    (0, 0.0, 0.45), // left hip yaw
+    (1, -0.12, 0.09),
+    (2, -0.2, 0.05),
+    (3, 0.0, 0.4),
+    (4, -0.25, 0.08),
+    (5, -0.45, 0.0), // right hip yaw
+    (6, -0.12, 0.09),
+    (7, -0.2, 0.05),
+    (8, 0.0, 0.4),
+    (9, -0.25, 0.08),
+];
+/// Largest planar base speed (m/s) and angular velocity per axis (rad/s) of a hand-over start:
+/// the same measurement's 95th percentiles (0.38 m/s; yaw rate 0.19, roll rate 1.2, kept at 0.5).
+pub const HANDOVER_BASE_SPEED: f32 = 0.4;
+pub const HANDOVER_BASE_ANG_VEL: f32 = 0.5;
+
 /// What a policy step observed of the robot.
 struct Snapshot {
     base: BaseState,
@@ -294,6 +315,7 @@ impl Env {
     /// New episode: randomised joint angles, standing spot, fresh goal, zeroed buffers.
     pub fn reset(&mut self) {
         let mut init: InitState = self.world.default_init_state();
+        let default_q = init.q;
         for q in init.q.iter_mut() {
             *q += self.rng.uniform(-self.cfg.init_q_noise, self.cfg.init_q_noise);
         }
@@ -311,6 +333,18 @@ impl Env {
             0.0
         };
         init.base_rotation = Rotation::from_rotation_z(yaw);
+        if self.cfg.init_walking_prob > 0.0 && self.rng.unit() < self.cfg.init_walking_prob {
+            for &(k, lo, hi) in HANDOVER_LEG_RANGES {
+                init.q[k] = default_q[k] + self.rng.uniform(lo, hi);
+            }
+            let (speed, dir) = (
+                self.rng.uniform(0.0, HANDOVER_BASE_SPEED),
+                self.rng.uniform(-std::f32::consts::PI, std::f32::consts::PI),
+            );
+            init.base_linvel = Vector::new(speed * dir.cos(), speed * dir.sin(), 0.0);
+            let w = HANDOVER_BASE_ANG_VEL;
+            init.base_angvel = Vector::new(self.rng.uniform(-w, w), self.rng.uniform(-w, w), self.rng.uniform(-w, w));
+        }
         self.spawn_yaw = yaw;
         self.world.reset(&init);
         self.episode_len = 0;

@@ -1,4 +1,4 @@
-//! Reaching: both wrists to world-frame targets, standing.
+//! Reaching: both wrists to world-frame targets, standing (or taking over from walking).
 
 use crate::scene::SceneSpec;
 use crate::Vector;
@@ -26,13 +26,15 @@ pub const SPEC: SkillSpec = SkillSpec {
         terminate_on: &["pelvis", "torso", "shoulder", "elbow"],
         penalize_on: &[],
         goal_dim: 6,
-        goal_period_s: (1.0, 1.0),
+        // Deviation: targets last 1–4 s (official: 1 s): in the tasks reaching holds one target
+        // for up to 5 s; evaluation keeps the official 1-s switches (docs/deviations.md).
+        goal_period_s: (1.0, 4.0),
         episode_s: 24.0,
         gait: false,
         clock_dim: 0,
         scene: SceneSpec::empty,
         sample_goal: |rng, anchors, _| goals::sample_wrists(rng, anchors),
-        eval: EvalProtocol { episode_s: 8.0, goal_period_s: None },
+        eval: EvalProtocol { episode_s: 8.0, goal_period_s: Some((1.0, 1.0)) },
     },
     goal_from_raw: |g| Goal::Wrists { target: [Vector::new(g[0], g[1], g[2]), Vector::new(g[3], g[4], g[5])] },
     subgoal_clamp: (-1.0, 1.0),
