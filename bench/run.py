@@ -85,6 +85,14 @@ def stock_build():
     assert "[patch" not in stock, "could not remove the [patch.crates-io] section"
     open(os.path.join(src, "Cargo.toml"), "w").write(stock)
     target = os.path.join(base, "target")
+    # `--cfg stock_rapier` leaves out the calls into the patch's API (stock rapier has no
+    # `set_implicit_coriolis`: it always integrates the velocity-product forces implicitly). Added
+    # to the exported .cargo/config's rustflags: a RUSTFLAGS variable would replace them.
+    cargo_config = os.path.join(src, ".cargo", "config.toml")
+    text = open(cargo_config).read()
+    flagged = re.sub(r"rustflags = \[(.*?)\]", r'rustflags = [\1, "--cfg", "stock_rapier"]', text, count=1)
+    assert flagged != text, "no rustflags in .cargo/config.toml"
+    open(cargo_config, "w").write(flagged)
     for what in (["-p", "sb-sim", "--example", "sim_bench", "--example", "crosscheck"], ["-p", "sb-py"]):
         subprocess.run(["cargo", "build", "-q", "--release", *what, "--target-dir", target], cwd=src, check=True)
     # The package as maturin lays it out: the sources with the extension beside them.
@@ -112,22 +120,30 @@ def ppo_pairs(pairs, iterations, stock_python):
 def patch_section(pairs, seconds, ppo_iterations):
     stock, stock_python = stock_build()
     patched = os.path.join(REPO, "target", "release", "examples", "sim_bench")
-    rates = {"stock": {}, "patched": {}}
-    for _ in range(pairs):  # alternate, so drift in the machine's speed hits both alike
-        for name, exe in (("stock", stock), ("patched", patched)):
+    # "patched, implicit": the patch with rapier's own (semi-implicit) Coriolis integration, the same
+    # dynamics as stock; "patched": sb-sim's default, explicit Coriolis (docs/rapier-patch.md).
+    variants = (("stock", stock, []), ("implicit", patched, ["--implicit-coriolis"]), ("patched", patched, []))
+    rates = {name: {} for name, _, _ in variants}
+    for _ in range(pairs):  # alternate, so drift in the machine's speed hits all alike
+        for name, exe, flags in variants:
             out = subprocess.run([exe, "--repeats", "1", "--seconds", str(seconds), "--worlds", "1,64",
-                                  "--threads", "1,2"], check=True, capture_output=True, text=True).stdout
+                                  "--threads", "1,2", *flags], check=True, capture_output=True, text=True).stdout
             for r in (json.loads(line) for line in out.splitlines() if line.startswith("{")):
                 rates[name].setdefault((r["worlds"], r["threads"]), []).append(r["steps_per_s_median"])
     lines = ["## The rapier patch: stock 0.36.1 vs the vendored branch-sparse multibody code", "",
              f"`sim_bench` (H1 holding its default pose, reset every simulated second) built from this commit with and "
-             f"without `[patch.crates-io]`; the two binaries alternate, {pairs} runs each (docs/rapier-patch.md).", "",
-             "| worlds | threads | stock physics steps/s | patched | patched / stock (medians) |", "|---|---|---|---|---|"]
+             f"without `[patch.crates-io]`; the binaries alternate, {pairs} runs each (docs/rapier-patch.md). "
+             "*Patched, implicit*: the patch with rapier's semi-implicit Coriolis integration (stock's dynamics); "
+             "*patched*: sb-sim's default, explicit Coriolis.", "",
+             "| worlds | threads | stock physics steps/s | patched, implicit | patched | implicit / stock | "
+             "patched / stock (medians) |", "|---|---|---|---|---|---|---|"]
     ratios = {}
     for key in sorted(rates["stock"]):
-        s, p = rates["stock"][key], rates["patched"][key]
+        s, i, p = rates["stock"][key], rates["implicit"][key], rates["patched"][key]
         ratios[key] = statistics.median(p) / statistics.median(s)
-        lines.append(f"| {key[0]} | {key[1]} | {med(s)} | {med(p)} | {ratios[key]:.2f}× |")
+        implicit_ratio = statistics.median(i) / statistics.median(s)
+        lines.append(f"| {key[0]} | {key[1]} | {med(s)} | {med(i)} | {med(p)} | {implicit_ratio:.2f}× | "
+                     f"{ratios[key]:.2f}× |")
     headline = {f"patched_over_stock_{w}x{t}": r for (w, t), r in ratios.items()}
     runs = ppo_pairs(pairs, ppo_iterations, stock_python)
     n = runs["stock"]["transitions"]

@@ -58,8 +58,9 @@ def test_targets_turn_with_the_spawn_heading_and_are_observed_in_its_frame():
         np.testing.assert_allclose(env.obs[:, 3 * h:3 * h + 3], expect, atol=1e-4)
 
 
-def test_the_target_changes_every_second():
-    env = sb.make("h1_reaching", num_envs=4, seed=2, threads=2, obs_noise=False, push_interval_s=0)
+def test_the_target_changes_every_second_at_the_official_period():
+    env = sb.make("h1_reaching", num_envs=4, seed=2, threads=2, obs_noise=False, push_interval_s=0, goal_period_s=1,
+                  goal_period_max_s=1)
     env.reset()
     first = env.goals()
     for _ in range(49):
@@ -67,6 +68,26 @@ def test_the_target_changes_every_second():
     assert np.array_equal(env.goals(), first)
     env.step(np.zeros((4, env.num_actions), np.float32))
     assert not np.any(np.all(env.goals() == first, axis=1))
+
+
+def test_training_targets_last_one_to_four_seconds():
+    """Training holds each target U[1, 4] s (FarReach holds one for up to 5 s); every target lasts at
+    least 50 steps, none more than 200, and the holds differ between envs (holds cut short by an
+    episode's end are not counted)."""
+    n = 16
+    env = sb.make("h1_reaching", num_envs=n, seed=2, threads=2, obs_noise=False, push_interval_s=0, init_walking_prob=0)
+    env.reset()
+    last, since, holds = env.goals(), np.zeros(n, int), []
+    for _ in range(400):
+        done = env.step(np.zeros((n, env.num_actions), np.float32))[3].astype(bool)
+        since += 1
+        g = env.goals()
+        changed = np.any(g != last, axis=1)
+        holds += list(since[changed & ~done])
+        since[changed | done] = 0
+        last = g
+    assert min(holds) >= 50 and max(holds) <= 200, (min(holds), max(holds))
+    assert len(set(holds)) > 5
 
 
 def test_sampling_is_deterministic_per_seed():

@@ -3,7 +3,7 @@
 //! Driven side by side with MuJoCo by `bench/sim_vs_mujoco.py`.
 //!
 //!     cargo run --release --example sim_bench -- [--repeats 5] [--seconds 1.5]
-//!         [--worlds 1,8,64] [--threads 1,2] [--scene empty|box_push]
+//!         [--worlds 1,8,64] [--threads 1,2] [--scene empty|box_push] [--implicit-coriolis]
 
 use std::time::Instant;
 
@@ -29,7 +29,9 @@ fn main() {
     let scene_name = args.iter().position(|a| a == "--scene").and_then(|i| args.get(i + 1)).map_or("empty", |s| s);
     let scene = SceneSpec::by_name(scene_name).expect("scene name");
     let model = RobotModel::load(default_urdf_path()).expect("shipped URDF");
-    let cfg = SimConfig::default();
+    // Stock rapier (a `--cfg stock_rapier` build) always integrates them implicitly.
+    let implicit_coriolis = cfg!(stock_rapier) || args.iter().any(|a| a == "--implicit-coriolis");
+    let cfg = SimConfig { implicit_coriolis, ..SimConfig::default() };
     // Same protocol as the MuJoCo side: hold the default pose, reset every simulated second.
     let episode = (1.0 / cfg.policy_dt()).round() as usize;
     for threads in list("--threads", &[1, 2]) {
@@ -51,7 +53,7 @@ fn main() {
             rates.sort_by(|a, b| a.partial_cmp(b).unwrap());
             let d = cfg.decimation as f64;
             println!(
-                "{{\"engine\":\"rapier\",\"scene\":\"{scene_name}\",\"dt\":{},\"threads\":{threads},\"worlds\":{worlds},\"policy_steps_per_s_median\":{:.1},\"policy_min\":{:.1},\"policy_max\":{:.1},\"steps_per_s_median\":{:.1},\"min\":{:.1},\"max\":{:.1}}}",
+                "{{\"engine\":\"rapier\",\"scene\":\"{scene_name}\",\"implicit_coriolis\":{implicit_coriolis},\"dt\":{},\"threads\":{threads},\"worlds\":{worlds},\"policy_steps_per_s_median\":{:.1},\"policy_min\":{:.1},\"policy_max\":{:.1},\"steps_per_s_median\":{:.1},\"min\":{:.1},\"max\":{:.1}}}",
                 cfg.dt, rates[repeats / 2], rates[0], rates[repeats - 1],
                 rates[repeats / 2] * d, rates[0] * d, rates[repeats - 1] * d
             );

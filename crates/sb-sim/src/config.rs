@@ -92,6 +92,12 @@ pub struct SimConfig {
     pub friction: f32,
     /// Contacts between non-adjacent links of the robot.
     pub self_collisions: bool,
+    /// Velocity-product (Coriolis, centrifugal, gyroscopic) forces integrated semi-implicitly
+    /// (rapier's default) instead of explicitly (MuJoCo's `Euler`/`implicitfast`). Explicit by
+    /// default: the step then builds and factorizes only the mass matrix (1.2–1.4× the physics
+    /// throughput), and the shipped policies and the MuJoCo cross-check read the same either way
+    /// (docs/rapier-patch.md).
+    pub implicit_coriolis: bool,
 }
 
 impl Default for SimConfig {
@@ -111,6 +117,7 @@ impl Default for SimConfig {
             joint_damping: 1.0,
             friction: 1.0,
             self_collisions: true,
+            implicit_coriolis: false,
         }
     }
 }

@@ -74,6 +74,9 @@ impl World {
         for d in 0..6 {
             mb.damping_mut()[d] = 0.0;
         }
+        // Stock rapier (benchmark builds without the [patch]) always integrates them implicitly.
+        #[cfg(not(stock_rapier))]
+        mb.set_implicit_coriolis(cfg.implicit_coriolis);
         let mut torque_limit = [0.0; NUM_JOINTS];
         for (k, j) in robot.joints.iter().enumerate() {
             let dof = mb.link(j.link_id).unwrap().assembly_id();

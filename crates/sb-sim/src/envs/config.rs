@@ -122,7 +122,7 @@ impl EnvConfig {
     }
 
     /// Names accepted by [`EnvConfig::set`].
-    pub const KEYS: [&'static str; 21] = [
+    pub const KEYS: [&'static str; 22] = [
         "episode_s",
         "only_positive_rewards",
         "obs_noise",
@@ -144,6 +144,7 @@ impl EnvConfig {
         "stand_prob",
         "goal_period_s",
         "goal_period_max_s",
+        "implicit_coriolis",
     ];
 
     /// Overrides one setting by name (booleans as 0/1), or a reward term's scale as
@@ -181,6 +182,7 @@ impl EnvConfig {
             "init_yaw_max" if (0.0..=std::f32::consts::PI).contains(&v) => self.init_yaw_max = v,
             "init_upper_body_prob" if (0.0..=1.0).contains(&v) => self.init_upper_body_prob = v,
             "init_walking_prob" if (0.0..=1.0).contains(&v) => self.init_walking_prob = v,
+            "implicit_coriolis" => self.sim.implicit_coriolis = on,
             "vx_min" => self.commands.vx.0 = v,
             "vx_max" => self.commands.vx.1 = v,
             "vy_min" => self.commands.vy.0 = v,

@@ -191,3 +191,37 @@ fn actions_drive_the_joints() {
     assert!((q[elbow] - 0.25).abs() < 0.03, "right elbow at {}", q[elbow]);
     assert!((q[shoulder] + 0.25).abs() < 0.03, "right shoulder pitch at {}", q[shoulder]);
 }
+
+/// The two integrations of the velocity-product forces (explicit, the default, and rapier's
+/// semi-implicit one) follow the same fast arm and leg swing: the joint trajectories agree to
+/// about 1 % of a 0.8-rad step at full PD gains over a second.
+#[test]
+fn explicit_and_implicit_coriolis_follow_the_same_swing() {
+    assert!(!SimConfig::default().implicit_coriolis, "explicit is the default");
+    let run = |implicit_coriolis: bool| {
+        let mut w = pinned_world(&SimConfig { implicit_coriolis, ..motor_config() });
+        let mut target = h1::DEFAULT_Q;
+        for name in ["left_shoulder_pitch_joint", "right_elbow_joint", "left_hip_pitch_joint", "right_knee_joint"] {
+            target[joint_index(name)] += 0.8;
+        }
+        w.set_joint_targets(&target).unwrap();
+        (0..steps(1.0, w.config().dt))
+            .map(|_| {
+                w.step_physics();
+                w.joints().q
+            })
+            .collect::<Vec<_>>()
+    };
+    let (explicit, implicit) = (run(false), run(true));
+    let gap = explicit
+        .iter()
+        .zip(&implicit)
+        .flat_map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y).abs()))
+        .fold(0.0f32, f32::max);
+    assert!(gap < 0.015, "joint trajectories differ by up to {gap} rad"); // measured 0.008
+    assert!(gap > 0.0, "the setting changed nothing");
+    let swing = (explicit[0][joint_index("right_knee_joint")]
+        - explicit.last().unwrap()[joint_index("right_knee_joint")])
+    .abs();
+    assert!(swing > 0.5, "the knee barely moved: {swing} rad");
+}
