@@ -94,7 +94,7 @@ pub struct SimConfig {
     pub self_collisions: bool,
     /// Velocity-product (Coriolis, centrifugal, gyroscopic) forces integrated semi-implicitly
     /// (rapier's default) instead of explicitly (MuJoCo's `Euler`/`implicitfast`). Explicit by
-    /// default: the step then builds and factorizes only the mass matrix (1.2–1.4× the physics
+    /// default: the step then builds and factorizes only the mass matrix (1.1–1.3× the physics
     /// throughput), and the shipped policies and the MuJoCo cross-check read the same either way
     /// (docs/rapier-patch.md).
     pub implicit_coriolis: bool,
