@@ -6,6 +6,7 @@
 //! - [`control`]: PD control (explicit and motor), torque clipping, action mapping;
 //! - [`batch`]: bit-identical batched worlds whatever the thread count;
 //! - [`reset`]: resets land where asked and behave like fresh worlds;
+//! - [`env`]: `Env`/`VecEnv` buffer contracts, determinism, held goals, autoreset, hand-over starts;
 //! - [`errors`]: every user mistake is a `SimError`, never a panic;
 //! - [`scene`]: the BoxPush table, box and goal marker.
 
@@ -13,6 +14,7 @@ mod common;
 
 mod batch;
 mod control;
+mod env;
 mod errors;
 mod model;
 mod physics;

@@ -1,0 +1,159 @@
+//! `Env` and `VecEnv` themselves: buffer contracts, determinism per seed and across thread
+//! counts, caller-held goals, autoreset, hand-over starts, and bad input as errors.
+
+use sb_sim::envs::env::{HANDOVER_BASE_SPEED, HANDOVER_LEG_RANGES};
+use sb_sim::envs::{EnvConfig, EnvKind, OwnedBuffers, Skill, VecEnv};
+use sb_sim::{h1::NUM_JOINTS, SimError};
+
+use crate::common::{model, XorShift};
+
+fn vec_env(kind: EnvKind, cfg: &EnvConfig, n: usize, seed: u64, threads: usize) -> VecEnv {
+    VecEnv::new(&model(), kind, cfg, n, seed, Some(threads)).expect("env builds")
+}
+
+/// Small random actions (a policy's typical range), the same stream for every caller.
+fn actions(rng: &mut XorShift, n: usize) -> Vec<f32> {
+    (0..n * NUM_JOINTS).map(|_| 0.25 * rng.unit()).collect()
+}
+
+/// Every buffer of `steps` steps, concatenated, for a comparison bit for bit.
+fn rollout(kind: EnvKind, seed: u64, threads: usize, steps: usize) -> Vec<u32> {
+    let cfg = EnvConfig::for_env(kind);
+    let mut env = vec_env(kind, &cfg, 4, seed, threads);
+    let mut b = OwnedBuffers::for_env(&env);
+    env.reset(&mut b.view()).unwrap();
+    let mut rng = XorShift::new(7);
+    let mut out = vec![];
+    for _ in 0..steps {
+        env.step(&actions(&mut rng, 4), &mut b.view()).unwrap();
+        for buf in [&b.obs, &b.privileged, &b.rewards, &b.dones, &b.terms] {
+            out.extend(buf.iter().map(|x| x.to_bits()));
+        }
+    }
+    out
+}
+
+#[test]
+fn every_env_fills_its_buffers_with_finite_values() {
+    for kind in EnvKind::all() {
+        let cfg = EnvConfig::for_env(kind);
+        let mut env = vec_env(kind, &cfg, 2, 0, 1);
+        let mut b = OwnedBuffers::for_env(&env);
+        assert_eq!(b.obs.len(), 2 * env.num_obs());
+        assert_eq!(env.obs_layout().last().unwrap().1.end, env.num_obs(), "{}: layout covers obs", kind.name());
+        assert_eq!(b.terms.len(), 2 * env.reward_names().len());
+        b.obs.fill(f32::NAN);
+        env.reset(&mut b.view()).unwrap();
+        let mut rng = XorShift::new(1);
+        for _ in 0..5 {
+            env.step(&actions(&mut rng, 2), &mut b.view()).unwrap();
+        }
+        for (what, buf) in
+            [("obs", &b.obs), ("privileged", &b.privileged), ("rewards", &b.rewards), ("terms", &b.terms)]
+        {
+            assert!(buf.iter().all(|x| x.is_finite()), "{}: non-finite {what}", kind.name());
+        }
+    }
+}
+
+#[test]
+fn same_seed_same_rollout_whatever_the_thread_count() {
+    for kind in [EnvKind::Skill(Skill::Walking), EnvKind::from_name("box_push").unwrap()] {
+        let one = rollout(kind, 3, 1, 30);
+        assert_eq!(one, rollout(kind, 3, 2, 30), "{}: 1 vs 2 threads", kind.name());
+        assert_ne!(one, rollout(kind, 4, 1, 30), "{}: another seed, another rollout", kind.name());
+    }
+}
+
+#[test]
+fn held_goals_survive_goal_switches_and_resets_until_released() {
+    let kind = EnvKind::Skill(Skill::Walking);
+    let cfg = EnvConfig { goal_period_s: Some((0.1, 0.1)), episode_s: 0.5, ..EnvConfig::for_env(kind) };
+    let mut env = vec_env(kind, &cfg, 2, 0, 1);
+    let mut b = OwnedBuffers::for_env(&env);
+    env.reset(&mut b.view()).unwrap();
+    let held = [0.5, -0.25, 0.75, 0.0, 0.0, 0.0];
+    env.set_goals(&held).unwrap();
+    let zero = vec![0.0; 2 * NUM_JOINTS];
+    for _ in 0..40 {
+        // 0.8 s: eight goal periods and at least one episode end (0.5 s).
+        env.step(&zero, &mut b.view()).unwrap();
+        assert_eq!(env.goals(), held);
+    }
+    env.release_goals();
+    for _ in 0..10 {
+        env.step(&zero, &mut b.view()).unwrap();
+    }
+    assert_ne!(env.goals(), held, "released goals are sampled again");
+    // Wrong length, and a task (its goal comes from the task): errors, nothing held.
+    assert!(matches!(env.set_goals(&[0.0; 5]), Err(SimError::Length { .. })));
+    let task = EnvKind::from_name("far_reach").unwrap();
+    let mut t = vec_env(task, &EnvConfig::for_env(task), 1, 0, 1);
+    assert!(t.set_goals(&[0.0; 6]).is_err());
+}
+
+#[test]
+fn an_ended_episode_reports_its_final_observation_and_restarts() {
+    let kind = EnvKind::Skill(Skill::Reaching);
+    let cfg = EnvConfig { episode_s: 0.2, ..EnvConfig::for_env(kind) }; // 10 steps
+    let mut env = vec_env(kind, &cfg, 1, 0, 1);
+    let mut b = OwnedBuffers::for_env(&env);
+    env.reset(&mut b.view()).unwrap();
+    let zero = vec![0.0; NUM_JOINTS];
+    for step in 1..=10 {
+        env.step(&zero, &mut b.view()).unwrap();
+        assert_eq!(b.time_outs[0] == 1.0, step == 10, "time-out exactly at the episode's end (step {step})");
+    }
+    assert_eq!(b.dones[0], 1.0);
+    assert_eq!(env.episode_lengths(), vec![0], "the next episode has begun");
+    assert_ne!(env.final_obs(), &b.obs[..], "obs is the new episode's first observation");
+}
+
+#[test]
+fn reaching_starts_half_its_episodes_as_walking_hands_over() {
+    let kind = EnvKind::Skill(Skill::Reaching);
+    let cfg = EnvConfig { init_q_noise: 0.0, ..EnvConfig::for_env(kind) };
+    assert_eq!(cfg.init_walking_prob, 0.5);
+    let env = vec_env(kind, &cfg, 64, 5, 2);
+    let default_q = sb_sim::h1::DEFAULT_Q;
+    let mut handed_over = 0;
+    for e in env.envs() {
+        let q = e.world().joints().q;
+        let base = e.world().base();
+        let moved = (0..10).any(|k| (q[k] - default_q[k]).abs() > 1e-4);
+        let speed = (base.linvel_world.x.powi(2) + base.linvel_world.y.powi(2)).sqrt();
+        if moved {
+            handed_over += 1;
+            for &(k, lo, hi) in HANDOVER_LEG_RANGES {
+                let off = q[k] - default_q[k];
+                assert!(off >= lo - 1e-4 && off <= hi + 1e-4, "joint {k}: offset {off} outside [{lo}, {hi}]");
+            }
+            assert!(speed <= HANDOVER_BASE_SPEED + 1e-3, "base speed {speed}");
+        } else {
+            assert!(speed < 1e-5, "a standing start at rest: {speed} m/s");
+        }
+        assert!((10..NUM_JOINTS).all(|k| (q[k] - default_q[k]).abs() < 1e-4), "upper body untouched");
+    }
+    assert!((20..=44).contains(&handed_over), "{handed_over} of 64 hand-over starts");
+}
+
+#[test]
+fn bad_buffers_and_actions_are_errors_that_step_nothing() {
+    let kind = EnvKind::Skill(Skill::Walking);
+    let mut env = vec_env(kind, &EnvConfig::for_env(kind), 2, 0, 1);
+    let mut b = OwnedBuffers::for_env(&env);
+    env.reset(&mut b.view()).unwrap();
+    let before = env.episode_lengths();
+    assert!(matches!(env.step(&[0.0; 3], &mut b.view()), Err(SimError::Length { .. })));
+    let mut nan = vec![0.0; 2 * NUM_JOINTS];
+    nan[NUM_JOINTS + 3] = f32::NAN;
+    match env.step(&nan, &mut b.view()) {
+        Err(SimError::NonFiniteAction { env: 1, joint: 3, .. }) => {}
+        other => panic!("expected a non-finite-action error for env 1, joint 3: {other:?}"),
+    }
+    let mut short = OwnedBuffers::for_env(&env);
+    short.obs.pop();
+    assert!(env.step(&vec![0.0; 2 * NUM_JOINTS], &mut short.view()).is_err());
+    assert_eq!(env.episode_lengths(), before, "nothing was stepped");
+    assert!(VecEnv::new(&model(), kind, &EnvConfig::for_env(kind), 0, 0, Some(1)).is_err());
+}
