@@ -153,7 +153,7 @@ fn bad_buffers_and_actions_are_errors_that_step_nothing() {
     }
     let mut short = OwnedBuffers::for_env(&env);
     short.obs.pop();
-    assert!(env.step(&vec![0.0; 2 * NUM_JOINTS], &mut short.view()).is_err());
+    assert!(env.step(&[0.0; 2 * NUM_JOINTS], &mut short.view()).is_err());
     assert_eq!(env.episode_lengths(), before, "nothing was stepped");
     assert!(VecEnv::new(&model(), kind, &EnvConfig::for_env(kind), 0, 0, Some(1)).is_err());
 }
