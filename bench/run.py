@@ -86,15 +86,12 @@ def stock_build():
     open(os.path.join(src, "Cargo.toml"), "w").write(stock)
     target = os.path.join(base, "target")
     # `--cfg stock_rapier` leaves out the calls into the patch's API (stock rapier has no
-    # `set_implicit_coriolis`: it always integrates the velocity-product forces implicitly). Added
-    # to the exported .cargo/config's rustflags: a RUSTFLAGS variable would replace them.
-    cargo_config = os.path.join(src, ".cargo", "config.toml")
-    text = open(cargo_config).read()
-    flagged = re.sub(r"rustflags = \[(.*?)\]", r'rustflags = [\1, "--cfg", "stock_rapier"]', text, count=1)
-    assert flagged != text, "no rustflags in .cargo/config.toml"
-    open(cargo_config, "w").write(flagged)
+    # `set_implicit_coriolis`: it always integrates the velocity-product forces implicitly), on top
+    # of the flags the patched build gets (scripts/env.sh).
+    flags = os.environ.get("RUSTFLAGS") or os.environ.get("CARGO_BUILD_RUSTFLAGS", "")
+    env = dict(os.environ, RUSTFLAGS=f"{flags} --cfg stock_rapier".strip())
     for what in (["-p", "sb-sim", "--example", "sim_bench", "--example", "crosscheck"], ["-p", "sb-py"]):
-        subprocess.run(["cargo", "build", "-q", "--release", *what, "--target-dir", target], cwd=src, check=True)
+        subprocess.run(["cargo", "build", "-q", "--release", *what, "--target-dir", target], cwd=src, check=True, env=env)
     # The package as maturin lays it out: the sources with the extension beside them.
     shutil.copy(os.path.join(target, "release", "lib_native.so"),
                 os.path.join(src, "python", "skillblender", "_native.abi3.so"))
@@ -301,7 +298,7 @@ def main():
             f"Run {datetime.datetime.now().isoformat(timespec='minutes')} on {platform.processor() or platform.machine()}, "
             f"{os.cpu_count()} cores, Linux {platform.release()}; Python {platform.python_version()}, torch {torch.__version__}; "
             f"rustc {subprocess.run(['rustc', '--version'], capture_output=True, text=True).stdout.split()[1]} "
-            f"(release, LTO, target-cpu=native). Suite wall time {time.time() - t0:.0f} s. "
+            f"(release, LTO, rustflags `{os.environ.get('RUSTFLAGS') or os.environ.get('CARGO_BUILD_RUSTFLAGS', '')}`). Suite wall time {time.time() - t0:.0f} s. "
             f"Medians of repeated runs, (min–max).", ""]
     report = "\n\n".join(["\n".join(head)] + sections) + "\n"
     with open(a.out, "w") as f:

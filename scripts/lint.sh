@@ -3,6 +3,7 @@
 # ([workspace.lints] in Cargo.toml), ruff ([tool.ruff] in pyproject.toml). CI runs it before the tests.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source scripts/env.sh
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets -q -- -D warnings
 .venv/bin/python -m ruff check python tests bench

@@ -3,6 +3,7 @@
 # built by maturin, release mode) and its training, test and rendering dependencies. Idempotent.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source scripts/env.sh
 PY=${PYTHON:-python3}
 # pip's wheel cache would hold a second copy of torch's CUDA wheel set (~3 GB) that is never reused
 # on a fresh machine; .ci/run then peaks at 8.2 GB of disk (measured).
