@@ -6,8 +6,9 @@ use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
+use sb_sim::envs::metrics::mean_abs;
 use sb_sim::envs::rng::Rng;
-use sb_sim::envs::{EnvConfig, EnvKind, OwnedBuffers, Skill, Task, VecEnv};
+use sb_sim::envs::{EnvConfig, EnvKind, Metric, OwnedBuffers, Skill, VecEnv};
 use sb_sim::{assets_dir, h1::NUM_JOINTS, RobotModel, SimError};
 
 use crate::blend::{BlendTrace, BlendedPolicy, Blender};
@@ -254,10 +255,6 @@ fn protocol(kind: EnvKind, cfg: &mut EnvConfig) {
     }
 }
 
-fn mean_abs(a: &[f32], b: &[f32]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| (x - y).abs() as f64).sum::<f64>() / a.len() as f64
-}
-
 /// What one rollout contributes to the metrics (kept per rollout, so that an interrupted
 /// evaluation can report exactly the rollouts that had ended).
 #[derive(Clone)]
@@ -320,6 +317,7 @@ pub fn evaluate(
         )));
     }
     let nt = kind.rewards().len();
+    let metric = &kind.spec().eval.metric;
     let mut bufs = OwnedBuffers::for_env(&env);
     let mut actions = vec![0.0; n * NUM_JOINTS];
     let (k, ng) = controller.blend().map_or((0, 0), |(b, _)| (b.skills.len(), b.subgoal_dim()));
@@ -424,7 +422,7 @@ pub fn evaluate(
                     cell_falls[cell[i]] += usize::from(r.fell);
                     end_stand(r, &mut drift);
                 }
-                if kind == EnvKind::Task(Task::BoxPush) && r.last_error.is_finite() {
+                if matches!(metric, Metric::AtEnd { .. }) && r.last_error.is_finite() {
                     r.acc.push(r.last_error);
                 }
                 continue;
@@ -441,8 +439,9 @@ pub fn evaluate(
             r.steps += 1;
             let g = &goals[i * c..(i + 1) * c];
             since[i] += 1;
-            let err = match kind {
-                EnvKind::Skill(Skill::Walking) if spec.command_grid => {
+            let err = match metric {
+                // The grid is a walking protocol (checked above).
+                _ if spec.command_grid => {
                     let v = base.linvel_body;
                     let e = [(v.x - g[0]).abs(), (v.y - g[1]).abs(), (base.angvel_body.z - g[2]).abs()];
                     if since[i] > settle && t >= settle {
@@ -460,21 +459,21 @@ pub fn evaluate(
                     }
                     Some(e[0] as f64)
                 }
-                EnvKind::Skill(Skill::Walking) => {
+                Metric::ForwardSpeed { .. } => {
                     let err = (base.linvel_body.x - g[0]).abs() as f64;
                     if t >= one_second {
                         r.acc.push(err);
                     }
                     Some(err)
                 }
-                EnvKind::Task(Task::BoxPush) => {
-                    // The cube after this step, against its goal (both in the raw goal).
-                    let now = e.world().object_pose(e.world().object_index("box")?).translation.to_array();
-                    r.last_error = mean_abs(&now, &g[..3]);
+                Metric::AtEnd { error, .. } => {
+                    // After this step; the last one before the episode ends is the sample.
+                    r.last_error = error(w, g)?;
                     Some(r.last_error)
                 }
-                _ => {
-                    let err = switch_error(kind, w, base.position.z, g)?;
+                Metric::AtGoalSwitches { error, .. } => {
+                    // Read when the goal is replaced: against the previous target (spec §5.2).
+                    let err = error(w, g)?;
                     if e.goal_age() == 0 {
                         r.acc.push(err);
                         if kind == EnvKind::Skill(Skill::Reaching) {
@@ -610,16 +609,10 @@ pub fn evaluate(
 }
 
 fn accuracy_metric(kind: EnvKind, grid: bool) -> &'static str {
-    match kind {
-        EnvKind::Skill(Skill::Walking) if grid => {
-            "mean |vx − cmd| (m/s) on the command grid, from 1 s after each change"
-        }
-        EnvKind::Skill(Skill::Walking) => "mean |vx − cmd| (m/s) after the first second",
-        EnvKind::Skill(Skill::Reaching) => "mean per-axis wrist error at target switches (m)",
-        EnvKind::Skill(Skill::Squatting) => "|z_root − z*| at target switches (m)",
-        EnvKind::Skill(Skill::Stepping) => "mean per-axis foot xy error at target switches (m)",
-        EnvKind::Task(Task::FarReach) => "mean per-axis wrist error at target switches, every 5 s (m)",
-        EnvKind::Task(Task::BoxPush) => "mean per-axis |box − goal| at the end of the rollout (m)",
+    if grid {
+        "mean |vx − cmd| (m/s) on the command grid, from 1 s after each change"
+    } else {
+        kind.spec().eval.metric.describe()
     }
 }
 
@@ -636,21 +629,4 @@ fn reach_regions(e: &sb_sim::envs::Env, w: &sb_sim::World, g: &[f32]) -> Result<
         out[h] = (mask, mean_abs(&[p.x, p.y, p.z], t));
     }
     Ok(out)
-}
-
-/// Error against the current target (read at a goal switch: the previous target, spec §5.2).
-fn switch_error(kind: EnvKind, w: &sb_sim::World, z: f32, g: &[f32]) -> Result<f64, SimError> {
-    let pos = |name: &str| w.link_pose(name).map(|p| p.translation);
-    Ok(match kind {
-        EnvKind::Skill(Skill::Reaching) | EnvKind::Task(Task::FarReach) => {
-            let (l, r) = (pos("left_wrist_link")?, pos("right_wrist_link")?);
-            mean_abs(&[l.x, l.y, l.z, r.x, r.y, r.z], g)
-        }
-        EnvKind::Skill(Skill::Squatting) => (z - g[0]).abs() as f64,
-        EnvKind::Skill(Skill::Stepping) => {
-            let (l, r) = (pos("left_ankle_link")?, pos("right_ankle_link")?);
-            mean_abs(&[l.x, l.y, r.x, r.y], g)
-        }
-        _ => unreachable!("walking and box_push errors are computed by the caller"),
-    })
 }

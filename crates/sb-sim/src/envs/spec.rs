@@ -6,6 +6,7 @@
 use crate::scene::SceneSpec;
 
 use super::goals::{Anchors, CommandRanges, Goal};
+use super::metrics::Metric;
 use super::rewards::{self as r, RewardTerm};
 use super::rng::Rng;
 
@@ -39,6 +40,8 @@ pub struct EvalProtocol {
     pub episode_s: f32,
     /// Goal period replacing `goal_period_s`, if the protocol sets its own.
     pub goal_period_s: Option<(f32, f32)>,
+    /// The accuracy reported, and when it is read.
+    pub metric: Metric,
 }
 
 /// A primitive skill: its env, and what a caller or a blender needs to drive it.

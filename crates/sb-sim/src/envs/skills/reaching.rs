@@ -4,6 +4,7 @@ use crate::scene::SceneSpec;
 use crate::Vector;
 
 use super::super::goals::{self, Goal};
+use super::super::metrics::{self, Metric};
 use super::super::rewards::{self as r, RewardTerm};
 use super::super::spec::{term, EnvSpec, EvalProtocol, SkillSpec, REGULARISATION};
 
@@ -34,7 +35,14 @@ pub const SPEC: SkillSpec = SkillSpec {
         clock_dim: 0,
         scene: SceneSpec::empty,
         sample_goal: |rng, anchors, _| goals::sample_wrists(rng, anchors),
-        eval: EvalProtocol { episode_s: 8.0, goal_period_s: Some((1.0, 1.0)) },
+        eval: EvalProtocol {
+            episode_s: 8.0,
+            goal_period_s: Some((1.0, 1.0)),
+            metric: Metric::AtGoalSwitches {
+                error: metrics::wrist_error,
+                describe: "mean per-axis wrist error at target switches (m)",
+            },
+        },
     },
     goal_from_raw: |g| Goal::Wrists { target: [Vector::new(g[0], g[1], g[2]), Vector::new(g[3], g[4], g[5])] },
     subgoal_clamp: (-1.0, 1.0),

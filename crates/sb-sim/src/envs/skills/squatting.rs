@@ -3,6 +3,7 @@
 use crate::scene::SceneSpec;
 
 use super::super::goals::{self, Goal};
+use super::super::metrics::{self, Metric};
 use super::super::rewards::{self as r, RewardTerm};
 use super::super::spec::{term, EnvSpec, EvalProtocol, SkillSpec, REGULARISATION};
 
@@ -30,7 +31,14 @@ pub const SPEC: SkillSpec = SkillSpec {
         clock_dim: 0,
         scene: SceneSpec::empty,
         sample_goal: |rng, _, _| goals::sample_height(rng),
-        eval: EvalProtocol { episode_s: 8.0, goal_period_s: None },
+        eval: EvalProtocol {
+            episode_s: 8.0,
+            goal_period_s: None,
+            metric: Metric::AtGoalSwitches {
+                error: metrics::base_height_error,
+                describe: "|z_root − z*| at target switches (m)",
+            },
+        },
     },
     goal_from_raw: |g| Goal::Height { z: g[0] },
     subgoal_clamp: (-1.0, 1.0),

@@ -3,6 +3,7 @@
 use crate::scene::SceneSpec;
 
 use super::super::goals::{self, Goal};
+use super::super::metrics::{self, Metric};
 use super::super::rewards::{self as r, RewardTerm};
 use super::super::spec::{term, EnvSpec, EvalProtocol, SkillSpec, REGULARISATION};
 
@@ -28,7 +29,14 @@ pub const SPEC: SkillSpec = SkillSpec {
         clock_dim: 0,
         scene: SceneSpec::empty,
         sample_goal: |rng, anchors, _| goals::sample_feet(rng, anchors),
-        eval: EvalProtocol { episode_s: 8.0, goal_period_s: None },
+        eval: EvalProtocol {
+            episode_s: 8.0,
+            goal_period_s: None,
+            metric: Metric::AtGoalSwitches {
+                error: metrics::foot_error,
+                describe: "mean per-axis foot xy error at target switches (m)",
+            },
+        },
     },
     goal_from_raw: |g| Goal::Feet { target: [[g[0], g[1]], [g[2], g[3]]] },
     subgoal_clamp: (-1.0, 1.0),

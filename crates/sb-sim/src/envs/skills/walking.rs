@@ -3,6 +3,7 @@
 use crate::scene::SceneSpec;
 
 use super::super::goals::{self, Goal};
+use super::super::metrics::Metric;
 use super::super::rewards::{self as r, RewardTerm};
 use super::super::spec::{term, EnvSpec, EvalProtocol, SkillSpec, REGULARISATION};
 
@@ -49,7 +50,11 @@ pub const SPEC: SkillSpec = SkillSpec {
         clock_dim: 2,
         scene: SceneSpec::empty,
         sample_goal: |rng, _, commands| goals::sample_velocity(rng, commands),
-        eval: EvalProtocol { episode_s: 24.0, goal_period_s: None },
+        eval: EvalProtocol {
+            episode_s: 24.0,
+            goal_period_s: None,
+            metric: Metric::ForwardSpeed { describe: "mean |vx − cmd| (m/s) after the first second" },
+        },
     },
     goal_from_raw: |g| Goal::Velocity { cmd: [g[0], g[1], g[2]], heading: None },
     subgoal_clamp: (-2.0, 2.0),

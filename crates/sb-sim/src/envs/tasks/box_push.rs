@@ -4,6 +4,7 @@ use crate::scene::SceneSpec;
 use crate::Vector;
 
 use super::super::goals::{Anchors, CommandRanges, Goal};
+use super::super::metrics::{self, Metric};
 use super::super::rewards::{self as r, RewardTerm};
 use super::super::rng::Rng;
 use super::super::spec::{term, EnvSpec, EvalProtocol, TaskSpec};
@@ -34,7 +35,14 @@ pub const SPEC: TaskSpec = TaskSpec {
         clock_dim: 2,
         scene: SceneSpec::box_push,
         sample_goal,
-        eval: EvalProtocol { episode_s: 2.5, goal_period_s: None },
+        eval: EvalProtocol {
+            episode_s: 2.5,
+            goal_period_s: None,
+            metric: Metric::AtEnd {
+                error: metrics::box_error,
+                describe: "mean per-axis |box − goal| at the end of the rollout (m)",
+            },
+        },
     },
     skills: &["h1_walking", "h1_reaching"],
 };

@@ -3,6 +3,7 @@
 use crate::scene::SceneSpec;
 
 use super::super::goals;
+use super::super::metrics::{self, Metric};
 use super::super::rewards::{self as r, RewardTerm};
 use super::super::spec::{term, EnvSpec, EvalProtocol, TaskSpec};
 
@@ -24,7 +25,14 @@ pub const SPEC: TaskSpec = TaskSpec {
         scene: SceneSpec::far_reach,
         sample_goal: |rng, anchors, _| goals::sample_far_wrists(rng, anchors),
         // A new far target every 5 s, five per rollout (official: 2000-s episodes).
-        eval: EvalProtocol { episode_s: 25.0, goal_period_s: Some((5.0, 5.0)) },
+        eval: EvalProtocol {
+            episode_s: 25.0,
+            goal_period_s: Some((5.0, 5.0)),
+            metric: Metric::AtGoalSwitches {
+                error: metrics::wrist_error,
+                describe: "mean per-axis wrist error at target switches, every 5 s (m)",
+            },
+        },
     },
     skills: &["h1_walking", "h1_reaching"],
 };
