@@ -81,12 +81,12 @@ pub const UPPER_BODY_RANGES: &[(usize, f32, f32)] = &[
 /// command, the speed the scripted tasks hand over at (`bench/handover_stats.py`, walking
 /// iteration 6,749). It walks with its feet turned out, hip yaws near ±0.43.
 pub const HANDOVER_LEG_RANGES: &[(usize, f32, f32)] = &[
-    (0, 0.0, 0.45), // left hip yaw
+    (0, 0.0, 0.43), // left hip yaw, up to its joint limit
     (1, -0.12, 0.09),
     (2, -0.2, 0.05),
     (3, 0.0, 0.4),
     (4, -0.25, 0.08),
-    (5, -0.45, 0.0), // right hip yaw
+    (5, -0.43, 0.0), // right hip yaw
     (6, -0.12, 0.09),
     (7, -0.2, 0.05),
     (8, 0.0, 0.4),
