@@ -59,7 +59,24 @@ def sim_section(repeats, seconds):
                      f"| {m['steps_per_s_median']:,.0f} ({m['min']:,.0f}–{m['max']:,.0f}) | {ratio:.3f} |")
     scaling = {r["worlds"]: r["steps_per_s_median"] / single[r["worlds"]] for r in ours if r["threads"] == 2}
     lines += ["", "sb-sim 2-thread scaling: " + ", ".join(f"{w} worlds {s:.2f}×" for w, s in scaling.items()) + "."]
-    return lines, {"sim_vs_mujoco_64x2": ratios.get((64, 2)), "scaling_64": scaling.get(64)}
+    # MuJoCo needs a finer step than ours for the same robot (docs/sim-to-sim.md runs the policies at
+    # 5 ms), so the fair speed is simulated robot time per wall second at each engine's own step.
+    fine_dt = 0.005
+    fine = {(r["threads"], r["worlds"]): r for r in svm.mujoco_records(fine_dt, repeats)}
+    lines += ["", f"Robot-seconds simulated per wall-second, each engine at its own step: sb-sim at dt {dt} s (as "
+              f"above), MuJoCo at dt {fine_dt} s (its step for these policies, docs/sim-to-sim.md).", "",
+              "| worlds | threads | sb-sim (robot-s/s) | MuJoCo dt 5 ms (robot-s/s) | sb-sim / MuJoCo |",
+              "|---|---|---|---|---|"]
+    robot_ratios = {}
+    for r in ours:
+        m = fine[(r["threads"], r["worlds"])]
+        a, b = r["steps_per_s_median"] * dt, m["steps_per_s_median"] * fine_dt
+        robot_ratios[(r["worlds"], r["threads"])] = a / b
+        lines.append(f"| {r['worlds']} | {r['threads']} | {a:,.0f} ({r['min'] * dt:,.0f}–{r['max'] * dt:,.0f}) | "
+                     f"{b:,.0f} ({m['min'] * fine_dt:,.0f}–{m['max'] * fine_dt:,.0f}) | {a / b:.2f} |")
+    return lines, {"sim_vs_mujoco_64x2": ratios.get((64, 2)), "scaling_64": scaling.get(64),
+                   "robot_s_vs_mujoco_5ms_1x1": robot_ratios.get((1, 1)),
+                   "robot_s_vs_mujoco_5ms_64x2": robot_ratios.get((64, 2))}
 
 
 def stock_build():

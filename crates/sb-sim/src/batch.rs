@@ -1,19 +1,18 @@
 //! Many independent worlds stepped in parallel. Worlds share nothing, so results are
 //! bit-identical whatever the thread count.
 
-use rayon::prelude::*;
-
 use crate::config::SimConfig;
 use crate::error::{Result, SimError};
 use crate::robot::h1::NUM_JOINTS;
 use crate::robot::RobotModel;
 use crate::scene::SceneSpec;
 use crate::state::InitState;
+use crate::workers::Workers;
 use crate::world::World;
 
 pub struct BatchSim {
     worlds: Vec<World>,
-    pool: rayon::ThreadPool,
+    workers: Workers,
 }
 
 impl BatchSim {
@@ -29,11 +28,9 @@ impl BatchSim {
             return Err(SimError::Config("num_envs must be ≥ 1".into()));
         }
         crate::resources::check_memory(&format!("{num_envs} worlds"), num_envs, crate::resources::ENV_BYTES)?;
-        let pool = thread_pool(threads)?;
-        let worlds = pool.install(|| {
-            (0..num_envs).into_par_iter().map(|_| World::new(model, cfg, scene)).collect::<Result<Vec<_>>>()
-        })?;
-        Ok(Self { worlds, pool })
+        let workers = Workers::new(threads, num_envs)?;
+        let worlds = workers.build(num_envs, |_| World::new(model, cfg, scene))?;
+        Ok(Self { worlds, workers })
     }
 
     pub fn num_envs(&self) -> usize {
@@ -41,7 +38,7 @@ impl BatchSim {
     }
 
     pub fn num_threads(&self) -> usize {
-        self.pool.current_num_threads()
+        self.workers.num_threads()
     }
 
     pub fn world(&self, i: usize) -> Result<&World> {
@@ -73,11 +70,9 @@ impl BatchSim {
         if let Some(index) = actions.iter().position(|a| !a.is_finite()) {
             return Err(SimError::NonFinite { what: "actions", index });
         }
-        self.pool.install(|| {
-            self.worlds.par_iter_mut().zip(actions.par_chunks(NUM_JOINTS)).for_each(|(w, a)| {
-                w.set_action(a).expect("checked above");
-                w.step_control();
-            })
+        self.workers.for_each(&mut self.worlds, |i, w| {
+            w.set_action(&actions[i * NUM_JOINTS..(i + 1) * NUM_JOINTS]).expect("checked above");
+            w.step_control();
         });
         Ok(())
     }
@@ -87,22 +82,6 @@ impl BatchSim {
     where
         F: Fn(usize, &mut World) + Sync + Send,
     {
-        self.pool.install(|| self.worlds.par_iter_mut().enumerate().for_each(|(i, w)| f(i, w)));
+        self.workers.for_each(&mut self.worlds, f);
     }
-}
-
-/// A dedicated pool, so several simulators (or a caller's own rayon work) never fight over the
-/// global one.
-pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
-    if threads == Some(0) {
-        return Err(SimError::Config("threads must be ≥ 1".into()));
-    }
-    if let Some(t) = threads {
-        crate::resources::check_threads(t)?;
-    }
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads.unwrap_or(0))
-        .thread_name(|i| format!("sb-sim-{i}"))
-        .build()
-        .map_err(|e| SimError::Config(format!("cannot start the thread pool: {e}")))
 }

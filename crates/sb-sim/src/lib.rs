@@ -4,7 +4,7 @@
 //! - [`config`]: every simulator setting in one place,
 //! - [`scene`]: tables, boxes and target markers,
 //! - [`world`]: one world with PD control,
-//! - [`batch`]: many independent worlds stepped in parallel,
+//! - [`batch`]: many independent worlds stepped in parallel ([`workers`]: on which threads),
 //! - [`resources`]: memory and thread limits, checked before a batch is built,
 //! - [`state`]: plain-data snapshots.
 
@@ -17,6 +17,7 @@ pub mod resources;
 pub mod robot;
 pub mod scene;
 pub mod state;
+pub mod workers;
 pub mod world;
 
 pub use batch::BatchSim;

@@ -3,10 +3,10 @@
 
 use rayon::prelude::*;
 
-use crate::batch::thread_pool;
 use crate::error::{Result, SimError};
 use crate::robot::h1::NUM_JOINTS;
 use crate::robot::RobotModel;
+use crate::workers::Workers;
 
 use super::config::EnvConfig;
 use super::env::{obs_layout, Env, StepResult};
@@ -59,10 +59,17 @@ impl OwnedBuffers {
     }
 }
 
+/// One env's slots in a step: (((((env, action), obs), privileged obs), (reward terms, final obs)),
+/// (reward, (done, time-out))).
+type Row<'a> = (
+    ((((&'a mut Env, &'a [f32]), &'a mut [f32]), &'a mut [f32]), (&'a mut [f32], &'a mut [f32])),
+    (&'a mut f32, (&'a mut f32, &'a mut f32)),
+);
+
 pub struct VecEnv {
     kind: EnvKind,
     envs: Vec<Env>,
-    pool: rayon::ThreadPool,
+    workers: Workers,
     /// Per env, the actor observation that ended its last episode (see [`VecEnv::final_obs`]).
     final_obs: Vec<f32>,
 }
@@ -82,15 +89,10 @@ impl VecEnv {
         // Before anything is allocated: 10⁷ envs must be an error, not an abort.
         let what = format!("{num_envs} {} envs", kind.name());
         crate::resources::check_memory(&what, num_envs, crate::resources::ENV_BYTES)?;
-        let pool = thread_pool(threads)?;
-        let envs = pool.install(|| {
-            (0..num_envs)
-                .into_par_iter()
-                .map(|i| Env::new(model, kind, cfg, seed, i as u64))
-                .collect::<Result<Vec<_>>>()
-        })?;
+        let workers = Workers::new(threads, num_envs)?;
+        let envs = workers.build(num_envs, |i| Env::new(model, kind, cfg, seed, i as u64))?;
         let final_obs = vec![0.0; num_envs * envs[0].num_obs()];
-        Ok(Self { kind, envs, pool, final_obs })
+        Ok(Self { kind, envs, workers, final_obs })
     }
 
     pub fn kind(&self) -> EnvKind {
@@ -151,7 +153,7 @@ impl VecEnv {
     /// Resets every env and writes the first observations.
     pub fn reset(&mut self, b: &mut Buffers) -> Result<()> {
         self.check(b)?;
-        self.pool.install(|| self.envs.par_iter_mut().for_each(|e| e.reset()));
+        self.workers.for_each(&mut self.envs, |_, e| e.reset());
         b.rewards.fill(0.0);
         b.dones.fill(0.0);
         b.time_outs.fill(0.0);
@@ -163,13 +165,18 @@ impl VecEnv {
     pub fn observe(&mut self, b: &mut Buffers) -> Result<()> {
         self.check(b)?;
         let (no, np) = (self.num_obs(), self.num_privileged_obs());
-        self.pool.install(|| {
-            self.envs
-                .par_iter_mut()
-                .zip(b.obs.par_chunks_mut(no))
-                .zip(b.privileged.par_chunks_mut(np))
-                .for_each(|((e, o), p)| e.write_observations(o, p))
-        });
+        // The same rows, zipped in parallel or on this thread (see `Workers`).
+        let write = |((e, o), p): ((&mut Env, &mut [f32]), &mut [f32])| e.write_observations(o, p);
+        match self.workers.pool() {
+            Some(pool) => pool.install(|| {
+                self.envs
+                    .par_iter_mut()
+                    .zip(b.obs.par_chunks_mut(no))
+                    .zip(b.privileged.par_chunks_mut(np))
+                    .for_each(write)
+            }),
+            None => self.envs.iter_mut().zip(b.obs.chunks_mut(no)).zip(b.privileged.chunks_mut(np)).for_each(write),
+        }
         Ok(())
     }
 
@@ -190,21 +197,34 @@ impl VecEnv {
             });
         }
         let (no, np, nt) = (self.num_obs(), self.num_privileged_obs(), self.kind.rewards().len());
-        self.pool.install(|| {
-            self.envs
-                .par_iter_mut()
-                .zip(actions.par_chunks(NUM_JOINTS))
-                .zip(b.obs.par_chunks_mut(no))
-                .zip(b.privileged.par_chunks_mut(np))
-                .zip(b.terms.par_chunks_mut(nt).zip(self.final_obs.par_chunks_mut(no)))
-                .zip(b.rewards.par_iter_mut().zip(b.dones.par_iter_mut().zip(b.time_outs.par_iter_mut())))
-                .for_each(|(((((e, a), o), p), (t, f)), (r, (d, to)))| {
-                    let StepResult { reward, done, time_out } = e.step(a, o, p, t, f);
-                    *r = reward;
-                    *d = done as u8 as f32;
-                    *to = time_out as u8 as f32;
-                })
-        });
+        let step_one = |(((((e, a), o), p), (t, f)), (r, (d, to))): Row<'_>| {
+            let StepResult { reward, done, time_out } = e.step(a, o, p, t, f);
+            *r = reward;
+            *d = done as u8 as f32;
+            *to = time_out as u8 as f32;
+        };
+        // The same rows, zipped in parallel or on this thread (see `Workers`).
+        match self.workers.pool() {
+            Some(pool) => pool.install(|| {
+                self.envs
+                    .par_iter_mut()
+                    .zip(actions.par_chunks(NUM_JOINTS))
+                    .zip(b.obs.par_chunks_mut(no))
+                    .zip(b.privileged.par_chunks_mut(np))
+                    .zip(b.terms.par_chunks_mut(nt).zip(self.final_obs.par_chunks_mut(no)))
+                    .zip(b.rewards.par_iter_mut().zip(b.dones.par_iter_mut().zip(b.time_outs.par_iter_mut())))
+                    .for_each(step_one)
+            }),
+            None => self
+                .envs
+                .iter_mut()
+                .zip(actions.chunks(NUM_JOINTS))
+                .zip(b.obs.chunks_mut(no))
+                .zip(b.privileged.chunks_mut(np))
+                .zip(b.terms.chunks_mut(nt).zip(self.final_obs.chunks_mut(no)))
+                .zip(b.rewards.iter_mut().zip(b.dones.iter_mut().zip(b.time_outs.iter_mut())))
+                .for_each(step_one),
+        }
         Ok(())
     }
 

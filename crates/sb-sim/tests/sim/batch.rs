@@ -107,3 +107,30 @@ fn par_for_each_visits_every_env_once_with_its_index() {
     assert_eq!(sim.world(2).unwrap().base().position.y, 0.5);
     assert_eq!(sim.world(1).unwrap().base().position.y, 0.0);
 }
+
+/// The thread ids `par_for_each` ran on, for a batch of `worlds` on `threads`.
+fn threads_used(worlds: usize, threads: usize) -> (usize, Vec<std::thread::ThreadId>) {
+    let mut sim = BatchSim::new(&model(), &SimConfig::default(), &SceneSpec::empty(), worlds, Some(threads)).unwrap();
+    let ids = std::sync::Mutex::new(vec![]);
+    sim.par_for_each(|_, _| ids.lock().unwrap().push(std::thread::current().id()));
+    (sim.num_threads(), ids.into_inner().unwrap())
+}
+
+#[test]
+fn a_batch_with_nothing_to_parallelise_runs_on_the_callers_thread() {
+    // One thread, or one world: a hand-off to a pool worker would only add two thread wake-ups
+    // per step (about a whole physics step on an idle VM).
+    let me = std::thread::current().id();
+    for (worlds, threads) in [(4, 1), (1, 2)] {
+        let (n, ids) = threads_used(worlds, threads);
+        assert_eq!(n, 1, "{worlds} worlds on {threads} threads");
+        assert_eq!(ids.len(), worlds);
+        assert!(ids.iter().all(|&id| id == me), "{worlds} worlds on {threads} threads left the caller's thread");
+    }
+    // Two threads for several worlds: a pool, never the caller's thread.
+    let (n, ids) = threads_used(8, 2);
+    assert_eq!(n, 2);
+    assert!(ids.iter().all(|&id| id != me));
+    // More threads than worlds start only as many as there are worlds.
+    assert_eq!(threads_used(2, 4).0, 2);
+}
