@@ -17,9 +17,11 @@ for dir in assets/policies/h1_*/; do
     ./target/release/sb-eval --skill "$skill" --rollouts 20 --seed 0 "${extra[@]}" \
         --json "runs/eval/$skill.json" --mcap "runs/eval/$skill.mcap"
 done
-for task in far_reach box_push; do
+for dir in assets/policies/*/; do
+    task=$(basename "$dir")
+    case "$task" in h1_*) continue ;; esac
     [ -f "assets/policies/$task/policy.json" ] || continue
-    echo "== sb-eval: shipped $task blender (frozen walking + reaching), 20 rollouts"
+    echo "== sb-eval: shipped $task blender over its frozen skills, 20 rollouts"
     ./target/release/sb-eval --task "$task" --rollouts 20 --seed 0 \
         --json "runs/eval/$task.json" --mcap "runs/eval/$task.mcap"
 done

@@ -34,3 +34,22 @@ def test_the_types_and_functions_it_names_exist():
         src = (ROOT / path).read_text()
         for n in needles:
             assert n in src, f"{path} has no {n!r}, which ARCHITECTURE.md relies on"
+
+
+def test_reference_citations_name_sections_that_exist():
+    """The code cites the official implementation's facts as `docs/reference.md §N`: each cited
+    section is a heading there, and nothing cites the private notes it was written from."""
+    ref = (ROOT / "docs" / "reference.md").read_text()
+    headings = set(re.findall(r"^#{2,3} (\d+(?:\.\d+)?)[. ]", ref, flags=re.M))
+    cited, private = set(), []
+    for path in [*ROOT.glob("crates/*/src/**/*.rs"), *ROOT.glob("python/skillblender/*.py"), *ROOT.glob("docs/*.md"),
+                 *ROOT.glob("tests/*.py"), ROOT / "README.md", ROOT / "assets/h1/README.md"]:
+        text = path.read_text()
+        for m in re.finditer(r"docs/reference\.md §(\d+(?:\.\d+)?)", text):
+            cited.add((m.group(1), path.name))
+        if "reference-spec" in text and path.name != "test_architecture.py":
+            private.append(str(path.relative_to(ROOT)))
+    assert len(cited) > 15
+    missing = sorted(c for c in cited if c[0] not in headings)
+    assert not missing, f"cited sections missing from docs/reference.md: {missing}"
+    assert not private, f"these cite the private spec file: {private}"

@@ -1,4 +1,4 @@
-"""The Python blend (reference spec §4.3): softmax weights per joint, clamped subgoals, shared proprio."""
+"""The Python blend (docs/reference.md §4.3): softmax weights per joint, clamped subgoals, shared proprio."""
 import numpy as np
 import pytest
 from skillblender.blend import Skill, blend, output_dim

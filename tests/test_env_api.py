@@ -4,10 +4,12 @@ import pytest
 import skillblender as sb
 from conftest import zeros
 
-GOAL_DIMS = {"h1_walking": 3, "h1_reaching": 6, "h1_squatting": 1, "h1_stepping": 4, "far_reach": 6, "box_push": 9}
+GOAL_DIMS = {"h1_walking": 3, "h1_reaching": 6, "h1_squatting": 1, "h1_stepping": 4, "far_reach": 6, "box_push": 9,
+             "button_press": 3}
+TASKS = {"far_reach", "box_push", "button_press"}
 # Walking and every task carry the gait clock (sin, cos) between goal and proprioception.
-CLOCK = {"h1_walking", "far_reach", "box_push"}
-EPISODE = {"box_push": 400}  # 8 s; the others 24 s
+CLOCK = {"h1_walking"} | TASKS
+EPISODE = {"box_push": 400, "button_press": 400}  # 8 s; the others 24 s
 
 
 def test_list_envs():
@@ -26,7 +28,7 @@ def test_dimensions_and_layout(name):
     lay = env.obs_layout
     proprio = ["dof_pos", "dof_vel", "last_action", "base_ang_vel", "base_euler"]
     assert list(lay) == ["goal"] + (["clock"] if k else []) + proprio
-    assert env.task_skills == (["h1_walking", "h1_reaching"] if name in ("far_reach", "box_push") else [])
+    assert env.task_skills == (["h1_walking", "h1_reaching"] if name in TASKS else [])
     assert lay["goal"] == slice(0, c) and lay["base_euler"].stop == env.num_obs
     # The 63-D proprioceptive block is the same in every env.
     assert lay["dof_pos"].stop - lay["dof_pos"].start == 19

@@ -1,4 +1,4 @@
-"""Task envs (FarReach, BoxPush) and the blender: scene facts, goal observations, a blender
+"""Task envs (FarReach, BoxPush, ButtonPress) and the blender: scene facts, goal observations, a blender
 training smoke run whose export carries its frozen skills and reproduces its actions."""
 import json
 
@@ -34,6 +34,22 @@ def test_far_reach_targets_are_far_and_left():
     lo, hi = t.min(axis=(0, 1)), t.max(axis=(0, 1))
     assert hi[0] > 1.2 and hi[1] > 1.2 and lo[1] > -0.6  # up to ~2 m forward, left only
     assert np.all(t[..., 2] < 1.9)
+
+
+def test_button_press_goal_is_on_the_wall_and_observed_from_the_left_wrist():
+    env = sb.make("button_press", num_envs=16, seed=3, threads=1)
+    obs, _ = env.reset()
+    button = env.goals()
+    np.testing.assert_allclose(button[:, 0], 1.5)  # the wall's centre plane
+    assert np.all(np.abs(button[:, 1]) <= 0.5) and np.all(np.abs(button[:, 2] - 1.0) <= 0.5)
+    assert np.ptp(button[:, 1]) > 0.3 and np.ptp(button[:, 2]) > 0.3  # drawn per env
+    left = obs[:, :3] + button  # the goal block is left wrist − button, world frame (plus obs noise)
+    assert np.all((left[:, 0] > 0.0) & (left[:, 0] < 0.6) & (left[:, 1] > 0.05))  # left hand, in front
+    for _ in range(10):
+        obs, *_ = env.step(zeros(env))
+    np.testing.assert_allclose(env.goals(), button), "one button per episode"
+    terms = env.reward_names
+    assert terms == ["wrist_button_distance", "right_arm_default"]
 
 
 def test_blender_smoke_run_exports_its_skills(tmp_path):

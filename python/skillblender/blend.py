@@ -1,4 +1,4 @@
-"""Blending frozen skills (reference spec §4.3): the one Python definition, used by training (torch,
+"""Blending frozen skills (docs/reference.md §4.3): the one Python definition, used by training (torch,
 differentiable) and by numpy callers; Rust mirrors it (crates/sb-blend/src/blend.rs; parity pinned
 by crates/sb-blend/tests/blend.rs).
 

@@ -1,11 +1,13 @@
 """Training configuration of each skill, in one readable place.
 
-PPO and network numbers follow the official configs (reference spec §2, §4.4) except where a
+PPO and network numbers follow the official configs (docs/reference.md §2, §4.4) except where a
 CPU forces a change; each change is marked **deviation** and explained in docs/deviations.md.
 """
 from __future__ import annotations
 
 import copy
+
+from .env import env_spec, list_envs
 
 # Shared by every skill.
 BASE = {
@@ -69,20 +71,19 @@ SKILLS: dict[str, dict] = {
 }
 
 
-# High-level tasks (spec §3, §4): the actor is the blender over frozen skills, the critic a plain
+# High-level tasks (docs/reference.md §3, §4): the actor is the blender over frozen skills, the critic a plain
 # MLP. Skills and the task goal width are filled in from the env when the run is built.
 BLENDER = {
     "actor": {
         "class_name": "skillblender.hierarchical:BlendedModel",
         "per_joint": True,
-        # Direct std on the 19 blended joint actions, initialised at 1.0 (spec §4.2).
+        # Direct std on the 19 blended joint actions, initialised at 1.0 (docs/reference.md §4.2).
         "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 1.0, "std_type": "scalar"},
     },
 }
-TASKS: dict[str, dict] = {
-    "far_reach": {**BLENDER, "max_iterations": 3000},
-    "box_push": {**BLENDER, "max_iterations": 3000},
-}
+# Per-task differences from BLENDER (none today). Every task env of the binding trains with
+# BLENDER, so a new task needs no entry here.
+TASK_SETTINGS: dict[str, dict] = {}
 
 
 def _merge(base: dict, extra: dict) -> dict:
@@ -93,6 +94,13 @@ def _merge(base: dict, extra: dict) -> dict:
         else:
             out[k] = copy.deepcopy(v)
     return out
+
+
+TASKS: dict[str, dict] = {
+    name: _merge(BLENDER, {"max_iterations": 3000, **TASK_SETTINGS.get(name, {})})
+    for name in list_envs()
+    if env_spec(name)["kind"] == "task"
+}
 
 
 def train_config(name: str) -> dict:
@@ -106,6 +114,4 @@ def train_config(name: str) -> dict:
 
 def is_task(name: str) -> bool:
     """Whether `name` is a task (a blender over skills), from the env's Rust spec."""
-    from .env import env_spec
-
     return env_spec(name)["kind"] == "task"

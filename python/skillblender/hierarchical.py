@@ -1,11 +1,11 @@
-"""The blender policy (reference spec §4): an rsl-rl actor model whose MLP outputs a subgoal for
+"""The blender policy (docs/reference.md §4): an rsl-rl actor model whose MLP outputs a subgoal for
 every frozen skill and per-joint weight logits, and whose action mean is a = Σᵢ Wᵢ ⊙ πᵢ(obsᵢ).
 
 `BlendedModel` plugs into rsl-rl-lib's PPO as the actor (`class_name`
 "skillblender.hierarchical:BlendedModel"); the critic stays a plain `MLPModel`. The frozen skills
 are kept outside the module tree (no parameters in the optimizer or the checkpoint, as the official
 code), but gradients flow through them into the blender's outputs. Its exploration noise is on the
-19 blended joint actions (spec §4.2).
+19 blended joint actions (docs/reference.md §4.2).
 
 `BlenderOutputModel` is the same network with the exploration noise on the blender's outputs
 instead (the subgoals and weight logits are PPO's actions): `BlendingEnv` then applies the blend

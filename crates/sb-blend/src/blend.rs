@@ -1,4 +1,4 @@
-//! Blending frozen skills, exactly as `python/skillblender/blend.py` (reference spec §4.3):
+//! Blending frozen skills, exactly as `python/skillblender/blend.py` (docs/reference.md §4.3):
 //! per-joint (or per-skill scalar) softmax weights over skills, clamped subgoals, each skill fed
 //! [subgoal | the trailing block of the task observation it was trained on] (the proprioceptive
 //! block, plus the gait clock for walking), actions a = Σᵢ Wᵢ ⊙ aᵢ.

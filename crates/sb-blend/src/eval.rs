@@ -1,5 +1,5 @@
 //! Rollouts of a frozen policy (a skill, or a task's blender over frozen skills) under the
-//! evaluation protocol of reference spec §5.1, and the paper's metrics (§5.2 accuracy, §5.3
+//! evaluation protocol of docs/reference.md §5.1, and the paper's metrics (§5.2 accuracy, §5.3
 //! feasibility).
 
 use std::path::Path;
@@ -246,7 +246,7 @@ pub struct BlendView<'a> {
 /// Per-step hook for loggers; an error stops the evaluation.
 pub type Observer<'a> = dyn FnMut(&StepView) -> Result<(), String> + 'a;
 
-/// Episode length and goal period of the evaluation protocol (spec §5.1), from the env's spec.
+/// Episode length and goal period of the evaluation protocol (docs/reference.md §5.1), from the env's spec.
 fn protocol(kind: EnvKind, cfg: &mut EnvConfig) {
     let p = &kind.spec().eval;
     cfg.episode_s = p.episode_s;
@@ -472,7 +472,7 @@ pub fn evaluate(
                     Some(r.last_error)
                 }
                 Metric::AtGoalSwitches { error, .. } => {
-                    // Read when the goal is replaced: against the previous target (spec §5.2).
+                    // Read when the goal is replaced: against the previous target (docs/reference.md §5.2).
                     let err = error(w, g)?;
                     if e.goal_age() == 0 {
                         r.acc.push(err);

@@ -139,6 +139,7 @@ impl ScriptedBlender {
         let (walk, reach, w_reach) = match self.task {
             Task::FarReach => far_reach(obs, yaw),
             Task::BoxPush => box_push(obs, yaw),
+            Task::ButtonPress => button_press(obs, yaw),
         };
         let j = self.blender.num_joints;
         out[..3].copy_from_slice(&walk);
@@ -169,7 +170,24 @@ fn walking_goal(vx: f32, vy: f32, wz: f32) -> [f32; 3] {
 /// the task's own wrist − target difference (both are in the heading frame).
 fn far_reach(obs: &[f32], yaw: f32) -> ([f32; 3], [f32; 6], f32) {
     let (dl, dr) = (vec3(&obs[0..3]), vec3(&obs[3..6]));
-    let to_targets = -(dl + dr) * 0.5;
+    let mut reach = [0.0; 6];
+    reach.copy_from_slice(&obs[0..6]);
+    walk_then_reach(-(dl + dr) * 0.5, reach, yaw)
+}
+
+/// ButtonPress: FarReach's walk-then-reach with the left hand alone (the right one holds still:
+/// subgoal zero). The task observes the world-frame wrist − button; reaching takes it in the
+/// heading frame.
+fn button_press(obs: &[f32], yaw: f32) -> ([f32; 3], [f32; 6], f32) {
+    let left = Rotation::from_rotation_z(-yaw) * vec3(&obs[0..3]);
+    let mut reach = [0.0; 6];
+    reach[..3].copy_from_slice(&left.to_array());
+    walk_then_reach(-left, reach, yaw)
+}
+
+/// Walks (holding heading 0) until `to_targets` (heading frame, from the wrists) lies
+/// `FAR_STAND_X` ahead, handing the joints over to reaching with subgoal `reach` on the way in.
+fn walk_then_reach(to_targets: Vector, reach: [f32; 6], yaw: f32) -> ([f32; 3], [f32; 6], f32) {
     let (px, py) = (to_targets.x - FAR_STAND_X, to_targets.y);
     let dist = (px * px + py * py).sqrt();
     let w = smoothstep((FAR_HANDOVER.1 - dist) / (FAR_HANDOVER.1 - FAR_HANDOVER.0));
@@ -180,8 +198,6 @@ fn far_reach(obs: &[f32], yaw: f32) -> ([f32; 3], [f32; 6], f32) {
     let vx = (speed * ux).clamp(WALK_VX.0, WALK_VX.1) * go;
     let vy = (speed * uy).clamp(-WALK_VY, WALK_VY) * go;
     let wz = (-WALK_YAW_GAIN * yaw).clamp(-1.0, 1.0) * go;
-    let mut reach = [0.0; 6];
-    reach.copy_from_slice(&obs[0..6]);
     (walking_goal(vx, vy, wz), reach, w)
 }
 

@@ -473,6 +473,16 @@ impl World {
         &self.objects
     }
 
+    /// The scene's movable object (its first dynamic one: the BoxPush cube), if any.
+    pub fn movable_object(&self) -> Option<usize> {
+        self.objects.iter().position(|o| matches!(o.spec.kind, ObjectKind::Dynamic { .. }))
+    }
+
+    /// The scene's markers, in scene order (an env moves them to its goal's marker points).
+    pub fn markers(&self) -> impl Iterator<Item = usize> + '_ {
+        self.objects.iter().enumerate().filter(|(_, o)| o.spec.kind == ObjectKind::Marker).map(|(i, _)| i)
+    }
+
     pub fn object_index(&self, name: &str) -> Result<usize> {
         self.objects.iter().position(|o| o.spec.name == name).ok_or_else(|| SimError::UnknownLink(name.to_string()))
     }

@@ -31,7 +31,7 @@ struct Args {
     /// Skill env: h1_walking, h1_reaching, h1_squatting, h1_stepping.
     #[arg(long)]
     skill: Option<String>,
-    /// High-level task: far_reach, box_push (a blender over frozen skills).
+    /// High-level task env, e.g. far_reach (a blender over frozen skills); an unknown name lists them all.
     #[arg(long)]
     task: Option<String>,
     /// Policy directory (policy.json + policy.safetensors); default: assets/policies/<skill or task>.
@@ -358,7 +358,10 @@ fn print_table(m: &Metrics) {
     println!("|---|---|");
     println!(
         "| accuracy: {} | {:.4} ± {:.4} (n = {}) |",
-        m.accuracy_metric, m.accuracy, m.accuracy_std, m.accuracy_samples
+        m.accuracy_metric.replace('|', "\\|"),
+        m.accuracy,
+        m.accuracy_std,
+        m.accuracy_samples
     );
     println!("| mean \\|roll\\| (rad) | {:.4} |", m.base_roll);
     println!("| mean \\|pitch\\| (rad) | {:.4} |", m.base_pitch);

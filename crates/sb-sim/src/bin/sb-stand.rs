@@ -57,7 +57,7 @@ fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
         cfg.pd_mode = pd;
     }
     let scene = SceneSpec::by_name(&args.scene)
-        .ok_or_else(|| format!("unknown scene `{}` (known: {:?})", args.scene, SceneSpec::NAMES))?;
+        .ok_or_else(|| format!("unknown scene `{}` (known: {:?})", args.scene, SceneSpec::names()))?;
     let model = RobotModel::load(args.urdf.unwrap_or_else(default_urdf_path))?;
     let mut world = World::new(&model, &cfg, &scene)?;
     println!(

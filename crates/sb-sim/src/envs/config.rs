@@ -1,4 +1,4 @@
-//! Settings of a skill env, with the official values as defaults (reference spec §1.3–§1.7, §2) and
+//! Settings of a skill env, with the official values as defaults (docs/reference.md §1.3–§1.7, §2) and
 //! named overrides for bindings and evaluation.
 
 use crate::config::SimConfig;
@@ -35,7 +35,7 @@ pub struct EnvConfig {
     pub push_interval_s: Option<f32>,
     pub push_lin_vel: f32,
     pub push_ang_vel: f32,
-    /// a ← (1−u)·a + u·a_prev with u ~ U(0, 1) per step (spec §1.3).
+    /// a ← (1−u)·a + u·a_prev with u ~ U(0, 1) per step (docs/reference.md §1.3).
     pub action_delay: bool,
     /// a ← a + σ·N(0,1)·a.
     pub action_noise: f32,
@@ -227,7 +227,7 @@ impl EnvConfig {
         Ok(())
     }
 
-    /// Evaluation protocol of spec §5.1: no observation noise, no friction randomisation, no
+    /// Evaluation protocol of docs/reference.md §5.1: no observation noise, no friction randomisation, no
     /// pushes; the action delay, action noise and base-mass randomisation stay on.
     pub fn evaluation() -> Self {
         Self { obs_noise: false, friction_range: None, push_interval_s: None, ..Self::default() }

@@ -176,7 +176,6 @@ impl Env {
     pub fn new(model: &RobotModel, kind: EnvKind, cfg: &EnvConfig, seed: u64, stream: u64) -> Result<Self> {
         cfg.validate()?;
         let mut world = World::new(model, &cfg.sim, &kind.scene())?;
-        let find = |w: &World, names: &[&str]| names.iter().filter_map(|n| w.object_index(n).ok()).collect::<Vec<_>>();
         let frame = |w: &World, n: &str| w.frame(n);
         let bodies = Bodies {
             feet: [frame(&world, h1::FEET[0])?, frame(&world, h1::FEET[1])?],
@@ -184,8 +183,8 @@ impl Env {
             wrists: [frame(&world, h1::WRISTS[0])?, frame(&world, h1::WRISTS[1])?],
             terminate: body_indices(&world, kind.terminate_on()),
             penalize: body_indices(&world, kind.penalize_on()),
-            object: find(&world, &["box"]).first().copied(),
-            markers: find(&world, &["goal", "left_target", "right_target"]),
+            object: world.movable_object(),
+            markers: world.markers().collect(),
         };
         let wrists = bodies.wrists.map(|f| world.frame_pose(f).translation);
         let shoulders = [frame(&world, h1::SHOULDERS[0])?, frame(&world, h1::SHOULDERS[1])?]
@@ -242,6 +241,14 @@ impl Env {
             history: vec![0.0; cfg.critic_frames * frame_dim],
         };
         env.reset();
+        let (markers, points) = (env.bodies.markers.len(), env.goal.marker_points().len());
+        // A scene without markers shows no goal (the skills); one with markers shows all of it.
+        if markers != 0 && markers != points {
+            return Err(SimError::Config(format!(
+                "{}: its scene has {markers} goal markers but its goal shows {points} points",
+                kind.name()
+            )));
+        }
         Ok(env)
     }
 
@@ -382,12 +389,8 @@ impl Env {
     }
 
     fn move_markers(&mut self) {
-        let at: Vec<Vector> = match self.goal {
-            Goal::Wrists { target } => target.to_vec(),
-            Goal::Box { target, .. } => vec![target],
-            _ => vec![],
-        };
-        for (&m, p) in self.bodies.markers.iter().zip(at) {
+        // Scene markers and goal points pair up in order (`Env::new` checks the counts agree).
+        for (&m, &p) in self.bodies.markers.iter().zip(self.goal.marker_points()) {
             self.world.set_object_pose(m, crate::Pose::from_translation(p));
         }
     }

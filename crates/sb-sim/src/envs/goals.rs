@@ -17,6 +17,8 @@ pub enum Goal {
     Feet { target: [[f32; 2]; 2] },
     /// BoxPush: where the cube starts this episode and where it should go.
     Box { spawn: Vector, target: Vector },
+    /// One wrist (0 = left, 1 = right) to a point, world frame (ButtonPress).
+    Wrist { hand: usize, target: Vector },
 }
 
 /// What the goal observation is measured against.
@@ -138,7 +140,7 @@ pub fn sample_wrists(rng: &mut Rng, a: &Anchors) -> Goal {
     }
 }
 
-/// FarReach (spec §3.1): the reaching offsets plus a centre offset shared by both hands,
+/// FarReach (docs/reference.md §3.1): the reaching offsets plus a centre offset shared by both hands,
 /// c = (U[0, 2], U[0, 2], min(U[0, 2], 0.5)): up to ~2.25 m forward and to the left.
 pub fn sample_far_wrists(rng: &mut Rng, a: &Anchors) -> Goal {
     let c = Vector::new(rng.uniform(0.0, 2.0), rng.uniform(0.0, 2.0), rng.uniform(0.0, 2.0).min(0.5));
@@ -190,6 +192,7 @@ impl Goal {
                 &[1.0; 4],
             ),
             Goal::Box { .. } => ("[box - goal | left wrist - box | right wrist - box] (m), world frame", &[1.0; 9]),
+            Goal::Wrist { .. } => ("wrist - target (m) of the task's hand, world frame; goal() holds the target", &[1.0; 3]),
         };
         GoalEncoding { meaning, scale }
     }
@@ -209,8 +212,8 @@ impl Goal {
                     [p.x, p.y]
                 }),
             },
-            // The table does not turn with the robot.
-            g @ (Goal::Velocity { .. } | Goal::Height { .. } | Goal::Box { .. }) => g,
+            // Scene goals (the table, the wall) do not turn with the robot.
+            g @ (Goal::Velocity { .. } | Goal::Height { .. } | Goal::Box { .. } | Goal::Wrist { .. }) => g,
         }
     }
 
@@ -222,6 +225,16 @@ impl Goal {
             Goal::Height { .. } => 1,
             Goal::Feet { .. } => 4,
             Goal::Box { .. } => 9,
+            Goal::Wrist { .. } => 3,
+        }
+    }
+
+    /// Where the scene's goal markers go, in the scene's marker order (viewers only).
+    pub fn marker_points(&self) -> &[Vector] {
+        match self {
+            Goal::Wrists { target } => target,
+            Goal::Box { target, .. } | Goal::Wrist { target, .. } => std::slice::from_ref(target),
+            Goal::Velocity { .. } | Goal::Height { .. } | Goal::Feet { .. } => &[],
         }
     }
 
@@ -258,6 +271,7 @@ impl Goal {
                 out[3..6].copy_from_slice(&(wrists[0] - b).to_array());
                 out[6..].copy_from_slice(&(wrists[1] - b).to_array());
             }
+            Goal::Wrist { hand, target } => out.copy_from_slice(&(wrists[*hand] - *target).to_array()),
         }
     }
 
@@ -277,6 +291,7 @@ impl Goal {
                 out[3..6].copy_from_slice(&v.object[0].to_array());
                 out[6..].copy_from_slice(&v.object[1].to_array());
             }
+            Goal::Wrist { target, .. } => out.copy_from_slice(&target.to_array()),
         }
     }
 }

@@ -1,7 +1,7 @@
 //! The accuracy `sb-eval` reports per env (the paper's metrics): what is measured, and when.
 //! Each env's spec names its [`Metric`] (`EvalProtocol::metric`); the evaluator reads it.
 
-use crate::{Result, World};
+use crate::{Result, SimError, World};
 
 /// An error of the robot (or the scene) against the env's raw goal (the units of
 /// `VecEnv::goals`), m.
@@ -49,10 +49,11 @@ pub fn foot_error(w: &World, goal: &[f32]) -> Result<f64> {
     Ok(mean_abs(&[l.x, l.y, r.x, r.y], goal))
 }
 
-/// The cube against its goal, the first three entries of BoxPush's raw goal.
+/// The scene's movable object (the cube) against its goal, the first three entries of BoxPush's
+/// raw goal.
 pub fn box_error(w: &World, goal: &[f32]) -> Result<f64> {
-    let cube = w.object_pose(w.object_index("box")?).translation;
-    Ok(mean_abs(&cube.to_array(), &goal[..3]))
+    let cube = w.movable_object().ok_or_else(|| SimError::Config("the scene has no movable object".into()))?;
+    Ok(mean_abs(&w.object_pose(cube).translation.to_array(), &goal[..3]))
 }
 
 #[cfg(test)]

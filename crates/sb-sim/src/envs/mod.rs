@@ -1,4 +1,4 @@
-//! Goal-conditioned skill environments (reference spec §2) and the high-level task environments
+//! Goal-conditioned skill environments (docs/reference.md §2) and the high-level task environments
 //! (§3): goals, observations, named reward terms, terminations, resets and domain randomisation,
 //! batched for training.
 

@@ -1,5 +1,5 @@
 //! Reward terms as named functions, legged_gym style. Each skill lists the terms it uses with their
-//! scales side by side (see `skills/`). Formulas follow reference spec §2; deviations are marked.
+//! scales side by side (see `skills/`). Formulas follow docs/reference.md §2; deviations are marked.
 
 use super::context::Ctx;
 use super::goals::Goal;
@@ -201,7 +201,7 @@ pub fn collision(c: &Ctx) -> f32 {
 
 // ------------------------------------------------------------------ goal tracking
 
-fn mean_abs(d: impl Iterator<Item = f32>) -> f32 {
+pub(crate) fn mean_abs(d: impl Iterator<Item = f32>) -> f32 {
     let (mut s, mut n) = (0.0, 0.0);
     for x in d {
         s += x.abs();

@@ -1,5 +1,5 @@
 //! The four primitive skills, one spec per file (`skills/<skill>.rs`): goal, terminations and
-//! reward terms with their scales. Scales are those of the official configs (reference spec §2);
+//! reward terms with their scales. Scales are those of the official configs (docs/reference.md §2);
 //! the env multiplies them by the policy dt.
 
 mod reaching;

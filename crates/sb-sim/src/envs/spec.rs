@@ -31,7 +31,7 @@ pub struct EnvSpec {
     pub clock_dim: usize,
     pub scene: fn() -> SceneSpec,
     pub sample_goal: fn(&mut Rng, &Anchors, &CommandRanges) -> Goal,
-    /// The evaluation protocol's episode (`sb-eval`, reference spec §5.1).
+    /// The evaluation protocol's episode (`sb-eval`, docs/reference.md §5.1).
     pub eval: EvalProtocol,
 }
 

@@ -1,8 +1,9 @@
-//! High-level tasks of SkillBench (reference spec §3), one spec per file (`tasks/<task>.rs`). A
+//! High-level tasks of SkillBench (docs/reference.md §3), one spec per file (`tasks/<task>.rs`). A
 //! task env is the skill env machinery with a scene and a task goal; the blender (Python, and
 //! `sb-blend` in Rust) drives frozen skills in it.
 
 mod box_push;
+mod button_press;
 mod far_reach;
 
 use super::spec::TaskSpec;
@@ -13,16 +14,19 @@ pub enum Task {
     FarReach,
     /// Push a 1 kg cube across a table to a goal.
     BoxPush,
+    /// Press a point on a wall with the left hand.
+    ButtonPress,
 }
 
 impl Task {
-    pub const ALL: [Task; 2] = [Task::FarReach, Task::BoxPush];
+    pub const ALL: [Task; 3] = [Task::FarReach, Task::BoxPush, Task::ButtonPress];
 
     /// The task's spec: the one place its facts live.
     pub fn spec(self) -> &'static TaskSpec {
         match self {
             Task::FarReach => &far_reach::SPEC,
             Task::BoxPush => &box_push::SPEC,
+            Task::ButtonPress => &button_press::SPEC,
         }
     }
 
@@ -30,7 +34,7 @@ impl Task {
         self.spec().env.name
     }
 
-    /// Skills the blender composes, in blend order (spec §3 table).
+    /// Skills the blender composes, in blend order (docs/reference.md §3 table).
     pub fn skills(self) -> &'static [&'static str] {
         self.spec().skills
     }

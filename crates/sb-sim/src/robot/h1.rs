@@ -1,5 +1,5 @@
 //! Facts about the Unitree H1 that the URDF does not carry: joint order, PD gains, default pose.
-//! Values are those of the official SkillBlender configs (reference spec §1.2).
+//! Values are those of the official SkillBlender configs (docs/reference.md §1.2).
 
 /// Number of actuated joints (10 legs, 1 torso, 8 arms).
 pub const NUM_JOINTS: usize = 19;

@@ -157,3 +157,35 @@ fn bad_buffers_and_actions_are_errors_that_step_nothing() {
     assert_eq!(env.episode_lengths(), before, "nothing was stepped");
     assert!(VecEnv::new(&model(), kind, &EnvConfig::for_env(kind), 0, 0, Some(1)).is_err());
 }
+
+#[test]
+fn button_press_rewards_the_left_hand_at_the_button_and_the_right_arm_at_rest() {
+    let kind = EnvKind::from_name("button_press").unwrap();
+    let cfg = EnvConfig::evaluation(); // no observation noise: the goal block is exact
+    let mut env = vec_env(kind, &cfg, 3, 5, 1);
+    assert_eq!(env.reward_names(), ["wrist_button_distance", "right_arm_default"]);
+    let mut b = OwnedBuffers::for_env(&env);
+    env.reset(&mut b.view()).unwrap();
+    let mut a = vec![0.0; 3 * NUM_JOINTS];
+    for k in 0..3 {
+        a[k * NUM_JOINTS + 15] = 2.0; // right shoulder pitch away from its default in env 1 and 2
+        a[k * NUM_JOINTS + 15] *= (k > 0) as u8 as f32;
+    }
+    for _ in 0..10 {
+        env.step(&a, &mut b.view()).unwrap();
+    }
+    let (no, dt) = (env.num_obs(), 0.02);
+    for k in 0..3 {
+        let (obs, terms) = (&b.obs[k * no..k * no + 3], &b.terms[2 * k..2 * k + 2]);
+        let mean = obs.iter().map(|d| d.abs()).sum::<f32>() / 3.0;
+        let expected = 5.0 * dt * (-4.0 * mean).exp();
+        assert!((terms[0] - expected).abs() < 1e-5, "env {k}: wrist term {} vs {expected}", terms[0]);
+        let arm = terms[1] / (0.5 * dt);
+        if k == 0 {
+            assert!(arm > 0.9, "right arm at rest scores {arm}"); // PD sag under gravity: ~0.02 rad
+        } else {
+            // One joint of four 0.5 rad off (action 2 × scale 0.25): exp(−4 · 0.125) = 0.61, less sag.
+            assert!(arm < 0.65, "right arm raised scores {arm}");
+        }
+    }
+}

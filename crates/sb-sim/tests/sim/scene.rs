@@ -5,7 +5,7 @@ use sb_sim::{Gains, Pose, SceneSpec, Vector, World};
 use crate::common::{config, model, steps, G};
 
 fn box_world() -> World {
-    World::new(&model(), &config(Gains::stiff_standing()), &SceneSpec::box_push()).unwrap()
+    World::new(&model(), &config(Gains::stiff_standing()), &SceneSpec::by_name("box_push").unwrap()).unwrap()
 }
 
 fn involves(pairs: &[(String, String)], name: &str) -> bool {

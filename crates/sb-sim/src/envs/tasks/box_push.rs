@@ -1,7 +1,7 @@
-//! BoxPush (reference spec §3.2): push a 1 kg cube across a table to a goal.
+//! BoxPush (docs/reference.md §3.2): push a 1 kg cube across a table to a goal.
 
-use crate::scene::SceneSpec;
-use crate::Vector;
+use crate::scene::{ObjectKind, ObjectSpec, SceneSpec, Shape};
+use crate::{Pose, Vector};
 
 use super::super::goals::{Anchors, CommandRanges, Goal};
 use super::super::metrics::{self, Metric};
@@ -20,6 +20,41 @@ fn sample_goal(rng: &mut Rng, _: &Anchors, _: &CommandRanges) -> Goal {
     Goal::Box { spawn, target }
 }
 
+/// A 0.9 × 1.5 × 0.05 m table with its top at z = 1.0 m, a 1 kg 0.1 m cube at its near edge (the
+/// scene's movable object), and the goal marker. `sample_goal` places cube and goal per episode.
+fn scene() -> SceneSpec {
+    let cube_half = Vector::splat(0.05);
+    SceneSpec {
+        name: "box_push".into(),
+        objects: vec![
+            ObjectSpec {
+                name: "table".into(),
+                shape: Shape::Cuboid { half_extents: Vector::new(0.45, 0.75, 0.025) },
+                kind: ObjectKind::Static,
+                pose: Pose::from_translation(Vector::new(1.0, 0.0, 0.975)),
+                friction: 1.0,
+                color: [0.55, 0.4, 0.3, 1.0],
+            },
+            ObjectSpec {
+                name: "box".into(),
+                shape: Shape::Cuboid { half_extents: cube_half },
+                kind: ObjectKind::Dynamic { mass: 1.0 },
+                pose: Pose::from_translation(Vector::new(0.6, 0.0, 1.05)),
+                friction: 1.0,
+                color: [0.9, 0.6, 0.1, 1.0],
+            },
+            ObjectSpec {
+                name: "goal".into(),
+                shape: Shape::Cuboid { half_extents: cube_half },
+                kind: ObjectKind::Marker,
+                pose: Pose::from_translation(Vector::new(0.65, 0.0, 1.05)),
+                friction: 0.0,
+                color: [0.1, 0.8, 0.2, 0.4],
+            },
+        ],
+    }
+}
+
 pub const SPEC: TaskSpec = TaskSpec {
     env: EnvSpec {
         name: "box_push",
@@ -33,7 +68,7 @@ pub const SPEC: TaskSpec = TaskSpec {
         episode_s: 8.0,
         gait: false,
         clock_dim: 2,
-        scene: SceneSpec::box_push,
+        scene,
         sample_goal,
         eval: EvalProtocol {
             episode_s: 2.5,

@@ -1,6 +1,7 @@
-//! FarReach (reference spec §3.1): both wrists to targets up to ~2.25 m away: walk, then reach.
+//! FarReach (docs/reference.md §3.1): both wrists to targets up to ~2.25 m away: walk, then reach.
 
-use crate::scene::SceneSpec;
+use crate::scene::{ObjectKind, ObjectSpec, SceneSpec, Shape};
+use crate::{Pose, Vector};
 
 use super::super::goals;
 use super::super::metrics::{self, Metric};
@@ -9,6 +10,22 @@ use super::super::spec::{term, EnvSpec, EvalProtocol, TaskSpec};
 
 // Task rewards carry no regularisation terms, as the official tasks.
 const REWARDS: &[RewardTerm] = &[term("wrist_pos", 5.0, r::wrist_pos)];
+
+/// Open floor and a marker for each wrist target (drawn only).
+fn scene() -> SceneSpec {
+    let marker = |name: &str, color: [f32; 4]| ObjectSpec {
+        name: name.into(),
+        shape: Shape::Sphere { radius: 0.04 },
+        kind: ObjectKind::Marker,
+        pose: Pose::from_translation(Vector::new(0.3, 0.0, 1.0)),
+        friction: 0.0,
+        color,
+    };
+    SceneSpec {
+        name: "far_reach".into(),
+        objects: vec![marker("left_target", [0.9, 0.2, 0.2, 0.8]), marker("right_target", [0.2, 0.3, 0.9, 0.8])],
+    }
+}
 
 pub const SPEC: TaskSpec = TaskSpec {
     env: EnvSpec {
@@ -22,7 +39,7 @@ pub const SPEC: TaskSpec = TaskSpec {
         episode_s: 24.0,
         gait: false,
         clock_dim: 2,
-        scene: SceneSpec::far_reach,
+        scene,
         sample_goal: |rng, anchors, _| goals::sample_far_wrists(rng, anchors),
         // A new far target every 5 s, five per rollout (official: 2000-s episodes).
         eval: EvalProtocol {
