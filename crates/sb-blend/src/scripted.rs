@@ -20,12 +20,26 @@ const SATURATED: f32 = 30.0;
 /// FarReach: the robot walks until the targets sit this far in front of its wrists (m), in the
 /// middle of the reaching skill's forward range, then reaches.
 const FAR_STAND_X: f32 = 0.15;
-/// Hand-over band: fully walking beyond `FAR_HANDOVER.1` m from the standing spot, fully
-/// reaching within `FAR_HANDOVER.0`.
-const FAR_HANDOVER: (f32, f32) = (0.20, 0.35);
+/// The walk ends within `FAR_STOP` m of the standing spot, or after `FAR_NEAR_STEPS` policy steps
+/// within `FAR_NEAR` m of it (walking cannot always stop on a point).
+const FAR_STOP: f32 = 0.15;
+const FAR_NEAR: f32 = 0.35;
+const FAR_NEAR_STEPS: u32 = 100;
+/// Then walking stands still (zero command) for `SETTLE_STEPS` before reaching takes over, its
+/// weight rising over `RAMP_STEPS`. Why (`bench/reach_holds.py`, 6-s holds of FarReach-like
+/// targets, reaching 7,899): reaching started from a standing robot fell in 0 of 64 rollouts in
+/// every case, from walking states in 3–13 of 64; handing over mid-stride made the scripted
+/// FarReach fall in 10–15 of 20. The durations (and `WALK_GAIN`) were chosen on seed 0 over 1 s / 0.5 s, 0.5 / 0.5,
+/// 0.3 / 0.3 s and others (docs/scripted-blenders.md): shorter settles leave reaching more of each
+/// 5-s target.
+const SETTLE_STEPS: u32 = 15;
+const RAMP_STEPS: u32 = 15;
+/// A goal-block change larger than this in one step (m) is a new target (or a new episode): the
+/// approach starts again with a walk.
+const NEW_TARGET_JUMP: f32 = 0.2;
 /// Walking command: speed towards the standing spot, proportional to its distance (gain 1/s) and
 /// at least the training's smallest non-zero command; limits inside the trained range (m/s, rad/s).
-const WALK_GAIN: f32 = 0.6;
+const WALK_GAIN: f32 = 1.0;
 const WALK_MIN_SPEED: f32 = 0.3;
 const WALK_VX: (f32, f32) = (-0.5, 1.0);
 const WALK_VY: f32 = 0.5;
@@ -52,6 +66,33 @@ pub struct ScriptedBlender {
     /// Index of the base yaw in the task observation.
     yaw_at: usize,
     obs_dim: usize,
+    /// Per rollout (row of the batch), where its approach to the current target stands.
+    rows: std::sync::Mutex<Vec<Approach>>,
+}
+
+/// Walk-then-reach tasks (FarReach, ButtonPress): the phase of one rollout's approach to its
+/// current target. BoxPush keeps none.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Approach {
+    /// The goal block last seen (its jumps mark new targets).
+    last_goal: [f32; 6],
+    phase: Phase,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Phase {
+    /// Walking towards the standing spot; steps spent within `FAR_NEAR` of it.
+    Walk { near_steps: u32 },
+    /// Walking stands still; steps so far.
+    Settle(u32),
+    /// Reaching takes over; steps so far.
+    Reach(u32),
+}
+
+impl Default for Approach {
+    fn default() -> Self {
+        Self { last_goal: [f32::INFINITY; 6], phase: Phase::Walk { near_steps: 0 } }
+    }
 }
 
 fn smoothstep(x: f32) -> f32 {
@@ -125,6 +166,7 @@ impl ScriptedBlender {
             skill_names: names.iter().map(|s| s.to_string()).collect(),
             yaw_at: euler.1.end - 1,
             obs_dim: layout.last().expect("a layout").1.end,
+            rows: std::sync::Mutex::new(vec![]),
         })
     }
 
@@ -132,14 +174,14 @@ impl ScriptedBlender {
         self.obs_dim
     }
 
-    /// The blender output for one observation row: [walking subgoal 3 | reaching subgoal 6 |
-    /// walking logits 19 | reaching logits 19].
-    pub fn script(&self, obs: &[f32], out: &mut [f32]) {
+    /// The blender output for one observation row, given its rollout's approach state:
+    /// [walking subgoal 3 | reaching subgoal 6 | walking logits 19 | reaching logits 19].
+    fn script(&self, obs: &[f32], approach: &mut Approach, out: &mut [f32]) {
         let yaw = obs[self.yaw_at];
         let (walk, reach, w_reach) = match self.task {
-            Task::FarReach => far_reach(obs, yaw),
+            Task::FarReach => far_reach(obs, yaw, approach),
             Task::BoxPush => box_push(obs, yaw),
-            Task::ButtonPress => button_press(obs, yaw),
+            Task::ButtonPress => button_press(obs, yaw, approach),
         };
         let j = self.blender.num_joints;
         out[..3].copy_from_slice(&walk);
@@ -149,12 +191,15 @@ impl ScriptedBlender {
         out[9 + j..9 + 2 * j].fill(lr);
     }
 
-    /// Blended actions for `batch` task observations, with weights and subgoals in `trace`.
+    /// Blended actions for `batch` task observations (one row per rollout, the same rollout in
+    /// the same row at every call), with weights and subgoals in `trace`.
     pub fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: BlendTrace) {
         let od = self.blender.output_dim();
         let mut out = vec![0.0; batch * od];
-        for r in 0..batch {
-            self.script(&obs[r * self.obs_dim..(r + 1) * self.obs_dim], &mut out[r * od..(r + 1) * od]);
+        let mut rows = self.rows.lock().unwrap_or_else(|e| e.into_inner());
+        rows.resize(batch, Approach::default());
+        for (r, approach) in rows.iter_mut().enumerate() {
+            self.script(&obs[r * self.obs_dim..(r + 1) * self.obs_dim], approach, &mut out[r * od..(r + 1) * od]);
         }
         self.blender.compose(&out, obs, batch, actions, trace);
     }
@@ -166,39 +211,68 @@ fn walking_goal(vx: f32, vy: f32, wz: f32) -> [f32; 3] {
 }
 
 /// FarReach: walk (holding the spawn heading, the frame the targets are laid out in) until the
-/// targets are in front of the wrists, then hand every joint over to reaching, whose subgoal is
-/// the task's own wrist − target difference (both are in the heading frame).
-fn far_reach(obs: &[f32], yaw: f32) -> ([f32; 3], [f32; 6], f32) {
+/// targets are in front of the wrists, stand, then hand every joint over to reaching, whose
+/// subgoal is the task's own wrist − target difference (both are in the heading frame).
+fn far_reach(obs: &[f32], yaw: f32, approach: &mut Approach) -> ([f32; 3], [f32; 6], f32) {
     let (dl, dr) = (vec3(&obs[0..3]), vec3(&obs[3..6]));
     let mut reach = [0.0; 6];
     reach.copy_from_slice(&obs[0..6]);
-    walk_then_reach(-(dl + dr) * 0.5, reach, yaw)
+    walk_then_reach(-(dl + dr) * 0.5, reach, yaw, approach)
 }
 
 /// ButtonPress: FarReach's walk-then-reach with the left hand alone (the right one holds still:
 /// subgoal zero). The task observes the world-frame wrist − button; reaching takes it in the
 /// heading frame.
-fn button_press(obs: &[f32], yaw: f32) -> ([f32; 3], [f32; 6], f32) {
+fn button_press(obs: &[f32], yaw: f32, approach: &mut Approach) -> ([f32; 3], [f32; 6], f32) {
     let left = Rotation::from_rotation_z(-yaw) * vec3(&obs[0..3]);
     let mut reach = [0.0; 6];
     reach[..3].copy_from_slice(&left.to_array());
-    walk_then_reach(-left, reach, yaw)
+    walk_then_reach(-left, reach, yaw, approach)
 }
 
 /// Walks (holding heading 0) until `to_targets` (heading frame, from the wrists) lies
-/// `FAR_STAND_X` ahead, handing the joints over to reaching with subgoal `reach` on the way in.
-fn walk_then_reach(to_targets: Vector, reach: [f32; 6], yaw: f32) -> ([f32; 3], [f32; 6], f32) {
+/// `FAR_STAND_X` ahead, stands still, then hands the joints over to reaching with subgoal `reach`.
+/// `approach` carries the phase between steps; a jump of the goal block (`reach`) restarts it.
+fn walk_then_reach(
+    to_targets: Vector,
+    reach: [f32; 6],
+    yaw: f32,
+    approach: &mut Approach,
+) -> ([f32; 3], [f32; 6], f32) {
+    let jump = reach.iter().zip(&approach.last_goal).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
+    approach.last_goal = reach;
+    if jump > NEW_TARGET_JUMP {
+        approach.phase = Phase::Walk { near_steps: 0 };
+    }
     let (px, py) = (to_targets.x - FAR_STAND_X, to_targets.y);
     let dist = (px * px + py * py).sqrt();
-    let w = smoothstep((FAR_HANDOVER.1 - dist) / (FAR_HANDOVER.1 - FAR_HANDOVER.0));
-    let go = 1.0 - w;
-    // At least WALK_MIN_SPEED: the walking skill treats slower planar commands as "stand".
-    let speed = (WALK_GAIN * dist).clamp(WALK_MIN_SPEED, WALK_VX.1);
-    let (ux, uy) = if dist > 1e-6 { (px / dist, py / dist) } else { (0.0, 0.0) };
-    let vx = (speed * ux).clamp(WALK_VX.0, WALK_VX.1) * go;
-    let vy = (speed * uy).clamp(-WALK_VY, WALK_VY) * go;
-    let wz = (-WALK_YAW_GAIN * yaw).clamp(-1.0, 1.0) * go;
-    (walking_goal(vx, vy, wz), reach, w)
+    approach.phase = match approach.phase {
+        Phase::Walk { .. } if dist < FAR_STOP => Phase::Settle(0),
+        Phase::Walk { near_steps } if dist < FAR_NEAR => {
+            if near_steps + 1 >= FAR_NEAR_STEPS {
+                Phase::Settle(0)
+            } else {
+                Phase::Walk { near_steps: near_steps + 1 }
+            }
+        }
+        Phase::Walk { .. } => Phase::Walk { near_steps: 0 },
+        Phase::Settle(k) if k + 1 >= SETTLE_STEPS => Phase::Reach(0),
+        Phase::Settle(k) => Phase::Settle(k + 1),
+        Phase::Reach(k) => Phase::Reach(k.saturating_add(1)),
+    };
+    match approach.phase {
+        Phase::Walk { .. } => {
+            // At least WALK_MIN_SPEED: the walking skill treats slower planar commands as "stand".
+            let speed = (WALK_GAIN * dist).clamp(WALK_MIN_SPEED, WALK_VX.1);
+            let (ux, uy) = if dist > 1e-6 { (px / dist, py / dist) } else { (0.0, 0.0) };
+            let vx = (speed * ux).clamp(WALK_VX.0, WALK_VX.1);
+            let vy = (speed * uy).clamp(-WALK_VY, WALK_VY);
+            let wz = (-WALK_YAW_GAIN * yaw).clamp(-1.0, 1.0);
+            (walking_goal(vx, vy, wz), reach, 0.0)
+        }
+        Phase::Settle(_) => (walking_goal(0.0, 0.0, 0.0), reach, 0.0),
+        Phase::Reach(k) => (walking_goal(0.0, 0.0, 0.0), reach, smoothstep(k as f32 / RAMP_STEPS as f32)),
+    }
 }
 
 /// BoxPush: the hand on the far side of the cube from its goal goes behind the cube (over it if
@@ -241,31 +315,42 @@ mod tests {
     use super::*;
 
     #[test]
-    fn far_reach_walks_towards_distant_targets_and_reaches_near_ones() {
+    fn far_reach_walks_stands_then_reaches_and_starts_again_for_a_new_target() {
         let mut obs = vec![0.0; 12];
+        let mut approach = Approach::default();
         // Targets 1.5 m ahead and 1 m to the left of both wrists.
         for h in 0..2 {
             obs[3 * h..3 * h + 3].copy_from_slice(&[-1.5, -1.0, -0.5]);
         }
-        let (walk, _, w) = far_reach(&obs, 0.0);
+        let (walk, _, w) = far_reach(&obs, 0.0, &mut approach);
         assert_eq!(w, 0.0);
         // Towards the standing spot (1.35, 1.0) m away at 1 m/s, vy capped at 0.5 m/s; goal block = 2·v.
         assert!(
             (walk[0] - 2.0 * 1.35 / 1.35f32.hypot(1.0)).abs() < 1e-4 && walk[1] == 1.0 && walk[2] == 0.0,
             "{walk:?}"
         );
-        // Targets at the standing spot: all reaching, no walking.
+        // A turned robot turns back to the spawn heading while walking.
+        assert!(far_reach(&obs, 0.3, &mut approach).0[2] < -0.4);
+        // Arrived (the goal block moves smoothly: no new target): walking stands still for a
+        // second with reaching's weight at 0, then reaching takes over within half a second.
         for h in 0..2 {
             obs[3 * h..3 * h + 3].copy_from_slice(&[-FAR_STAND_X, 0.0, -0.5]);
         }
-        let (walk, reach, w) = far_reach(&obs, 0.3);
-        assert_eq!(w, 1.0);
+        let mut approach = Approach { last_goal: [-FAR_STAND_X, 0.0, -0.5, -FAR_STAND_X, 0.0, -0.5], ..approach };
+        for step in 0..SETTLE_STEPS {
+            let (walk, _, w) = far_reach(&obs, 0.0, &mut approach);
+            assert_eq!((walk, w), ([0.0; 3], 0.0), "settling, step {step}");
+        }
+        let weights: Vec<f32> = (0..=RAMP_STEPS + 1).map(|_| far_reach(&obs, 0.0, &mut approach).2).collect();
+        assert!(weights.windows(2).all(|p| p[1] >= p[0]) && weights[RAMP_STEPS as usize + 1] == 1.0, "{weights:?}");
+        let (walk, reach, _) = far_reach(&obs, 0.0, &mut approach);
         assert_eq!(walk, [0.0; 3]);
         assert_eq!(&reach[..3], &obs[..3]);
-        // A turned robot turns back to the spawn heading while walking.
+        // A new target (the goal block jumps): walking again.
         obs[0] = -1.0;
         obs[3] = -1.0;
-        assert!(far_reach(&obs, 0.3).0[2] < -0.4);
+        assert_eq!(far_reach(&obs, 0.0, &mut approach).2, 0.0);
+        assert!(matches!(approach.phase, Phase::Walk { .. }));
     }
 
     #[test]
