@@ -137,6 +137,11 @@ def warm_start(actor, policy_dir: Path, env) -> None:
     if p.meta["env"] != env.name or p.obs_dim != env.num_obs:
         raise CliError(f"--init-from {policy_dir} is a {p.meta['env']} policy with {p.obs_dim} inputs, "
                        f"not {env.name} with {env.num_obs}")
+    for skill in getattr(actor, "frozen", []):  # a blender: only over the skills it was trained with
+        theirs = Path(policy_dir) / "skills" / skill.name / "policy.safetensors"
+        if not theirs.is_file() or theirs.read_bytes() != skill.files["policy.safetensors"]:
+            raise CliError(f"--init-from {policy_dir} was not trained over the {skill.name} policy this run blends "
+                           f"({skill.dir}); pass the same --skills-dir")
     linears = [m for m in actor.mlp if isinstance(m, torch.nn.Linear)]
     if [linears[0].in_features] + [layer.out_features for layer in linears] != p.meta["layers"]:
         raise CliError(f"--init-from {policy_dir} has layers {p.meta['layers']}, the config builds others")
@@ -720,6 +725,8 @@ def _main(argv) -> int:
     t.add_argument("skill", metavar="task", help=f"task env: {', '.join(TASKS)}")
     _run_args(t, "task")
     t.add_argument("--skills-dir", help="folder holding the frozen skill policies (default: assets/policies)")
+    t.add_argument("--init-from", help="start the blender from an exported blender over the same skills (warm "
+                                        "start), e.g. a distilled one: python -m skillblender.distill")
     e = sub.add_parser("export", help="copy a run's policy into a folder with its training curve")
     e.add_argument("run")
     e.add_argument("--to", required=True)

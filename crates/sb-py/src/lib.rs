@@ -434,9 +434,73 @@ fn evaluate(
     serde_json::to_string(&metrics).map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
+/// A task's scripted blender (`sb-eval --policy scripted`) for Python: blended actions with the
+/// weights and subgoals behind them, e.g. as a teacher for a learned blender. It keeps per-row
+/// state (each row is one rollout, in the same row at every call).
+#[pyclass(module = "skillblender._native")]
+struct ScriptedBlender {
+    inner: sb_blend::ScriptedBlender,
+}
+
+#[pymethods]
+impl ScriptedBlender {
+    #[new]
+    fn new(task: &str, skills_dir: PathBuf) -> PyResult<Self> {
+        let Some(EnvKind::Task(t)) = EnvKind::from_name(task) else {
+            return Err(PyKeyError::new_err(format!("unknown task `{task}`")));
+        };
+        let inner = sb_blend::ScriptedBlender::load(t, &skills_dir).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok(Self { inner })
+    }
+
+    #[getter]
+    fn skill_names(&self) -> Vec<String> {
+        self.inner.skill_names.clone()
+    }
+
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.inner.obs_dim()
+    }
+
+    /// For task observations (batch × obs_dim): the blended actions (batch × 19), the per-joint
+    /// weights (batch × skills × 19) and the subgoals (batch × Σ goal widths).
+    #[allow(clippy::type_complexity)]
+    fn act<'py>(
+        &self,
+        py: Python<'py>,
+        obs: PyReadonlyArray2<'py, f32>,
+    ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, numpy::PyArray3<f32>>, Bound<'py, PyArray2<f32>>)> {
+        let (batch, dim) = (obs.shape()[0], obs.shape()[1]);
+        if dim != self.inner.obs_dim() {
+            return Err(PyValueError::new_err(format!("obs has {dim} columns, the task observes {}", self.inner.obs_dim())));
+        }
+        let x = obs.as_slice().map_err(|_| PyValueError::new_err("obs must be C-contiguous"))?.to_vec();
+        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+            return Err(PyValueError::new_err(format!("obs row {} is not finite", i / dim)));
+        }
+        let b = &self.inner.blender;
+        let (k, j, ng) = (b.skills.len(), b.num_joints, b.subgoal_dim());
+        let mut actions = vec![0.0; batch * j];
+        let mut weights = vec![0.0; batch * k * j];
+        let mut subgoals = vec![0.0; batch * ng];
+        py.detach(|| {
+            let trace = sb_blend::BlendTrace { weights: &mut weights, subgoals: &mut subgoals };
+            self.inner.act(&x, batch, &mut actions, trace)
+        });
+        let shape_err = |e: numpy::ndarray::ShapeError| PyValueError::new_err(e.to_string());
+        Ok((
+            Array2::from_shape_vec((batch, j), actions).map_err(shape_err)?.into_pyarray(py),
+            Array3::from_shape_vec((batch, k, j), weights).map_err(shape_err)?.into_pyarray(py),
+            Array2::from_shape_vec((batch, ng), subgoals).map_err(shape_err)?.into_pyarray(py),
+        ))
+    }
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<VecEnv>()?;
+    m.add_class::<ScriptedBlender>()?;
     m.add_function(wrap_pyfunction!(list_envs, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(env_spec, m)?)?;

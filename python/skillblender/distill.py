@@ -1,0 +1,135 @@
+"""Distil a task's scripted blender into a learned one (DAgger): the starting point for PPO.
+
+A blender trained from scratch with PPO has to discover walking up to a target, stopping and
+handing the joints over to reaching. The scripted blender (`sb-eval --policy scripted`) already
+does that; this trains the blender network of `sb-train task` (same architecture, per-joint
+softmax weights) to output what the script outputs, on the states the network itself visits
+(DAgger: the rollouts are driven by the script at first, by the network more and more).
+
+    python -m skillblender.distill far_reach --skills-dir checkpoints/candidates --out runs/far_reach_bc
+    sb-eval --task far_reach --policy runs/far_reach_bc/policy            # the distilled blender
+    sb-train task far_reach --out runs/far_reach_ppo --init-from runs/far_reach_bc/policy \\
+        --skills-dir checkpoints/candidates --critic-warmup 100           # PPO from there
+
+Targets: the script's per-joint weights (cross-entropy against the network's softmax) and its
+subgoals (squared error, both clamped to the skills' subgoal ranges). The network carries no
+memory, so it has to read the script's phase (walking, standing, reaching) from the observation.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m skillblender.distill", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("task", help="task env with a scripted blender (far_reach, button_press, box_push)")
+    p.add_argument("--out", required=True, help="output folder (policy/ is the distilled blender)")
+    p.add_argument("--skills-dir", help="frozen skills, one folder per skill (default: the shipped ones)")
+    p.add_argument("--rounds", type=int, default=12, help="DAgger rounds (default 12)")
+    p.add_argument("--steps", type=int, default=250, help="env steps per round and env (default 250 = 5 s)")
+    p.add_argument("--num-envs", type=int, default=128)
+    p.add_argument("--epochs", type=int, default=2, help="passes over all data gathered so far, per round")
+    p.add_argument("--batch", type=int, default=2048)
+    p.add_argument("--lr", type=float, default=1e-3)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--threads", type=int, default=None, help="simulator threads (default: all cores)")
+    return p
+
+
+def main(argv=None) -> int:
+    import torch
+    from tqdm import tqdm
+
+    from . import _native
+    from .configs import TASKS, train_config
+    from .export import export_actor
+    from .paths import policies_dir
+    from .train import _build
+
+    a = _parser().parse_args(argv)
+    if a.task not in TASKS:
+        raise SystemExit(f"distill: unknown task {a.task!r} (known: {', '.join(TASKS)})")
+    skills_dir = Path(a.skills_dir) if a.skills_dir else policies_dir()
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    cfg = train_config(a.task)
+    cfg["num_envs"] = a.num_envs
+    env, _, runner = _build(a.task, cfg, a.seed, a.threads, skills_dir, run_dir=out)
+    actor = runner.alg.get_policy()
+    teacher = _native.ScriptedBlender(a.task, str(skills_dir))
+    if teacher.skill_names != [f.name for f in actor.frozen]:
+        raise SystemExit(f"distill: the script blends {teacher.skill_names}, the blender {[f.name for f in actor.frozen]}")
+    from .blend import blend_torch
+
+    n_goal = sum(s.goal_dim for s in actor.blend_skills)
+    low = torch.cat([torch.full((s.goal_dim,), s.low) for s in actor.blend_skills])
+    high = torch.cat([torch.full((s.goal_dim,), s.high) for s in actor.blend_skills])
+    opt = torch.optim.Adam(actor.mlp.parameters(), lr=a.lr)
+    rng = np.random.default_rng(a.seed)
+    data_obs, data_w, data_g = [], [], []
+    log, t0, env_steps = [], time.time(), 0
+    obs, _ = env.reset()
+    bar = tqdm(range(a.rounds), desc=f"distil {a.task}", unit="round")
+    for r in bar:
+        # DAgger: round r drives a shrinking share of the envs with the script, the rest with the
+        # network; every visited state is labelled by the script.
+        beta = max(0.0, 1.0 - r / max(1, a.rounds - 2))
+        scripted_env = rng.random(a.num_envs) < beta
+        fell = 0
+        for _ in range(a.steps):
+            x = torch.from_numpy(obs)
+            expert_actions, w_star, g_star = teacher.act(obs)
+            if r == 0:
+                actor.obs_normalizer.train()
+                actor.obs_normalizer.update(x)
+            with torch.no_grad():
+                out_net = actor.mlp(actor.obs_normalizer(x))
+                student, _, _ = blend_torch(out_net, x, actor.task_goal_dim, actor.blend_skills, actor.num_joints,
+                                            actor.per_joint)
+            act = np.where(scripted_env[:, None], expert_actions, student.numpy())
+            data_obs.append(obs.copy())
+            data_w.append(w_star)
+            data_g.append(g_star)
+            obs, _, _, done, info = env.step(np.ascontiguousarray(act, dtype=np.float32))
+            fell += int((done.astype(bool) & ~info["time_outs"].astype(bool)).sum())
+            env_steps += a.num_envs
+        X = torch.from_numpy(np.concatenate(data_obs))
+        W = torch.from_numpy(np.concatenate(data_w))
+        G = torch.from_numpy(np.concatenate(data_g)).clamp(low, high)
+        actor.obs_normalizer.eval()
+        losses = []
+        for _ in range(a.epochs):
+            perm = torch.randperm(len(X))
+            for i in range(0, len(X), a.batch):
+                idx = perm[i:i + a.batch]
+                out_b = actor.mlp(actor.obs_normalizer(X[idx]))
+                k, j = W.shape[1], W.shape[2]
+                logp = torch.log_softmax(out_b[:, n_goal:].reshape(-1, k, j), dim=1)
+                ce = -(W[idx] * logp).sum(1).mean()
+                mse = ((out_b[:, :n_goal] - G[idx]) ** 2).mean()
+                loss = ce + mse
+                opt.zero_grad()
+                loss.backward()
+                opt.step()
+                losses.append((ce.item(), mse.item()))
+        ce, mse = np.mean(losses[-20:], axis=0)
+        log.append({"round": r, "script_share": round(beta, 3), "falls": fell, "samples": len(X),
+                    "weight_ce": round(float(ce), 5), "subgoal_mse": round(float(mse), 5),
+                    "env_steps": env_steps, "wall_s": round(time.time() - t0, 1)})
+        bar.set_postfix(script=f"{beta:.2f}", falls=fell, ce=f"{ce:.4f}", mse=f"{mse:.4f}")
+    export_actor(actor, out / "policy", env=env, iterations=a.rounds, env_steps=env_steps,
+                 extra={"seed": a.seed, "wall_s": round(time.time() - t0, 1),
+                        "distilled_from": f"scripted {a.task} over {skills_dir}"})
+    (out / "distill.json").write_text(json.dumps({"args": vars(a), "rounds": log}, indent=1) + "\n")
+    print(f"distilled blender written to {out / 'policy'} ({env_steps:,} env steps, {time.time() - t0:.0f} s)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
