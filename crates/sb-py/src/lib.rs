@@ -449,7 +449,8 @@ impl ScriptedBlender {
         let Some(EnvKind::Task(t)) = EnvKind::from_name(task) else {
             return Err(PyKeyError::new_err(format!("unknown task `{task}`")));
         };
-        let inner = sb_blend::ScriptedBlender::load(t, &skills_dir).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let inner =
+            sb_blend::ScriptedBlender::load(t, &skills_dir).map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok(Self { inner })
     }
 
@@ -473,7 +474,10 @@ impl ScriptedBlender {
     ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, numpy::PyArray3<f32>>, Bound<'py, PyArray2<f32>>)> {
         let (batch, dim) = (obs.shape()[0], obs.shape()[1]);
         if dim != self.inner.obs_dim() {
-            return Err(PyValueError::new_err(format!("obs has {dim} columns, the task observes {}", self.inner.obs_dim())));
+            return Err(PyValueError::new_err(format!(
+                "obs has {dim} columns, the task observes {}",
+                self.inner.obs_dim()
+            )));
         }
         let x = obs.as_slice().map_err(|_| PyValueError::new_err("obs must be C-contiguous"))?.to_vec();
         if let Some(i) = x.iter().position(|v| !v.is_finite()) {

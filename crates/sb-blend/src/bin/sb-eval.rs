@@ -352,17 +352,20 @@ fn names(tasks: bool) -> String {
     EnvKind::all().into_iter().filter(|k| k.task().is_some() == tasks).map(|k| k.name()).collect::<Vec<_>>().join(", ")
 }
 
+/// The table's accuracy row (its description may hold `|`, which a markdown cell must escape).
+fn accuracy_row(m: &Metrics) -> String {
+    let metric = m.accuracy_metric.replace('|', "\\|");
+    if m.accuracy_samples == 0 {
+        return format!("| accuracy: {metric} | none: every rollout ended before its first reading |");
+    }
+    format!("| accuracy: {metric} | {:.4} ± {:.4} (n = {}) |", m.accuracy, m.accuracy_std, m.accuracy_samples)
+}
+
 fn print_table(m: &Metrics) {
     let partial = if m.partial { ", partial: interrupted" } else { "" };
     println!("| {} ({} rollouts × {} s{partial}) | value |", m.env, m.rollouts, m.episode_s);
     println!("|---|---|");
-    println!(
-        "| accuracy: {} | {:.4} ± {:.4} (n = {}) |",
-        m.accuracy_metric.replace('|', "\\|"),
-        m.accuracy,
-        m.accuracy_std,
-        m.accuracy_samples
-    );
+    println!("{}", accuracy_row(m));
     println!("| mean \\|roll\\| (rad) | {:.4} |", m.base_roll);
     println!("| mean \\|pitch\\| (rad) | {:.4} |", m.base_pitch);
     println!("| root height (m) | {:.4} |", m.root_height);
@@ -401,4 +404,20 @@ fn print_table(m: &Metrics) {
         m.wall_s,
         m.env_steps as f64 / m.wall_s
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_accuracy_row_escapes_pipes_and_says_when_nothing_was_read() {
+        let mut m = Metrics { accuracy_metric: "mean |box − goal| (m)".into(), ..Metrics::default() };
+        m.accuracy = f64::NAN;
+        let row = accuracy_row(&m);
+        assert!(row.contains("mean \\|box − goal\\| (m)") && row.contains("none: every rollout ended"), "{row}");
+        assert!(!row.contains("NaN"));
+        (m.accuracy, m.accuracy_std, m.accuracy_samples) = (0.0123, 0.004, 7);
+        assert!(accuracy_row(&m).ends_with("| 0.0123 ± 0.0040 (n = 7) |"));
+    }
 }
