@@ -48,6 +48,7 @@ def test_distillation_exports_a_blender_that_learned_the_scripts_weights(tmp_pat
     assert [r["round"] for r in rounds] == [0, 1] and rounds[0]["script_share"] == 1.0
     # An untrained network's softmax is near uniform (cross-entropy ln 2 against 0/1 targets).
     assert rounds[-1]["weight_ce"] < 0.6
+    assert (out / "policy" / "training_curve.png").stat().st_size > 5000
     m = sb.evaluate("far_reach", out / "policy", rollouts=1, seed=0, threads=1)
     assert m["env"] == "far_reach"
 

@@ -31,8 +31,10 @@ def test_rust_matches_torch_on_shipped_policy(policy, act_exe):
         out = subprocess.run([act_exe, policy, str(batch), "2"], input=obs.tobytes(), capture_output=True, check=True)
         rust = np.frombuffer(out.stdout, np.float32).reshape(batch, -1)
         want = policy_forward(policy, obs)
-        err = float(np.abs(rust - want).max())
-        assert err <= 1e-5, f"{policy.name} batch {batch}: max |rust − torch| = {err:.2e}"
+        # Relative beyond 1: float32 sums of 512 products differ by rounding in proportion to their
+        # size, and a blender's saturated weight logits reach ~100.
+        err = float((np.abs(rust - want) / np.maximum(1.0, np.abs(want))).max())
+        assert err <= 1e-5, f"{policy.name} batch {batch}: max |rust − torch| / max(1, |torch|) = {err:.2e}"
 
 
 def test_act_refuses_a_short_input(act_exe):

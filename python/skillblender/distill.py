@@ -42,6 +42,31 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
+def plot_rounds(rounds: list[dict], png: Path, title: str) -> None:
+    """The distillation curve: the weight cross-entropy and subgoal error on all data gathered so
+    far, and the falls of each round's rollouts, against env steps."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    steps = np.array([r["env_steps"] for r in rounds]) / 1e6
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    ax.plot(steps, [r["weight_ce"] for r in rounds], "o-", label="weight cross-entropy")
+    ax.plot(steps, [r["subgoal_mse"] for r in rounds], "s-", label="subgoal squared error")
+    ax.set_yscale("log")
+    ax.set_xlabel("env steps (millions)")
+    ax.set_ylabel("loss on all data so far")
+    ax2 = ax.twinx()
+    ax2.bar(steps, [r["falls"] for r in rounds], width=0.6 * (steps[1] - steps[0]) if len(steps) > 1 else 0.01,
+            color="tab:red", alpha=0.25, label="falls in the round")
+    ax2.set_ylabel("falls per round", color="tab:red")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+
+
 def main(argv=None) -> int:
     import torch
     from tqdm import tqdm
@@ -127,6 +152,8 @@ def main(argv=None) -> int:
                  extra={"seed": a.seed, "wall_s": round(time.time() - t0, 1),
                         "distilled_from": f"scripted {a.task} over {skills_dir}"})
     (out / "distill.json").write_text(json.dumps({"args": vars(a), "rounds": log}, indent=1) + "\n")
+    plot_rounds(log, out / "policy" / "training_curve.png",
+                f"{a.task}: blender distilled from its script ({a.rounds} DAgger rounds)")
     print(f"distilled blender written to {out / 'policy'} ({env_steps:,} env steps, {time.time() - t0:.0f} s)")
     return 0
 
