@@ -125,8 +125,7 @@ def test_unknown_task_is_refused():
 def test_sb_eval_on_a_blender_logs_weights_subgoals_and_objects(tmp_path):
     import subprocess
 
-    from mcap import reader as mcap_reader
-    from test_sb_eval_mcap import sb_eval_binary
+    from test_sb_eval_mcap import read_log, sb_eval_binary
 
     out = tmp_path / "blend"
     train_main(["task", "box_push", "--out", str(out), "--iterations", "1", "--num-envs", "4",
@@ -139,11 +138,10 @@ def test_sb_eval_on_a_blender_logs_weights_subgoals_and_objects(tmp_path):
     m = json.loads(metrics.read_text())
     assert m["env"] == "box_push" and m["accuracy_samples"] + m["falls"] >= 1 and m["accuracy"] >= 0
     seen, metrics_msgs = {}, []
-    with open(log, "rb") as f:
-        for schema, channel, msg in mcap_reader.make_reader(f).iter_messages():
-            seen.setdefault(channel.topic, (schema.name, json.loads(msg.data)))
-            if channel.topic == "/metrics":
-                metrics_msgs.append(json.loads(msg.data))
+    for topic, schema, _t, data in read_log(log):
+        seen.setdefault(topic, (schema, data))
+        if topic == "/metrics":
+            metrics_msgs.append(data)
     assert seen["/blend/weights"][0] == "sb.BlendWeights" and seen["/blend/subgoals"][0] == "sb.BlendSubgoals"
     w = seen["/blend/weights"][1]
     assert set(w) == {"h1_walking", "h1_reaching"} and len(w["h1_walking"]) == 19

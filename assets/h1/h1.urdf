@@ -1,12 +1,21 @@
 <?xml version="1.0"?>
 <!-- Unitree H1 for SkillBlender: see assets/h1/README.md for sources and deviations. -->
 <robot name="h1">
+  <!-- Visual materials: drawing only (Foxglove, MuJoCo renderer); the simulator reads collision shapes. -->
+  <material name="light"><color rgba="0.78 0.8 0.84 1"/></material>
+  <material name="dark"><color rgba="0.22 0.23 0.26 1"/></material>
+  <material name="hand"><color rgba="0.92 0.55 0.2 1"/></material>
   <link name="pelvis">
     <inertial>
       <origin xyz="-0.0002 4e-05 -0.04522" rpy="0 0 0"/>
       <mass value="5.39"/>
       <inertia ixx="0.044582" ixy="8.7034e-05" ixz="-1.9893e-05" iyy="0.0082464" iyz="4.021e-06" izz="0.049021"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.04" rpy="0 0 0"/>
+      <geometry><box size="0.14 0.31 0.09"/></geometry>
+      <material name="dark"/>
+    </visual>
     <collision>
       <origin xyz="0 0 -0.04" rpy="0 0 0"/>
       <geometry><box size="0.14 0.31 0.09"/></geometry>
@@ -18,6 +27,11 @@
       <mass value="2.244"/>
       <inertia ixx="0.0025731" ixy="9.159e-06" ixz="-0.00051948" iyy="0.0030444" iyz="1.949e-06" izz="0.0022883"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0.03" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.1"/></geometry>
+      <material name="dark"/>
+    </visual>
   </link>
   <link name="left_hip_roll_link">
     <inertial>
@@ -25,6 +39,11 @@
       <mass value="2.232"/>
       <inertia ixx="0.0020603" ixy="3.2115e-05" ixz="2.878e-06" iyy="0.0022482" iyz="-7.813e-06" izz="0.0024323"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0.02 0" rpy="0 1.5708 0"/>
+      <geometry><cylinder radius="0.05" length="0.11"/></geometry>
+      <material name="light"/>
+    </visual>
     <collision>
       <origin xyz="0 0.01 0" rpy="0 0 0"/>
       <geometry><box size="0.1 0.12 0.1"/></geometry>
@@ -36,6 +55,16 @@
       <mass value="4.152"/>
       <inertia ixx="0.082618" ixy="-0.00066654" ixz="0.0040725" iyy="0.081579" iyz="0.0072024" izz="0.0060081"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="1.5708 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.09"/></geometry>
+      <material name="dark"/>
+    </visual>
+    <visual>
+      <origin xyz="0.02 0 -0.2" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.36"/></geometry>
+      <material name="light"/>
+    </visual>
     <collision>
       <origin xyz="0.03 0 -0.16" rpy="0 0 0"/>
       <geometry><box size="0.06 0.05 0.44"/></geometry>
@@ -47,6 +76,16 @@
       <mass value="1.721"/>
       <inertia ixx="0.012205" ixy="-6.8431e-05" ixz="0.0010862" iyy="0.012509" iyz="0.00022549" izz="0.0020629"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="1.5708 0 0"/>
+      <geometry><cylinder radius="0.05" length="0.08"/></geometry>
+      <material name="dark"/>
+    </visual>
+    <visual>
+      <origin xyz="0.015 0 -0.2" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.035" length="0.34"/></geometry>
+      <material name="light"/>
+    </visual>
     <collision>
       <origin xyz="0.025 0 -0.18" rpy="0 0 0"/>
       <geometry><box size="0.05 0.05 0.36"/></geometry>
@@ -58,6 +97,16 @@
       <mass value="0.552448"/>
       <inertia ixx="0.000156" ixy="0" ixz="0.000143" iyy="0.00362" iyz="0" izz="0.003551"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="1.5708 0 0"/>
+      <geometry><cylinder radius="0.03" length="0.06"/></geometry>
+      <material name="dark"/>
+    </visual>
+    <visual>
+      <origin xyz="0.05 0 -0.055" rpy="0 0 0"/>
+      <geometry><box size="0.29 0.08 0.03"/></geometry>
+      <material name="dark"/>
+    </visual>
     <collision>
       <origin xyz="0.05 0 -0.06" rpy="0 0 0"/>
       <geometry><box size="0.29 0.08 0.02"/></geometry>
@@ -104,6 +153,11 @@
       <mass value="2.244"/>
       <inertia ixx="0.0025731" ixy="-9.159e-06" ixz="-0.00051948" iyy="0.0030444" iyz="-1.949e-06" izz="0.0022883"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0.03" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.1"/></geometry>
+      <material name="dark"/>
+    </visual>
   </link>
   <link name="right_hip_roll_link">
     <inertial>
@@ -111,6 +165,11 @@
       <mass value="2.232"/>
       <inertia ixx="0.0020603" ixy="-3.2115e-05" ixz="2.878e-06" iyy="0.0022482" iyz="7.813e-06" izz="0.0024323"/>
     </inertial>
+    <visual>
+      <origin xyz="0 -0.02 0" rpy="0 1.5708 0"/>
+      <geometry><cylinder radius="0.05" length="0.11"/></geometry>
+      <material name="light"/>
+    </visual>
     <collision>
       <origin xyz="0 -0.01 0" rpy="0 0 0"/>
       <geometry><box size="0.1 0.12 0.1"/></geometry>
@@ -122,6 +181,16 @@
       <mass value="4.152"/>
       <inertia ixx="0.082618" ixy="0.00066654" ixz="0.0040725" iyy="0.081579" iyz="-0.0072024" izz="0.0060081"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="1.5708 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.09"/></geometry>
+      <material name="dark"/>
+    </visual>
+    <visual>
+      <origin xyz="0.02 0 -0.2" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.36"/></geometry>
+      <material name="light"/>
+    </visual>
     <collision>
       <origin xyz="0.03 0 -0.16" rpy="0 0 0"/>
       <geometry><box size="0.06 0.05 0.44"/></geometry>
@@ -133,6 +202,16 @@
       <mass value="1.721"/>
       <inertia ixx="0.012205" ixy="6.8431e-05" ixz="0.0010862" iyy="0.012509" iyz="-0.00022549" izz="0.0020629"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="1.5708 0 0"/>
+      <geometry><cylinder radius="0.05" length="0.08"/></geometry>
+      <material name="dark"/>
+    </visual>
+    <visual>
+      <origin xyz="0.015 0 -0.2" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.035" length="0.34"/></geometry>
+      <material name="light"/>
+    </visual>
     <collision>
       <origin xyz="0.025 0 -0.18" rpy="0 0 0"/>
       <geometry><box size="0.05 0.05 0.36"/></geometry>
@@ -144,6 +223,16 @@
       <mass value="0.552448"/>
       <inertia ixx="0.000156" ixy="0" ixz="0.000143" iyy="0.00362" iyz="0" izz="0.003551"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="1.5708 0 0"/>
+      <geometry><cylinder radius="0.03" length="0.06"/></geometry>
+      <material name="dark"/>
+    </visual>
+    <visual>
+      <origin xyz="0.05 0 -0.055" rpy="0 0 0"/>
+      <geometry><box size="0.29 0.08 0.03"/></geometry>
+      <material name="dark"/>
+    </visual>
     <collision>
       <origin xyz="0.05 0 -0.06" rpy="0 0 0"/>
       <geometry><box size="0.29 0.08 0.02"/></geometry>
@@ -190,6 +279,21 @@
       <mass value="17.789"/>
       <inertia ixx="0.4873" ixy="-0.00053763" ixz="0.0020276" iyy="0.40963" iyz="-0.00074582" izz="0.12785"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0.06" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.07" length="0.12"/></geometry>
+      <material name="dark"/>
+    </visual>
+    <visual>
+      <origin xyz="0 0 0.28" rpy="0 0 0"/>
+      <geometry><box size="0.15 0.24 0.36"/></geometry>
+      <material name="light"/>
+    </visual>
+    <visual>
+      <origin xyz="0.01 0 0.54" rpy="0 0 0"/>
+      <geometry><sphere radius="0.065"/></geometry>
+      <material name="dark"/>
+    </visual>
     <collision>
       <origin xyz="0 0 0.245" rpy="0 0 0"/>
       <geometry><box size="0.14 0.2 0.45"/></geometry>
@@ -208,6 +312,11 @@
       <mass value="1.033"/>
       <inertia ixx="0.0012985" ixy="-1.7333e-05" ixz="8.683e-06" iyy="0.00087279" iyz="3.9656e-05" izz="0.00097338"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0.02 0" rpy="1.5708 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.07"/></geometry>
+      <material name="dark"/>
+    </visual>
   </link>
   <link name="left_shoulder_roll_link">
     <inertial>
@@ -215,6 +324,11 @@
       <mass value="0.793"/>
       <inertia ixx="0.0015742" ixy="2.298e-06" ixz="-7.2265e-05" iyy="0.0016973" iyz="-6.3691e-05" izz="0.0010183"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.06" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="0.16"/></geometry>
+      <material name="light"/>
+    </visual>
     <collision>
       <origin xyz="0 0 -0.045" rpy="0 0 0"/>
       <geometry><box size="0.09 0.09 0.16"/></geometry>
@@ -226,6 +340,11 @@
       <mass value="0.839"/>
       <inertia ixx="0.003664" ixy="-1.0671e-05" ixz="0.00034733" iyy="0.0040789" iyz="7.0213e-05" izz="0.00066383"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.035" length="0.2"/></geometry>
+      <material name="light"/>
+    </visual>
     <collision>
       <origin xyz="0 0 -0.08" rpy="0 0 0"/>
       <geometry><box size="0.06 0.06 0.16"/></geometry>
@@ -237,6 +356,16 @@
       <mass value="0.669"/>
       <inertia ixx="0.00042388" ixy="-3.6086e-05" ixz="0.00029293" iyy="0.0060062" iyz="4.664e-06" izz="0.0060023"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="1.5708 0 0"/>
+      <geometry><cylinder radius="0.04" length="0.07"/></geometry>
+      <material name="dark"/>
+    </visual>
+    <visual>
+      <origin xyz="0.14 0 -0.01" rpy="0 1.5708 0"/>
+      <geometry><cylinder radius="0.03" length="0.24"/></geometry>
+      <material name="light"/>
+    </visual>
     <collision>
       <origin xyz="0.18 0 -0.013" rpy="0 0 0"/>
       <geometry><box size="0.28 0.06 0.06"/></geometry>
@@ -271,6 +400,11 @@
     <limit lower="-1.25" upper="2.61" effort="18" velocity="20"/>
   </joint>
   <link name="left_wrist_link">
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.035"/></geometry>
+      <material name="hand"/>
+    </visual>
   </link>
   <joint name="left_wrist_joint" type="fixed">
     <origin xyz="0.28 0 -0.02" rpy="0 0 0"/>
@@ -283,6 +417,11 @@
       <mass value="1.033"/>
       <inertia ixx="0.0012985" ixy="1.7333e-05" ixz="8.683e-06" iyy="0.00087279" iyz="-3.9656e-05" izz="0.00097338"/>
     </inertial>
+    <visual>
+      <origin xyz="0 -0.02 0" rpy="1.5708 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.07"/></geometry>
+      <material name="dark"/>
+    </visual>
   </link>
   <link name="right_shoulder_roll_link">
     <inertial>
@@ -290,6 +429,11 @@
       <mass value="0.793"/>
       <inertia ixx="0.0015742" ixy="-2.298e-06" ixz="-7.2265e-05" iyy="0.0016973" iyz="6.3691e-05" izz="0.0010183"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.06" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="0.16"/></geometry>
+      <material name="light"/>
+    </visual>
     <collision>
       <origin xyz="0 0 -0.045" rpy="0 0 0"/>
       <geometry><box size="0.09 0.09 0.16"/></geometry>
@@ -301,6 +445,11 @@
       <mass value="0.839"/>
       <inertia ixx="0.003664" ixy="1.0671e-05" ixz="0.00034733" iyy="0.0040789" iyz="-7.0213e-05" izz="0.00066383"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 -0.1" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.035" length="0.2"/></geometry>
+      <material name="light"/>
+    </visual>
     <collision>
       <origin xyz="0 0 -0.08" rpy="0 0 0"/>
       <geometry><box size="0.06 0.06 0.16"/></geometry>
@@ -312,6 +461,16 @@
       <mass value="0.669"/>
       <inertia ixx="0.00042388" ixy="3.6086e-05" ixz="0.00029293" iyy="0.0060062" iyz="-4.664e-06" izz="0.0060023"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0" rpy="1.5708 0 0"/>
+      <geometry><cylinder radius="0.04" length="0.07"/></geometry>
+      <material name="dark"/>
+    </visual>
+    <visual>
+      <origin xyz="0.14 0 -0.01" rpy="0 1.5708 0"/>
+      <geometry><cylinder radius="0.03" length="0.24"/></geometry>
+      <material name="light"/>
+    </visual>
     <collision>
       <origin xyz="0.18 0 -0.013" rpy="0 0 0"/>
       <geometry><box size="0.28 0.06 0.06"/></geometry>
@@ -346,6 +505,11 @@
     <limit lower="-1.25" upper="2.61" effort="18" velocity="20"/>
   </joint>
   <link name="right_wrist_link">
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><sphere radius="0.035"/></geometry>
+      <material name="hand"/>
+    </visual>
   </link>
   <joint name="right_wrist_joint" type="fixed">
     <origin xyz="0.28 0 -0.02" rpy="0 0 0"/>
@@ -353,6 +517,11 @@
     <child link="right_wrist_link"/>
   </joint>
   <link name="imu_link">
+    <visual>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.03 0.03 0.01"/></geometry>
+      <material name="dark"/>
+    </visual>
   </link>
   <joint name="imu_joint" type="fixed">
     <origin xyz="-0.04452 -0.01891 0.27756" rpy="0 0 0"/>

@@ -9,8 +9,8 @@ on the same URDF (headless through EGL, or OSMesa with MUJOCO_GL=osmesa), encode
     env = sb.make("box_push", num_envs=4); env.reset()
     frames = env.render()          # (4, H, W, 3) uint8, gymnasium's rgb_array
 
-The robot is drawn from its collision boxes (the URDF has no visual geometry), coloured per body
-group; scene objects (table, box, goal and target markers) from the env's scene; reaching's wrist
+The robot is drawn from the URDF's `<visual>` primitives and materials (a link without visuals
+from its collision shapes, in grey); scene objects (table, box, goal and target markers) from the env's scene; reaching's wrist
 targets as spheres. The camera follows the pelvis. Only drawing: nothing here feeds back into the
 simulation.
 """
@@ -27,10 +27,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # headless; must be set before mujoco
 
 from .paths import default_urdf  # noqa: E402
 
-# Body colours by name fragment, first match wins (RGBA).
-COLORS = [("ankle", (0.25, 0.25, 0.28, 1)), ("knee", (0.55, 0.57, 0.62, 1)), ("hip", (0.75, 0.77, 0.8, 1)),
-          ("elbow", (0.8, 0.5, 0.2, 1)), ("shoulder", (0.75, 0.77, 0.8, 1)), ("torso", (0.85, 0.86, 0.88, 1)),
-          ("pelvis", (0.3, 0.32, 0.36, 1))]
+COLLISION_RGBA = (0.7, 0.7, 0.72, 1)  # links that have no <visual>
+HIDDEN = 3  # a geom group MuJoCo's renderer does not draw by default
 MARKERS = 4  # spheres available for caller-supplied markers (e.g. wrist targets)
 
 
@@ -48,16 +46,21 @@ class Renderer:
     def __init__(self, joint_names, objects=(), width=480, height=360, urdf=None):
         mujoco = _mujoco()
         self.mujoco = mujoco
-        spec = mujoco.MjSpec.from_file(str(urdf or default_urdf()))
+        urdf = Path(urdf or default_urdf())
+        # MuJoCo's URDF parser keeps <visual> elements only when told so in the file itself
+        # (a compiler setting made after parsing is too late), so the setting goes into the text.
+        compiler = f'<mujoco><compiler discardvisual="false" meshdir="{urdf.parent.resolve()}"/></mujoco>'
+        text = urdf.read_text().replace("</robot>", compiler + "</robot>")
+        spec = mujoco.MjSpec.from_string(text)
         spec.compiler.fusestatic = True
-        # Every geom here is drawing-only (contype = conaffinity = 0), which MuJoCo calls "visual"
-        # and the URDF importer would discard.
-        spec.compiler.discardvisual = False
         spec.body("pelvis").add_freejoint()
         for body in spec.bodies:
-            rgba = next((c for key, c in COLORS if key in body.name), (0.7, 0.7, 0.72, 1))
+            # Visual geoms come in as group 1 without contacts, collision geoms as group 0.
+            has_visual = any(g.group == 1 for g in body.geoms)
             for g in body.geoms:
-                g.rgba = rgba
+                if g.group != 1:
+                    g.group = HIDDEN if has_visual else 0
+                    g.rgba = COLLISION_RGBA
                 g.contype = g.conaffinity = 0  # drawing only
         tex = spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
                                builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.82, 0.84, 0.86],

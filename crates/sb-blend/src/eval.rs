@@ -105,6 +105,9 @@ pub struct EvalSpec {
     /// Non-zero stops the rollouts before the next step (a signal handler sets it): the metrics
     /// then cover the rollouts that had ended, marked `partial`.
     pub stop: Option<Arc<AtomicUsize>>,
+    /// How many rollouts (the first ones) the observer is shown: 1 for a log of rollout 0, all
+    /// of them for a log of every rollout.
+    pub observed: usize,
 }
 
 /// The walking command grid: every combination of these body-frame vx, vy (m/s) and ωz (rad/s),
@@ -214,14 +217,15 @@ pub const REACH_REGIONS: [(&str, RegionTest); 6] = [
     ("across the midline, y < -0.15 m", |d| d[1] < -0.15),
 ];
 
-/// What a logger sees of rollout 0: its state after the reset, then after each control step.
+/// What a logger sees of one rollout: its state after the reset, then after each control step.
 pub struct StepView<'a> {
+    pub rollout: usize,
     pub world: &'a sb_sim::World,
     /// Control steps done: 0 is the state after the reset (reward and terms zero, no blend).
     pub step: usize,
     /// Time since the start of the rollouts, s (the world's own clock restarts at every reset).
     pub time: f64,
-    /// False once rollout 0's episode has ended (its env then runs on, unevaluated).
+    /// False once the rollout's episode has ended (its env then runs on, unevaluated).
     pub active: bool,
     pub reward: f32,
     /// dt-scaled reward terms, named as the env's reward table.
@@ -229,11 +233,11 @@ pub struct StepView<'a> {
     pub reward_names: &'a [&'static str],
     /// Task error of this step (the accuracy's quantity), if the env has one per step.
     pub task_error: Option<f64>,
-    /// Blended policies: weights and subgoals of rollout 0.
+    /// Blended policies: weights and subgoals of this rollout.
     pub blend: Option<BlendView<'a>>,
 }
 
-/// One step of a blended policy in rollout 0.
+/// One step of a blended policy in one rollout.
 pub struct BlendView<'a> {
     pub skills: &'a [String],
     pub goal_dims: &'a [usize],
@@ -372,18 +376,22 @@ pub fn evaluate(
     }
     env.reset(&mut bufs.view())?;
     // The log starts at t = 0: the state after the reset, before the first action.
-    observer(&StepView {
-        world: env.envs()[0].world(),
-        step: 0,
-        time: 0.0,
-        active: true,
-        reward: 0.0,
-        terms: &bufs.terms[..nt],
-        reward_names: &names,
-        task_error: None,
-        blend: None,
-    })
-    .map_err(SimError::Config)?;
+    let observed = spec.observed.min(n);
+    for i in 0..observed {
+        observer(&StepView {
+            rollout: i,
+            world: env.envs()[i].world(),
+            step: 0,
+            time: 0.0,
+            active: true,
+            reward: 0.0,
+            terms: &bufs.terms[i * nt..(i + 1) * nt],
+            reward_names: &names,
+            task_error: None,
+            blend: None,
+        })
+        .map_err(SimError::Config)?;
+    }
     let stopped = || spec.stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed) != 0);
     let mut steps_done = 0;
     for t in 0..steps {
@@ -410,7 +418,7 @@ pub fn evaluate(
         controller.act(&bufs.obs, n, &mut actions, BlendTrace { weights: &mut weights, subgoals: &mut subgoals });
         env.step(&actions, &mut bufs.view())?;
         steps_done = t + 1;
-        let mut step_error = None;
+        let mut step_errors = vec![None; observed];
         for (i, r) in rollouts.iter_mut().enumerate() {
             if !active[i] {
                 continue;
@@ -483,27 +491,30 @@ pub fn evaluate(
                     Some(err)
                 }
             };
-            if i == 0 {
-                step_error = err;
+            if i < observed {
+                step_errors[i] = err;
             }
         }
-        let view = StepView {
-            world: env.envs()[0].world(),
-            step: t + 1,
-            time: (t + 1) as f64 * cfg.sim.policy_dt() as f64,
-            active: active[0],
-            reward: bufs.rewards[0],
-            terms: &bufs.terms[..nt],
-            reward_names: &names,
-            task_error: step_error,
-            blend: controller.blend().map(|(_, names)| BlendView {
-                skills: names,
-                goal_dims: &goal_dims,
-                weights: &weights[..k * NUM_JOINTS],
-                subgoals: &subgoals[..ng],
-            }),
-        };
-        observer(&view).map_err(SimError::Config)?;
+        for (i, &task_error) in step_errors.iter().enumerate() {
+            let view = StepView {
+                rollout: i,
+                world: env.envs()[i].world(),
+                step: t + 1,
+                time: (t + 1) as f64 * cfg.sim.policy_dt() as f64,
+                active: active[i],
+                reward: bufs.rewards[i],
+                terms: &bufs.terms[i * nt..(i + 1) * nt],
+                reward_names: &names,
+                task_error,
+                blend: controller.blend().map(|(_, names)| BlendView {
+                    skills: names,
+                    goal_dims: &goal_dims,
+                    weights: &weights[i * k * NUM_JOINTS..(i + 1) * k * NUM_JOINTS],
+                    subgoals: &subgoals[i * ng..(i + 1) * ng],
+                }),
+            };
+            observer(&view).map_err(SimError::Config)?;
+        }
         progress(t + 1, steps);
     }
     let partial = steps_done < steps;

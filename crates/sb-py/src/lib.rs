@@ -428,7 +428,7 @@ fn evaluate(
     }
     let controller = Controller::load(kind, Some(&policy), skills_dir.as_deref()).map_err(PyValueError::new_err)?;
     let model = RobotModel::load(&urdf).map_err(to_py)?;
-    let spec = EvalSpec { env: kind, rollouts, seed, threads, command, command_grid, stop: None };
+    let spec = EvalSpec { env: kind, rollouts, seed, threads, command, command_grid, stop: None, observed: 0 };
     let metrics =
         py.detach(|| evaluate_policy(&model, &controller, &spec, &mut |_, _| {}, &mut |_| Ok(()))).map_err(to_py)?;
     serde_json::to_string(&metrics).map_err(|e| PyValueError::new_err(e.to_string()))

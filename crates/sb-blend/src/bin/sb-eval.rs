@@ -14,7 +14,7 @@ use std::sync::Arc;
 
 use clap::Parser;
 use sb_blend::eval::{evaluate, Controller, EvalSpec, Metrics, StepView};
-use sb_blend::mcap_log::{part_path, McapLog};
+use sb_blend::mcap_log::{part_path, Layout, McapLog};
 use sb_sim::envs::{EnvKind, Skill};
 use sb_sim::{default_urdf_path, RobotModel};
 
@@ -62,6 +62,10 @@ struct Args {
     /// Write an MCAP log of rollout 0's episode here (Foxglove: 3D robot, reward terms, torque; docs/foxglove.md).
     #[arg(long)]
     mcap: Option<PathBuf>,
+    /// With --mcap: log every rollout, side by side on a grid of floor tiles 4 m apart, rollout k
+    /// under the topics /rollout_k/… and the frames rollout_k/….
+    #[arg(long, requires = "mcap")]
+    mcap_all: bool,
     /// Write a video of rollout 0's episode here (.mp4 or .gif): its states replayed in MuJoCo's
     /// offscreen renderer by `python3 -m skillblender.render --replay` (the package's `render`
     /// extra; `SKILLBLENDER_PYTHON` names another interpreter).
@@ -194,6 +198,7 @@ fn run(args: Args, stop: &Arc<AtomicUsize>) -> Result<(), String> {
         command,
         command_grid,
         stop: Some(Arc::clone(stop)),
+        observed: if args.mcap_all { args.rollouts } else { 1 },
     };
     let mut last = 0;
     let mut progress = |done: usize, total: usize| {
@@ -204,27 +209,29 @@ fn run(args: Args, stop: &Arc<AtomicUsize>) -> Result<(), String> {
             let _ = std::io::stderr().flush();
         }
     };
-    let mut log = args.mcap.as_deref().map(McapLog::create).transpose()?;
+    let layout = if args.mcap_all { Layout::Grid(args.rollouts) } else { Layout::Single };
+    let mut log = args.mcap.as_deref().map(|p| McapLog::create(p, &model, layout)).transpose()?;
     let mut frames: Vec<serde_json::Value> = vec![];
     let mut scene = serde_json::Value::Null;
     let mut observer = |v: &StepView| -> Result<(), String> {
         // Video: rollout 0's state every other policy step (25 fps).
-        if args.video.is_some() && v.active && v.step.is_multiple_of(2) {
+        if args.video.is_some() && v.rollout == 0 && v.active && v.step.is_multiple_of(2) {
             if v.step == 0 {
                 scene = describe_objects(v.world);
             }
             frames.push(video_frame(v.world));
         }
         let Some(log) = log.as_mut() else { return Ok(()) };
-        if !v.active {
-            return Ok(()); // rollout 0 ended: the log holds exactly its episode
+        if !v.active || !log.logs(v.rollout) {
+            return Ok(()); // the rollout ended: the log holds exactly its episode
         }
+        let i = v.rollout;
         if v.step == 0 {
-            log.write_scene(v.world, v.time)?;
+            log.write_scene(i, v.world, v.time)?;
         }
-        log.write_transforms(v.world, v.time)?;
+        log.write_transforms(i, v.world, v.time)?;
         if let Some(b) = &v.blend {
-            log.write_blend(v.time, b)?;
+            log.write_blend(i, v.time, b)?;
         }
         let j = v.world.joints();
         let b = v.world.base();
@@ -242,7 +249,7 @@ fn run(args: Args, stop: &Arc<AtomicUsize>) -> Result<(), String> {
         if let Some(e) = v.task_error {
             values.push(("task_error", e));
         }
-        log.write_metrics(v.time, &values)
+        log.write_metrics(i, v.time, &values)
     };
     let m = evaluate(&model, &controller, &spec, &mut progress, &mut observer).map_err(|e| e.to_string())?;
     if let Some(log) = log.take() {

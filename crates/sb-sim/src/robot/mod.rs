@@ -2,5 +2,7 @@
 
 pub mod h1;
 mod model;
+pub mod visual;
 
 pub use model::{Frame, JointHandle, JointLimits, RobotInstance, RobotModel};
+pub use visual::{Visual, VisualShape};

@@ -7,6 +7,7 @@ use rapier3d::prelude::*;
 use rapier3d_urdf::{urdf_rs, UrdfLoaderOptions, UrdfMultibodyOptions, UrdfRobot};
 
 use super::h1::{JOINT_NAMES, NUM_JOINTS, ROOT_LINK};
+use super::visual::{link_visuals, Visual};
 use crate::error::{Result, SimError};
 
 /// Limits of one actuated joint, from the URDF.
@@ -22,7 +23,11 @@ pub struct JointLimits {
 #[derive(Clone, Debug)]
 pub struct RobotModel {
     path: PathBuf,
+    /// The URDF as the simulator sees it: without `<visual>` elements, which would otherwise keep
+    /// massless frames (wrists, imu) as bodies of their own instead of merging them.
     urdf: urdf_rs::Robot,
+    /// Every link's drawing geometry, taken out of the URDF at load time.
+    visuals: Vec<(String, Vec<Visual>)>,
     /// Per actuated joint (spec order).
     pub limits: [JointLimits; NUM_JOINTS],
     /// Sum of all `<inertial>` masses, kg.
@@ -71,7 +76,7 @@ impl RobotInstance {
     }
 }
 
-fn to_pose(p: &urdf_rs::Pose) -> Pose {
+pub(super) fn to_pose(p: &urdf_rs::Pose) -> Pose {
     Pose::from_parts(
         Vector::new(p.xyz[0] as f32, p.xyz[1] as f32, p.xyz[2] as f32),
         Rotation::from_euler(rapier3d::glamx::EulerRot::ZYX, p.rpy[2] as f32, p.rpy[1] as f32, p.rpy[0] as f32),
@@ -170,11 +175,21 @@ impl RobotModel {
             };
         }
         let total_mass = urdf.links.iter().map(|l| l.inertial.mass.value as f32).sum();
-        Ok(Self { path, urdf, limits, total_mass, link_names })
+        let visuals = link_visuals(&urdf, path.parent().unwrap_or(Path::new(".")));
+        let mut urdf = urdf;
+        for link in &mut urdf.links {
+            link.visual.clear();
+        }
+        Ok(Self { path, urdf, visuals, limits, total_mass, link_names })
     }
 
     pub fn path(&self) -> &Path {
         &self.path
+    }
+
+    /// Every link's drawing geometry (URDF link order), for loggers and renderers.
+    pub fn visuals(&self) -> &[(String, Vec<Visual>)] {
+        &self.visuals
     }
 
     /// Inserts the robot with its root at the origin and every joint at zero.
@@ -189,6 +204,8 @@ impl RobotModel {
         self_collisions: bool,
     ) -> RobotInstance {
         let options = UrdfLoaderOptions {
+            // Visuals are drawing only (`RobotModel::visuals`; the URDF kept here has none left).
+            create_colliders_from_visual_shapes: false,
             rigid_body_blueprint: RigidBodyBuilder::dynamic().can_sleep(false),
             collider_blueprint: ColliderBuilder::default()
                 .density(0.0)

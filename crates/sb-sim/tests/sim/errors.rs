@@ -97,7 +97,7 @@ fn other_invalid_robots() {
     let cases = [
         (mutated("<parent link=\"pelvis\"/>\n    <child link=\"torso_link\"/>", "<parent link=\"imu_link\"/>\n    <child link=\"torso_link\"/>"), "`torso_link` is not connected to `pelvis` (joint cycle)"),
         (mutated("<link name=\"imu_link\">", "<link name=\"stray_link\"/>\n  <link name=\"imu_link\">"), "stray_link"),
-        (mutated("<geometry><box size=\"0.14 0.31 0.09\"/></geometry>", "<geometry><mesh filename=\"pelvis.stl\"/></geometry>"), "pelvis.stl"),
+        (mutated("<collision>\n      <origin xyz=\"0 0 -0.04\" rpy=\"0 0 0\"/>\n      <geometry><box size=\"0.14 0.31 0.09\"/>", "<collision>\n      <origin xyz=\"0 0 -0.04\" rpy=\"0 0 0\"/>\n      <geometry><mesh filename=\"pelvis.stl\"/>"), "pelvis.stl"),
         (mutated("<limit lower=\"-1.25\" upper=\"2.61\" effort=\"18\" velocity=\"20\"/>\n  </joint>\n  <link name=\"left_wrist_link\">", "<limit lower=\"-1.25\" upper=\"2.61\" effort=\"0\" velocity=\"20\"/>\n  </joint>\n  <link name=\"left_wrist_link\">"), "left_elbow_joint"),
     ];
     for (text, culprit) in cases {

@@ -191,3 +191,40 @@ fn unknown_link_is_an_error() {
         assert!(e.to_string().contains(&format!("`{name}`")), "{e}");
     }
 }
+
+#[test]
+fn visuals_draw_every_link_and_never_collide() {
+    let m = model();
+    let urdf = urdf_rs::read_from_string(&urdf_text()).unwrap();
+    // The rapier loader made colliders from the collision elements only.
+    let collisions: usize = urdf.links.iter().map(|l| l.collision.len()).sum();
+    let visuals: usize = urdf.links.iter().map(|l| l.visual.len()).sum();
+    assert!(visuals > collisions, "the shipped URDF has visual geometry ({visuals} visuals)");
+    let w = world(&m, &config(Default::default()));
+    assert_eq!(w.robot().collider_body.len(), collisions, "one collider per <collision>, none per <visual>");
+    // Every link is drawn, in its URDF materials' colours.
+    let drawn = m.visuals();
+    assert_eq!(drawn.len(), m.link_names.len());
+    for (name, v) in drawn {
+        assert!(!v.is_empty(), "{name} has nothing to draw");
+    }
+    let hand = &drawn.iter().find(|(n, _)| n == "left_wrist_link").unwrap().1[0];
+    assert_eq!(hand.shape, sb_sim::robot::VisualShape::Sphere { radius: 0.035 });
+    assert_eq!(hand.rgba, [0.92, 0.55, 0.2, 1.0], "named material resolved from the robot's <material> list");
+}
+
+#[test]
+fn a_link_without_visuals_is_drawn_from_its_collision_shapes() {
+    // Strip the pelvis's <visual>: its collision box stands in, in the default colour.
+    let text = urdf_text();
+    let start = text.find("<link name=\"pelvis\">").unwrap();
+    let v0 = start + text[start..].find("<visual>").unwrap();
+    let v1 = v0 + text[v0..].find("</visual>").unwrap() + "</visual>".len();
+    let stripped = format!("{}{}", &text[..v0], &text[v1..]);
+    let m = sb_sim::RobotModel::from_urdf_str(&stripped, std::path::Path::new("stripped.urdf")).unwrap();
+    let pelvis = &m.visuals().iter().find(|(n, _)| n == "pelvis").unwrap().1;
+    assert_eq!(pelvis.len(), 1);
+    assert_eq!(pelvis[0].shape, sb_sim::robot::VisualShape::Box { size: [0.14, 0.31, 0.09] });
+    assert_eq!(pelvis[0].rgba, sb_sim::robot::visual::DEFAULT_RGBA);
+    assert!((pelvis[0].origin.translation.z + 0.04).abs() < 1e-6);
+}
