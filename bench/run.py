@@ -218,6 +218,24 @@ def ppo_section(iterations):
     return lines, {"ppo_iteration_s": statistics.median(total)}
 
 
+def ray_section(iterations):
+    import ray_overhead
+
+    rows = [{"setup": label, **ray_overhead.run("h1_walking", w, t, iterations)} for label, w, t in ray_overhead.SETUPS]
+    base = rows[0]
+    lines = ["## Ray workers against one process (sb-train --workers, h1_walking default config)", "",
+             f"{base['transitions']:,} transitions per PPO iteration (256 envs × 24 steps), split evenly over the "
+             "workers; local Ray instance on this machine; learner with 2 torch threads. Medians of "
+             f"{iterations} iterations after one warm-up.", "",
+             "| setup | collect (s/it) | update (s/it) | iteration (s) | env steps/s | vs one process | "
+             "weights out, transitions in (MB/it) |", "|---|---|---|---|---|---|---|"]
+    for r in rows:
+        mb = f"{r['bytes_out'] / 1e6:.2f}, {r['bytes_in'] / 1e6:.1f}" if r["workers"] else "—"
+        lines.append(f"| {r['setup']} | {r['collect_s']:.3f} | {r['learn_s']:.3f} | {r['iteration_s']:.3f} | "
+                     f"{r['steps_per_s']:,.0f} | {base['iteration_s'] / r['iteration_s']:.2f}× | {mb} |")
+    return lines, {f"ray_{r['workers']}w_{r['threads']}t_iteration_s": r["iteration_s"] for r in rows}
+
+
 def inference_section(repeats):
     import inference
 
@@ -293,16 +311,17 @@ def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--quick", action="store_true", help="fewer repeats and shorter runs (a smoke test, noisy)")
     p.add_argument("--out", default=os.path.join(REPO, "docs", "performance.md"))
-    p.add_argument("--only", help="comma-separated sections: sim,patch,env,ppo,inference,eval,growth")
+    p.add_argument("--only", help="comma-separated sections: sim,patch,env,ppo,ray,inference,eval,growth")
     a = p.parse_args()
     reps, secs = (2, 0.5) if a.quick else (5, 1.5)
-    only = set(a.only.split(",")) if a.only else {"sim", "patch", "env", "ppo", "inference", "eval", "growth"}
+    only = set(a.only.split(",")) if a.only else {"sim", "patch", "env", "ppo", "ray", "inference", "eval", "growth"}
     subprocess.run(["cargo", "build", "-q", "--release", "-p", "sb-sim", "--examples"], cwd=REPO, check=True)
     t0 = time.time()
     sections, headline = [], {}
     png = os.path.join(os.path.dirname(a.out), "performance-growth.png")
     steps = [("sim", lambda: sim_section(reps, secs)), ("patch", lambda: patch_section(3 if not a.quick else 1, secs, 3 if not a.quick else 1)), ("env", lambda: env_section(5 if not a.quick else 1, 5 if not a.quick else 1)),
-             ("ppo", lambda: ppo_section(5 if not a.quick else 1)), ("inference", lambda: inference_section(7 if not a.quick else 2)),
+             ("ppo", lambda: ppo_section(5 if not a.quick else 1)), ("ray", lambda: ray_section(5 if not a.quick else 1)),
+             ("inference", lambda: inference_section(7 if not a.quick else 2)),
              ("eval", lambda: sb_eval_section(3 if not a.quick else 1)), ("growth", lambda: growth_section(3 if not a.quick else 1, 1.0 if not a.quick else 0.3, png))]
     for name, fn in steps:
         if name in only:

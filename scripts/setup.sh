@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Sets up a fresh machine: a virtual environment in .venv with the skillblender package (Rust core
-# built by maturin, release mode) and its training, test and rendering dependencies. Idempotent.
+# built by maturin, release mode) and its training, test, rendering and Ray dependencies. Idempotent.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/env.sh
@@ -14,5 +14,5 @@ fi
 .venv/bin/python -m pip install -q --upgrade pip
 .venv/bin/python -m pip install -q maturin
 # `pip install .` builds the pyo3 extension with maturin (release) and installs the package.
-.venv/bin/python -m pip install -q -e ".[train,test,render]"
+.venv/bin/python -m pip install -q -e ".[train,test,render,ray]"
 echo "setup done: activate with 'source .venv/bin/activate'"

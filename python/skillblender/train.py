@@ -63,22 +63,46 @@ def _write_atomic(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+def _make_env(name: str, cfg: dict, seed: int, threads: int | None, num_envs: int):
+    from . import make
+
+    try:
+        return make(name, num_envs, seed=seed, threads=threads, **cfg.get("env_overrides", {}))
+    except (ValueError, TypeError, MemoryError) as e:  # bad --env, --num-envs, --threads, --seed
+        raise CliError(str(e)) from None
+
+
+def _rsl_env(name: str, env, cfg: dict):
+    """The rsl-rl view of `env`: PPO's actions are joint targets, or for `BlenderOutputModel` the
+    blender's outputs (exploration noise on them; the env blends the frozen skills)."""
+    from .configs import is_task
+    from .rsl import BlendingEnv, RslRlEnv
+
+    if is_task(name) and cfg["actor"]["class_name"].endswith(":BlenderOutputModel"):
+        a = cfg["actor"]
+        a["num_joints"] = env.num_actions
+        return BlendingEnv(env, a["skills"], a["task_goal_dim"], a.get("per_joint", True))
+    return RslRlEnv(env)
+
+
+def _new_runner(runner_class, rsl_env, cfg: dict):
+    with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the model summaries
+        return runner_class(rsl_env, cfg, log_dir=None, device="cpu")
+
+
 def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Path | None = None,
-           run_dir: Path | None = None):
+           run_dir: Path | None = None, workers: int = 0, ray_address: str | None = None):
+    """(env, rsl_env, runner). With `workers`, the rollouts run on that many Ray actors
+    (ray_rollouts.py): `env` is then a one-world env for the run's metadata, `rsl_env` their view."""
     import torch
 
-    from . import make
     from .configs import is_task
     from .paths import policies_dir
-    from .rsl import BlendingEnv, RslRlEnv
 
     runner_class = _runner_class()
     torch.manual_seed(seed)
     np.random.seed(seed)
-    try:
-        env = make(name, cfg["num_envs"], seed=seed, threads=threads, **cfg.get("env_overrides", {}))
-    except (ValueError, TypeError, MemoryError) as e:  # bad --env, --num-envs, --threads, --seed
-        raise CliError(str(e)) from None
+    env = _make_env(name, cfg, seed, threads, 1 if workers else cfg["num_envs"])
     if is_task(name) and "skills" not in cfg["actor"]:
         # A new blender run copies its frozen skills into the run: resuming or exporting it later
         # uses exactly these, whatever happens to assets/policies meanwhile.
@@ -96,16 +120,19 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
             paths.append(str(dst.resolve()))
         cfg["actor"]["skills"] = paths
         cfg["actor"]["task_goal_dim"] = env.obs_layout["goal"].stop
-    if is_task(name) and cfg["actor"]["class_name"].endswith(":BlenderOutputModel"):
-        # Exploration noise on the blender's outputs: they are PPO's actions, the env blends.
-        a = cfg["actor"]
-        rsl_env = BlendingEnv(env, a["skills"], a["task_goal_dim"], a.get("per_joint", True))
-        a["num_joints"] = env.num_actions
+    if workers:
+        from . import ray_rollouts
+
+        try:
+            rsl_env = ray_rollouts.RayEnv(name, cfg, seed, workers, threads or 1, ray_address)
+        except (ImportError, ValueError) as e:
+            raise CliError(str(e)) from None
+        runner_class = ray_rollouts.runner_class(runner_class)
+        if is_task(name) and cfg["actor"]["class_name"].endswith(":BlenderOutputModel"):
+            cfg["actor"]["num_joints"] = env.num_actions
     else:
-        rsl_env = RslRlEnv(env)
-    with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the model summaries
-        runner = runner_class(rsl_env, cfg, log_dir=None, device="cpu")
-    return env, rsl_env, runner
+        rsl_env = _rsl_env(name, env, cfg)
+    return env, rsl_env, _new_runner(runner_class, rsl_env, cfg)
 
 
 def _runner_class():
@@ -359,6 +386,13 @@ def _check_args(args) -> None:
         raise CliError("--init-from starts a new run from a policy; it cannot be combined with --resume")
     if args.resume and getattr(args, "skills_dir", None):
         raise CliError("--skills-dir applies to a new run; a resumed run keeps the skills it started with")
+    if args.workers is not None and args.workers < 1:
+        raise CliError(f"--workers must be ≥ 1, got {args.workers}")
+    if args.ray_address and not args.workers:
+        raise CliError("--ray-address joins a Ray cluster for --workers; pass --workers N too")
+    if args.workers and args.num_envs is not None and args.num_envs < args.workers:
+        raise CliError(f"--num-envs {args.num_envs} cannot be split over --workers {args.workers} "
+                       "(each worker needs at least one env)")
 
 
 def train(args, argv: list[str] | None = None) -> tuple[Path, int]:
@@ -415,7 +449,20 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
 
     torch.set_num_threads(args.torch_threads)
 
-    env, rsl_env, runner = _build(args.skill, cfg, seed, args.threads, getattr(args, "skills_dir", None), out)
+    workers = getattr(args, "workers", None) or 0
+    if workers:
+        session["workers"] = workers
+    env, rsl_env, runner = _build(args.skill, cfg, seed, args.threads, getattr(args, "skills_dir", None), out,
+                                  workers=workers, ray_address=getattr(args, "ray_address", None))
+    try:
+        return _train_with(args, out, resume, meta, session, cfg, seed, iterations, env, rsl_env, runner, stop,
+                           torch, tqdm)
+    finally:
+        if hasattr(rsl_env, "close"):
+            rsl_env.close()  # the Ray workers (and a local Ray instance that sb-train started)
+
+
+def _train_with(args, out, resume, meta, session, cfg, seed, iterations, env, rsl_env, runner, stop, torch, tqdm):
     out.mkdir(parents=True, exist_ok=True)
     runner.logger.log_dir = str(out / "tensorboard")
     env_steps, wall0, start_it = 0, 0.0, 0
@@ -447,8 +494,8 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
     meta["sessions"].append(session)
     _write_atomic(out / CONFIG, json.dumps(meta, indent=2) + "\n")
 
-    last_it, env_steps, wall, reason = _loop(args, cfg, env, rsl_env, runner, out, start_it, iterations,
-                                             env_steps, wall0, stop, tqdm, torch)
+    last_it, env_steps, wall, reason, failure = _loop(args, cfg, env, rsl_env, runner, out, start_it, iterations,
+                                                      env_steps, wall0, stop, tqdm, torch)
     if runner.logger.writer is not None:
         runner.logger.stop_logging_writer()
     if last_it >= start_it:  # something was trained in this session: keep it
@@ -458,6 +505,10 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
                      extra={"seed": seed, "wall_s": round(wall, 1)})
     session.update(ended_iteration=last_it, env_steps=env_steps, stopped=reason)
     _write_atomic(out / CONFIG, json.dumps(meta, indent=2) + "\n")
+    if failure:
+        kept = (f"saved and exported after iteration {last_it}" if last_it >= start_it
+                else f"nothing trained in this session; {out / CHECKPOINT} is as it was")
+        raise TrainingError(f"{failure}: the run stopped; {kept}; continue with --resume {out}")
     if stop.signum and last_it < start_it:
         print(f"interrupted by {signal.Signals(stop.signum).name} before this session's first iteration; "
               "nothing was trained or saved")
@@ -467,6 +518,10 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
     else:
         print(f"done: {last_it + 1} iterations, {env_steps:,} env steps, {wall / 3600:.2f} h; policy in {out / 'policy'}")
     return out
+
+
+class TrainingError(Exception):
+    """A run that had to stop (a lost Ray worker), after saving what was trained."""
 
 
 class _StopTraining(Exception):
@@ -487,7 +542,7 @@ class _IterationHook:
         self.args, self.runner, self.out, self.stop = args, runner, out, stop
         self.end_it, self.env_steps, self.wall0 = start_it + iterations, env_steps, wall0
         self.last_it = start_it - 1
-        self.steps_per_iter = cfg["num_steps_per_env"] * env.num_envs
+        self.steps_per_iter = cfg["num_steps_per_env"] * runner.env.num_envs  # all workers' envs
         self.deadline = time.time() + args.max_hours * 3600 if args.max_hours else None
         self.t_start = time.time()
         # Critic warm-up: a warm-started actor meets a fresh critic whose first value estimates are
@@ -543,9 +598,13 @@ class _IterationHook:
 
 def _loop(args, cfg, env, rsl_env, runner, out, start_it, iterations, env_steps, wall0, stop, tqdm, torch):
     """The PPO iterations: rsl-rl's `OnPolicyRunner.learn()` with `_IterationHook`; returns the last
-    completed iteration, env steps, wall time and why it ended."""
+    completed iteration, env steps, wall time, why it ended, and the failure that stopped it (a
+    lost Ray worker: the iterations completed before it are kept)."""
+    from .ray_rollouts import WorkerLost
+
     hook = _IterationHook(args, cfg, env, runner, out, start_it, iterations, env_steps, wall0, stop, tqdm)
     reason = "interrupted" if stop.signum else "finished"  # a signal during set-up: train nothing
+    failure = None
     runner.current_learning_iteration = start_it
     try:
         if not stop.signum:
@@ -554,9 +613,12 @@ def _loop(args, cfg, env, rsl_env, runner, out, start_it, iterations, env_steps,
                 runner.learn(iterations, init_at_random_ep_len=True)
     except _StopTraining as e:
         reason = e.reason
+    except WorkerLost as e:
+        reason, failure = "worker-lost", str(e)
+        runner.current_learning_iteration = hook.last_it  # what the checkpoint holds
     finally:
         hook.close()
-    return hook.last_it, hook.env_steps, hook.wall, reason
+    return hook.last_it, hook.env_steps, hook.wall, reason, failure
 
 
 def _read_progress(run: Path) -> list[dict]:
@@ -684,6 +746,14 @@ def _run_args(s, what: str) -> None:
                    help="where rsl-rl logs the training curves (default tensorboard, in <out>/tensorboard: "
                         "`tensorboard --logdir <out>`); wandb and neptune need their package and login")
     s.add_argument("--log-project", metavar="NAME", help="wandb / neptune project (default: skillblender)")
+    s.add_argument("--workers", type=int, metavar="N",
+                   help="collect the rollouts on N Ray actors, each with its share of --num-envs, its own seed "
+                        "(the run's + 1000·k) and --threads simulator threads (default 1); the learner stays rsl-rl's "
+                        "PPO in this process. Starts a local Ray instance unless --ray-address. Needs "
+                        "`pip install -e .[ray]`; docs/scaling.md")
+    s.add_argument("--ray-address", metavar="ADDR",
+                   help="with --workers: join this Ray cluster (e.g. 10.0.0.1:6379, or `auto` for the one "
+                        "`ray start --head` made on this machine)")
     if what == "skill":
         s.add_argument("--symmetry", action="store_true",
                        help="h1_walking: rsl-rl's symmetry extension with a left-right mirror loss (the policy "
@@ -698,13 +768,17 @@ class _Parser(argparse.ArgumentParser):
 
 
 def main(argv=None) -> None:
-    """Exit status: 0 finished (or stopped by --max-hours), 2 a usage error, 128 + signal when
-    interrupted (130 Ctrl-C, 143 SIGTERM) after saving."""
+    """Exit status: 0 finished (or stopped by --max-hours), 1 a run that had to stop (a lost Ray
+    worker) after saving, 2 a usage error, 128 + signal when interrupted (130 Ctrl-C, 143 SIGTERM)
+    after saving."""
     try:
         signum = _main(argv)
     except CliError as e:
         print(f"sb-train: error: {e}", file=sys.stderr)
         raise UsageExit(str(e)) from None
+    except TrainingError as e:
+        print(f"sb-train: error: {e}", file=sys.stderr)
+        raise SystemExit(1) from None
     except KeyboardInterrupt:  # a second Ctrl-C, or one before the handler was installed
         print("sb-train: stopped at once; the run keeps its last checkpoint", file=sys.stderr)
         raise SystemExit(128 + signal.SIGINT) from None
