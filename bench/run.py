@@ -336,12 +336,33 @@ def main():
             f"rustc {subprocess.run(['rustc', '--version'], capture_output=True, text=True).stdout.split()[1]} "
             f"(release, LTO, rustflags `{os.environ.get('RUSTFLAGS') or os.environ.get('CARGO_BUILD_RUSTFLAGS', '')}`). Suite wall time {time.time() - t0:.0f} s. "
             f"Medians of repeated runs, (min–max).", ""]
+    if a.only and os.path.exists(a.out):
+        # A partial run replaces its own sections of the existing report and keeps the others.
+        sections, headline, head = merge_report(a.out, sections, headline, head, sorted(only))
     report = "\n\n".join(["\n".join(head)] + sections) + "\n"
     with open(a.out, "w") as f:
         f.write(report)
     with open(os.path.splitext(a.out)[0] + ".json", "w") as f:
         json.dump(headline, f, indent=1)
     print(report)
+
+
+def merge_report(path, new_sections, new_headline, head, names):
+    """The report at `path` with the sections of the same title (their `## ` line) replaced by
+    `new_sections` (new titles appended), its headline figures updated, and its header kept with a
+    line saying which sections were re-run and when."""
+    text = open(path).read()
+    parts = text.split("\n\n## ")
+    old_head, old_sections = parts[0], ["## " + p.rstrip("\n") for p in parts[1:]]
+    title = lambda s: s.splitlines()[0]  # noqa: E731
+    fresh = {title(s): s for s in new_sections}
+    merged = [fresh.pop(title(s), s) for s in old_sections] + list(fresh.values())
+    headline_path = os.path.splitext(path)[0] + ".json"
+    old_headline = json.load(open(headline_path)) if os.path.exists(headline_path) else {}
+    note = (f"Sections {', '.join(names)} re-run {datetime.datetime.now().isoformat(timespec='minutes')} "
+            f"(`python bench/run.py --only {','.join(names)}`); the others are from the run above.")
+    kept = [ln for ln in old_head.rstrip("\n").splitlines() if not ln.startswith(f"Sections {', '.join(names)} re-run")]
+    return merged, {**old_headline, **new_headline}, kept + ["", note]
 
 
 if __name__ == "__main__":
