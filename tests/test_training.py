@@ -219,3 +219,21 @@ def test_the_loop_is_rsl_rls_runner(tmp_path, monkeypatch):
     assert torch.load(out / "checkpoint.pt", weights_only=False)["iter"] == 4
     assert not list((out / "tensorboard").glob("*.pt"))
     assert len((out / "progress.csv").read_text().strip().splitlines()) == 1 + 5
+
+
+def test_export_a_numbered_checkpoint(tmp_path, capsys):
+    run = tmp_path / "run"
+    sb_train(["skill", "h1_reaching", "--out", str(run), "--iterations", "3", "--num-envs", "4", "--threads", "1",
+              "--torch-threads", "1", "--keep-checkpoints", "--set", "save_interval=1"])
+    assert sorted(p.name for p in (run / "checkpoints").iterdir()) == ["model_1.pt", "model_2.pt", "model_3.pt"]
+    final = (run / "policy" / "policy.safetensors").read_bytes()
+    sb_train(["export", str(run), "--to", str(tmp_path / "first"), "--checkpoint", str(run / "checkpoints" / "model_1.pt")])
+    first = json.loads((tmp_path / "first" / "policy.json").read_text())
+    assert first["training"]["iterations"] == 1 and first["training"]["env_steps"] == 4 * 24
+    assert (tmp_path / "first" / "training_curve.png").stat().st_size > 1000
+    assert (run / "policy" / "policy.safetensors").read_bytes() == final, "the run's own export is left alone"
+    obs = np.random.default_rng(2).normal(size=(4, 69)).astype(np.float32)
+    assert not np.array_equal(load_policy(tmp_path / "first")(obs), load_policy(run / "policy")(obs))
+    with pytest.raises(SystemExit) as e:
+        sb_train(["export", str(run), "--to", str(tmp_path / "x"), "--checkpoint", str(run / "nope.pt")])
+    assert e.value.code == 2 and "nope.pt" in capsys.readouterr().err

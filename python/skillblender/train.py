@@ -634,14 +634,15 @@ def _read_progress(run: Path) -> list[dict]:
     return rows
 
 
-def plot_curve(run: Path, png: Path, title: str, stages: list[dict] | None = None) -> None:
+def plot_curve(run: Path, png: Path, title: str, stages: list[dict] | None = None, until: int | None = None) -> None:
     """Mean return and episode length against env steps; `stages` (the sidecar's
-    training.stages, for a policy trained in several runs) draws each run's start."""
+    training.stages, for a policy trained in several runs) draws each run's start; `until`: the
+    last iteration drawn (that of an exported checkpoint)."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    rows = _read_progress(run)
+    rows = [r for r in _read_progress(run) if until is None or int(r["iteration"]) <= until]
     steps = np.array([float(r["env_steps"]) for r in rows]) / 1e6
     rew = np.array([float(r["mean_reward"]) for r in rows])
     length = np.array([float(r["mean_episode_length"]) for r in rows])
@@ -665,42 +666,58 @@ def plot_curve(run: Path, png: Path, title: str, stages: list[dict] | None = Non
     plt.close(fig)
 
 
-def export_checkpoint(run: Path) -> None:
-    """Re-exports `run/policy` from the run's last checkpoint (e.g. after an interrupted run)."""
+def export_checkpoint(run: Path, checkpoint: Path | None = None, dest: Path | None = None) -> int:
+    """Exports a checkpoint of `run` (default: its last, `checkpoint.pt`) as a policy into `dest`
+    (default: `run/policy`, e.g. after an interrupted run); returns the checkpoint's iteration."""
     import torch
 
     from .export import export_actor
 
-    if not (run / CHECKPOINT).is_file() or not (run / "config.json").is_file():
-        raise CliError(f"{run} has no {CHECKPOINT} and config.json")
+    checkpoint = checkpoint or run / CHECKPOINT
+    if not checkpoint.is_file() or not (run / "config.json").is_file():
+        raise CliError(f"{run} has no {checkpoint.name} and config.json" if checkpoint.parent == run
+                       else f"cannot export: {checkpoint} or {run / 'config.json'} does not exist")
     meta = json.loads((run / "config.json").read_text())
     cfg = meta["train"]
     cfg["num_envs"] = 2
     env, _, runner = _build(meta["skill"], cfg, meta["seed"], 1)
-    loaded = torch.load(run / CHECKPOINT, weights_only=False, map_location="cpu")
-    runner.alg.load(loaded, None, True)
+    try:
+        loaded = torch.load(checkpoint, weights_only=False, map_location="cpu")
+        runner.alg.load(loaded, None, True)
+    except Exception as e:  # noqa: BLE001 - torch raises many kinds; the message says which
+        raise CliError(f"cannot load {checkpoint} into the {meta['skill']} run's model: {str(e).splitlines()[0]}") from None
     infos = loaded["infos"]
-    export_actor(runner.alg.get_policy(), run / "policy", env=env, iterations=int(loaded["iter"]) + 1,
+    export_actor(runner.alg.get_policy(), dest or run / "policy", env=env, iterations=int(loaded["iter"]) + 1,
                  env_steps=int(infos["env_steps"]), extra={"seed": meta["seed"], "wall_s": round(float(infos["wall_s"]), 1)})
+    return int(loaded["iter"])
 
 
 def export(args) -> None:
     import shutil
 
     run, to = Path(args.run), Path(args.to)
-    if args.from_checkpoint:
-        export_checkpoint(run)
-    if not (run / "policy" / "policy.json").is_file():
-        raise CliError(f"{run} has no exported policy (train it first, or pass --from-checkpoint)")
-    _read_progress(run)  # checked before anything is copied
-    to.mkdir(parents=True, exist_ok=True)
-    for f in ("policy.json", "policy.safetensors"):
-        shutil.copy(run / "policy" / f, to / f)
-    if (run / "policy" / "skills").is_dir():  # a blender carries its frozen skills
-        shutil.rmtree(to / "skills", ignore_errors=True)
-        shutil.copytree(run / "policy" / "skills", to / "skills")
+    until = None
+    if args.checkpoint:
+        # A numbered checkpoint (checkpoints/model_<it>.pt) straight into --to; run/policy is left alone.
+        if args.from_checkpoint:
+            raise CliError("--checkpoint FILE exports that checkpoint; --from-checkpoint the run's last one: pick one")
+        _read_progress(run)
+        to.mkdir(parents=True, exist_ok=True)
+        until = export_checkpoint(run, Path(args.checkpoint), to)
+    else:
+        if args.from_checkpoint:
+            export_checkpoint(run)
+        if not (run / "policy" / "policy.json").is_file():
+            raise CliError(f"{run} has no exported policy (train it first, or pass --from-checkpoint)")
+        _read_progress(run)  # checked before anything is copied
+        to.mkdir(parents=True, exist_ok=True)
+        for f in ("policy.json", "policy.safetensors"):
+            shutil.copy(run / "policy" / f, to / f)
+        if (run / "policy" / "skills").is_dir():  # a blender carries its frozen skills
+            shutil.rmtree(to / "skills", ignore_errors=True)
+            shutil.copytree(run / "policy" / "skills", to / "skills")
     meta = json.loads((to / "policy.json").read_text())
-    plot_curve(run, to / "training_curve.png", f"{meta['env']}: PPO on CPU", meta["training"].get("stages"))
+    plot_curve(run, to / "training_curve.png", f"{meta['env']}: PPO on CPU", meta["training"].get("stages"), until)
     if args.onnx:
         from .onnx_export import export_onnx
 
@@ -806,6 +823,9 @@ def _main(argv) -> int:
     e.add_argument("--to", required=True)
     e.add_argument("--from-checkpoint", action="store_true",
                    help="export the run's last checkpoint (for a run that was stopped before it finished)")
+    e.add_argument("--checkpoint", metavar="FILE",
+                   help="export this checkpoint of the run instead, e.g. RUN/checkpoints/model_8449.pt (kept by "
+                        "--keep-checkpoints), with the training curve up to its iteration; RUN/policy is not touched")
     e.add_argument("--onnx", action="store_true",
                    help="also write policy.onnx: obs → actions in one graph (a blender with its frozen skills; "
                         "needs `pip install -e .[onnx]`; run it with onnxruntime)")
