@@ -72,13 +72,19 @@ def _make_env(name: str, cfg: dict, seed: int, threads: int | None, num_envs: in
         raise CliError(str(e)) from None
 
 
+def _blends_in_env(name: str, cfg: dict) -> bool:
+    """A `BlenderOutputModel` blender: PPO's actions are the blender's outputs, blended in the env."""
+    from .configs import is_task
+
+    return is_task(name) and cfg["actor"]["class_name"].endswith(":BlenderOutputModel")
+
+
 def _rsl_env(name: str, env, cfg: dict):
     """The rsl-rl view of `env`: PPO's actions are joint targets, or for `BlenderOutputModel` the
     blender's outputs (exploration noise on them; the env blends the frozen skills)."""
-    from .configs import is_task
     from .rsl import BlendingEnv, RslRlEnv
 
-    if is_task(name) and cfg["actor"]["class_name"].endswith(":BlenderOutputModel"):
+    if _blends_in_env(name, cfg):
         a = cfg["actor"]
         a["num_joints"] = env.num_actions
         return BlendingEnv(env, a["skills"], a["task_goal_dim"], a.get("per_joint", True))
@@ -128,7 +134,7 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
         except (ImportError, ValueError) as e:
             raise CliError(str(e)) from None
         runner_class = ray_rollouts.runner_class(runner_class)
-        if is_task(name) and cfg["actor"]["class_name"].endswith(":BlenderOutputModel"):
+        if _blends_in_env(name, cfg):
             cfg["actor"]["num_joints"] = env.num_actions
     else:
         rsl_env = _rsl_env(name, env, cfg)

@@ -377,6 +377,8 @@ pub fn evaluate(
     env.reset(&mut bufs.view())?;
     // The log starts at t = 0: the state after the reset, before the first action.
     let observed = spec.observed.min(n);
+    // Task error of each observed rollout in the current step (reused: no allocation per step).
+    let mut step_errors: Vec<Option<f64>> = vec![None; observed];
     for i in 0..observed {
         observer(&StepView {
             rollout: i,
@@ -418,7 +420,7 @@ pub fn evaluate(
         controller.act(&bufs.obs, n, &mut actions, BlendTrace { weights: &mut weights, subgoals: &mut subgoals });
         env.step(&actions, &mut bufs.view())?;
         steps_done = t + 1;
-        let mut step_errors = vec![None; observed];
+        step_errors.fill(None);
         for (i, r) in rollouts.iter_mut().enumerate() {
             if !active[i] {
                 continue;
