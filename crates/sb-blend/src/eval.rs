@@ -8,7 +8,7 @@ use std::sync::Arc;
 
 use sb_sim::envs::metrics::mean_abs;
 use sb_sim::envs::rng::Rng;
-use sb_sim::envs::{EnvConfig, EnvKind, Metric, OwnedBuffers, Skill, VecEnv};
+use sb_sim::envs::{EnvConfig, EnvKind, Metric, OwnedBuffers, Skill, Termination, VecEnv};
 use sb_sim::{assets_dir, h1::NUM_JOINTS, RobotModel, SimError};
 
 use crate::blend::{BlendTrace, BlendedPolicy, Blender};
@@ -118,6 +118,10 @@ pub const COMMAND_GRID: ([f32; 5], [f32; 3], [f32; 3]) =
 /// another one drawn at random; errors are read from 1 s after each switch on.
 const GRID_HOLD_S: (f32, f32) = (2.0, 4.0);
 const GRID_SETTLE_S: f32 = 1.0;
+/// The gait-cycle means average the base velocity over one cycle of the reference gait, which
+/// removes the sway of stepping (a command asks for a mean velocity; within a step the pelvis
+/// swings sideways whatever the command).
+const GRID_CYCLE_S: f32 = sb_sim::envs::context::Gait::CYCLE_S;
 
 fn grid_commands() -> Vec<[f32; 3]> {
     let (vx, vy, wz) = COMMAND_GRID;
@@ -136,9 +140,16 @@ fn grid_commands() -> Vec<[f32; 3]> {
 /// zero command, and each grid command's errors.
 #[derive(Clone, Debug, Default, serde::Serialize)]
 pub struct CommandGridMetrics {
+    /// Mean |v − cmd| of the instantaneous body-frame base velocity, per component.
     pub vx_error: f64,
     pub vy_error: f64,
     pub yaw_rate_error: f64,
+    /// The same of the base velocity averaged over the last gait cycle (`cycle_s`), read once a
+    /// whole cycle lies `settle_s` past the change: tracking without the sway of stepping.
+    pub vx_error_cycle_mean: f64,
+    pub vy_error_cycle_mean: f64,
+    pub yaw_rate_error_cycle_mean: f64,
+    pub cycle_s: f32,
     /// Net drift while commanded to stand (m/s): the base's planar displacement over each zero-command
     /// hold (from `settle_s` after the change to the next change or the end), over the time held.
     pub zero_command_drift: f64,
@@ -157,6 +168,10 @@ pub struct CommandCell {
     pub vx_error: f64,
     pub vy_error: f64,
     pub yaw_rate_error: f64,
+    /// Errors of the gait-cycle means ([`CommandGridMetrics::vx_error_cycle_mean`]).
+    pub vx_error_cycle_mean: f64,
+    pub vy_error_cycle_mean: f64,
+    pub yaw_rate_error_cycle_mean: f64,
     pub samples: usize,
     /// Rollouts that fell while this command was held.
     pub falls: usize,
@@ -181,6 +196,8 @@ pub struct Metrics {
     /// mean |q̇| × mean |τ| (the official definition, quirk 19).
     pub dof_energy: f64,
     pub falls: usize,
+    /// What ended the fallen rollouts, most frequent first.
+    pub terminations: Vec<TerminationCount>,
     pub env_steps: usize,
     pub wall_s: f64,
     /// The command-grid protocol's tracking figures (walking with `command_grid`).
@@ -191,6 +208,43 @@ pub struct Metrics {
     pub regions: Option<Vec<RegionMetrics>>,
     /// True when the evaluation was stopped early: `rollouts` counts only those that had ended.
     pub partial: bool,
+}
+
+/// Fallen rollouts that ended the same way (`link↔partner`).
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct TerminationCount {
+    /// E.g. `pelvis↔ground`, `torso_link↔left_elbow_link`, `non-finite state`.
+    pub cause: String,
+    /// The robot touched itself (the official termination counts arm–torso contact too).
+    pub self_contact: bool,
+    pub rollouts: usize,
+    /// Mean root height at the terminating step, m (standing ≈ 1.0).
+    pub base_height: f64,
+}
+
+/// Groups terminations by cause, most frequent first.
+fn count_terminations<'a>(ends: impl Iterator<Item = &'a Termination>) -> Vec<TerminationCount> {
+    let mut counts: Vec<TerminationCount> = vec![];
+    for t in ends {
+        let cause = t.label();
+        match counts.iter_mut().find(|c| c.cause == cause) {
+            Some(c) => {
+                c.base_height += t.base_height as f64;
+                c.rollouts += 1;
+            }
+            None => counts.push(TerminationCount {
+                cause,
+                self_contact: t.self_contact,
+                rollouts: 1,
+                base_height: t.base_height as f64,
+            }),
+        }
+    }
+    for c in &mut counts {
+        c.base_height /= c.rollouts as f64;
+    }
+    counts.sort_by(|a, b| b.rollouts.cmp(&a.rollouts).then_with(|| a.cause.cmp(&b.cause)));
+    counts
 }
 
 /// One region of the reaching target space (offsets from the rest wrist; y outward for either hand).
@@ -271,12 +325,16 @@ struct Rollout {
     /// Reaching: (region mask, error) per hand at each switch.
     regions: Vec<(u32, f64)>,
     fell: bool,
+    /// What ended it, when it fell.
+    termination: Option<Termination>,
     /// BoxPush: the error after its last non-done step.
     last_error: f64,
     /// Command grid: the planar base position and step where the current zero-command hold started
     /// counting, and the latest counted ones.
     stand_from: Option<([f32; 2], usize)>,
     position: ([f32; 2], usize),
+    /// Command grid: (vx, vy, ωz) of the settled steps of the current hold, the last gait cycle's.
+    cycle: std::collections::VecDeque<[f32; 3]>,
 }
 
 /// Adds the planar displacement and steps of a zero-command hold that is ending to `drift`.
@@ -340,9 +398,11 @@ pub fn evaluate(
             acc: vec![],
             regions: vec![],
             fell: false,
+            termination: None,
             last_error: f64::NAN,
             stand_from: None,
-            position: ([0.0; 2], 0)
+            position: ([0.0; 2], 0),
+            cycle: Default::default(),
         };
         n
     ];
@@ -353,12 +413,16 @@ pub fn evaluate(
     let dt = cfg.sim.policy_dt();
     let hold_steps = |rng: &mut Rng| (rng.uniform(GRID_HOLD_S.0, GRID_HOLD_S.1) / dt).round() as usize;
     let settle = (GRID_SETTLE_S / dt).round() as usize;
+    let cycle_steps = (GRID_CYCLE_S / dt).round() as usize;
     let mut cell = vec![0usize; n];
     let mut switch_at = vec![0usize; n];
     let mut since = vec![0usize; n];
-    // Per grid command: summed |errors| (vx, vy, ωz), planar speed, samples.
+    // Per grid command: summed |errors| (vx, vy, ωz), planar speed, samples; the same of the
+    // gait-cycle means (without speed).
     let mut cell_sums = vec![[0.0f64; 4]; grid.len()];
     let mut cell_count = vec![0usize; grid.len()];
+    let mut cycle_sums = vec![[0.0f64; 3]; grid.len()];
+    let mut cycle_count = vec![0usize; grid.len()];
     let mut cell_falls = vec![0usize; grid.len()];
     // Zero-command holds: summed planar displacement (m) and steps.
     let mut drift = [0.0f64; 2];
@@ -407,6 +471,7 @@ pub fn evaluate(
                     continue;
                 }
                 end_stand(&mut rollouts[i], &mut drift);
+                rollouts[i].cycle.clear();
                 // Another command than the current one.
                 let next = (cell[i] + 1 + (schedule_rng.unit() * (grid.len() - 1) as f32) as usize) % grid.len();
                 cell[i] = next.min(grid.len() - 1);
@@ -428,6 +493,9 @@ pub fn evaluate(
             if bufs.dones[i] > 0.0 {
                 active[i] = false;
                 r.fell = bufs.time_outs[i] == 0.0;
+                if r.fell {
+                    r.termination = env.envs()[i].last_termination().cloned();
+                }
                 if spec.command_grid {
                     cell_falls[cell[i]] += usize::from(r.fell);
                     end_stand(r, &mut drift);
@@ -466,6 +534,18 @@ pub fn evaluate(
                         s[3] += (v.x * v.x + v.y * v.y).sqrt() as f64;
                         cell_count[cell[i]] += 1;
                         r.acc.push(e[0] as f64);
+                        if r.cycle.len() == cycle_steps {
+                            r.cycle.pop_front();
+                        }
+                        r.cycle.push_back([v.x, v.y, base.angvel_body.z]);
+                        if r.cycle.len() == cycle_steps {
+                            let s = &mut cycle_sums[cell[i]];
+                            for a in 0..3 {
+                                let mean = r.cycle.iter().map(|u| u[a] as f64).sum::<f64>() / cycle_steps as f64;
+                                s[a] += (mean - g[a] as f64).abs();
+                            }
+                            cycle_count[cell[i]] += 1;
+                        }
                     }
                     Some(e[0] as f64)
                 }
@@ -550,13 +630,18 @@ pub fn evaluate(
             .zip(&cell_sums)
             .zip(&cell_count)
             .zip(&cell_falls)
-            .map(|(((c, s), &k), &falls)| {
+            .zip(cycle_sums.iter().zip(&cycle_count))
+            .map(|((((c, s), &k), &falls), (cs, &kc))| {
                 let m = |x: f64| if k > 0 { x / k as f64 } else { f64::NAN };
+                let mc = |x: f64| if kc > 0 { x / kc as f64 } else { f64::NAN };
                 CommandCell {
                     command: *c,
                     vx_error: m(s[0]),
                     vy_error: m(s[1]),
                     yaw_rate_error: m(s[2]),
+                    vx_error_cycle_mean: mc(cs[0]),
+                    vy_error_cycle_mean: mc(cs[1]),
+                    yaw_rate_error_cycle_mean: mc(cs[2]),
                     samples: k,
                     falls,
                 }
@@ -564,11 +649,23 @@ pub fn evaluate(
             .collect();
         let total: usize = cell_count.iter().sum();
         let component = |a: usize| cell_sums.iter().map(|s| s[a]).sum::<f64>() / total.max(1) as f64;
+        let cycles: usize = cycle_count.iter().sum();
+        let cycle_component = |a: usize| {
+            if cycles > 0 {
+                cycle_sums.iter().map(|s| s[a]).sum::<f64>() / cycles as f64
+            } else {
+                f64::NAN
+            }
+        };
         let zero = grid.iter().position(|c| *c == [0.0; 3]).expect("the grid holds the zero command");
         CommandGridMetrics {
             vx_error: component(0),
             vy_error: component(1),
             yaw_rate_error: component(2),
+            vx_error_cycle_mean: cycle_component(0),
+            vy_error_cycle_mean: cycle_component(1),
+            yaw_rate_error_cycle_mean: cycle_component(2),
+            cycle_s: GRID_CYCLE_S,
             zero_command_drift: if drift[1] > 0.0 { drift[0] / (drift[1] * dt as f64) } else { f64::NAN },
             zero_command_speed: if cell_count[zero] > 0 {
                 cell_sums[zero][3] / cell_count[zero] as f64
@@ -613,6 +710,7 @@ pub fn evaluate(
         dof_torque: mean(sums[4]),
         dof_energy: mean(sums[3]) * mean(sums[4]),
         falls,
+        terminations: count_terminations(counted.iter().filter_map(|r| r.termination.as_ref())),
         env_steps: n * steps_done,
         wall_s: start.elapsed().as_secs_f64(),
         commands,

@@ -170,11 +170,19 @@ fn command_grid_reports_every_component_and_is_deterministic() {
         let v = c[key].as_f64().unwrap_or(f64::NAN);
         assert!(v.is_finite() && v >= 0.0, "{key} = {v}");
     }
+    // A mean over a gait cycle is never further from the command than its samples on average
+    // (|mean(v) − c| ≤ mean|v − c|), up to the cycle means starting a cycle later in each hold.
+    for axis in ["vx_error", "vy_error", "yaw_rate_error"] {
+        let (step, cycle) = (c[axis].as_f64().unwrap(), c[format!("{axis}_cycle_mean")].as_f64().unwrap());
+        assert!(cycle.is_finite() && cycle <= step + 0.02, "{axis}: cycle means {cycle}, steps {step}");
+    }
     // A net displacement is never longer than the path: drift ≤ mean speed (up to sampling).
     let (drift, speed) = (c["zero_command_drift"].as_f64().unwrap(), c["zero_command_speed"].as_f64().unwrap());
     assert!(drift <= speed + 0.01, "drift {drift} > speed {speed}");
     let cell_falls: u64 = c["cells"].as_array().unwrap().iter().map(|x| x["falls"].as_u64().unwrap()).sum();
     assert_eq!(cell_falls, runs[0]["falls"].as_u64().unwrap());
+    let ended: u64 = runs[0]["terminations"].as_array().unwrap().iter().map(|x| x["rollouts"].as_u64().unwrap()).sum();
+    assert_eq!(ended, cell_falls, "every fall has its cause");
     // Six 24-s rollouts switching every 2–4 s visit many grid commands.
     let visited = c["cells"].as_array().unwrap().iter().filter(|x| x["samples"].as_u64().unwrap() > 0).count();
     assert!(visited >= 20, "{visited} commands visited");

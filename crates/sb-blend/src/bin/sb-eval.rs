@@ -386,6 +386,10 @@ fn print_table(m: &Metrics) {
         );
         println!("| command grid: mean \\|ωz − cmd\\| (rad/s) | {:.4} |", c.yaw_rate_error);
         println!(
+            "| command grid, {:.2}-s gait-cycle means: \\|vx − cmd\\| / \\|vy − cmd\\| (m/s), \\|ωz − cmd\\| (rad/s) | {:.4} / {:.4}, {:.4} |",
+            c.cycle_s, c.vx_error_cycle_mean, c.vy_error_cycle_mean, c.yaw_rate_error_cycle_mean
+        );
+        println!(
             "| command grid: zero command: net drift / mean planar speed (m/s) | {:.4} / {:.4} |",
             c.zero_command_drift, c.zero_command_speed
         );
@@ -405,6 +409,16 @@ fn print_table(m: &Metrics) {
         println!("| reaching, {} | {:.4} m (n = {}) |", r.region, r.error, r.samples);
     }
     println!("| falls | {} / {} |", m.falls, m.rollouts);
+    for t in &m.terminations {
+        let what = if t.self_contact {
+            "self-contact "
+        } else if t.cause.contains('↔') {
+            "contact "
+        } else {
+            ""
+        };
+        println!("| ended by {what}{} | {} rollouts (root at {:.2} m) |", t.cause, t.rollouts, t.base_height);
+    }
     println!(
         "| env steps, wall time | {}, {:.2} s ({:.0} env steps/s incl. inference) |",
         m.env_steps,

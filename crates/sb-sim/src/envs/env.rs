@@ -156,6 +156,33 @@ pub struct Env {
     friction: f32,
     added_mass: f32,
     history: Vec<f32>,
+    /// Why the last episode that ended early ended (kept until the next one does).
+    last_termination: Option<Termination>,
+}
+
+/// What ended an episode early: a contact on one of the spec's `terminate_on` links, or a
+/// non-finite state.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Termination {
+    /// The first `terminate_on` link over the 1-N threshold ("" for a non-finite state).
+    pub link: String,
+    /// What that link touched: "ground", a scene object, or another robot link.
+    pub touching: Vec<String>,
+    /// Whether it touched another robot link (self-contact) rather than the ground or an object.
+    pub self_contact: bool,
+    /// Root height above the ground at that step (m): a fallen robot is far below its standing height.
+    pub base_height: f32,
+}
+
+impl Termination {
+    /// `link↔partner` (the first partner), e.g. `torso_link↔left_elbow_link`, `pelvis↔ground`.
+    pub fn label(&self) -> String {
+        match (self.link.as_str(), self.touching.first()) {
+            ("", _) => "non-finite state".into(),
+            (l, Some(p)) => format!("{l}↔{p}"),
+            (l, None) => l.into(),
+        }
+    }
 }
 
 /// Outcome of one policy step.
@@ -239,6 +266,7 @@ impl Env {
             friction,
             added_mass,
             history: vec![0.0; cfg.critic_frames * frame_dim],
+            last_termination: None,
         };
         env.reset();
         let (markers, points) = (env.bodies.markers.len(), env.goal.marker_points().len());
@@ -536,8 +564,11 @@ impl Env {
             }
         }
 
-        let terminated =
-            self.bodies.terminate.iter().any(|&b| contacts[b].magnitude() > 1.0) || !s.base.position.is_finite();
+        let touched = self.bodies.terminate.iter().copied().find(|&b| contacts[b].magnitude() > 1.0);
+        let terminated = touched.is_some() || !s.base.position.is_finite();
+        if terminated {
+            self.last_termination = Some(self.termination(touched, &s.base));
+        }
         let time_out = self.episode_len >= self.max_steps;
         self.last_qd = s.joints.qd;
         self.last_base_vel = [s.base.linvel_world, s.base.angvel_world];
@@ -559,6 +590,37 @@ impl Env {
             self.write_observations_of(&s, obs, privileged);
         }
         StepResult { reward, done, time_out: time_out && !terminated }
+    }
+
+    /// The cause of a termination at the current state (only computed when one happens).
+    fn termination(&self, link: Option<usize>, base: &BaseState) -> Termination {
+        let Some(b) = link else {
+            return Termination {
+                link: String::new(),
+                touching: vec![],
+                self_contact: false,
+                base_height: base.position.z,
+            };
+        };
+        let link = self.world.robot().bodies[b].0.clone();
+        let touching = self
+            .world
+            .touching_pairs()
+            .into_iter()
+            .filter_map(|(a, c)| match (a == link, c == link) {
+                (true, false) => Some(c),
+                (false, true) => Some(a),
+                _ => None,
+            })
+            .collect::<Vec<_>>();
+        let robot = &self.world.robot().bodies;
+        let self_contact = touching.iter().any(|p| robot.iter().any(|(n, _)| n == p));
+        Termination { link, touching, self_contact, base_height: base.position.z }
+    }
+
+    /// Why the last episode that ended early ended; `None` until one has.
+    pub fn last_termination(&self) -> Option<&Termination> {
+        self.last_termination.as_ref()
     }
 
     /// Overwrites the base velocity with a random one (domain randomisation of §1.6).

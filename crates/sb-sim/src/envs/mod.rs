@@ -16,7 +16,7 @@ pub mod tasks;
 pub mod vec_env;
 
 pub use config::EnvConfig;
-pub use env::{obs_layout, Env, StepResult, PROPRIO_DIM};
+pub use env::{obs_layout, Env, StepResult, Termination, PROPRIO_DIM};
 pub use goals::Goal;
 pub use kind::EnvKind;
 pub use metrics::Metric;

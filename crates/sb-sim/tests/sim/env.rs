@@ -1,5 +1,6 @@
 //! `Env` and `VecEnv` themselves: buffer contracts, determinism per seed and across thread
-//! counts, caller-held goals, autoreset, hand-over starts, and bad input as errors.
+//! counts, caller-held goals, autoreset, hand-over starts, termination causes, and bad input as
+//! errors.
 
 use sb_sim::envs::env::{HANDOVER_BASE_SPEED, HANDOVER_LEG_RANGES};
 use sb_sim::envs::{EnvConfig, EnvKind, OwnedBuffers, Skill, VecEnv};
@@ -188,4 +189,52 @@ fn button_press_rewards_the_left_hand_at_the_button_and_the_right_arm_at_rest() 
             assert!(arm < 0.65, "right arm raised scores {arm}");
         }
     }
+}
+
+/// Steps one env with a constant action until its episode ends early; the step count.
+fn steps_until_terminated(env: &mut VecEnv, action: &[f32; NUM_JOINTS], max_steps: usize) -> Option<usize> {
+    let mut b = OwnedBuffers::for_env(env);
+    env.reset(&mut b.view()).unwrap();
+    for step in 1..=max_steps {
+        env.step(action, &mut b.view()).unwrap();
+        if b.dones[0] == 1.0 && b.time_outs[0] == 0.0 {
+            return Some(step);
+        }
+    }
+    None
+}
+
+#[test]
+fn a_termination_names_the_link_what_it_touched_and_the_root_height() {
+    let kind = EnvKind::Skill(Skill::Walking);
+    let mut env = vec_env(kind, &EnvConfig::for_env(kind), 1, 0, 1);
+    assert!(env.envs()[0].last_termination().is_none(), "nothing has ended yet");
+    // Knees and hips folded hard: the robot collapses onto the ground.
+    let mut collapse = [0.0; NUM_JOINTS];
+    for k in [2, 7] {
+        collapse[k] = -6.0;
+    }
+    for k in [3, 8] {
+        collapse[k] = 8.0;
+    }
+    let steps = steps_until_terminated(&mut env, &collapse, 300).expect("a folded robot falls");
+    let t = env.envs()[0].last_termination().expect("a termination is recorded").clone();
+    assert!(kind.terminate_on().iter().any(|p| t.link.contains(p)), "{t:?}");
+    assert!(t.touching.iter().any(|p| p == "ground") && !t.self_contact, "{t:?}");
+    assert!(t.base_height < 0.7, "fallen: {t:?} after {steps} steps");
+    assert_eq!(t.label(), format!("{}↔ground", t.link));
+}
+
+#[test]
+fn arms_pressed_into_the_torso_end_the_episode_as_self_contact() {
+    // The official termination counts any contact on a `terminate_on` link, the robot's own included.
+    let kind = EnvKind::Skill(Skill::Reaching);
+    let mut env = vec_env(kind, &EnvConfig::for_env(kind), 1, 0, 1);
+    let mut adduct = [0.0; NUM_JOINTS];
+    (adduct[12], adduct[16]) = (-4.0, 4.0); // both shoulder rolls towards the midline
+    steps_until_terminated(&mut env, &adduct, 100).expect("arms swung into the body end the episode");
+    let t = env.envs()[0].last_termination().unwrap();
+    assert!(t.self_contact && t.link == "torso_link", "{t:?}");
+    assert!(t.touching.iter().all(|p| p.contains("shoulder") || p.contains("elbow")), "{t:?}");
+    assert!(t.base_height > 0.9, "still standing: {t:?}");
 }
