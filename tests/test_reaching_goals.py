@@ -38,6 +38,17 @@ def test_targets_stay_within_the_arms_reach():
         assert np.all(~((p[:, 0] < 0.15) & (np.abs(p[:, 1]) < 0.20)))  # never inside the chest
 
 
+
+def test_the_two_targets_never_cross_the_hands():
+    # init_yaw_max=0: the spawn frame is the world frame.
+    env, d = _offsets(n=4000, seed=2)
+    g = env.goals().reshape(-1, 2, 3)
+    apart = g[:, 0, 1] - g[:, 1, 1]
+    assert apart.min() >= 0.10, apart.min()
+    # Each hand alone still goes across the midline (BoxPush pushes sideways with one hand).
+    assert (d[:, 1] < -0.2).mean() > 0.05
+
+
 def test_targets_turn_with_the_spawn_heading_and_are_observed_in_its_frame():
     env = sb.make("h1_reaching", num_envs=500, seed=4, threads=2, init_q_noise=0)
     s = env.state()

@@ -25,6 +25,30 @@ def test_sampled_commands_cover_the_widened_range_with_standing():
     assert np.all(np.linalg.norm(g[moving, :2], axis=1) >= 0.2)
 
 
+
+def test_edge_prob_draws_the_command_box_corners_and_edges():
+    ends = {0: (-0.5, 1.5), 1: (-0.5, 0.5), 2: (-1.0, 1.0)}
+
+    def on_edge(g, k):
+        return np.isin(g[:, k], [ends[k][0], 0.0, ends[k][1]])
+
+    # Every moving command: each component at one of its range's ends or 0 (the zeroing of small
+    # planar commands and the standing share stay as they are).
+    g = sb.make("h1_walking", num_envs=2000, seed=3, threads=2, edge_prob=1.0).goals()
+    assert all(on_edge(g, k).all() for k in range(3))
+    corners = (np.abs(g[:, 2]) == 1.0) & (np.abs(g[:, 1]) == 0.5)
+    assert 0.3 < corners.mean() < 0.5  # 4 of the 9 (vy, ωz) pairs, less standing
+    # Half and half: the uniform share keeps the interior.
+    g = sb.make("h1_walking", num_envs=2000, seed=3, threads=2, edge_prob=0.5).goals()
+    inside = ~on_edge(g, 2)
+    assert 0.3 < inside.mean() < 0.5
+    # The default draws no exact ends.
+    g = sb.make("h1_walking", num_envs=2000, seed=3, threads=2).goals()
+    assert not np.isin(g[:, 2], [-1.0, 1.0]).any()
+    with pytest.raises(ValueError, match="edge_prob"):
+        sb.make("h1_walking", num_envs=1, edge_prob=1.5)
+
+
 def test_commands_change_every_two_to_four_seconds():
     from skillblender.export import load_policy
     from skillblender.paths import policies_dir

@@ -104,6 +104,7 @@ impl Default for EnvConfig {
                 yaw_rate: (-1.0, 1.0),
                 heading: None,
                 stand_prob: 0.15,
+                edge_prob: 0.0,
             },
             goal_period_s: None,
             reward_scales: Vec::new(),
@@ -122,7 +123,7 @@ impl EnvConfig {
     }
 
     /// Names accepted by [`EnvConfig::set`].
-    pub const KEYS: [&'static str; 22] = [
+    pub const KEYS: [&'static str; 23] = [
         "episode_s",
         "only_positive_rewards",
         "obs_noise",
@@ -142,6 +143,7 @@ impl EnvConfig {
         "yaw_rate_max",
         "heading_max",
         "stand_prob",
+        "edge_prob",
         "goal_period_s",
         "goal_period_max_s",
         "implicit_coriolis",
@@ -191,6 +193,7 @@ impl EnvConfig {
             // Switches to heading mode (the official command): ωz steers to a heading in ±v.
             "heading_max" if v >= 0.0 => self.commands.heading = Some((-v, v)),
             "stand_prob" if (0.0..=1.0).contains(&v) => self.commands.stand_prob = v,
+            "edge_prob" if (0.0..=1.0).contains(&v) => self.commands.edge_prob = v,
             "goal_period_s" if v > 0.0 => {
                 let hi = self.goal_period_s.map_or(v, |(_, hi)| hi.max(v));
                 self.goal_period_s = Some((v, hi))

@@ -45,6 +45,10 @@ pub struct CommandRanges {
     /// Share of commands that are exactly zero (stand still), on top of the official zeroing of
     /// ‖(vx, vy)‖ < 0.2.
     pub stand_prob: f32,
+    /// Share of the other commands whose every component is one of {its range's low end, 0, its
+    /// high end}: the corners and edges of the command box, where a uniform draw rarely goes
+    /// (|ωz| > 0.9 rad/s in one command of ten) and where the walking falls were.
+    pub edge_prob: f32,
 }
 
 /// Where the robot's wrists and feet are when it stands in the default pose; goals are offsets.
@@ -59,7 +63,16 @@ pub fn sample_velocity(rng: &mut Rng, r: &CommandRanges) -> Goal {
     if r.stand_prob > 0.0 && rng.unit() < r.stand_prob {
         return Goal::Velocity { cmd: [0.0; 3], heading: None };
     }
-    let mut cmd = [rng.uniform(r.vx.0, r.vx.1), rng.uniform(r.vy.0, r.vy.1), 0.0];
+    let edges = r.edge_prob > 0.0 && rng.unit() < r.edge_prob;
+    // One of {lo, 0, hi} (0 only inside the range), or uniform.
+    let draw = |rng: &mut Rng, (lo, hi): (f32, f32)| {
+        if !edges {
+            return rng.uniform(lo, hi);
+        }
+        let k = (rng.unit() * 3.0) as usize;
+        [lo, if lo < 0.0 && hi > 0.0 { 0.0 } else { lo }, hi][k.min(2)]
+    };
+    let mut cmd = [draw(rng, r.vx), draw(rng, r.vy), 0.0];
     // The official zeroing: small planar commands become "stand" (turning in place stays).
     if (cmd[0] * cmd[0] + cmd[1] * cmd[1]).sqrt() < 0.2 {
         cmd[0] = 0.0;
@@ -68,7 +81,7 @@ pub fn sample_velocity(rng: &mut Rng, r: &CommandRanges) -> Goal {
     match r.heading {
         Some((lo, hi)) => Goal::Velocity { cmd, heading: Some(rng.uniform(lo, hi)) },
         None => {
-            cmd[2] = rng.uniform(r.yaw_rate.0, r.yaw_rate.1);
+            cmd[2] = draw(rng, r.yaw_rate);
             Goal::Velocity { cmd, heading: None }
         }
     }
@@ -131,12 +144,21 @@ fn wide_wrist_target(rng: &mut Rng, wrist: Vector, shoulder: Vector, side: f32) 
     }
 }
 
+/// A pair of targets whose left one is less than this far left of the right one (m, spawn frame)
+/// is drawn again: the forearms (6 cm wide) would cross or touch. Elbow against elbow ended 14 of
+/// the 26 early terminations of the reaching evaluation at iterations 12,399 / 12,649 / 12,899 /
+/// 13,499 (seeds 1 and 2, 100 rollouts each; 21 of the 26 were self-contacts). No task asks for
+/// it: FarReach gives both hands one centre offset, BoxPush moves one hand. Without the rule, 8 %
+/// of the pairs were closer and 3 % crossed.
+pub const HANDS_APART: f32 = 0.10;
+
 pub fn sample_wrists(rng: &mut Rng, a: &Anchors) -> Goal {
-    Goal::Wrists {
-        target: [
-            wide_wrist_target(rng, a.wrists[0], a.shoulders[0], 1.0),
-            wide_wrist_target(rng, a.wrists[1], a.shoulders[1], -1.0),
-        ],
+    loop {
+        let left = wide_wrist_target(rng, a.wrists[0], a.shoulders[0], 1.0);
+        let right = wide_wrist_target(rng, a.wrists[1], a.shoulders[1], -1.0);
+        if left.y - right.y >= HANDS_APART {
+            return Goal::Wrists { target: [left, right] };
+        }
     }
 }
 
