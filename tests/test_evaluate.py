@@ -20,7 +20,8 @@ def test_python_and_sb_eval_report_the_same_metrics(tmp_path, env, extra):
     m = sb.evaluate(env, rollouts=3, seed=5, threads=1, **extra)
     cli = sb_eval_json(tmp_path, "--skill", env, "--rollouts", "3", "--seed", "5", "--threads", "1",
                        *(["--commands", "grid"] if extra else []))
-    for key in ("accuracy", "accuracy_samples", "falls", "env_steps", "root_height", "commands", "regions"):
+    for key in ("accuracy", "accuracy_samples", "falls", "terminations", "env_steps", "root_height", "commands",
+                "regions"):
         assert m.get(key) == cli.get(key), key
     assert m["env"] == env and m["rollouts"] == 3 and not m["partial"]
 
@@ -41,3 +42,18 @@ def test_bad_input_is_a_clear_error(tmp_path):
         sb.evaluate("h1_walking", "scripted")
     with pytest.raises(ValueError, match="missing policy file"):
         sb.evaluate("h1_walking", tmp_path / "nothing", rollouts=1)
+
+
+def test_the_command_grid_plot_is_drawn_and_refused_without_a_grid(tmp_path):
+    from skillblender.evaluate_skill import main
+
+    png = tmp_path / "grid.png"
+    assert main(["h1_walking", "--commands", "grid", "--rollouts", "2", "--threads", "1", "--plot", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20_000
+    with pytest.raises(SystemExit) as e:
+        main(["h1_walking", "--plot", str(tmp_path / "x.png")])
+    assert e.value.code == 2 and not (tmp_path / "x.png").exists()
+    from skillblender.evaluation import plot_command_grid
+
+    with pytest.raises(ValueError, match="no command grid"):
+        plot_command_grid(sb.evaluate("h1_reaching", rollouts=1, threads=1), tmp_path / "y.png")

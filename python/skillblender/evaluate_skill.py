@@ -3,7 +3,7 @@ implementation of the protocols (Rust, `sb_blend::eval`), so Python and `sb-eval
 numbers for the same seed.
 
     python -m skillblender.evaluate_skill h1_reaching [--policy DIR] [--rollouts 20] [--seed 0]
-    python -m skillblender.evaluate_skill h1_walking --commands grid
+    python -m skillblender.evaluate_skill h1_walking --commands grid --plot grid.png
     python -m skillblender.evaluate_skill far_reach --policy scripted
 
     import skillblender as sb
@@ -21,7 +21,7 @@ import json
 import sys
 from pathlib import Path
 
-from .evaluation import evaluate
+from .evaluation import evaluate, plot_command_grid
 
 
 def main(argv=None) -> int:
@@ -35,7 +35,11 @@ def main(argv=None) -> int:
     p.add_argument("--command", type=float, nargs=2, metavar=("VX", "VY"), help="walking: one fixed command (m/s)")
     p.add_argument("--commands", choices=["grid"], help="walking: the command-grid protocol")
     p.add_argument("--json", type=Path, help="also write the metrics here")
+    p.add_argument("--plot", type=Path, metavar="PNG",
+                   help="with --commands grid: heat maps of the per-command errors and falls")
     args = p.parse_args(argv)
+    if args.plot and args.commands != "grid":
+        p.error("--plot draws the command grid: add --commands grid")
     try:
         m = evaluate(args.env, args.policy, rollouts=args.rollouts, seed=args.seed, threads=args.threads,
                      command=args.command, command_grid=args.commands == "grid", skills_dir=args.skills_dir)
@@ -46,6 +50,8 @@ def main(argv=None) -> int:
     print(text)
     if args.json:
         args.json.write_text(text + "\n")
+    if args.plot:
+        print(f"wrote {plot_command_grid(m, args.plot)}", file=sys.stderr)
     return 0
 
 
