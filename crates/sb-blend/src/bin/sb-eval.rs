@@ -25,7 +25,9 @@ use sb_sim::{default_urdf_path, RobotModel};
 observation noise, no friction randomisation, no pushes; the action delay, action noise and base-mass \
 randomisation stay on; deterministic actions. Skills run 24 s (walking) or 8 s (the others) per rollout; \
 far_reach 25 s with a new target every 5 s (accuracy read at each switch); box_push 2.5 s (accuracy: the \
-cube's distance to its goal at the end)."
+cube's distance to its goal at the end). Falls are episodes ended early: the report names what ended each \
+(the `terminate_on` link and what it touched: the ground, an object, or the robot itself, as the official \
+termination counts self-contact too) and the root height then."
 )]
 struct Args {
     /// Skill env: h1_walking, h1_reaching, h1_squatting, h1_stepping.
@@ -55,8 +57,10 @@ struct Args {
     command: Option<Vec<f32>>,
     /// Walking: `grid` runs the command-grid protocol instead: every rollout walks through commands
     /// of the grid vx ∈ {−0.5, 0, 0.5, 1, 1.5} × vy ∈ {−0.5, 0, 0.5} m/s × ωz ∈ {−1, 0, 1} rad/s,
-    /// each held 2–4 s; reports |v − cmd| per component (from 1 s after each change), drift at the
-    /// zero command, per-command errors (JSON) and falls.
+    /// each held 2–4 s; reports |v − cmd| per component (from 1 s after each change) of the
+    /// instantaneous base velocity and of its means over 0.64-s gait cycles (without the sway of
+    /// stepping), drift at the zero command, per-command errors (JSON; `python -m
+    /// skillblender.evaluate_skill … --plot` draws them) and falls.
     #[arg(long, value_parser = ["grid"])]
     commands: Option<String>,
     /// Write an MCAP log of rollout 0's episode here (Foxglove: 3D robot, reward terms, torque; docs/foxglove.md).
