@@ -166,9 +166,9 @@ pub struct Env {
 pub struct Termination {
     /// The first `terminate_on` link over the 1-N threshold ("" for a non-finite state).
     pub link: String,
-    /// What that link touched: "ground", a scene object, or another robot link.
+    /// What that link touched: "ground" and scene objects first, then other robot links.
     pub touching: Vec<String>,
-    /// Whether it touched another robot link (self-contact) rather than the ground or an object.
+    /// Whether it touched only robot links (self-contact), not the ground or an object.
     pub self_contact: bool,
     /// Root height above the ground at that step (m): a fallen robot is far below its standing height.
     pub base_height: f32,
@@ -613,8 +613,12 @@ impl Env {
                 _ => None,
             })
             .collect::<Vec<_>>();
+        // The ground and objects first, so that the label names them when the link touched both.
         let robot = &self.world.robot().bodies;
-        let self_contact = touching.iter().any(|p| robot.iter().any(|(n, _)| n == p));
+        let is_robot = |p: &String| robot.iter().any(|(n, _)| n == p);
+        let mut touching = touching;
+        touching.sort_by_key(is_robot);
+        let self_contact = !touching.is_empty() && touching.iter().all(is_robot);
         Termination { link, touching, self_contact, base_height: base.position.z }
     }
 
