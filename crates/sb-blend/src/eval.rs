@@ -262,13 +262,15 @@ pub type RegionTest = fn([f32; 3]) -> bool;
 
 /// Regions reported for reaching: the official sphere, and the parts the tasks need beyond it (a
 /// target can be in several).
-pub const REACH_REGIONS: [(&str, RegionTest); 6] = [
+pub const REACH_REGIONS: [(&str, RegionTest); 7] = [
     ("all targets", |_| true),
     ("within the official 0.25-m sphere", |d| (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() <= 0.25),
     ("forward, x > +0.30 m", |d| d[0] > 0.30),
     ("high, z > +0.50 m (FarReach)", |d| d[2] > 0.50),
     ("low, z < -0.10 m (table)", |d| d[2] < -0.10),
     ("across the midline, y < -0.15 m", |d| d[1] < -0.15),
+    // Beside BoxPush's cube on the table (`goals::REACH_TABLE_X`, `REACH_TABLE_Z`).
+    ("BoxPush cube band, x > +0.25 m, -0.09 < z < +0.03 m", |d| d[0] > 0.25 && d[2] > -0.09 && d[2] < 0.03),
 ];
 
 /// What a logger sees of one rollout: its state after the reset, then after each control step.

@@ -279,7 +279,7 @@ fn reaching_reports_its_error_by_region_of_the_target_space() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let regions = m["regions"].as_array().unwrap();
-    assert_eq!(regions.len(), 6);
+    assert_eq!(regions.len(), 7);
     // "all targets" holds both hands of every switch, and its mean is the accuracy.
     let all = &regions[0];
     assert_eq!(all["samples"].as_u64().unwrap(), 2 * m["accuracy_samples"].as_u64().unwrap());

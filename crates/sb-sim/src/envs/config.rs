@@ -105,6 +105,7 @@ impl Default for EnvConfig {
                 heading: None,
                 stand_prob: 0.15,
                 edge_prob: 0.0,
+                reach_table_prob: 0.0,
             },
             goal_period_s: None,
             reward_scales: Vec::new(),
@@ -123,7 +124,7 @@ impl EnvConfig {
     }
 
     /// Names accepted by [`EnvConfig::set`].
-    pub const KEYS: [&'static str; 23] = [
+    pub const KEYS: [&'static str; 24] = [
         "episode_s",
         "only_positive_rewards",
         "obs_noise",
@@ -144,6 +145,7 @@ impl EnvConfig {
         "heading_max",
         "stand_prob",
         "edge_prob",
+        "reach_table_prob",
         "goal_period_s",
         "goal_period_max_s",
         "implicit_coriolis",
@@ -194,6 +196,7 @@ impl EnvConfig {
             "heading_max" if v >= 0.0 => self.commands.heading = Some((-v, v)),
             "stand_prob" if (0.0..=1.0).contains(&v) => self.commands.stand_prob = v,
             "edge_prob" if (0.0..=1.0).contains(&v) => self.commands.edge_prob = v,
+            "reach_table_prob" if (0.0..=1.0).contains(&v) => self.commands.reach_table_prob = v,
             "goal_period_s" if v > 0.0 => {
                 let hi = self.goal_period_s.map_or(v, |(_, hi)| hi.max(v));
                 self.goal_period_s = Some((v, hi))

@@ -33,7 +33,8 @@ pub struct GoalView {
     pub object: [Vector; 2],
 }
 
-/// Sampling ranges of the walking command.
+/// How skill goals are drawn: the walking command's ranges and shares, and reaching's share of
+/// table-height targets.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CommandRanges {
     pub vx: (f32, f32),
@@ -49,6 +50,9 @@ pub struct CommandRanges {
     /// high end}: the corners and edges of the command box, where a uniform draw rarely goes
     /// (|ωz| > 0.9 rad/s in one command of ten) and where the walking falls were.
     pub edge_prob: f32,
+    /// Reaching: share of each hand's targets drawn from `REACH_TABLE` (BoxPush's cube band)
+    /// instead of the whole target space.
+    pub reach_table_prob: f32,
 }
 
 /// Where the robot's wrists and feet are when it stands in the default pose; goals are offsets.
@@ -124,16 +128,25 @@ pub const REACH_Z: (f32, f32) = (-0.25, 0.75);
 /// `REACH_LEAN` (the robot leans from the hips), which is what reaches past +0.3 m forward.
 pub const REACH_MAX_FROM_SHOULDER: f32 = 0.58;
 pub const REACH_LEAN: f32 = 0.20;
+/// BoxPush's cube band, as offsets from the rest wrist (x forward, z up): beside the cube on the
+/// table, 0.55–0.65 m ahead of the pelvis at 1.0–1.1 m. The whole target space puts 1.6 % of a
+/// hand's targets there (x > +0.25, −0.09 < z < +0.03), and at the cube's far end (0.65 m ahead,
+/// z 1.07 m) reaching 12,899 held the wrist 6–9 cm short (docs/deviations.md). Same filters as
+/// every target (the arm's reach, the chest).
+pub const REACH_TABLE_X: (f32, f32) = (0.15, 0.40);
+pub const REACH_TABLE_Z: (f32, f32) = (-0.10, 0.05);
 /// Targets inside this box in front of the chest (robot frame: x below, |y| below) would drive
 /// the hand through the torso, and are drawn again.
 const CHEST: (f32, f32) = (0.15, 0.20);
 
-fn wide_wrist_target(rng: &mut Rng, wrist: Vector, shoulder: Vector, side: f32) -> Vector {
+fn wide_wrist_target(rng: &mut Rng, wrist: Vector, shoulder: Vector, side: f32, table_prob: f32) -> Vector {
+    let (x, z) =
+        if table_prob > 0.0 && rng.unit() < table_prob { (REACH_TABLE_X, REACH_TABLE_Z) } else { (REACH_X, REACH_Z) };
     loop {
         let d = Vector::new(
-            rng.uniform(REACH_X.0, REACH_X.1),
+            rng.uniform(x.0, x.1),
             side * rng.uniform(REACH_Y_OUTWARD.0, REACH_Y_OUTWARD.1),
-            rng.uniform(REACH_Z.0, REACH_Z.1),
+            rng.uniform(z.0, z.1),
         );
         let p = wrist + d;
         let in_chest = p.x < CHEST.0 && p.y.abs() < CHEST.1;
@@ -152,10 +165,10 @@ fn wide_wrist_target(rng: &mut Rng, wrist: Vector, shoulder: Vector, side: f32) 
 /// of the pairs were closer and 3 % crossed.
 pub const HANDS_APART: f32 = 0.10;
 
-pub fn sample_wrists(rng: &mut Rng, a: &Anchors) -> Goal {
+pub fn sample_wrists(rng: &mut Rng, a: &Anchors, table_prob: f32) -> Goal {
     loop {
-        let left = wide_wrist_target(rng, a.wrists[0], a.shoulders[0], 1.0);
-        let right = wide_wrist_target(rng, a.wrists[1], a.shoulders[1], -1.0);
+        let left = wide_wrist_target(rng, a.wrists[0], a.shoulders[0], 1.0, table_prob);
+        let right = wide_wrist_target(rng, a.wrists[1], a.shoulders[1], -1.0, table_prob);
         if left.y - right.y >= HANDS_APART {
             return Goal::Wrists { target: [left, right] };
         }
