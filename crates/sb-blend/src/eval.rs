@@ -172,6 +172,9 @@ pub struct CommandCell {
     pub vx_error_cycle_mean: f64,
     pub vy_error_cycle_mean: f64,
     pub yaw_rate_error_cycle_mean: f64,
+    /// Mean measured (vx, vy, ωz) over the settled steps: its difference from `command` is the
+    /// bias (e.g. vy pulled against the turn at speed), the rest of the error is spread.
+    pub velocity_mean: [f64; 3],
     pub samples: usize,
     /// Rollouts that fell while this command was held.
     pub falls: usize,
@@ -420,8 +423,9 @@ pub fn evaluate(
     let mut switch_at = vec![0usize; n];
     let mut since = vec![0usize; n];
     // Per grid command: summed |errors| (vx, vy, ωz), planar speed, samples; the same of the
-    // gait-cycle means (without speed).
+    // gait-cycle means (without speed); summed measured (vx, vy, ωz).
     let mut cell_sums = vec![[0.0f64; 4]; grid.len()];
+    let mut cell_velocity = vec![[0.0f64; 3]; grid.len()];
     let mut cell_count = vec![0usize; grid.len()];
     let mut cycle_sums = vec![[0.0f64; 3]; grid.len()];
     let mut cycle_count = vec![0usize; grid.len()];
@@ -534,6 +538,9 @@ pub fn evaluate(
                             s[a] += e[a] as f64;
                         }
                         s[3] += (v.x * v.x + v.y * v.y).sqrt() as f64;
+                        for (sum, m) in cell_velocity[cell[i]].iter_mut().zip([v.x, v.y, base.angvel_body.z]) {
+                            *sum += m as f64;
+                        }
                         cell_count[cell[i]] += 1;
                         r.acc.push(e[0] as f64);
                         if r.cycle.len() == cycle_steps {
@@ -633,7 +640,8 @@ pub fn evaluate(
             .zip(&cell_count)
             .zip(&cell_falls)
             .zip(cycle_sums.iter().zip(&cycle_count))
-            .map(|((((c, s), &k), &falls), (cs, &kc))| {
+            .zip(&cell_velocity)
+            .map(|(((((c, s), &k), &falls), (cs, &kc)), vel)| {
                 let m = |x: f64| if k > 0 { x / k as f64 } else { f64::NAN };
                 let mc = |x: f64| if kc > 0 { x / kc as f64 } else { f64::NAN };
                 CommandCell {
@@ -644,6 +652,7 @@ pub fn evaluate(
                     vx_error_cycle_mean: mc(cs[0]),
                     vy_error_cycle_mean: mc(cs[1]),
                     yaw_rate_error_cycle_mean: mc(cs[2]),
+                    velocity_mean: vel.map(m),
                     samples: k,
                     falls,
                 }

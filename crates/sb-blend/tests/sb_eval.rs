@@ -176,6 +176,13 @@ fn command_grid_reports_every_component_and_is_deterministic() {
         let (step, cycle) = (c[axis].as_f64().unwrap(), c[format!("{axis}_cycle_mean")].as_f64().unwrap());
         assert!(cycle.is_finite() && cycle <= step + 0.02, "{axis}: cycle means {cycle}, steps {step}");
     }
+    // Per command, the bias |mean(v) − c| is never more than the mean error mean|v − c| (same samples).
+    for cell in c["cells"].as_array().unwrap().iter().filter(|x| x["samples"].as_u64().unwrap() > 0) {
+        for (k, axis) in ["vx_error", "vy_error", "yaw_rate_error"].iter().enumerate() {
+            let bias = (cell["velocity_mean"][k].as_f64().unwrap() - cell["command"][k].as_f64().unwrap()).abs();
+            assert!(bias <= cell[axis].as_f64().unwrap() + 1e-6, "{cell}: {axis}");
+        }
+    }
     // A net displacement is never longer than the path: drift ≤ mean speed (up to sampling).
     let (drift, speed) = (c["zero_command_drift"].as_f64().unwrap(), c["zero_command_speed"].as_f64().unwrap());
     assert!(drift <= speed + 0.01, "drift {drift} > speed {speed}");
