@@ -209,6 +209,10 @@ pub struct Metrics {
     /// Reaching: the per-hand error at target switches by region of the target space.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub regions: Option<Vec<RegionMetrics>>,
+    /// BoxPush: the accuracy metric had the object stayed where it was after the first control
+    /// step (before any hand reaches it), over the same rollouts: what doing nothing scores.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub accuracy_untouched: Option<f64>,
     /// True when the evaluation was stopped early: `rollouts` counts only those that had ended.
     pub partial: bool,
 }
@@ -332,8 +336,9 @@ struct Rollout {
     fell: bool,
     /// What ended it, when it fell.
     termination: Option<Termination>,
-    /// BoxPush: the error after its last non-done step.
+    /// BoxPush: the error after its last non-done step, and after its first.
     last_error: f64,
+    first_error: f64,
     /// Command grid: the planar base position and step where the current zero-command hold started
     /// counting, and the latest counted ones.
     stand_from: Option<([f32; 2], usize)>,
@@ -405,6 +410,7 @@ pub fn evaluate(
             fell: false,
             termination: None,
             last_error: f64::NAN,
+            first_error: f64::NAN,
             stand_from: None,
             position: ([0.0; 2], 0),
             cycle: Default::default(),
@@ -568,6 +574,9 @@ pub fn evaluate(
                 Metric::AtEnd { error, .. } => {
                     // After this step; the last one before the episode ends is the sample.
                     r.last_error = error(w, g)?;
+                    if r.first_error.is_nan() {
+                        r.first_error = r.last_error;
+                    }
                     Some(r.last_error)
                 }
                 Metric::AtGoalSwitches { error, .. } => {
@@ -704,6 +713,10 @@ pub fn evaluate(
             })
             .collect()
     });
+    let accuracy_untouched = matches!(metric, Metric::AtEnd { .. }).then(|| {
+        let first: Vec<f64> = counted.iter().map(|r| r.first_error).filter(|e| e.is_finite()).collect();
+        first.iter().sum::<f64>() / first.len().max(1) as f64
+    });
     let m = acc.iter().sum::<f64>() / acc.len().max(1) as f64;
     let sd = (acc.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / acc.len().max(1) as f64).sqrt();
     Ok(Metrics {
@@ -726,6 +739,7 @@ pub fn evaluate(
         wall_s: start.elapsed().as_secs_f64(),
         commands,
         regions,
+        accuracy_untouched,
         partial,
     })
 }

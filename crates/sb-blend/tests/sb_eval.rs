@@ -233,6 +233,12 @@ fn scripted_blenders_run_every_task_deterministically_and_log_their_weights() {
             let mut m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
             let acc = m["accuracy"].as_f64().unwrap();
             assert!(acc.is_finite() && acc >= 0.0, "{task}: accuracy {acc}");
+            // BoxPush reports what leaving the cube alone scores: (|Δx| + |Δy|) / 3 with the goal
+            // U[0, 0.1] ahead and U[−0.5, 0.5] sideways of the cube, so within (0, 0.2] m.
+            match m.get("accuracy_untouched").and_then(|u| u.as_f64()) {
+                Some(u) => assert!(task == "box_push" && u > 0.0 && u <= 0.2, "{task}: untouched {u}"),
+                None => assert_eq!(task, "far_reach"),
+            }
             m.as_object_mut().unwrap().remove("wall_s");
             runs.push(m);
             // The log carries the blend (weights and subgoals), as for a learned blender.

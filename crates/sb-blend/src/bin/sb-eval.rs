@@ -377,6 +377,9 @@ fn print_table(m: &Metrics) {
     println!("| {} ({} rollouts × {} s{partial}) | value |", m.env, m.rollouts, m.episode_s);
     println!("|---|---|");
     println!("{}", accuracy_row(m));
+    if let Some(u) = m.accuracy_untouched {
+        println!("| for scale: the same with the object left where it started | {u:.4} |");
+    }
     println!("| mean \\|roll\\| (rad) | {:.4} |", m.base_roll);
     println!("| mean \\|pitch\\| (rad) | {:.4} |", m.base_pitch);
     println!("| root height (m) | {:.4} |", m.root_height);
