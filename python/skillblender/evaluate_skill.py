@@ -36,7 +36,7 @@ def main(argv=None) -> int:
     p.add_argument("--commands", choices=["grid"], help="walking: the command-grid protocol")
     p.add_argument("--json", type=Path, help="also write the metrics here")
     p.add_argument("--plot", type=Path, metavar="PNG",
-                   help="with --commands grid: heat maps of the per-command errors and falls")
+                   help="with --commands grid: heat maps of the per-command bias (mean v − cmd) and falls")
     args = p.parse_args(argv)
     if args.plot and args.commands != "grid":
         p.error("--plot draws the command grid: add --commands grid")

@@ -32,9 +32,10 @@ def evaluate(env: str, policy: str | Path | None = None, *, rollouts: int = 20, 
 
 def plot_command_grid(metrics: dict, path: str | Path) -> Path:
     """Heat maps of a command-grid evaluation (`evaluate(..., command_grid=True)` or `sb-eval
-    --commands grid --json`): per grid command, the gait-cycle-mean |vx − cmd|, |vy − cmd| (m/s)
-    and |ωz − cmd| (rad/s), one column per commanded ωz, with the falls under each command. Needs
-    matplotlib (the `train` extra)."""
+    --commands grid --json`): per grid command, the bias of the tracking, mean(v) − cmd for vx, vy
+    (m/s) and ωz (rad/s) (red: above the command, blue: below; the walking undershoots both ends of
+    the command box), one column per
+    commanded ωz, with the falls under each command. Needs matplotlib (the `train` extra)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -45,11 +46,12 @@ def plot_command_grid(metrics: dict, path: str | Path) -> Path:
     if not grid:
         raise ValueError("these metrics hold no command grid (evaluate walking with command_grid=True)")
     cells = grid["cells"]
+    if any("velocity_mean" not in c for c in cells):
+        raise ValueError("these metrics have no per-command velocity_mean (written by an older sb-eval): evaluate again")
     vxs = sorted({c["command"][0] for c in cells})
     vys = sorted({c["command"][1] for c in cells})
     wzs = sorted({c["command"][2] for c in cells})
-    rows = [("vx_error_cycle_mean", "|vx − cmd| (m/s)", 0.3), ("vy_error_cycle_mean", "|vy − cmd| (m/s)", 0.3),
-            ("yaw_rate_error_cycle_mean", "|ωz − cmd| (rad/s)", 0.45)]
+    rows = [(0, "mean vx − cmd (m/s)", 0.4), (1, "mean vy − cmd (m/s)", 0.4), (2, "mean ωz − cmd (rad/s)", 0.4)]
     fig, axes = plt.subplots(len(rows), len(wzs), figsize=(3.2 * len(wzs), 3.0 * len(rows)), squeeze=False)
     for r, (key, label, vmax) in enumerate(rows):
         for col, wz in enumerate(wzs):
@@ -58,17 +60,18 @@ def plot_command_grid(metrics: dict, path: str | Path) -> Path:
             for c in cells:
                 if c["command"][2] == wz:
                     i, j = vys.index(c["command"][1]), vxs.index(c["command"][0])
-                    img[i, j] = c[key] if c[key] is not None else np.nan
+                    m = c["velocity_mean"][key]
+                    img[i, j] = np.nan if m is None else m - c["command"][key]
                     falls[i, j] = c["falls"]
             ax = axes[r][col]
-            im = ax.imshow(img, origin="lower", cmap="viridis", vmin=0, vmax=vmax, aspect="auto")
+            im = ax.imshow(img, origin="lower", cmap="RdBu_r", vmin=-vmax, vmax=vmax, aspect="auto")
             for i in range(len(vys)):
                 for j in range(len(vxs)):
-                    text = "–" if np.isnan(img[i, j]) else f"{img[i, j]:.2f}"
+                    text = "–" if np.isnan(img[i, j]) else f"{img[i, j]:+.2f}"
                     if falls[i, j]:
                         text += f"\n{int(falls[i, j])} fell"
                     ax.text(j, i, text, ha="center", va="center", fontsize=7,
-                            color="white" if np.isnan(img[i, j]) or img[i, j] < 0.6 * vmax else "black")
+                            color="black" if np.isnan(img[i, j]) or abs(img[i, j]) < 0.6 * vmax else "white")
             ax.set_xticks(range(len(vxs)), [f"{v:g}" for v in vxs])
             ax.set_yticks(range(len(vys)), [f"{v:g}" for v in vys])
             ax.set_xlabel("commanded vx (m/s)")
@@ -78,9 +81,9 @@ def plot_command_grid(metrics: dict, path: str | Path) -> Path:
             if col == len(wzs) - 1:
                 fig.colorbar(im, ax=ax, fraction=0.046)
     fig.suptitle(
-        f"{metrics.get('env', '')} command grid, {metrics['rollouts']} rollouts: gait-cycle means "
-        f"|vx − cmd| {grid['vx_error_cycle_mean']:.3f}, |vy − cmd| {grid['vy_error_cycle_mean']:.3f} m/s, "
-        f"|ωz − cmd| {grid['yaw_rate_error_cycle_mean']:.3f} rad/s; {metrics['falls']} fell", fontsize=10)
+        f"{metrics.get('env', '')} command grid, {metrics['rollouts']} rollouts: bias per command\nmean errors "
+        f"|vx − cmd| {grid['vx_error']:.3f}, |vy − cmd| {grid['vy_error']:.3f} m/s, "
+        f"|ωz − cmd| {grid['yaw_rate_error']:.3f} rad/s; {metrics['falls']} fell", fontsize=10)
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=110)
