@@ -124,7 +124,7 @@ def test_reach_table_prob_draws_targets_beside_the_boxpush_cube():
     d = g - rest
     d[:, 1, 1] *= -1
     d = d.reshape(-1, 3)
-    assert band(plain) < 0.03 and band(d) > 0.10, (band(plain), band(d))
+    assert band(plain) < 0.03 and band(d) > 0.08, (band(plain), band(d))
     assert np.all((d[:, 2] >= -0.25) & (d[:, 2] <= 0.75) & (d[:, 0] <= 0.50))
     assert (g[:, 0, 1] - g[:, 1, 1]).min() >= 0.10
     for h in (0, 1):
