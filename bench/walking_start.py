@@ -19,6 +19,7 @@ from skillblender.export import load_policy
 COMMANDS = ((0.5, 0.0, 0.0), (0.0, 0.3, 0.0), (0.0, -0.3, 0.0))
 STARTS = (0, 50, 58, 66, 74)  # policy steps of standing before the command
 HOLD, AFTER = 30, 75
+GAIT_CYCLE_S = 0.64  # the gait clock's period (crates/sb-sim/src/envs/context.rs, `CYCLE_S`)
 
 
 def displacement(policy, n, cmd, start):
@@ -45,12 +46,12 @@ def main():
     p.add_argument("--envs", type=int, default=32)
     a = p.parse_args()
     policy = load_policy(a.policy)
-    dt = 0.02
+    dt = policy.meta["policy_dt"]
     print(f"walking policy: {a.policy}\n\n| command (vx, vy, ωz) | start | dx (m) | dy (m) |\n|---|---|---|---|")
     for cmd in COMMANDS:
         for start in STARTS:
             dx, dy = displacement(policy, a.envs, cmd, start)
-            when = "at the reset" if start == 0 else f"after {start * dt:.2f} s standing (phase {start * dt / 0.64 % 1:.2f})"
+            when = "at the reset" if start == 0 else f"after {start * dt:.2f} s standing (phase {start * dt / GAIT_CYCLE_S % 1:.2f})"
             print(f"| {cmd} | {when} | {dx.mean():+.3f} ± {dx.std():.3f} | {dy.mean():+.3f} ± {dy.std():.3f} |", flush=True)
 
 

@@ -4,8 +4,8 @@ import numpy as np
 import skillblender as sb
 
 
-def _offsets(n=4000, seed=0):
-    env = sb.make("h1_reaching", num_envs=n, seed=seed, threads=2, init_q_noise=0, init_yaw_max=0)
+def _offsets(n=4000, seed=0, **overrides):
+    env = sb.make("h1_reaching", num_envs=n, seed=seed, threads=2, init_q_noise=0, init_yaw_max=0, **overrides)
     s = env.state()
     names = list(s["link_names"])
     rest = np.stack([s["link_pos"][:, names.index(f"{side}_wrist_link")] for side in ("left", "right")], 1)
@@ -109,21 +109,15 @@ def test_sampling_is_deterministic_per_seed():
 
 
 def test_reach_table_prob_draws_targets_beside_the_boxpush_cube():
-    # The whole target space puts 1.5 % of a hand's targets in the cube band (x > +0.25,
+    # The whole target space puts 1.6 % of a hand's targets in the cube band (x > +0.25,
     # −0.09 < z < +0.03 from the rest wrist); reach_table_prob = 0.3 draws 30 % of them from the
-    # band, inside the same reach and chest limits.
+    # band's box, inside the same reach and chest limits.
     def band(d):
         return ((d[:, 0] > 0.25) & (d[:, 2] > -0.09) & (d[:, 2] < 0.03)).mean()
 
     _, plain = _offsets(n=3000, seed=6)
-    env = sb.make("h1_reaching", num_envs=3000, seed=6, threads=2, init_q_noise=0, init_yaw_max=0, reach_table_prob=0.3)
-    s = env.state()
-    names = list(s["link_names"])
-    rest = np.stack([s["link_pos"][:, names.index(f"{side}_wrist_link")] for side in ("left", "right")], 1)
+    env, d = _offsets(n=3000, seed=6, reach_table_prob=0.3)
     g = env.goals().reshape(-1, 2, 3)
-    d = g - rest
-    d[:, 1, 1] *= -1
-    d = d.reshape(-1, 3)
     assert band(plain) < 0.03 and band(d) > 0.08, (band(plain), band(d))
     assert np.all((d[:, 2] >= -0.25) & (d[:, 2] <= 0.75) & (d[:, 0] <= 0.50))
     assert (g[:, 0, 1] - g[:, 1, 1]).min() >= 0.10

@@ -33,9 +33,8 @@ def evaluate(env: str, policy: str | Path | None = None, *, rollouts: int = 20, 
 def plot_command_grid(metrics: dict, path: str | Path) -> Path:
     """Heat maps of a command-grid evaluation (`evaluate(..., command_grid=True)` or `sb-eval
     --commands grid --json`): per grid command, the bias of the tracking, mean(v) − cmd for vx, vy
-    (m/s) and ωz (rad/s) (red: above the command, blue: below; the walking undershoots both ends of
-    the command box), one column per
-    commanded ωz, with the falls under each command. Needs matplotlib (the `train` extra)."""
+    (m/s) and ωz (rad/s) (red: above the command, blue: below), one column per commanded ωz, with
+    the falls under each command. Needs matplotlib (the `train` extra)."""
     import matplotlib
 
     matplotlib.use("Agg")

@@ -276,7 +276,7 @@ pub const REACH_REGIONS: [(&str, RegionTest); 7] = [
     ("high, z > +0.50 m (FarReach)", |d| d[2] > 0.50),
     ("low, z < -0.10 m (table)", |d| d[2] < -0.10),
     ("across the midline, y < -0.15 m", |d| d[1] < -0.15),
-    // Beside BoxPush's cube on the table (`goals::REACH_TABLE_X`, `REACH_TABLE_Z`).
+    // Beside BoxPush's cube on the table: the core of `goals::REACH_TABLE_X` × `REACH_TABLE_Z`.
     ("BoxPush cube band, x > +0.25 m, -0.09 < z < +0.03 m", |d| d[0] > 0.25 && d[2] > -0.09 && d[2] < 0.03),
 ];
 

@@ -50,8 +50,8 @@ pub struct CommandRanges {
     /// high end}: the corners and edges of the command box, where a uniform draw rarely goes
     /// (|ωz| > 0.9 rad/s in one command of ten) and where the walking falls were.
     pub edge_prob: f32,
-    /// Reaching: share of each hand's targets drawn from `REACH_TABLE` (BoxPush's cube band)
-    /// instead of the whole target space.
+    /// Reaching: share of each hand's targets drawn from `REACH_TABLE_X` × `REACH_TABLE_Z`
+    /// (BoxPush's cube band) instead of the whole target space.
     pub reach_table_prob: f32,
 }
 
