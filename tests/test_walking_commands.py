@@ -207,3 +207,29 @@ def test_reaching_starts_half_its_episodes_as_walking_hands_over():
     assert np.abs(walk.state()["q"][:, :10] - default[:10]).max() < 1e-4
     with pytest.raises(ValueError, match="init_walking_prob"):
         sb.make("h1_reaching", num_envs=1, init_walking_prob=-0.1)
+
+
+def test_arm_motion_drives_torso_and_arms_and_ignores_the_policys():
+    """With `arm_motion_prob=1` the env moves torso and arms between reaching-like postures on its
+    own: what the policy asks of those joints changes nothing, what it asks of the legs does, and
+    the arms do travel. Off (the default), the policy's arm actions move the arms."""
+    def arm_path(arm_action, leg_action=0.0, **cfg):
+        env = sb.make("h1_walking", num_envs=2, seed=4, threads=1, obs_noise=False, action_delay=False,
+                      action_noise=0, **cfg)
+        env.reset()
+        a = np.zeros((2, 19), np.float32)
+        a[:, 10:] = arm_action
+        a[:, :10] = leg_action
+        path = []
+        for _ in range(50):
+            env.step(a)
+            path.append(env.state()["q"].copy())
+        return np.array(path)
+
+    still, waving = arm_path(0.0, arm_motion_prob=1), arm_path(2.0, arm_motion_prob=1)
+    np.testing.assert_allclose(still[:, :, 10:], waving[:, :, 10:], atol=1e-6)
+    assert np.abs(still[:, :, 11:] - still[0, :, 11:]).max() > 0.2  # the arms travel
+    assert np.abs(arm_path(0.0, 0.3, arm_motion_prob=1)[:, :, :10] - still[:, :, :10]).max() > 1e-3
+    assert np.abs(arm_path(0.0)[:, :, 10:] - arm_path(2.0)[:, :, 10:]).max() > 0.1
+    with pytest.raises(ValueError, match="arm_motion_prob"):
+        sb.make("h1_walking", num_envs=1, arm_motion_prob=-0.1)

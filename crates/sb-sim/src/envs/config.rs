@@ -58,6 +58,13 @@ pub struct EnvConfig {
     /// **Deviation:** reaching (0.5) takes over from walking in the tasks, from postures and
     /// velocities it has otherwise never seen (docs/deviations.md); 0 for the other envs.
     pub init_walking_prob: f32,
+    /// Share of episodes whose torso and arms the env drives instead of the policy: joint targets
+    /// that glide between random reaching-like postures (`UPPER_BODY_RANGES`), one move every
+    /// `ARM_MOVE_S`, while the policy's own torso and arm actions are ignored. **Deviation:** in
+    /// the tasks walking must keep its balance while reaching moves the arms (per-joint blending:
+    /// legs on walking, arms on reaching); a walking policy that never felt its arms move fell in
+    /// 35 of 60 BoxPush rollouts within 2.5 s that way (docs/scripted-blenders.md). 0 by default.
+    pub arm_motion_prob: f32,
     /// Privileged (critic) frames stacked.
     pub critic_frames: usize,
     pub commands: CommandRanges,
@@ -94,6 +101,7 @@ impl Default for EnvConfig {
             spawn_drop: 0.02,
             init_upper_body_prob: 0.0,
             init_walking_prob: 0.0,
+            arm_motion_prob: 0.0,
             critic_frames: 3,
             // Official: vx [−1, 2] shrunk to [−1, 1] by its curriculum (quirk 6), vy [−1, 1],
             // heading ±π. Ours: the range the tasks command, in yaw-rate mode (the blender and any
@@ -124,7 +132,7 @@ impl EnvConfig {
     }
 
     /// Names accepted by [`EnvConfig::set`].
-    pub const KEYS: [&'static str; 24] = [
+    pub const KEYS: [&'static str; 25] = [
         "episode_s",
         "only_positive_rewards",
         "obs_noise",
@@ -137,6 +145,7 @@ impl EnvConfig {
         "init_yaw_max",
         "init_upper_body_prob",
         "init_walking_prob",
+        "arm_motion_prob",
         "vx_min",
         "vx_max",
         "vy_max",
@@ -186,6 +195,7 @@ impl EnvConfig {
             "init_yaw_max" if (0.0..=std::f32::consts::PI).contains(&v) => self.init_yaw_max = v,
             "init_upper_body_prob" if (0.0..=1.0).contains(&v) => self.init_upper_body_prob = v,
             "init_walking_prob" if (0.0..=1.0).contains(&v) => self.init_walking_prob = v,
+            "arm_motion_prob" if (0.0..=1.0).contains(&v) => self.arm_motion_prob = v,
             "implicit_coriolis" => self.sim.implicit_coriolis = on,
             "vx_min" => self.commands.vx.0 = v,
             "vx_max" => self.commands.vx.1 = v,

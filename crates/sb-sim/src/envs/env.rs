@@ -76,6 +76,46 @@ pub const UPPER_BODY_RANGES: &[(usize, f32, f32)] = &[
     (18, -0.3, 1.6), // right elbow
 ];
 
+/// Each move of the env-driven torso and arms (`arm_motion_prob`) lasts U[lo, hi] s: about how
+/// long the reaching skill takes to bring a hand to a new target.
+const ARM_MOVE_S: (f32, f32) = (0.5, 1.5);
+
+/// The env-driven torso and arms of one episode (`arm_motion_prob`): joint targets (rad, in
+/// `UPPER_BODY_RANGES` order) gliding from `from` to `to` over `steps` policy steps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct ArmMotion {
+    from: [f32; UPPER_BODY_RANGES.len()],
+    to: [f32; UPPER_BODY_RANGES.len()],
+    step: u32,
+    steps: u32,
+}
+
+impl ArmMotion {
+    fn posture(rng: &mut Rng) -> [f32; UPPER_BODY_RANGES.len()] {
+        std::array::from_fn(|i| rng.uniform(UPPER_BODY_RANGES[i].1, UPPER_BODY_RANGES[i].2))
+    }
+
+    /// A move from `from` to a random posture.
+    fn start(from: [f32; UPPER_BODY_RANGES.len()], rng: &mut Rng, dt: f32) -> Self {
+        let to = Self::posture(rng);
+        let steps = (rng.uniform(ARM_MOVE_S.0, ARM_MOVE_S.1) / dt).round().max(1.0) as u32;
+        Self { from, to, step: 0, steps }
+    }
+
+    /// This step's targets (smoothstep between the postures, so the arms start and stop gently),
+    /// then the next step; a finished move starts the next one.
+    fn advance(&mut self, rng: &mut Rng, dt: f32) -> [f32; UPPER_BODY_RANGES.len()] {
+        let x = (self.step as f32 / self.steps as f32).clamp(0.0, 1.0);
+        let w = x * x * (3.0 - 2.0 * x);
+        let q = std::array::from_fn(|i| self.from[i] + w * (self.to[i] - self.from[i]));
+        self.step += 1;
+        if self.step > self.steps {
+            *self = Self::start(self.to, rng, dt);
+        }
+        q
+    }
+}
+
 /// Leg angles (joint index, low, high; rad, offsets from the default pose) of a start as walking
 /// hands over (`init_walking_prob`): the 5–95 % range of the walking skill's legs at a 0.3 m/s
 /// command, the speed the scripted tasks hand over at (`bench/handover_stats.py`, walking
@@ -158,6 +198,8 @@ pub struct Env {
     history: Vec<f32>,
     /// Why the last episode that ended early ended (kept until the next one does).
     last_termination: Option<Termination>,
+    /// The episode's env-driven torso and arms (`arm_motion_prob`), if it has them.
+    arm_motion: Option<ArmMotion>,
 }
 
 /// What ended an episode early: a contact on one of the spec's `terminate_on` links, or a
@@ -267,6 +309,7 @@ impl Env {
             added_mass,
             history: vec![0.0; cfg.critic_frames * frame_dim],
             last_termination: None,
+            arm_motion: None,
         };
         env.reset();
         let (markers, points) = (env.bodies.markers.len(), env.goal.marker_points().len());
@@ -380,6 +423,11 @@ impl Env {
             let w = HANDOVER_BASE_ANG_VEL;
             init.base_angvel = Vector::new(self.rng.uniform(-w, w), self.rng.uniform(-w, w), self.rng.uniform(-w, w));
         }
+        // Drawn only where asked for, so the other envs keep their random streams.
+        self.arm_motion = (self.cfg.arm_motion_prob > 0.0 && self.rng.unit() < self.cfg.arm_motion_prob).then(|| {
+            let from = std::array::from_fn(|i| init.q[UPPER_BODY_RANGES[i].0]);
+            ArmMotion::start(from, &mut self.rng, self.cfg.sim.policy_dt())
+        });
         self.spawn_yaw = yaw;
         self.world.reset(&init);
         self.episode_len = 0;
@@ -497,6 +545,14 @@ impl Env {
                 a += self.cfg.action_noise * self.rng.normal() * a;
             }
             self.actions[k] = a.clamp(-self.cfg.action_clip, self.cfg.action_clip);
+        }
+        if let Some(motion) = self.arm_motion.as_mut() {
+            // The env's torso and arm targets replace the policy's, as actions: the policy then
+            // observes what moved the arms, as it observes a blend's actions in a task.
+            let q = motion.advance(&mut self.rng, dt);
+            for (i, &(k, _, _)) in UPPER_BODY_RANGES.iter().enumerate() {
+                self.actions[k] = (q[i] - self.cfg.sim.gains.default_q[k]) / self.cfg.sim.action_scale;
+            }
         }
         self.world.set_action(&self.actions).expect("finite, checked by the caller");
         self.world.step_control();
