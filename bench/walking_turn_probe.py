@@ -1,12 +1,17 @@
 #!/usr/bin/env python3
-"""Can the physics turn the walking robot? The walking policy, commanded to stand in place, plus an
-open-loop hip-yaw offset phased with its gait clock: A·f(φ + φ₀) on both hip yaws, at eight phase
-offsets φ₀ and both signs of A. Prints the yaw rate each variant reaches (from 1 s to the end) and the
-falls. This is the probe behind docs/deviations.md's "walking turning" row (run then on a walking
-policy that could not turn; the differential pattern, left −A·cos and right +A·cos, is what the
-turning gait reference `TURN_HIP_YAW` now asks for).
+"""Can the physics turn the walking robot, or carry it sideways? The walking policy, commanded to
+stand in place (or to walk sideways, `--vy`), plus an open-loop hip offset phased with its gait clock:
+A·f(φ + φ₀) on both hip yaws (`--joint hip_yaw`, prints the yaw rate) or both hip rolls
+(`--joint hip_roll`, prints the mean lateral base velocity), at eight phase offsets φ₀ and both signs
+of A, from 1 s to the end of a 6-s run; 16 more robots without the offset give the baseline.
 
-    python bench/walking_turn_probe.py [--policy DIR] [--amplitude 0.3] [--pattern differential|common]
+This is the probe behind docs/deviations.md's "walking turning" row (run then on a walking policy
+that could not turn; the differential pattern, left −A·cos and right +A·cos, is what the turning
+gait reference `TURN_HIP_YAW` now asks for). With `--joint hip_roll` it asks the same of side-stepping
+(checkpoints/README.md, session 13).
+
+    python bench/walking_turn_probe.py [--policy DIR] [--joint hip_yaw|hip_roll] [--amplitude 0.3]
+        [--pattern differential|common] [--vy 0.5]
 """
 import argparse
 import os
@@ -19,49 +24,65 @@ import skillblender as sb  # noqa: E402
 from skillblender.export import load_policy  # noqa: E402
 from skillblender.paths import policies_dir  # noqa: E402
 
-LEFT_HIP_YAW, RIGHT_HIP_YAW = 0, 5
+HIP = {"hip_yaw": (0, 5), "hip_roll": (1, 6)}  # (left, right) joint indices
 
 
-def probe(policy, amplitude: float, pattern: str, seconds: float = 6.0) -> tuple[np.ndarray, int]:
-    """Yaw rates (rad/s) of the 16 variants (8 phase offsets × ±A) and the number of falls."""
+def probe(policy, amplitude: float, pattern: str, joint: str = "hip_yaw", vy: float = 0.0,
+          seconds: float = 6.0) -> tuple[np.ndarray, float, int]:
+    """Per variant (8 phase offsets × ±A) the yaw rate (rad/s, hip_yaw) or mean lateral velocity
+    (m/s, hip_roll); the same of the baseline robots; and the falls."""
     phases = np.linspace(0, 2 * np.pi, 8, endpoint=False)
-    n = 16
+    n = 32
     env = sb.make("h1_walking", n, seed=0, threads=1, obs_noise=False, push_interval_s=0, init_yaw_max=0,
-                  episode_s=seconds + 1)
-    env.set_goals(np.zeros((n, 3), np.float32))
+                  init_upper_body_prob=0, episode_s=seconds + 1)
+    goals = np.zeros((n, 3), np.float32)
+    goals[:, 1] = vy
+    env.set_goals(goals)
     obs, _ = env.reset()
-    amp = np.concatenate([np.full(8, amplitude), np.full(8, -amplitude)])
-    offset = np.concatenate([phases, phases])
+    amp = np.concatenate([np.full(8, amplitude), np.full(8, -amplitude), np.zeros(16)])
+    offset = np.concatenate([phases, phases, np.zeros(16)])
     clock = env.obs_layout["clock"].start
-    yaws, falls = [], 0
+    left, right = HIP[joint]
+    yaws, lateral, falls = [], [], 0
     steps = round(seconds / env.dt)
-    for _ in range(steps):
+    first = round(1.0 / env.dt)
+    for t in range(steps):
         a = policy(obs)
         phase = np.arctan2(obs[:, clock], obs[:, clock + 1])
         if pattern == "common":
-            a[:, LEFT_HIP_YAW] += amp * np.sin(phase + offset)
-            a[:, RIGHT_HIP_YAW] += amp * np.sin(phase + offset)
+            a[:, left] += amp * np.sin(phase + offset)
+            a[:, right] += amp * np.sin(phase + offset)
         else:
-            a[:, LEFT_HIP_YAW] -= amp * np.cos(phase + offset)
-            a[:, RIGHT_HIP_YAW] += amp * np.cos(phase + offset)
+            a[:, left] -= amp * np.cos(phase + offset)
+            a[:, right] += amp * np.cos(phase + offset)
         obs, _, _, done, _ = env.step(a.astype(np.float32))
         falls += int(((done > 0) & (env.time_outs == 0)).sum())
-        yaws.append(env.state()["rpy"][:, 2].copy())
-    yaws = np.unwrap(np.array(yaws), axis=0)
-    first = round(1.0 / env.dt)
-    return (yaws[-1] - yaws[first]) / ((steps - 1 - first) * env.dt), falls
+        s = env.state()
+        yaws.append(s["rpy"][:, 2].copy())
+        if t >= first:
+            lateral.append(s["base_lin_vel_body"][:, 1].copy())
+    if joint == "hip_yaw":
+        yaws = np.unwrap(np.array(yaws), axis=0)
+        out = (yaws[-1] - yaws[first]) / ((steps - 1 - first) * env.dt)
+    else:
+        out = np.array(lateral).mean(0)
+    return out[:16], float(out[16:].mean()), falls
 
 
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--policy", default=str(policies_dir() / "h1_walking"), help="walking policy directory")
-    p.add_argument("--amplitude", type=float, default=0.3, help="hip-yaw offset A (rad, in action units × 0.25)")
+    p.add_argument("--joint", choices=sorted(HIP), default="hip_yaw", help="which hip joints get the offset")
+    p.add_argument("--amplitude", type=float, default=0.3, help="offset A (rad; applied in action units, /0.25)")
     p.add_argument("--pattern", choices=["differential", "common"], default="differential")
+    p.add_argument("--vy", type=float, default=0.0, help="commanded lateral velocity (m/s); 0: stand")
     a = p.parse_args()
-    rate, falls = probe(load_policy(a.policy), a.amplitude / 0.25, a.pattern)
-    print(f"{a.pattern}, A = {a.amplitude} rad; yaw rate (rad/s) per phase offset 0…7π/4")
+    rate, base, falls = probe(load_policy(a.policy), a.amplitude / 0.25, a.pattern, a.joint, a.vy)
+    what = "yaw rate (rad/s)" if a.joint == "hip_yaw" else "mean lateral velocity (m/s)"
+    print(f"{a.joint}, {a.pattern}, A = {a.amplitude} rad, vy command {a.vy:+.2f} m/s; {what} per phase offset 0…7π/4")
     print("  +A:", np.round(rate[:8], 2))
     print("  −A:", np.round(rate[8:], 2))
+    print(f"  without the offset: {base:.2f}")
     print(f"falls: {falls}")
 
 

@@ -166,6 +166,26 @@ def test_the_gait_reference_swings_the_hip_yaws_with_the_turn_command():
     assert max(swings) > 0.9  # the phase went through a full swing
 
 
+def test_the_gait_reference_rolls_the_hips_with_the_side_step_command():
+    # The hip rolls' reference is ±0.2·vy·cos(φ + π/4) (left, right) around the default pose, zero
+    # without a lateral command (the probe behind it: bench/walking_turn_probe.py --joint hip_roll).
+    env = sb.make("h1_walking", num_envs=2, seed=0, threads=1, **QUIET)
+    env.set_goals(np.array([[0.0, 0.5, 0.0], [0.5, 0.0, 0.0]], np.float32))
+    env.reset()
+    clock = env.obs_layout["clock"]
+    swings = []
+    for _ in range(20):
+        obs, priv, _, _, _ = env.step(np.zeros((2, 19), np.float32))
+        sin, cos = obs[:, clock][0]
+        q, q_minus_ref = env.state()["q"], priv[:, -19:]
+        default = q[1] - q_minus_ref[1]  # no lateral command: the reference is the default pose there
+        side = 0.2 * 0.5 * np.cos(np.arctan2(sin, cos) + np.pi / 4)
+        np.testing.assert_allclose(q_minus_ref[0, 1], q[0, 1] - default[1] - side, atol=1e-5)
+        np.testing.assert_allclose(q_minus_ref[0, 6], q[0, 6] - default[6] + side, atol=1e-5)
+        swings.append(abs(side))
+    assert max(swings) > 0.09  # the phase went through a full swing
+
+
 def test_walking_starts_from_random_upper_body_postures():
     """Half the walking episodes start with torso and arms in a reaching-like posture (so walking can
     take over from reaching); the others, and every other env, from the default posture."""

@@ -61,6 +61,15 @@ struct Bodies {
 /// −0.29 rad/s for the two signs without falling (other phases turned one way only or not at all).
 const TURN_HIP_YAW: f32 = 0.3;
 
+/// Hip-roll amplitude of the side-stepping gait reference, rad per m/s of commanded vy: the left
+/// hip roll follows +k·vy·cos(φ + π/4) and the right −k·vy·cos(φ + π/4) (a left-right mirror pair,
+/// like the turn's). Measured before it was added (`python bench/walking_turn_probe.py --joint
+/// hip_roll --amplitude 0.1`, walking 19,050, which undershoots |vy| = 0.5 by 0.11–0.16 m/s):
+/// this pattern added open-loop at 0.1 rad carried the robot sideways at +0.17 / −0.17 m/s for
+/// the two signs from a standing command, and at a ±0.5 command raised the lateral speed from
+/// 0.39 to 0.49 and from −0.43 to −0.51 m/s, without falls (other phases less, or the wrong way).
+const SIDE_HIP_ROLL: f32 = 0.2;
+
 /// Torso and arm angles (joint index, low, high; rad) of a randomised upper-body start
 /// (`init_upper_body_prob`): the postures the reaching skill takes over the tasks' working space,
 /// mirrored left/right (the URDF's left roll/yaw are positive outwards, the right negative).
@@ -503,12 +512,15 @@ impl Env {
         if !self.kind.has_gait() {
             return q;
         }
-        let wz = match self.goal {
-            Goal::Velocity { cmd, .. } => cmd[2],
-            _ => 0.0,
+        let (vy, wz) = match self.goal {
+            Goal::Velocity { cmd, .. } => (cmd[1], cmd[2]),
+            _ => (0.0, 0.0),
         };
         q[0] -= TURN_HIP_YAW * wz * gait.sin;
         q[5] += TURN_HIP_YAW * wz * gait.sin;
+        let side = SIDE_HIP_ROLL * vy * (gait.cos - gait.sin) * std::f32::consts::FRAC_1_SQRT_2; // k·vy·cos(φ + π/4)
+        q[1] += side;
+        q[6] -= side;
         if gait.sin.abs() < 0.1 {
             return q;
         }
