@@ -28,19 +28,20 @@ HIP = {"hip_yaw": (0, 5), "hip_roll": (1, 6)}  # (left, right) joint indices
 
 
 def probe(policy, amplitude: float, pattern: str, joint: str = "hip_yaw", vy: float = 0.0,
-          seconds: float = 6.0) -> tuple[np.ndarray, float, int]:
+          seconds: float = 6.0, robots: int = 1) -> tuple[np.ndarray, np.ndarray, float, int]:
     """Per variant (8 phase offsets × ±A) the yaw rate (rad/s, hip_yaw) or mean lateral velocity
-    (m/s, hip_roll); the same of the baseline robots; and the falls."""
+    (m/s, hip_roll), mean and spread over its `robots`; the mean of the 16 baseline robots; the falls."""
     phases = np.linspace(0, 2 * np.pi, 8, endpoint=False)
-    n = 32
+    n = 16 * robots + 16
     env = sb.make("h1_walking", n, seed=0, threads=1, obs_noise=False, push_interval_s=0, init_yaw_max=0,
                   init_upper_body_prob=0, episode_s=seconds + 1)
     goals = np.zeros((n, 3), np.float32)
     goals[:, 1] = vy
     env.set_goals(goals)
     obs, _ = env.reset()
-    amp = np.concatenate([np.full(8, amplitude), np.full(8, -amplitude), np.zeros(16)])
-    offset = np.concatenate([phases, phases, np.zeros(16)])
+    amp = np.concatenate([np.repeat(np.concatenate([np.full(8, amplitude), np.full(8, -amplitude)]), robots),
+                          np.zeros(16)])
+    offset = np.concatenate([np.repeat(np.concatenate([phases, phases]), robots), np.zeros(16)])
     clock = env.obs_layout["clock"].start
     left, right = HIP[joint]
     yaws, lateral, falls = [], [], 0
@@ -66,7 +67,8 @@ def probe(policy, amplitude: float, pattern: str, joint: str = "hip_yaw", vy: fl
         out = (yaws[-1] - yaws[first]) / ((steps - 1 - first) * env.dt)
     else:
         out = np.array(lateral).mean(0)
-    return out[:16], float(out[16:].mean()), falls
+    per = out[:16 * robots].reshape(16, robots)
+    return per.mean(1), per.std(1), float(out[16 * robots:].mean()), falls
 
 
 def main():
@@ -76,12 +78,17 @@ def main():
     p.add_argument("--amplitude", type=float, default=0.3, help="offset A (rad; applied in action units, /0.25)")
     p.add_argument("--pattern", choices=["differential", "common"], default="differential")
     p.add_argument("--vy", type=float, default=0.0, help="commanded lateral velocity (m/s); 0: stand")
+    p.add_argument("--robots", type=int, default=1, help="robots per variant (their mean is printed; one robot "
+                   "can settle into another stepping rhythm and swing its variant's figure by ±0.2)")
     a = p.parse_args()
-    rate, base, falls = probe(load_policy(a.policy), a.amplitude / 0.25, a.pattern, a.joint, a.vy)
+    rate, spread, base, falls = probe(load_policy(a.policy), a.amplitude / 0.25, a.pattern, a.joint, a.vy,
+                                      robots=a.robots)
     what = "yaw rate (rad/s)" if a.joint == "hip_yaw" else "mean lateral velocity (m/s)"
     print(f"{a.joint}, {a.pattern}, A = {a.amplitude} rad, vy command {a.vy:+.2f} m/s; {what} per phase offset 0…7π/4")
     print("  +A:", np.round(rate[:8], 2))
     print("  −A:", np.round(rate[8:], 2))
+    if a.robots > 1:
+        print(f"  largest spread over a variant's {a.robots} robots: {spread.max():.2f}")
     print(f"  without the offset: {base:.2f}")
     print(f"falls: {falls}")
 
