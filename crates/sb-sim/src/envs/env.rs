@@ -66,8 +66,9 @@ const TURN_HIP_YAW: f32 = 0.3;
 /// like the turn's). Measured before it was added (`python bench/walking_turn_probe.py --joint
 /// hip_roll --amplitude 0.1 --robots 4 --vy V`, walking 19,050, which undershoots |vy| = 0.5 by
 /// 0.11–0.16 m/s): this pattern added open-loop at 0.1 rad carried the robot sideways at
-/// +0.15 / −0.12 m/s (the two signs) from a standing command, and at a ±0.5 command raised the
-/// lateral speed from 0.41 to 0.49 and from −0.41 to −0.48 m/s, without falls.
+/// +0.15…+0.16 / −0.12…−0.16 m/s (the two signs) from a standing command, and at a ±0.5 command raised the
+/// lateral speed from 0.41 to 0.48–0.49 and from −0.41 to −0.44…−0.49 m/s, without falls (the
+/// same pattern at φ₀ and at φ₀ + π with −A, so two figures per sign).
 const SIDE_HIP_ROLL: f32 = 0.2;
 
 /// Torso and arm angles (joint index, low, high; rad) of a randomised upper-body start
