@@ -253,3 +253,18 @@ def test_arm_motion_drives_torso_and_arms_and_ignores_the_policys():
     assert np.abs(arm_path(0.0)[:, :, 10:] - arm_path(2.0)[:, :, 10:]).max() > 0.1
     with pytest.raises(ValueError, match="arm_motion_prob"):
         sb.make("h1_walking", num_envs=1, arm_motion_prob=-0.1)
+
+
+def test_arm_motion_episodes_do_not_end_on_contacts_the_moved_arms_make_with_the_robot():
+    """The env moves the arms, so an elbow it drives into the torso is not the policy's fall: an
+    arm-motion episode ends on contacts with the ground (or an object), never while upright."""
+    env = sb.make("h1_walking", num_envs=48, seed=5, threads=1, arm_motion_prob=1, init_upper_body_prob=0,
+                  push_interval_s=0, obs_noise=False)
+    env.reset()
+    z_before, upright_ends = env.state()["base_pos"][:, 2].copy(), 0
+    for _ in range(100):  # 2 s: the legs hold their default pose, the arms travel
+        _, _, _, done, info = env.step(np.zeros((48, 19), np.float32))
+        early = done.astype(bool) & ~info["time_outs"].astype(bool)
+        upright_ends += int((early & (z_before > 0.85)).sum())
+        z_before = env.state()["base_pos"][:, 2].copy()
+    assert upright_ends == 0

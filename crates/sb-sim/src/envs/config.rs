@@ -60,7 +60,9 @@ pub struct EnvConfig {
     pub init_walking_prob: f32,
     /// Share of episodes whose torso and arms the env drives instead of the policy: joint targets
     /// that glide between random reaching-like postures (`UPPER_BODY_RANGES`), one move every
-    /// `ARM_MOVE_S`, while the policy's own torso and arm actions are ignored. **Deviation:** in
+    /// `ARM_MOVE_S`, while the policy's own torso and arm actions are ignored; such an episode ends
+    /// on contacts with the ground or objects only, not on the self-contacts the moved arms make.
+    /// **Deviation:** in
     /// the tasks walking must keep its balance while reaching moves the arms (per-joint blending:
     /// legs on walking, arms on reaching); a walking policy that never felt its arms move fell in
     /// 35 of 60 BoxPush rollouts within 2.5 s that way (docs/scripted-blenders.md). 0 by default.

@@ -633,7 +633,19 @@ impl Env {
             }
         }
 
-        let touched = self.bodies.terminate.iter().copied().find(|&b| contacts[b].magnitude() > 1.0);
+        let over = |b: &usize| contacts[*b].magnitude() > 1.0;
+        let mut touched = self.bodies.terminate.iter().copied().find(over);
+        if self.arm_motion.is_some() && touched.is_some() {
+            // The env moves the arms: an elbow it drives into the torso is not the policy's fall.
+            // Only a contact with something other than the robot ends the episode.
+            touched = self
+                .bodies
+                .terminate
+                .iter()
+                .copied()
+                .filter(over)
+                .find(|&b| !self.termination(Some(b), &s.base).self_contact);
+        }
         let terminated = touched.is_some() || !s.base.position.is_finite();
         if terminated {
             self.last_termination = Some(self.termination(touched, &s.base));
