@@ -146,40 +146,39 @@ def test_walking_starts_at_any_heading_and_other_envs_at_zero():
         sb.make("h1_walking", num_envs=1, init_yaw_max=4.0)
 
 
-def test_the_gait_reference_swings_the_hip_yaws_with_the_turn_command():
-    # The critic sees q − q_ref (the last 19 privileged values): the hip yaws' reference is
-    # ∓0.3·ωz·sin φ (left, right), zero without a turn command.
+def _gait_reference_run(goals):
+    """Two robots held at `goals`, zero actions, 20 steps: per step the gait phase φ, the joint angles
+    and what the critic sees of q − q_ref (its last 19 privileged values)."""
     env = sb.make("h1_walking", num_envs=2, seed=0, threads=1, **QUIET)
-    env.set_goals(np.array([[0.0, 0.0, 1.0], [0.5, 0.0, 0.0]], np.float32))
+    env.set_goals(np.array(goals, np.float32))
     env.reset()
     clock = env.obs_layout["clock"]
-    swings = []
+    steps = []
     for _ in range(20):
         obs, priv, _, _, _ = env.step(np.zeros((2, 19), np.float32))
-        sin = obs[:, clock][:, 0]
-        q = env.state()["q"]
-        q_minus_ref = priv[:, -19:]
-        np.testing.assert_allclose(q_minus_ref[0, 0], q[0, 0] + 0.3 * sin[0], atol=1e-5)
-        np.testing.assert_allclose(q_minus_ref[0, 5], q[0, 5] - 0.3 * sin[0], atol=1e-5)
+        sin, cos = obs[0, clock]
+        steps.append((np.arctan2(sin, cos), env.state()["q"].copy(), priv[:, -19:].copy()))
+    return steps
+
+
+def test_the_gait_reference_swings_the_hip_yaws_with_the_turn_command():
+    # The hip yaws' reference is ∓0.3·ωz·sin φ (left, right), zero without a turn command.
+    swings = []
+    for phase, q, q_minus_ref in _gait_reference_run([[0.0, 0.0, 1.0], [0.5, 0.0, 0.0]]):
+        np.testing.assert_allclose(q_minus_ref[0, 0], q[0, 0] + 0.3 * np.sin(phase), atol=1e-5)
+        np.testing.assert_allclose(q_minus_ref[0, 5], q[0, 5] - 0.3 * np.sin(phase), atol=1e-5)
         np.testing.assert_allclose(q_minus_ref[1, [0, 5]], q[1, [0, 5]], atol=1e-5)
-        swings.append(abs(sin[0]))
+        swings.append(abs(np.sin(phase)))
     assert max(swings) > 0.9  # the phase went through a full swing
 
 
 def test_the_gait_reference_rolls_the_hips_with_the_side_step_command():
     # The hip rolls' reference is ±0.2·vy·cos(φ + π/4) (left, right) around the default pose, zero
     # without a lateral command (the probe behind it: bench/walking_turn_probe.py --joint hip_roll).
-    env = sb.make("h1_walking", num_envs=2, seed=0, threads=1, **QUIET)
-    env.set_goals(np.array([[0.0, 0.5, 0.0], [0.5, 0.0, 0.0]], np.float32))
-    env.reset()
-    clock = env.obs_layout["clock"]
     swings = []
-    for _ in range(20):
-        obs, priv, _, _, _ = env.step(np.zeros((2, 19), np.float32))
-        sin, cos = obs[:, clock][0]
-        q, q_minus_ref = env.state()["q"], priv[:, -19:]
+    for phase, q, q_minus_ref in _gait_reference_run([[0.0, 0.5, 0.0], [0.5, 0.0, 0.0]]):
         default = q[1] - q_minus_ref[1]  # no lateral command: the reference is the default pose there
-        side = 0.2 * 0.5 * np.cos(np.arctan2(sin, cos) + np.pi / 4)
+        side = 0.2 * 0.5 * np.cos(phase + np.pi / 4)
         np.testing.assert_allclose(q_minus_ref[0, 1], q[0, 1] - default[1] - side, atol=1e-5)
         np.testing.assert_allclose(q_minus_ref[0, 6], q[0, 6] - default[6] + side, atol=1e-5)
         swings.append(abs(side))
