@@ -64,8 +64,8 @@ pub struct EnvConfig {
     /// on contacts with the ground or objects only, not on the self-contacts the moved arms make.
     /// **Deviation:** in
     /// the tasks walking must keep its balance while reaching moves the arms (per-joint blending:
-    /// legs on walking, arms on reaching); a walking policy that never felt its arms move fell in
-    /// 35 of 60 BoxPush rollouts within 2.5 s that way (docs/scripted-blenders.md). 0 by default.
+    /// legs on walking, arms on reaching); a walking policy that never felt its arms move ended
+    /// 35 of 60 BoxPush rollouts early within 2.5 s that way (docs/scripted-blenders.md). 0 by default.
     pub arm_motion_prob: f32,
     /// Privileged (critic) frames stacked.
     pub critic_frames: usize,
