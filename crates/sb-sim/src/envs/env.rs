@@ -100,14 +100,16 @@ struct ArmMotion {
     steps: u32,
 }
 
-impl ArmMotion {
-    fn posture(rng: &mut Rng) -> [f32; UPPER_BODY_RANGES.len()] {
-        std::array::from_fn(|i| rng.uniform(UPPER_BODY_RANGES[i].1, UPPER_BODY_RANGES[i].2))
-    }
+/// A random torso-and-arms posture (rad, in `UPPER_BODY_RANGES` order): a randomised start's and
+/// each move's end of the env-driven arms.
+fn random_upper_body_posture(rng: &mut Rng) -> [f32; UPPER_BODY_RANGES.len()] {
+    std::array::from_fn(|i| rng.uniform(UPPER_BODY_RANGES[i].1, UPPER_BODY_RANGES[i].2))
+}
 
+impl ArmMotion {
     /// A move from `from` to a random posture.
     fn start(from: [f32; UPPER_BODY_RANGES.len()], rng: &mut Rng, dt: f32) -> Self {
-        let to = Self::posture(rng);
+        let to = random_upper_body_posture(rng);
         let steps = (rng.uniform(ARM_MOVE_S.0, ARM_MOVE_S.1) / dt).round().max(1.0) as u32;
         Self { from, to, step: 0, steps }
     }
@@ -409,8 +411,9 @@ impl Env {
         }
         // Drawn only where asked for, so the other envs keep their random streams.
         if self.cfg.init_upper_body_prob > 0.0 && self.rng.unit() < self.cfg.init_upper_body_prob {
-            for &(k, lo, hi) in UPPER_BODY_RANGES {
-                init.q[k] = self.rng.uniform(lo, hi);
+            let posture = random_upper_body_posture(&mut self.rng);
+            for (&(k, _, _), q) in UPPER_BODY_RANGES.iter().zip(posture) {
+                init.q[k] = q;
             }
         }
         init.base_position.z += self.cfg.spawn_drop;
