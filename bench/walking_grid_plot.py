@@ -9,7 +9,9 @@ per component; this splits it by the commanded value of each component (the othe
 over the grid): the settled mean velocity per cell (the **bias**: how far the robot's average
 motion is from the command) and the mean |v − cmd| per step (bias plus the within-stride sway).
 A policy that tracks on average but sways shows a small bias and a large error; one that
-under-tracks the range's ends shows a bias that grows towards them.
+under-tracks the range's ends shows a bias that grows towards them. Several files draw side by
+side (a change measured before and after). One policy's bias per grid cell, as heat maps:
+`python -m skillblender.evaluate_skill h1_walking --commands grid --plot grid.png`.
 """
 import argparse
 import json

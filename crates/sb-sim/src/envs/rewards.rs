@@ -110,9 +110,23 @@ fn distance_band(d: f32, min: f32, max: f32) -> f32 {
     0.5 * ((-100.0 * below.abs()).exp() + (-100.0 * above.abs()).exp())
 }
 
+fn feet_apart(c: &Ctx) -> f32 {
+    (c.feet[0].position - c.feet[1].position).truncate().length()
+}
+
 pub fn feet_distance(c: &Ctx) -> f32 {
-    let d = (c.feet[0].position - c.feet[1].position).truncate().length();
-    distance_band(d, 0.2, 0.5)
+    distance_band(feet_apart(c), 0.2, 0.5)
+}
+
+/// Walking's feet may be this far apart (m) before `feet_distance_walking` penalises them.
+/// **Deviation** from the official 0.5 m: a side-step moves the pelvis by the feet's spread change
+/// once per 0.64-s gait cycle, so 0.5 m/s needs them 0.32 m wider than at the narrowest (≈ 0.38 m
+/// standing): the official band capped the lateral speed (walking 21,550 side-stepped at
+/// 0.35 m/s for 0.5 commanded, its feet ≤ 0.5 m apart 99 % of the time; docs/deviations.md).
+pub const WALKING_FEET_MAX: f32 = 0.7;
+
+pub fn feet_distance_walking(c: &Ctx) -> f32 {
+    distance_band(feet_apart(c), 0.2, WALKING_FEET_MAX)
 }
 
 /// Kept as official (quirk 5): the 0.25 m upper bound is below H1's 0.41 m knee spacing.
@@ -408,6 +422,16 @@ mod tests {
     }
 
     #[test]
+    fn walking_lets_the_feet_side_step_wider_than_the_standing_skills() {
+        let mut f = fixture();
+        f.feet[1].position.y = f.feet[0].position.y - 0.6; // feet 0.6 m apart: a wide side-step
+        assert!(close(eval(&f, feet_distance_walking), 1.0));
+        assert!(close(eval(&f, feet_distance), 0.5 * (1.0 + (-10.0f32).exp())));
+        f.feet[1].position.y = f.feet[0].position.y - 0.8;
+        assert!(close(eval(&f, feet_distance_walking), 0.5 * (1.0 + (-10.0f32).exp())));
+    }
+
+    #[test]
     fn feet_and_knees() {
         let mut f = fixture();
         assert!(close(eval(&f, feet_distance), 1.0));
@@ -415,6 +439,7 @@ mod tests {
         assert!(close(eval(&f, knee_distance), 0.5 * (1.0 + (-15.0f32).exp())));
         f.feet[1].position.y = 0.1; // feet 0.1 m apart
         assert!(close(eval(&f, feet_distance), 0.5 * ((-10.0f32).exp() + 1.0)));
+        assert!(close(eval(&f, feet_distance_walking), 0.5 * ((-10.0f32).exp() + 1.0)));
         assert!(close(eval(&f, feet_contact_number), 1.0));
         f.gait.stance = [true, false];
         assert!(close(eval(&f, feet_contact_number), 0.35));

@@ -13,7 +13,7 @@ const REWARDS: &[RewardTerm] = &[
     term("feet_contact_number", 2.4, r::feet_contact_number),
     term("feet_air_time", 1.0, r::feet_air_time),
     term("foot_slip", -0.05, r::foot_slip),
-    term("feet_distance", 0.2, r::feet_distance),
+    term("feet_distance", 0.2, r::feet_distance_walking),
     term("knee_distance", 0.2, r::knee_distance),
     term("feet_contact_forces", -0.01, r::feet_contact_forces),
     term("tracking_lin_vel", 2.4, r::tracking_lin_vel),
