@@ -6,6 +6,7 @@ use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Arc;
 
+use sb_sim::envs::context::CycleMean;
 use sb_sim::envs::metrics::mean_abs;
 use sb_sim::envs::rng::Rng;
 use sb_sim::envs::{EnvConfig, EnvKind, Metric, OwnedBuffers, Skill, Termination, VecEnv};
@@ -344,7 +345,7 @@ struct Rollout {
     stand_from: Option<([f32; 2], usize)>,
     position: ([f32; 2], usize),
     /// Command grid: (vx, vy, ωz) of the settled steps of the current hold, the last gait cycle's.
-    cycle: std::collections::VecDeque<[f32; 3]>,
+    cycle: CycleMean,
 }
 
 /// Adds the planar displacement and steps of a zero-command hold that is ending to `drift`.
@@ -413,7 +414,7 @@ pub fn evaluate(
             first_error: f64::NAN,
             stand_from: None,
             position: ([0.0; 2], 0),
-            cycle: Default::default(),
+            cycle: CycleMean::new(cfg.sim.policy_dt()),
         };
         n
     ];
@@ -424,7 +425,6 @@ pub fn evaluate(
     let dt = cfg.sim.policy_dt();
     let hold_steps = |rng: &mut Rng| (rng.uniform(GRID_HOLD_S.0, GRID_HOLD_S.1) / dt).round() as usize;
     let settle = (GRID_SETTLE_S / dt).round() as usize;
-    let cycle_steps = (GRID_CYCLE_S / dt).round() as usize;
     let mut cell = vec![0usize; n];
     let mut switch_at = vec![0usize; n];
     let mut since = vec![0usize; n];
@@ -549,15 +549,11 @@ pub fn evaluate(
                         }
                         cell_count[cell[i]] += 1;
                         r.acc.push(e[0] as f64);
-                        if r.cycle.len() == cycle_steps {
-                            r.cycle.pop_front();
-                        }
-                        r.cycle.push_back([v.x, v.y, base.angvel_body.z]);
-                        if r.cycle.len() == cycle_steps {
+                        r.cycle.push([v.x, v.y, base.angvel_body.z]);
+                        if r.cycle.is_full() {
                             let s = &mut cycle_sums[cell[i]];
-                            for a in 0..3 {
-                                let mean = r.cycle.iter().map(|u| u[a] as f64).sum::<f64>() / cycle_steps as f64;
-                                s[a] += (mean - g[a] as f64).abs();
+                            for (a, mean) in r.cycle.mean().into_iter().enumerate() {
+                                s[a] += (mean - g[a]).abs() as f64;
                             }
                             cycle_count[cell[i]] += 1;
                         }

@@ -40,12 +40,58 @@ impl Gait {
     }
 }
 
+/// The mean of a signal over the last gait cycle ([`Gait::CYCLE_S`] of policy steps, fewer
+/// right after [`clear`](Self::clear)): the base velocity without the sway of stepping. Within a
+/// step the pelvis swings sideways whatever the command; over a cycle the swings cancel.
+#[derive(Clone, Debug)]
+pub struct CycleMean {
+    samples: std::collections::VecDeque<[f32; 3]>,
+    steps: usize,
+}
+
+impl CycleMean {
+    pub fn new(policy_dt: f32) -> Self {
+        let steps = ((Gait::CYCLE_S / policy_dt).round() as usize).max(1);
+        Self { samples: std::collections::VecDeque::with_capacity(steps), steps }
+    }
+
+    pub fn clear(&mut self) {
+        self.samples.clear();
+    }
+
+    pub fn push(&mut self, sample: [f32; 3]) {
+        if self.samples.len() == self.steps {
+            self.samples.pop_front();
+        }
+        self.samples.push_back(sample);
+    }
+
+    /// Whether a whole cycle has been pushed since the last clear.
+    pub fn is_full(&self) -> bool {
+        self.samples.len() == self.steps
+    }
+
+    /// The mean of the samples held (zero when none are).
+    pub fn mean(&self) -> [f32; 3] {
+        let n = self.samples.len().max(1) as f32;
+        let mut m = [0.0; 3];
+        for s in &self.samples {
+            for a in 0..3 {
+                m[a] += s[a] / n;
+            }
+        }
+        m
+    }
+}
+
 pub struct Ctx<'a> {
     /// Policy step, s.
     pub dt: f32,
     pub base: &'a BaseState,
     /// World-frame base lin+ang velocity before this step (for base_acc).
     pub last_base_vel: [Vector; 2],
+    /// Body-frame (vx, vy, ωz) of the base averaged over the last gait cycle ([`CycleMean`]).
+    pub base_vel_cycle_mean: [f32; 3],
     pub joints: &'a JointState,
     pub default_q: &'a [f32; NUM_JOINTS],
     pub last_qd: &'a [f32; NUM_JOINTS],
@@ -85,5 +131,33 @@ impl Ctx<'_> {
 
     pub fn yaw(&self) -> f32 {
         wrap_angle(self.base.rpy[2])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cycle_mean_cancels_the_sway_of_one_cycle() {
+        let dt = 0.02;
+        let mut m = CycleMean::new(dt);
+        let steps = (Gait::CYCLE_S / dt).round() as usize;
+        // A sideways swing of ±0.2 m/s at the gait frequency around a 0.3 m/s side-step.
+        let sway = |k: usize| 0.3 + 0.2 * (std::f32::consts::TAU * k as f32 / steps as f32).sin();
+        for k in 0..steps - 1 {
+            m.push([1.0, sway(k), 0.0]);
+        }
+        assert!(!m.is_full());
+        for k in steps - 1..3 * steps + 7 {
+            m.push([1.0, sway(k), 0.0]);
+            assert!(m.is_full());
+            let [vx, vy, wz] = m.mean();
+            assert!((vx - 1.0).abs() < 1e-5 && (vy - 0.3).abs() < 1e-4 && wz == 0.0, "{vy}");
+        }
+        m.clear();
+        assert_eq!(m.mean(), [0.0; 3]);
+        m.push([0.0, 2.0, 0.0]);
+        assert_eq!(m.mean(), [0.0, 2.0, 0.0]);
     }
 }

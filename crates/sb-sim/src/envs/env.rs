@@ -7,7 +7,7 @@ use crate::world::World;
 use crate::{Result, Rotation, SimError, Vector};
 
 use super::config::EnvConfig;
-use super::context::{Ctx, FootState, Gait};
+use super::context::{Ctx, CycleMean, FootState, Gait};
 use super::goals::{self, Anchors, Goal, GoalView};
 use super::kind::EnvKind;
 use super::rng::Rng;
@@ -200,6 +200,7 @@ pub struct Env {
     last_last_actions: [f32; NUM_JOINTS],
     last_qd: [f32; NUM_JOINTS],
     last_base_vel: [Vector; 2],
+    base_vel_cycle: CycleMean,
     feet_air_time: [f32; 2],
     last_contacts: [bool; 2],
     feet_height: [f32; 2],
@@ -311,6 +312,7 @@ impl Env {
             last_last_actions: [0.0; NUM_JOINTS],
             last_qd: [0.0; NUM_JOINTS],
             last_base_vel: [Vector::ZERO; 2],
+            base_vel_cycle: CycleMean::new(policy_dt),
             feet_air_time: [0.0; 2],
             last_contacts: [false; 2],
             feet_height: [0.0; 2],
@@ -449,6 +451,7 @@ impl Env {
         self.last_last_actions = [0.0; NUM_JOINTS];
         self.last_qd = [0.0; NUM_JOINTS];
         self.last_base_vel = [Vector::ZERO; 2];
+        self.base_vel_cycle.clear();
         self.feet_air_time = [0.0; 2];
         self.last_contacts = [false; 2];
         self.feet_height = [0.0; 2];
@@ -594,6 +597,8 @@ impl Env {
             }
         }
         goals::steer_heading(&mut self.goal, s.base.rpy[2]);
+        let (v, w) = (s.base.linvel_body, s.base.angvel_body);
+        self.base_vel_cycle.push([v.x, v.y, w.z]);
         let q_ref = self.gait_reference(&gait);
         let contacts = self.world.robot_contacts();
         let mut penalized = [0.0f32; 8];
@@ -605,6 +610,7 @@ impl Env {
             dt,
             base: &s.base,
             last_base_vel: self.last_base_vel,
+            base_vel_cycle_mean: self.base_vel_cycle.mean(),
             joints: &s.joints,
             default_q: &self.cfg.sim.gains.default_q,
             last_qd: &self.last_qd,

@@ -30,6 +30,16 @@ pub fn tracking_lin_vel(c: &Ctx) -> f32 {
     (-5.0 * ((cmd[0] - v.x).powi(2) + (cmd[1] - v.y).powi(2))).exp()
 }
 
+/// **Addition (not in the official set), walking only:** the planar base velocity averaged over
+/// the last gait cycle against the command. The instantaneous terms barely see a steady
+/// shortfall under the stride's sway (a 0.12-m/s one costs `tracking_lin_vel` 7 %); this one
+/// (exp(−10·‖e‖): 70 %) does not see the sway at all (docs/deviations.md).
+pub fn tracking_lin_vel_cycle(c: &Ctx) -> f32 {
+    let cmd = c.command();
+    let m = c.base_vel_cycle_mean;
+    (-10.0 * ((cmd[0] - m[0]).powi(2) + (cmd[1] - m[1]).powi(2)).sqrt()).exp()
+}
+
 pub fn tracking_ang_vel(c: &Ctx) -> f32 {
     (-5.0 * (c.command()[2] - c.base.angvel_body.z).powi(2)).exp()
 }
@@ -288,6 +298,7 @@ mod tests {
         gait: Gait,
         q_ref: [f32; NUM_JOINTS],
         object: Vector,
+        cycle_mean: [f32; 3],
     }
 
     fn fixture() -> Fixture {
@@ -317,6 +328,7 @@ mod tests {
             gait: Gait { sin: 0.0, cos: 1.0, stance: [true, true] },
             q_ref: DEFAULT_Q,
             object: Vector::ZERO,
+            cycle_mean: [0.0; 3],
         }
     }
 
@@ -325,6 +337,7 @@ mod tests {
             dt: 0.02,
             base: &f.base,
             last_base_vel: [Vector::ZERO; 2],
+            base_vel_cycle_mean: f.cycle_mean,
             joints: &f.joints,
             default_q: &DEFAULT_Q,
             last_qd: &f.last_qd,
@@ -379,6 +392,19 @@ mod tests {
         assert!(close(eval(&f, low_speed), 0.0));
         f.base.linvel_body.z = 0.5;
         assert!(close(eval(&f, vel_mismatch_exp), 0.5 * ((-2.5f32).exp() + 1.0)));
+    }
+
+    #[test]
+    fn cycle_tracking_reads_the_cycle_mean_not_the_instantaneous_velocity() {
+        let mut f = fixture();
+        f.goal = Goal::Velocity { cmd: [0.5, 0.5, 0.0], heading: None };
+        // Mid-sway the pelvis moves at the command; over the cycle it fell 0.1 m/s short in y.
+        f.base.linvel_body = Vector::new(0.5, 0.5, 0.0);
+        f.cycle_mean = [0.5, 0.4, 0.0];
+        assert!(close(eval(&f, tracking_lin_vel), 1.0));
+        assert!(close(eval(&f, tracking_lin_vel_cycle), (-1.0f32).exp()));
+        f.cycle_mean = [0.5, 0.5, 0.3];
+        assert!(close(eval(&f, tracking_lin_vel_cycle), 1.0));
     }
 
     #[test]

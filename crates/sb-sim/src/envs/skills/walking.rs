@@ -17,6 +17,8 @@ const REWARDS: &[RewardTerm] = &[
     term("knee_distance", 0.2, r::knee_distance),
     term("feet_contact_forces", -0.01, r::feet_contact_forces),
     term("tracking_lin_vel", 2.4, r::tracking_lin_vel),
+    // **Addition** (since walking iteration 22,401): the gait-cycle mean against the command.
+    term("tracking_lin_vel_cycle", 1.5, r::tracking_lin_vel_cycle),
     term("tracking_ang_vel", 2.2, r::tracking_ang_vel),
     term("vel_mismatch_exp", 0.5, r::vel_mismatch_exp),
     term("low_speed", 0.2, r::low_speed),
