@@ -97,6 +97,36 @@ def test_export_from_checkpoint(run_dir, tmp_path):
     assert (tmp_path / "out" / "training_curve.png").stat().st_size > 1000
 
 
+def test_export_averages_kept_checkpoints(run_dir, tmp_path):
+    from safetensors.numpy import load_file
+
+    run = tmp_path / "kept"
+    shutil.copytree(run_dir, run)
+    (run / "checkpoints").mkdir()
+    first = torch.load(run / "checkpoint.pt", weights_only=False)
+    shifted = {**first, "iter": first["iter"] + 50,
+               "actor_state_dict": {k: v + 1.0 if torch.is_floating_point(v) else v
+                                    for k, v in first["actor_state_dict"].items()}}
+    torch.save(first, run / "checkpoints" / "model_2.pt")
+    torch.save(shifted, run / "checkpoints" / "model_52.pt")
+    out = tmp_path / "mean"
+    sb_train(["export", str(run), "--to", str(out), "--checkpoint", str(run / "checkpoints" / "model_52.pt"),
+              "--average", "2"])
+    w = load_file(str(out / "policy.safetensors"))["mlp.0.weight"]
+    np.testing.assert_allclose(w, first["actor_state_dict"]["mlp.0.weight"].numpy() + 0.5, atol=1e-6)
+    meta = json.loads((out / "policy.json").read_text())
+    assert meta["averaged_iterations"] == [first["iter"], first["iter"] + 50]
+    assert meta["training"]["iterations"] == first["iter"] + 51
+    for argv, message in [
+        (["--checkpoint", str(run / "checkpoints" / "model_52.pt"), "--average", "3"], "holds only 2 kept"),
+        (["--checkpoint", str(run / "checkpoint.pt"), "--average", "2"], "model_<iteration>.pt"),
+        (["--checkpoint", str(run / "checkpoints" / "model_52.pt"), "--average", "0"], "at least 1"),
+        (["--average", "2"], "pass --checkpoint"),
+    ]:
+        with pytest.raises(SystemExit, match=message):
+            sb_train(["export", str(run), "--to", str(tmp_path / "bad"), *argv])
+
+
 def test_warm_start_from_export(run_dir, tmp_path):
     out = tmp_path / "warm"
     sb_train(["skill", "h1_reaching", "--out", str(out), "--iterations", "1", "--num-envs", "8",

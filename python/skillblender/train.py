@@ -672,9 +672,43 @@ def plot_curve(run: Path, png: Path, title: str, stages: list[dict] | None = Non
     plt.close(fig)
 
 
-def export_checkpoint(run: Path, checkpoint: Path | None = None, dest: Path | None = None) -> int:
+def checkpoints_to_average(checkpoint: Path, count: int) -> list[Path]:
+    """`checkpoint` (a kept `model_<iteration>.pt`) and the `count − 1` kept checkpoints before it
+    in its folder, oldest first."""
+    def iteration(p: Path) -> int | None:
+        stem = p.stem.removeprefix("model_")
+        return int(stem) if p.stem.startswith("model_") and stem.isdigit() else None
+
+    last = iteration(checkpoint)
+    if last is None:
+        raise CliError(f"--average needs a kept checkpoint named model_<iteration>.pt, not {checkpoint.name}")
+    kept = sorted((it, p) for p in checkpoint.parent.glob("model_*.pt") if (it := iteration(p)) is not None and it <= last)
+    if len(kept) < count:
+        raise CliError(f"--average {count}: {checkpoint.parent} holds only {len(kept)} kept checkpoints up to "
+                       f"iteration {last}")
+    return [p for _, p in kept[-count:]]
+
+
+def average_actors(loaded: list[dict]) -> dict:
+    """The last checkpoint with its actor's floating-point tensors (weights, observation
+    normaliser) replaced by their mean over all of them. PPO's late checkpoints swing between
+    neighbouring compromises (one tracks vx better, the next vy); the mean of a few is a smoother
+    policy than any one of them (docs/deviations.md: checkpoint averaging)."""
+    import torch
+
+    actors = [c["actor_state_dict"] for c in loaded]
+    if any(a.keys() != actors[-1].keys() for a in actors):
+        raise CliError("cannot average checkpoints of different models")
+    mean = {k: (torch.stack([a[k] for a in actors]).mean(0) if torch.is_floating_point(v) else v)
+            for k, v in actors[-1].items()}
+    return {**loaded[-1], "actor_state_dict": mean}
+
+
+def export_checkpoint(run: Path, checkpoint: Path | None = None, dest: Path | None = None, average: int = 1) -> int:
     """Exports a checkpoint of `run` (default: its last, `checkpoint.pt`) as a policy into `dest`
-    (default: `run/policy`, e.g. after an interrupted run); returns the checkpoint's iteration."""
+    (default: `run/policy`, e.g. after an interrupted run); `average` > 1 exports the mean actor of
+    that kept checkpoint and the ones before it ([`average_actors`]). Returns the checkpoint's
+    iteration."""
     import torch
 
     from .export import export_actor
@@ -683,18 +717,27 @@ def export_checkpoint(run: Path, checkpoint: Path | None = None, dest: Path | No
     if not checkpoint.is_file() or not (run / "config.json").is_file():
         raise CliError(f"{run} has no {checkpoint.name} and config.json" if checkpoint.parent == run
                        else f"cannot export: {checkpoint} or {run / 'config.json'} does not exist")
+    if average < 1:
+        raise CliError(f"--average must be at least 1, not {average}")
+    paths = checkpoints_to_average(checkpoint, average) if average > 1 else [checkpoint]
     meta = json.loads((run / "config.json").read_text())
     cfg = meta["train"]
     cfg["num_envs"] = 2
     env, _, runner = _build(meta["skill"], cfg, meta["seed"], 1)
     try:
-        loaded = torch.load(checkpoint, weights_only=False, map_location="cpu")
+        each = [torch.load(p, weights_only=False, map_location="cpu") for p in paths]
+        loaded = average_actors(each) if len(each) > 1 else each[0]
         runner.alg.load(loaded, None, True)
+    except CliError:
+        raise
     except Exception as e:  # noqa: BLE001 - torch raises many kinds; the message says which
         raise CliError(f"cannot load {checkpoint} into the {meta['skill']} run's model: {str(e).splitlines()[0]}") from None
     infos = loaded["infos"]
+    extra = {"seed": meta["seed"], "wall_s": round(float(infos["wall_s"]), 1)}
+    if len(each) > 1:
+        extra["averaged_iterations"] = [int(c["iter"]) for c in each]
     export_actor(runner.alg.get_policy(), dest or run / "policy", env=env, iterations=int(loaded["iter"]) + 1,
-                 env_steps=int(infos["env_steps"]), extra={"seed": meta["seed"], "wall_s": round(float(infos["wall_s"]), 1)})
+                 env_steps=int(infos["env_steps"]), extra=extra)
     return int(loaded["iter"])
 
 
@@ -709,8 +752,10 @@ def export(args) -> None:
             raise CliError("--checkpoint FILE exports that checkpoint; --from-checkpoint the run's last one: pick one")
         _read_progress(run)
         to.mkdir(parents=True, exist_ok=True)
-        until = export_checkpoint(run, Path(args.checkpoint), to)
+        until = export_checkpoint(run, Path(args.checkpoint), to, args.average)
     else:
+        if args.average != 1:
+            raise CliError("--average averages kept checkpoints: pass --checkpoint RUN/checkpoints/model_<iteration>.pt")
         if args.from_checkpoint:
             export_checkpoint(run)
         if not (run / "policy" / "policy.json").is_file():
@@ -832,6 +877,10 @@ def _main(argv) -> int:
     e.add_argument("--checkpoint", metavar="FILE",
                    help="export this checkpoint of the run instead, e.g. RUN/checkpoints/model_8449.pt (kept by "
                         "--keep-checkpoints), with the training curve up to its iteration; RUN/policy is not touched")
+    e.add_argument("--average", type=int, default=1, metavar="N",
+                   help="with --checkpoint model_<it>.pt: export the mean actor of that kept checkpoint and the N-1 "
+                        "kept before it (e.g. --average 4 over model_23100 … model_23250 at a save interval of 50); "
+                        "smooths PPO's swing between neighbouring checkpoints")
     e.add_argument("--onnx", action="store_true",
                    help="also write policy.onnx: obs → actions in one graph (a blender with its frozen skills; "
                         "needs `pip install -e .[onnx]`; run it with onnxruntime)")
