@@ -40,13 +40,6 @@ pub fn tracking_lin_vel_cycle(c: &Ctx) -> f32 {
     (-10.0 * ((cmd[0] - m[0]).powi(2) + (cmd[1] - m[1]).powi(2)).sqrt()).exp()
 }
 
-/// **Addition, walking only:** the sideways base velocity's departure from its gait-cycle mean,
-/// the sway of stepping. Part of every instantaneous |vy − cmd| whatever the command; the
-/// official terms price it only through `track_vel_hard` (docs/deviations.md).
-pub fn lateral_sway(c: &Ctx) -> f32 {
-    (-10.0 * (c.base.linvel_body.y - c.base_vel_cycle_mean[1]).abs()).exp()
-}
-
 pub fn tracking_ang_vel(c: &Ctx) -> f32 {
     (-5.0 * (c.command()[2] - c.base.angvel_body.z).powi(2)).exp()
 }
@@ -412,10 +405,6 @@ mod tests {
         assert!(close(eval(&f, tracking_lin_vel_cycle), (-1.0f32).exp()));
         f.cycle_mean = [0.5, 0.5, 0.3];
         assert!(close(eval(&f, tracking_lin_vel_cycle), 1.0));
-        // The sway: 0.5 m/s now against a 0.5-m/s cycle mean is none; 0.7 is 0.2 m/s of it.
-        assert!(close(eval(&f, lateral_sway), 1.0));
-        f.base.linvel_body.y = 0.7;
-        assert!(close(eval(&f, lateral_sway), (-2.0f32).exp()));
     }
 
     #[test]

@@ -19,8 +19,6 @@ const REWARDS: &[RewardTerm] = &[
     term("tracking_lin_vel", 2.4, r::tracking_lin_vel),
     // **Addition** (since walking iteration 22,401): the gait-cycle mean against the command.
     term("tracking_lin_vel_cycle", 1.5, r::tracking_lin_vel_cycle),
-    // Off unless a run sets it (`--env reward_scale.lateral_sway=…`; session 15's experiment).
-    term("lateral_sway", 0.0, r::lateral_sway),
     term("tracking_ang_vel", 2.2, r::tracking_ang_vel),
     term("vel_mismatch_exp", 0.5, r::vel_mismatch_exp),
     term("low_speed", 0.2, r::low_speed),
