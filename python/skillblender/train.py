@@ -693,7 +693,7 @@ def average_actors(loaded: list[dict]) -> dict:
     """The last checkpoint with its actor's floating-point tensors (weights, observation
     normaliser) replaced by their mean over all of them. PPO's late checkpoints swing between
     neighbouring compromises (one tracks vx better, the next vy); the mean of a few is a smoother
-    policy than any one of them (docs/deviations.md: checkpoint averaging)."""
+    policy than any one of them (measured: checkpoints/README.md, session 15)."""
     import torch
 
     actors = [c["actor_state_dict"] for c in loaded]
