@@ -62,3 +62,56 @@ def test_distillation_exports_a_blender_that_learned_the_scripts_weights(tmp_pat
         train_main(["task", "far_reach", "--out", str(other), "--init-from", str(out / "policy"), "--iterations", "1",
                     "--num-envs", "4", "--threads", "1", "--skills-dir", str(ROOT / "checkpoints" / "candidates")])
     assert e.value.code != 0 and not (other / "checkpoint.pt").exists()
+
+
+def test_ppo_with_teacher_labels_each_state_with_the_script_and_pulls_the_blender_towards_it(tmp_path):
+    """The rollout's "teacher" group is the script's output for that very state (the script sees
+    every state once, in order), and the supervised steps after a PPO update lower the imitation
+    loss; --teacher is kept in config.json and refused where there is no script."""
+    import torch
+    from skillblender.teacher import imitation_loss, split_labels
+    from skillblender.train import _build, train_config
+
+    cfg = train_config("far_reach")
+    cfg["num_envs"], cfg["num_steps_per_env"] = 4, 8
+    cfg["algorithm"].update(class_name="skillblender.teacher:PPOWithTeacher", teacher_coef=1.0)
+    env, rsl_env, runner = _build("far_reach", cfg, 3, 1, policies_dir(), run_dir=tmp_path / "run")
+    script = _native.ScriptedBlender("far_reach", str(tmp_path / "run" / "skills"))
+    obs = rsl_env.get_observations()
+    for _ in range(5):
+        _, w, g = script.act(obs["policy"].numpy())
+        w_t, g_t = split_labels(obs["teacher"], 2, 19)
+        np.testing.assert_array_equal(w_t.numpy(), w)
+        np.testing.assert_array_equal(g_t.numpy(), g)
+        obs, *_ = rsl_env.step(torch.zeros(4, env.num_actions))
+
+    alg = runner.alg
+    with torch.inference_mode():
+        for _ in range(cfg["num_steps_per_env"]):
+            actions = alg.act(obs)
+            obs, rewards, dones, extras = rsl_env.step(actions)
+            alg.process_env_step(obs, rewards, dones, extras)
+        alg.compute_returns(obs)
+    stored = alg.storage.observations.flatten(0, 1)
+    w_s, g_s = split_labels(stored["teacher"], 2, 19)
+
+    def loss():
+        with torch.no_grad():
+            ce, mse = imitation_loss(alg.actor, stored["policy"], w_s, g_s)
+        return float(ce + mse)
+
+    losses = alg.update()
+    assert {"teacher_ce", "teacher_mse"} <= set(losses)
+    before = loss()
+    for _ in range(3):
+        alg._imitate()
+    assert loss() < before
+
+    run = tmp_path / "cli"
+    assert train_main(["task", "far_reach", "--out", str(run), "--iterations", "1", "--num-envs", "4",
+                       "--teacher", "0.5", "--threads", "1", "--torch-threads", "1"]) is None
+    algo = json.loads((run / "config.json").read_text())["train"]["algorithm"]
+    assert algo["class_name"] == "skillblender.teacher:PPOWithTeacher" and algo["teacher_coef"] == 0.5
+    with pytest.raises(SystemExit):
+        train_main(["task", "far_reach", "--out", str(tmp_path / "neg"), "--teacher", "-1", "--iterations", "1"])
+    assert not (tmp_path / "neg").exists()

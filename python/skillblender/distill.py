@@ -91,10 +91,8 @@ def main(argv=None) -> int:
     if teacher.skill_names != [f.name for f in actor.frozen]:
         raise SystemExit(f"distill: the script blends {teacher.skill_names}, the blender {[f.name for f in actor.frozen]}")
     from .blend import blend_torch
+    from .teacher import imitation_loss
 
-    n_goal = sum(s.goal_dim for s in actor.blend_skills)
-    low = torch.cat([torch.full((s.goal_dim,), s.low) for s in actor.blend_skills])
-    high = torch.cat([torch.full((s.goal_dim,), s.high) for s in actor.blend_skills])
     opt = torch.optim.Adam(actor.mlp.parameters(), lr=a.lr)
     rng = np.random.default_rng(a.seed)
     data_obs, data_w, data_g = [], [], []
@@ -126,18 +124,14 @@ def main(argv=None) -> int:
             env_steps += a.num_envs
         X = torch.from_numpy(np.concatenate(data_obs))
         W = torch.from_numpy(np.concatenate(data_w))
-        G = torch.from_numpy(np.concatenate(data_g)).clamp(low, high)
+        G = torch.from_numpy(np.concatenate(data_g))
         actor.obs_normalizer.eval()
         losses = []
         for _ in range(a.epochs):
             perm = torch.randperm(len(X))
             for i in range(0, len(X), a.batch):
                 idx = perm[i:i + a.batch]
-                out_b = actor.mlp(actor.obs_normalizer(X[idx]))
-                k, j = W.shape[1], W.shape[2]
-                logp = torch.log_softmax(out_b[:, n_goal:].reshape(-1, k, j), dim=1)
-                ce = -(W[idx] * logp).sum(1).mean()
-                mse = ((out_b[:, :n_goal] - G[idx]) ** 2).mean()
+                ce, mse = imitation_loss(actor, X[idx], W[idx], G[idx])
                 loss = ce + mse
                 opt.zero_grad()
                 loss.backward()

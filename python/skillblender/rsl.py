@@ -14,14 +14,25 @@ class RslRlEnv(RslVecEnv):
     observations are handed over as copies of our in-place buffers (rewards and dones are cloned by
     rsl-rl itself, but copying 3 small vectors costs nothing and keeps the rule simple)."""
 
-    def __init__(self, env: VecEnv):
+    def __init__(self, env: VecEnv, teacher=None):
         self.env = env
         self.num_envs = env.num_envs
         self.num_actions = env.num_actions
         self.max_episode_length = env.max_episode_length
         self.device = "cpu"
         self.cfg = {"env": env.name, "num_envs": env.num_envs, "dt": env.dt, "seed": env.seed}
+        # A task's scripted blender (`_native.ScriptedBlender`): every observation then carries its
+        # outputs for that state, [weights | subgoals], as the group "teacher" (teacher.py).
+        self.teacher = teacher
         env.reset()
+        self._label()
+
+    def _label(self) -> None:
+        """The script's outputs for the current observations; called once per state, in order, since
+        the script keeps each env's phase (walk, settle, reach) between calls."""
+        if self.teacher is not None:
+            _, w, g = self.teacher.act(self.env.obs)
+            self.labels = torch.from_numpy(np.concatenate([w.reshape(len(w), -1), g], axis=1))
 
     # The runner sets this to randomise initial episode lengths; the counters live in Rust.
     @property
@@ -33,16 +44,18 @@ class RslRlEnv(RslVecEnv):
         self.env.episode_lengths = value.cpu().numpy()
 
     def _obs(self) -> TensorDict:
-        return TensorDict(
-            {"policy": torch.from_numpy(self.env.obs.copy()),
-             "critic": torch.from_numpy(self.env.privileged_obs.copy())},
-            batch_size=[self.num_envs])
+        groups = {"policy": torch.from_numpy(self.env.obs.copy()),
+                  "critic": torch.from_numpy(self.env.privileged_obs.copy())}
+        if self.teacher is not None:
+            groups["teacher"] = self.labels
+        return TensorDict(groups, batch_size=[self.num_envs])
 
     def get_observations(self) -> TensorDict:
         return self._obs()
 
     def step(self, actions: torch.Tensor):
         _, _, rewards, dones, info = self.env.step(actions.detach().cpu().numpy())
+        self._label()
         extras = {
             "time_outs": torch.from_numpy(info["time_outs"].copy()),
             "log": {f"reward/{k}": v for k, v in info["rewards"].items()},
@@ -55,11 +68,11 @@ class BlendingEnv(RslRlEnv):
     blends the frozen skills' actions (no gradients) and steps the task env with them. For
     `BlenderOutputModel`, which puts PPO's exploration noise on the blender's outputs."""
 
-    def __init__(self, env: VecEnv, skills: list[str], task_goal_dim: int, per_joint: bool = True):
+    def __init__(self, env: VecEnv, skills: list[str], task_goal_dim: int, per_joint: bool = True, teacher=None):
         from .blend import output_dim
         from .hierarchical import frozen_skills
 
-        super().__init__(env)
+        super().__init__(env, teacher)
         self.blend_skills = [f.as_blend_skill() for f in frozen_skills(skills)]
         self.task_goal_dim, self.per_joint, self.num_joints = task_goal_dim, per_joint, env.num_actions
         self.num_actions = output_dim(self.blend_skills, env.num_actions, per_joint)

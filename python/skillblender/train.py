@@ -83,12 +83,26 @@ def _rsl_env(name: str, env, cfg: dict):
     """The rsl-rl view of `env`: PPO's actions are joint targets, or for `BlenderOutputModel` the
     blender's outputs (exploration noise on them; the env blends the frozen skills)."""
     from .rsl import BlendingEnv, RslRlEnv
+    from .teacher import uses_teacher
 
+    teacher = None
+    if uses_teacher(cfg):
+        from . import _native
+        from .configs import is_task
+
+        if not is_task(name):
+            raise CliError(f"{name}: PPOWithTeacher needs a task (its scripted blender is the teacher)")
+        # The run's own copies of the skills (one folder, one subfolder per skill), as the blender's.
+        skills_dir = Path(cfg["actor"]["skills"][0]).parent
+        try:
+            teacher = _native.ScriptedBlender(name, str(skills_dir))
+        except (KeyError, ValueError) as e:
+            raise CliError(f"{name}: no scripted teacher: {e}") from None
     if _blends_in_env(name, cfg):
         a = cfg["actor"]
         a["num_joints"] = env.num_actions
-        return BlendingEnv(env, a["skills"], a["task_goal_dim"], a.get("per_joint", True))
-    return RslRlEnv(env)
+        return BlendingEnv(env, a["skills"], a["task_goal_dim"], a.get("per_joint", True), teacher)
+    return RslRlEnv(env, teacher)
 
 
 def _new_runner(runner_class, rsl_env, cfg: dict):
@@ -128,6 +142,10 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
         cfg["actor"]["task_goal_dim"] = env.obs_layout["goal"].stop
     if workers:
         from . import ray_rollouts
+        from .teacher import uses_teacher
+
+        if uses_teacher(cfg):
+            raise CliError("PPOWithTeacher labels the rollouts in this process: it does not run with --workers")
 
         try:
             rsl_env = ray_rollouts.RayEnv(name, cfg, seed, workers, threads or 1, ray_address)
@@ -271,6 +289,14 @@ def _requested_config(base: dict, args) -> dict:
         from .configs import WALKING_SYMMETRY
 
         cfg["algorithm"]["symmetry_cfg"] = copy.deepcopy(WALKING_SYMMETRY)
+    coef = getattr(args, "teacher", None)
+    if coef is not None:  # like --symmetry: a resumed run keeps what it had without the flag
+        from .teacher import CLASS_NAME
+
+        if not coef >= 0.0:
+            raise CliError(f"--teacher must be ≥ 0, got {coef}")
+        cfg["algorithm"]["class_name"] = CLASS_NAME
+        cfg["algorithm"]["teacher_coef"] = coef
     if args.num_envs is not None:
         cfg["num_envs"] = args.num_envs
     return cfg
@@ -827,6 +853,12 @@ def _run_args(s, what: str) -> None:
                        help="h1_walking: rsl-rl's symmetry extension with a left-right mirror loss (the policy "
                             "must answer a mirrored observation with the mirrored action; skillblender/symmetry.py). "
                             "Kept in config.json; a resumed run keeps it without the flag")
+    else:
+        s.add_argument("--teacher", type=float, metavar="COEF",
+                       help="anchor PPO to the task's scripted blender: every rollout state is labelled with the "
+                            "script's weights and subgoals, and after each PPO update the blender takes supervised "
+                            "steps towards them with this weight (skillblender/teacher.py; pair it with --init-from "
+                            "a distilled blender). Kept in config.json; a resumed run keeps it without the flag")
 
 
 class _Parser(argparse.ArgumentParser):
