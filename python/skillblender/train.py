@@ -102,6 +102,14 @@ def _rsl_env(name: str, env, cfg: dict):
         a = cfg["actor"]
         a["num_joints"] = env.num_actions
         return BlendingEnv(env, a["skills"], a["task_goal_dim"], a.get("per_joint", True), teacher)
+    if "legs_on_walking" in cfg:
+        from .compose import LegsOnWalkingEnv
+
+        legs = cfg["legs_on_walking"]
+        try:
+            return LegsOnWalkingEnv(env, legs["policy"], legs["share"], seed=cfg.get("seed", 0))
+        except (OSError, ValueError, KeyError) as e:
+            raise CliError(f"--legs-on-walking {legs['policy']}: {e}") from None
     return RslRlEnv(env, teacher)
 
 
@@ -140,9 +148,20 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
             paths.append(str(dst.resolve()))
         cfg["actor"]["skills"] = paths
         cfg["actor"]["task_goal_dim"] = env.obs_layout["goal"].stop
+    legs = cfg.get("legs_on_walking")
+    if legs and run_dir and Path(legs["policy"]).resolve() != (run_dir / "legs" / "h1_walking").resolve():
+        # Like a blender's skills: the run keeps its own copy of the walking that drives the legs.
+        dst = run_dir / "legs" / "h1_walking"
+        dst.mkdir(parents=True, exist_ok=True)
+        for f in ("policy.json", "policy.safetensors"):
+            shutil.copy(Path(legs["policy"]) / f, dst / f)
+        legs["policy"] = str(dst.resolve())
     if workers:
         from . import ray_rollouts
         from .teacher import uses_teacher
+
+        if legs:
+            raise CliError("--legs-on-walking runs the walking policy in this process: it does not run with --workers")
 
         if uses_teacher(cfg):
             raise CliError("PPOWithTeacher labels the rollouts in this process: it does not run with --workers")
@@ -289,6 +308,20 @@ def _requested_config(base: dict, args) -> dict:
         from .configs import WALKING_SYMMETRY
 
         cfg["algorithm"]["symmetry_cfg"] = copy.deepcopy(WALKING_SYMMETRY)
+    legs = getattr(args, "legs_on_walking", None)
+    if legs is not None:  # like --symmetry: a resumed run keeps what it had without the flag
+        if getattr(args, "skill", None) == "h1_walking":
+            raise CliError("--legs-on-walking hands a skill's legs to walking; h1_walking drives its own")
+        if not (Path(legs) / "policy.json").is_file():
+            raise CliError(f"--legs-on-walking {legs}: no exported policy there (policy.json)")
+        share = 0.5 if args.legs_share is None else args.legs_share
+        if not 0.0 <= share <= 1.0:
+            raise CliError(f"--legs-share must be in [0, 1], got {share}")
+        cfg["legs_on_walking"] = {"policy": str(Path(legs).resolve()), "share": share}
+    elif getattr(args, "legs_share", None) is not None:
+        if "legs_on_walking" not in cfg:
+            raise CliError("--legs-share needs --legs-on-walking")
+        cfg["legs_on_walking"] = {**cfg["legs_on_walking"], "share": args.legs_share}
     coef = getattr(args, "teacher", None)
     if coef is not None:  # like --symmetry: a resumed run keeps what it had without the flag
         from .teacher import CLASS_NAME
@@ -853,6 +886,13 @@ def _run_args(s, what: str) -> None:
                        help="h1_walking: rsl-rl's symmetry extension with a left-right mirror loss (the policy "
                             "must answer a mirrored observation with the mirrored action; skillblender/symmetry.py). "
                             "Kept in config.json; a resumed run keeps it without the flag")
+        s.add_argument("--legs-on-walking", metavar="DIR",
+                       help="other skills than walking: in a share of the episodes this exported walking policy "
+                            "drives the legs (standing, or one side-step of 0.6-1.2 s), as a blender that puts the "
+                            "legs on walking would (skillblender/compose.py). Copied into the run and kept in "
+                            "config.json; a resumed run keeps it without the flag")
+        s.add_argument("--legs-share", type=float, metavar="P",
+                       help="with --legs-on-walking: the share of such episodes (default 0.5)")
     else:
         s.add_argument("--teacher", type=float, metavar="COEF",
                        help="anchor PPO to the task's scripted blender: every rollout state is labelled with the "

@@ -1,0 +1,45 @@
+"""Skills trained for a blend: the legs driven by a frozen walking policy (skillblender/compose.py)."""
+from pathlib import Path
+
+import numpy as np
+import pytest
+import skillblender as sb
+import torch
+from skillblender.compose import LegsOnWalkingEnv, gait_clock
+
+ROOT = Path(__file__).resolve().parent.parent
+WALKING = ROOT / "checkpoints" / "candidates" / "h1_walking"
+
+
+def test_the_gait_clock_is_the_one_a_task_env_observes():
+    env = sb.make("far_reach", num_envs=3, seed=0, threads=1)
+    env.reset()
+    env.episode_lengths = np.array([0, 7, 40])
+    clock = env.obs_layout["clock"]
+    for _ in range(5):
+        env.step(np.zeros((3, env.num_actions), np.float32))
+        np.testing.assert_allclose(env.obs[:, clock], gait_clock(env.episode_lengths, env.dt), atol=1e-5)
+
+
+def test_the_walking_legs_carry_a_reaching_robot_where_they_are_commanded():
+    n = 4
+    base = sb.make("h1_reaching", num_envs=n, seed=1, threads=1, obs_noise=False, push_interval_s=0, init_yaw_max=0)
+    env = LegsOnWalkingEnv(base, WALKING, share=1.0, seed=0)
+    assert list(env.legs) == list(range(10))  # hips, knees, ankles of both legs
+    assert env.composed.all()
+    env.command[:] = [[0.0, 0.4, 0.0], [0.0, 0.4, 0.0], [0.0, -0.4, 0.0], [0.0, -0.4, 0.0]]
+    env.step_window[:] = [0, 10**9]
+    start = base.state()["base_pos"][:, :2].copy()
+    for _ in range(100):  # 2 s; the arms and torso get zero actions (their default posture)
+        _, _, dones, _ = env.step(torch.zeros(n, base.num_actions))
+        assert not dones.any()
+    moved = base.state()["base_pos"][:, :2] - start
+    assert np.all(moved[:2, 1] > 0.2) and np.all(moved[2:, 1] < -0.2), moved
+
+
+def test_legs_on_walking_refuses_what_cannot_drive_the_legs(tmp_path):
+    base = sb.make("h1_reaching", num_envs=2, seed=0, threads=1)
+    with pytest.raises(ValueError, match="not h1_walking"):
+        LegsOnWalkingEnv(base, ROOT / "checkpoints" / "candidates" / "h1_reaching", share=0.5)
+    with pytest.raises(ValueError, match="share"):
+        LegsOnWalkingEnv(base, WALKING, share=1.5)
