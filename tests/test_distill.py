@@ -107,6 +107,16 @@ def test_ppo_with_teacher_labels_each_state_with_the_script_and_pulls_the_blende
         alg._imitate()
     assert loss() < before
 
+    # The actor's observation statistics stay those it had at the first update after it had any.
+    mean = alg.actor.obs_normalizer._mean.clone()
+    with torch.inference_mode():
+        for _ in range(cfg["num_steps_per_env"]):
+            obs, rewards, dones, extras = rsl_env.step(alg.act(obs))
+            alg.process_env_step(obs, rewards, dones, extras)
+        alg.compute_returns(obs)
+    alg.update()
+    torch.testing.assert_close(alg.actor.obs_normalizer._mean, mean)
+
     run = tmp_path / "cli"
     assert train_main(["task", "far_reach", "--out", str(run), "--iterations", "1", "--num-envs", "4",
                        "--teacher", "0.5", "--threads", "1", "--torch-threads", "1"]) is None

@@ -8,7 +8,10 @@ labels every state of the rollout with what the script would output there (its p
 and subgoals, `RslRlEnv(teacher=...)`), and after each PPO update the blender takes supervised steps
 towards those labels with weight `teacher_coef`, the imitation loss of the distillation. PPO is
 then free to improve on the script where the reward says so, at a cost that grows with the
-distance from it.
+distance from it. The actor's observation normaliser keeps the statistics it starts with
+(`algorithm.teacher_keep_normalizer`, default true): refining them with the rollouts while the
+critic warmed up (weights untouched) took the distilled far_reach blender from 0.0331 / 0.0258 m
+to 0.0370 / 0.0321 m on seeds 1 / 2.
 
     sb-train task far_reach --out runs/far_reach_t --init-from runs/bc/far_reach/policy \\
         --skills-dir checkpoints/candidates --critic-warmup 100 \\
@@ -53,13 +56,21 @@ class PPOWithTeacher(PPO):
     """rsl-rl's PPO plus, after every update, `num_mini_batches` supervised steps over the rollout
     towards the script's labels (observation group "teacher"), weighted by `teacher_coef`."""
 
-    def __init__(self, actor, critic, storage, teacher_coef: float = 1.0, **kwargs):
+    def __init__(self, actor, critic, storage, teacher_coef: float = 1.0, teacher_keep_normalizer: bool = True,
+                 **kwargs):
         if not teacher_coef >= 0.0:
             raise ValueError(f"teacher_coef must be ≥ 0, got {teacher_coef}")
         super().__init__(actor, critic, storage, **kwargs)
         self.teacher_coef = float(teacher_coef)
+        self.keep_normalizer = bool(teacher_keep_normalizer)
 
     def update(self) -> dict[str, float]:
+        norm = getattr(self.actor, "obs_normalizer", None)
+        if self.keep_normalizer and getattr(norm, "until", 0) is None and float(norm.count) > 0:
+            # The actor's observation statistics stay those it starts with (--init-from: the
+            # distilled blender's): the network is a function of them, and refining them with
+            # PPO's rollouts alone made the distilled far_reach blender worse (teacher.py docs).
+            norm.until = int(norm.count)
         losses = super().update()
         # A frozen actor (sb-train's --critic-warmup) learns nothing, from PPO or from the script.
         if self.teacher_coef > 0.0 and any(p.requires_grad for p in self.actor.mlp.parameters()):

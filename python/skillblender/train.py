@@ -330,6 +330,7 @@ def _requested_config(base: dict, args) -> dict:
             raise CliError(f"--teacher must be ≥ 0, got {coef}")
         cfg["algorithm"]["class_name"] = CLASS_NAME
         cfg["algorithm"]["teacher_coef"] = coef
+        cfg["algorithm"].setdefault("teacher_keep_normalizer", True)
     if args.num_envs is not None:
         cfg["num_envs"] = args.num_envs
     return cfg
