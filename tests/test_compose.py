@@ -43,3 +43,28 @@ def test_legs_on_walking_refuses_what_cannot_drive_the_legs(tmp_path):
         LegsOnWalkingEnv(base, ROOT / "checkpoints" / "candidates" / "h1_reaching", share=0.5)
     with pytest.raises(ValueError, match="share"):
         LegsOnWalkingEnv(base, WALKING, share=1.5)
+
+
+def test_a_legs_on_walking_run_keeps_its_walking_and_can_move(tmp_path):
+    import json
+    import shutil
+
+    from skillblender.train import main as sb_train
+
+    run = tmp_path / "a"
+    common = ["--threads", "1", "--torch-threads", "1", "--num-envs", "4"]
+    sb_train(["skill", "h1_reaching", "--out", str(run), "--iterations", "1", "--legs-on-walking", str(WALKING),
+              "--legs-share", "0.75", *common])
+    legs = json.loads((run / "config.json").read_text())["train"]["legs_on_walking"]
+    assert legs == {"policy": "legs/h1_walking", "share": 0.75}
+    assert (run / "legs" / "h1_walking" / "policy.safetensors").read_bytes() == (WALKING / "policy.safetensors").read_bytes()
+    moved = tmp_path / "b"
+    shutil.copytree(run, moved)
+    shutil.rmtree(run)  # nothing of the old folder is needed any more
+    sb_train(["skill", "h1_reaching", "--out", str(moved), "--resume", str(moved), "--iterations", "1", *common[:4]])
+    sb_train(["export", str(moved), "--to", str(tmp_path / "export")])
+    assert (tmp_path / "export" / "policy.json").is_file()
+    with pytest.raises(SystemExit):
+        sb_train(["skill", "h1_walking", "--out", str(tmp_path / "w"), "--legs-on-walking", str(WALKING)])
+    with pytest.raises(SystemExit):
+        sb_train(["skill", "h1_reaching", "--out", str(tmp_path / "r"), "--legs-share", "0.5"])

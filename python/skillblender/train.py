@@ -79,7 +79,7 @@ def _blends_in_env(name: str, cfg: dict) -> bool:
     return is_task(name) and cfg["actor"]["class_name"].endswith(":BlenderOutputModel")
 
 
-def _rsl_env(name: str, env, cfg: dict):
+def _rsl_env(name: str, env, cfg: dict, run_dir: Path | None = None):
     """The rsl-rl view of `env`: PPO's actions are joint targets, or for `BlenderOutputModel` the
     blender's outputs (exploration noise on them; the env blends the frozen skills)."""
     from .rsl import BlendingEnv, RslRlEnv
@@ -106,8 +106,9 @@ def _rsl_env(name: str, env, cfg: dict):
         from .compose import LegsOnWalkingEnv
 
         legs = cfg["legs_on_walking"]
+        policy = Path(legs["policy"]) if run_dir is None else run_dir / legs["policy"]
         try:
-            return LegsOnWalkingEnv(env, legs["policy"], legs["share"], seed=cfg.get("seed", 0))
+            return LegsOnWalkingEnv(env, policy, legs["share"], seed=cfg.get("seed", 0))
         except (OSError, ValueError, KeyError) as e:
             raise CliError(f"--legs-on-walking {legs['policy']}: {e}") from None
     return RslRlEnv(env, teacher)
@@ -149,13 +150,16 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
         cfg["actor"]["skills"] = paths
         cfg["actor"]["task_goal_dim"] = env.obs_layout["goal"].stop
     legs = cfg.get("legs_on_walking")
-    if legs and run_dir and Path(legs["policy"]).resolve() != (run_dir / "legs" / "h1_walking").resolve():
-        # Like a blender's skills: the run keeps its own copy of the walking that drives the legs.
-        dst = run_dir / "legs" / "h1_walking"
-        dst.mkdir(parents=True, exist_ok=True)
-        for f in ("policy.json", "policy.safetensors"):
-            shutil.copy(Path(legs["policy"]) / f, dst / f)
-        legs["policy"] = str(dst.resolve())
+    if legs and run_dir:
+        # Like a blender's skills: the run keeps its own copy of the walking that drives the legs,
+        # named relative to the run so that the run folder can move (checkpoints/, a fresh machine).
+        own = Path("legs") / "h1_walking"
+        src = Path(legs["policy"]) if Path(legs["policy"]).is_absolute() else run_dir / legs["policy"]
+        if src.resolve() != (run_dir / own).resolve():
+            (run_dir / own).mkdir(parents=True, exist_ok=True)
+            for f in ("policy.json", "policy.safetensors"):
+                shutil.copy(src / f, run_dir / own / f)
+        legs["policy"] = str(own)
     if workers:
         from . import ray_rollouts
         from .teacher import uses_teacher
@@ -174,7 +178,7 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
         if _blends_in_env(name, cfg):
             cfg["actor"]["num_joints"] = env.num_actions
     else:
-        rsl_env = _rsl_env(name, env, cfg)
+        rsl_env = _rsl_env(name, env, cfg, run_dir)
     return env, rsl_env, _new_runner(runner_class, rsl_env, cfg)
 
 
@@ -783,6 +787,7 @@ def export_checkpoint(run: Path, checkpoint: Path | None = None, dest: Path | No
     meta = json.loads((run / "config.json").read_text())
     cfg = meta["train"]
     cfg["num_envs"] = 2
+    cfg.pop("legs_on_walking", None)  # a training-time driver of the legs; the actor is all an export needs
     env, _, runner = _build(meta["skill"], cfg, meta["seed"], 1)
     try:
         each = [torch.load(p, weights_only=False, map_location="cpu") for p in paths]
