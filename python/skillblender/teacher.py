@@ -14,8 +14,7 @@ critic warmed up (weights untouched) took the distilled far_reach blender from 0
 to 0.0370 / 0.0321 m on seeds 1 / 2.
 
     sb-train task far_reach --out runs/far_reach_t --init-from runs/bc/far_reach/policy \\
-        --skills-dir checkpoints/candidates --critic-warmup 100 \\
-        --set algorithm.class_name=skillblender.teacher:PPOWithTeacher --set algorithm.teacher_coef=1.0
+        --skills-dir checkpoints/candidates --critic-warmup 100 --teacher 1.0
 """
 from __future__ import annotations
 

@@ -166,7 +166,6 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
 
         if legs:
             raise CliError("--legs-on-walking runs the walking policy in this process: it does not run with --workers")
-
         if uses_teacher(cfg):
             raise CliError("PPOWithTeacher labels the rollouts in this process: it does not run with --workers")
 
