@@ -44,29 +44,42 @@ def rot_z(v: np.ndarray, angle: float) -> np.ndarray:
     return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
 
 
-def push(o: np.ndarray, yaw: float):
+X_BIAS = 0.0
+KEEP_AWAY = 0.0
+REACH_GAIN = 1.0
+PUSH_STEP_CAP = MAX_STEP
+ALIGNED_K = ALIGNED
+
+
+def push(o: np.ndarray, yaw: float, hand_latched: int | None = None, done_band: float = 1e-3):
     """The script's push: (pushing hand 0 left / 1 right or None, reaching subgoal (6), behind?)."""
     box_to_goal = -o[0:3]
     planar = np.array([box_to_goal[0], box_to_goal[1], 0.0])
     reach = np.zeros(6)
-    if np.linalg.norm(planar) < 1e-3:
+    if np.linalg.norm(planar) < done_band:
         return None, reach, False
     u = planar / np.linalg.norm(planar)
-    hand = 1 if u[1] >= 0 else 0
+    hand = (1 if u[1] >= 0 else 0) if hand_latched is None else hand_latched
     rel = o[3 + 3 * hand:6 + 3 * hand]  # wrist − cube, world frame
     along = rel[0] * u[0] + rel[1] * u[1]
     across = np.linalg.norm(np.array([rel[0], rel[1], 0.0]) - u * along)
-    behind = along < -BEHIND and across < ALIGNED and abs(rel[2]) < ALIGNED
+    behind = along < -BEHIND and across < ALIGNED_K and abs(rel[2]) < ALIGNED_K
     if behind:
-        target = box_to_goal - u * CONTACT
+        target = box_to_goal - u * CONTACT + np.array([X_BIAS, 0.0, 0.0])
     elif along > -BEHIND and across < APPROACH:
         target = -u * APPROACH + np.array([0.0, 0.0, LIFT])
     else:
         target = -u * APPROACH
-    step = rel - target
-    if np.linalg.norm(step) > MAX_STEP:
-        step = step / np.linalg.norm(step) * MAX_STEP
+    step = (rel - target) * REACH_GAIN
+    cap = PUSH_STEP_CAP if behind else MAX_STEP
+    if np.linalg.norm(step) > cap:
+        step = step / np.linalg.norm(step) * cap
     reach[3 * hand:3 * hand + 3] = rot_z(step, -yaw)
+    other = o[6 - 3 * hand:9 - 3 * hand]  # the other wrist − cube
+    d = np.array([other[0], other[1], 0.0])
+    if KEEP_AWAY > 0 and np.linalg.norm(d) < KEEP_AWAY:
+        away = d / max(np.linalg.norm(d), 1e-6) * (KEEP_AWAY - np.linalg.norm(d))
+        reach[3 - 3 * hand:6 - 3 * hand] = rot_z(-away, -yaw)
     return hand, reach, behind
 
 
@@ -79,7 +92,7 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--skills-dir", default=str(ROOT / "checkpoints" / "candidates"))
     p.add_argument("--walking", help="walking policy folder (default: the one in --skills-dir)")
-    p.add_argument("--mode", choices=["stand", "compose", "walkup"], default="walkup")
+    p.add_argument("--mode", choices=["stand", "compose", "walkup", "pushwalk"], default="walkup")
     p.add_argument("--rollouts", type=int, default=60)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--hand-y", type=float, default=0.15, help="sideways place of the pushing hand from the pelvis (m)")
@@ -90,52 +103,107 @@ def main() -> None:
     p.add_argument("--trace", type=int, default=-1, metavar="K", help="print rollout K every 0.1 s")
     p.add_argument("--reach-while-stepping", action="store_true",
                    help="walkup: the pushing arm on reaching during the side-step and the standstill")
+    p.add_argument("--dump", action="store_true", help="print every rollout, worst first")
+    p.add_argument("--latch", action="store_true", help="the pushing hand is chosen once per episode")
+    p.add_argument("--done-band", type=float, default=1e-3, help="no push within this planar distance of the goal (m)")
+    p.add_argument("--push-speed", type=float, default=0.4, help="pushwalk: walking speed along the push (m/s)")
+    p.add_argument("--stop-at", type=float, default=0.12, help="pushwalk: stop walking this far from the goal (m)")
+    p.add_argument("--lead", type=float, default=0.25, help="pushwalk: farthest hand target while walking (m)")
+    p.add_argument("--x-bias", type=float, default=0.0, help="push target moved forward by this (m)")
+    p.add_argument("--keep-away", type=float, default=0.0, help="the other hand keeps this far from the cube (m)")
+    p.add_argument("--stop-tol", type=float, default=0.05, help="walkup: the side-step ends this close (m)")
+    p.add_argument("--settle", type=int, default=SETTLE_STEPS, help="walkup: standstill steps")
+    p.add_argument("--proxy", action="store_true", help="walkup: the pelvis from the wrists' midpoint")
+    p.add_argument("--reach-gain", type=float, default=1.0, help="the pushing hand's subgoal times this")
+    p.add_argument("--episode-s", type=float, default=2.5, help="episode length (s); the task's is 2.5")
+    p.add_argument("--aligned", type=float, default=ALIGNED, help="behind the cube within this across (m)")
+    p.add_argument("--wrist-x", type=float, default=0.0, help="walkup: walk forward until the wrists are this far behind the cube (m; 0: no)")
+    p.add_argument("--min-x", type=float, default=0.05, help="walkup: walk forward only when this far short (m)")
+    p.add_argument("--stop-tol-x", type=float, default=0.03, help="walkup: the forward walk ends this close (m)")
+    p.add_argument("--push-cap", type=float, default=MAX_STEP, help="largest subgoal while pushing (m)")
     a = p.parse_args()
+    global X_BIAS, KEEP_AWAY, REACH_GAIN, ALIGNED_K, PUSH_STEP_CAP
+    X_BIAS, KEEP_AWAY, REACH_GAIN, ALIGNED_K, PUSH_STEP_CAP = a.x_bias, a.keep_away, a.reach_gain, a.aligned, a.push_cap
 
     skills_dir = Path(a.skills_dir)
     walking = Path(a.walking) if a.walking else skills_dir / "h1_walking"
     skills = [f.as_blend_skill() for f in frozen_skills([walking, skills_dir / "h1_reaching"])]
     n = a.rollouts
-    env = sb.make("box_push", n, seed=a.seed, threads=1, episode_s=2.5, obs_noise=False, push_interval_s=0,
+    env = sb.make("box_push", n, seed=a.seed, threads=1, episode_s=a.episode_s, obs_noise=False, push_interval_s=0,
                   friction_randomization=False)
     env.reset()
     yaw_at = env.obs_layout["base_euler"].stop - 1
     cube = [o["name"] for o in env.state()["objects"]].index("box")
     goal_dim = env.obs_layout["goal"].stop
 
+    latched = np.full(n, -1)
     phase = np.zeros(n, int)  # walkup: 0 side-step, 1 standstill, 2 push
     phase_steps = np.zeros(n, int)
-    stand_y = np.zeros(n)
     ended, fell, behind_ever = np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool)
     score = np.zeros(n)
+    final = np.zeros((n, 3))  # cube − goal when the score is read
+    start = env.obs[:, 0:3].copy()
     for t in range(env.max_episode_length):
         obs, state = env.obs.copy(), env.state()
         out = np.zeros((n, 3 + 6 + 2 * 19), np.float32)
         for i in range(n):
             o, yaw = obs[i], float(obs[i, yaw_at])
-            hand, reach, behind = push(o, yaw)
+            if t == 0 or not a.latch:
+                latched[i] = 1 if -o[1] >= 0 else 0
+            hand, reach, behind = push(o, yaw, int(latched[i]) if a.latch else None, a.done_band)
             behind_ever[i] |= behind and not ended[i]
             command, on_reaching = np.zeros(3), np.ones(19, bool)
             pelvis = state["base_pos"][i]
             if a.mode == "walkup":
+                # The pelvis relative to the cube, from the observation alone: the wrists'
+                # midpoint (the arms are on walking, near-symmetric, until the push).
+                pelvis_y = 0.5 * (o[4] + o[7]) if a.proxy else pelvis[1] - state["object_pos"][i, cube][1]
+                side = -1.0 if o[1] < 0 else 1.0  # pushing left (goal left of the cube) takes the right hand
+                left = -0.5 * o[1] - (pelvis_y + side * a.hand_y)
+                ahead = (0.5 * (o[3] + o[6]) + a.wrist_x) if a.wrist_x > 0 else 0.0  # > 0: walk forward
                 if t == 0:
-                    box = state["object_pos"][i, cube]
-                    goal = box - o[0:3]
-                    side = -1.0 if goal[1] > box[1] else 1.0  # pushing left takes the right hand
-                    need = 0.5 * (box[1] + goal[1]) - (pelvis[1] + side * a.hand_y)
-                    phase[i], stand_y[i] = (0 if abs(need) > a.min_step else 2), pelvis[1] + need
-                left = stand_y[i] - pelvis[1]
-                if phase[i] == 0 and (abs(left) < 0.05 or phase_steps[i] >= 60):
+                    phase[i] = 0 if abs(left) > a.min_step or ahead < -a.min_x else 2
+                if phase[i] == 0 and ((abs(left) < a.stop_tol and ahead > -a.stop_tol_x) or phase_steps[i] >= 60):
                     phase[i], phase_steps[i] = 1, 0
-                elif phase[i] == 1 and phase_steps[i] >= SETTLE_STEPS:
+                elif phase[i] == 1 and phase_steps[i] >= a.settle:
                     phase[i] = 2
                 phase_steps[i] += 1
                 if phase[i] < 2:
                     on_reaching[:] = False
                     if a.reach_while_stepping and hand is not None:  # the pushing arm goes ahead
                         on_reaching[list(LEFT_ARM if hand == 0 else RIGHT_ARM)] = True
-                    vy = walk_speed(a.gain * left) if phase[i] == 0 else 0.0
-                    command = np.array([0.0, vy, np.clip(-1.5 * yaw, -1.0, 1.0) if phase[i] == 0 else 0.0])
+                    vy = walk_speed(a.gain * left) if phase[i] == 0 and abs(left) > a.stop_tol else 0.0
+                    vx = walk_speed(-a.gain * ahead) if phase[i] == 0 and ahead < -a.stop_tol_x else 0.0
+                    command = np.array([vx, vy, np.clip(-1.5 * yaw, -1.0, 1.0) if phase[i] == 0 else 0.0])
+            elif a.mode == "pushwalk":
+                on_reaching[:] = False
+                on_reaching[TORSO + list(LEFT_ARM) + list(RIGHT_ARM)] = True
+                box = state["object_pos"][i, cube]
+                planar = -o[0:2]
+                dist = float(np.linalg.norm(planar))
+                if hand is not None and dist > 1e-3:
+                    u = planar / dist
+                    side = 1.0 if hand == 0 else -1.0
+                    behind_pt = box[:2] - u * APPROACH
+                    des = behind_pt - np.array([a.hand_x, side * a.hand_y])
+                    if behind and dist > a.stop_at:
+                        phase[i] = 1
+                        des = des + u * 0.3  # lead the cube: the body carries the hand along
+                        step = reach[3 * hand:3 * hand + 3]
+                        if np.linalg.norm(step) > a.lead:
+                            reach[3 * hand:3 * hand + 3] = step / np.linalg.norm(step) * a.lead
+                    elif dist <= a.stop_at:
+                        phase[i] = 2
+                    err = rot_z(np.array([*(des - pelvis[:2]), 0.0]), -yaw)[:2]
+                    v = a.gain * err
+                    if phase[i] == 1:
+                        v = v / max(np.linalg.norm(v), 1e-6) * a.push_speed
+                    elif phase[i] == 2 or np.linalg.norm(err) < 0.05:
+                        v = np.zeros(2)
+                    elif np.linalg.norm(v) < 0.3:
+                        v = v / np.linalg.norm(v) * 0.3
+                    command = np.array([np.clip(v[0], -0.5, 0.5), np.clip(v[1], -0.5, 0.5),
+                                        np.clip(-1.5 * yaw, -1.0, 1.0)])
             elif a.mode == "compose" and hand is not None:
                 step = rot_z(reach[3 * hand:3 * hand + 3], yaw)  # wrist − target, world frame
                 target = o[3 + 3 * hand:6 + 3 * hand] + state["object_pos"][i, cube] - step
@@ -162,6 +230,8 @@ def main() -> None:
         dones = dones.astype(bool)
         live = ~ended
         # The score is read after the last step before the end (a reset has replaced the obs).
+        final[live & ~dones] = env.obs[live & ~dones, 0:3]
+        final[live & dones] = obs[live & dones, 0:3]
         score[live & ~dones] = np.abs(env.obs[live & ~dones, 0:3]).mean(axis=1)
         score[live & dones] = error_before[live & dones]
         fell |= live & dones & ~info["time_outs"].astype(bool)
@@ -171,6 +241,13 @@ def main() -> None:
           f"falls {fell.sum()} / {n}; a hand behind the cube in {behind_ever.sum()} "
           f"({score[behind_ever].mean() if behind_ever.any() else float('nan'):.4f} m there, "
           f"{score[~behind_ever].mean() if (~behind_ever).any() else float('nan'):.4f} elsewhere)")
+    along = -(final[:, :2] * start[:, :2]).sum(axis=1) / np.maximum(np.linalg.norm(start[:, :2], axis=1), 1e-6)
+    print(f"  per axis |x| {np.abs(final[:, 0]).mean():.4f}  |y| {np.abs(final[:, 1]).mean():.4f}  "
+          f"|z| {np.abs(final[:, 2]).mean():.4f} m; overshoot past the goal in {(along > 0.01).sum()} "
+          f"(by {along[along > 0.01].mean() if (along > 0.01).any() else 0.0:.3f} m on average)")
+    if a.dump:
+        for i in np.argsort(-score):
+            print(f"  {i:3d} start {start[i].round(3)} final {final[i].round(3)} behind {behind_ever[i]} fell {fell[i]}")
 
 
 if __name__ == "__main__":

@@ -58,6 +58,23 @@ const PUSH_ALIGNED: f32 = 0.05;
 /// Largest hand displacement asked for in one step (m): about what the reaching skill was trained
 /// to cover in a fraction of a second.
 const PUSH_MAX_STEP: f32 = 0.25;
+/// The pushing hand's target sits this far beyond the push line, away from the robot (m): a
+/// standing hand sweeps in an arc about its shoulder and drags the cube towards the robot, off the
+/// table's near edge, where the cube starts 0–0.1 m from it.
+const PUSH_X_BIAS: f32 = 0.04;
+/// The other hand keeps at least this far from the cube, sideways (m): the pushed cube comes its
+/// way and, caught, gets pulled off the table.
+const PUSH_KEEP_AWAY: f32 = 0.30;
+/// A push starts with the pelvis in line with its midpoint, sideways. Farther than
+/// `PUSH_STEP_MIN` from there, every joint goes on walking for a side-step first (speed
+/// `PUSH_WALK_GAIN` × distance, within [`WALK_MIN_SPEED`, `WALK_VY`]); it ends `PUSH_STEP_STOP`
+/// short (the robot's momentum carries it ≈ 0.1 m further) or after `PUSH_STEP_MAX` steps, then
+/// walking stands still for `SETTLE_STEPS` before the push. Chosen in `bench/box_push_compose.py`
+/// (docs/scripted-blenders.md).
+const PUSH_STEP_MIN: f32 = 0.20;
+const PUSH_STEP_STOP: f32 = 0.12;
+const PUSH_STEP_MAX: u32 = 60;
+const PUSH_WALK_GAIN: f32 = 1.5;
 
 pub struct ScriptedBlender {
     pub task: Task,
@@ -65,18 +82,32 @@ pub struct ScriptedBlender {
     pub skill_names: Vec<String>,
     /// Index of the base yaw in the task observation.
     yaw_at: usize,
+    /// Index of the gait clock (sin, cos) in the task observation, if the task observes one:
+    /// it reads exactly (0, 1) at the first step of an episode.
+    clock_at: Option<usize>,
     obs_dim: usize,
     /// Per rollout (row of the batch), where its approach to the current target stands.
     rows: std::sync::Mutex<Vec<Approach>>,
 }
 
-/// Walk-then-reach tasks (FarReach, ButtonPress): the phase of one rollout's approach to its
-/// current target. BoxPush keeps none.
+/// One rollout's script state. Walk-then-reach tasks (FarReach, ButtonPress): the phase of the
+/// approach to the current target. BoxPush: the phase of the episode's side-step and push.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Approach {
     /// The goal block last seen (its jumps mark new targets).
     last_goal: [f32; 6],
     phase: Phase,
+    push: PushPhase,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum PushPhase {
+    /// Walking side-steps towards the push; steps so far.
+    SideStep(u32),
+    /// Walking stands still; steps so far.
+    Settle(u32),
+    /// Reaching pushes.
+    Push,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -91,7 +122,7 @@ enum Phase {
 
 impl Default for Approach {
     fn default() -> Self {
-        Self { last_goal: [f32::INFINITY; 6], phase: Phase::Walk { near_steps: 0 } }
+        Self { last_goal: [f32::INFINITY; 6], phase: Phase::Walk { near_steps: 0 }, push: PushPhase::Push }
     }
 }
 
@@ -154,6 +185,7 @@ impl ScriptedBlender {
                 .expect("every env observes its proprioception")
         };
         let euler = ("base_euler", block("base_euler"));
+        let clock_at = layout.iter().find(|(n, _)| *n == "clock").map(|(_, r)| r.start);
         let blender = Blender {
             skills,
             task_goal_dim: kind.goal_dim(),
@@ -165,6 +197,7 @@ impl ScriptedBlender {
             blender,
             skill_names: names.iter().map(|s| s.to_string()).collect(),
             yaw_at: euler.1.end - 1,
+            clock_at,
             obs_dim: layout.last().expect("a layout").1.end,
             rows: std::sync::Mutex::new(vec![]),
         })
@@ -180,7 +213,10 @@ impl ScriptedBlender {
         let yaw = obs[self.yaw_at];
         let (walk, reach, w_reach) = match self.task {
             Task::FarReach => far_reach(obs, yaw, approach),
-            Task::BoxPush => box_push(obs, yaw),
+            Task::BoxPush => {
+                let start = self.clock_at.is_some_and(|c| obs[c] == 0.0 && obs[c + 1] == 1.0);
+                box_push(obs, yaw, start, approach)
+            }
             Task::ButtonPress => button_press(obs, yaw, approach),
         };
         let j = self.blender.num_joints;
@@ -275,39 +311,78 @@ fn walk_then_reach(
     }
 }
 
-/// BoxPush: the hand on the far side of the cube from its goal goes behind the cube (over it if
-/// it starts on the wrong side), then drives it to the goal; the other hand stays where it is.
-/// Reaching drives every joint (the walking skill is unused within the 2.5-s episode).
-fn box_push(obs: &[f32], yaw: f32) -> ([f32; 3], [f32; 6], f32) {
+/// BoxPush: a side-step on walking first if the push lies too far to the side (see
+/// `PUSH_STEP_MIN`), then the push on reaching ([`push_reach`]). `episode_start` restarts it.
+fn box_push(obs: &[f32], yaw: f32, episode_start: bool, approach: &mut Approach) -> ([f32; 3], [f32; 6], f32) {
+    let box_goal = vec3(&obs[0..3]);
+    // The pelvis's sideways place relative to the cube, from the observation alone: the wrists'
+    // midpoint (at the default pose at the start, the arms on walking and near-symmetric until
+    // the push).
+    let pelvis_y = 0.5 * (obs[4] + obs[7]);
+    let to_go = -0.5 * box_goal.y - pelvis_y;
+    if episode_start {
+        approach.push = if to_go.abs() > PUSH_STEP_MIN { PushPhase::SideStep(0) } else { PushPhase::Push };
+    }
+    approach.push = match approach.push {
+        PushPhase::SideStep(k) if to_go.abs() < PUSH_STEP_STOP || k >= PUSH_STEP_MAX => PushPhase::Settle(0),
+        PushPhase::SideStep(k) => PushPhase::SideStep(k + 1),
+        PushPhase::Settle(k) if k >= SETTLE_STEPS => PushPhase::Push,
+        PushPhase::Settle(k) => PushPhase::Settle(k + 1),
+        PushPhase::Push => PushPhase::Push,
+    };
+    match approach.push {
+        PushPhase::SideStep(_) => {
+            let speed = (PUSH_WALK_GAIN * to_go.abs()).clamp(WALK_MIN_SPEED, WALK_VY).copysign(to_go);
+            let v = Rotation::from_rotation_z(-yaw) * Vector::new(0.0, speed, 0.0);
+            let wz = (-WALK_YAW_GAIN * yaw).clamp(-1.0, 1.0);
+            (walking_goal(v.x, v.y, wz), [0.0; 6], 0.0)
+        }
+        PushPhase::Settle(_) => (walking_goal(0.0, 0.0, 0.0), [0.0; 6], 0.0),
+        PushPhase::Push => (walking_goal(0.0, 0.0, 0.0), push_reach(obs, yaw), 1.0),
+    }
+}
+
+/// BoxPush's push, the reaching subgoal: the hand on the far side of the cube from its goal goes
+/// behind the cube (over it if it starts on the wrong side), then drives it to the goal; the
+/// other hand stays where it is, or moves away from the cube when within `PUSH_KEEP_AWAY`.
+fn push_reach(obs: &[f32], yaw: f32) -> [f32; 6] {
     let box_to_goal = -vec3(&obs[0..3]);
     let wrist_rel = [vec3(&obs[3..6]), vec3(&obs[6..9])]; // wrist − box, world frame
     let planar = Vector::new(box_to_goal.x, box_to_goal.y, 0.0);
     let mut reach = [0.0; 6];
-    if planar.length() > 1e-3 {
-        let u = planar.normalize();
-        // Pushing left (+y) takes the right hand, pushing right the left one.
-        let hand = if u.y >= 0.0 { 1 } else { 0 };
-        let rel = wrist_rel[hand];
-        let along = rel.x * u.x + rel.y * u.y;
-        let across = (Vector::new(rel.x, rel.y, 0.0) - u * along).length();
-        let behind = along < -PUSH_BEHIND && across < PUSH_ALIGNED && rel.z.abs() < PUSH_ALIGNED;
-        // Target of the hand relative to the cube.
-        let target = if behind {
-            box_to_goal - u * PUSH_CONTACT
-        } else if along > -PUSH_BEHIND && across < PUSH_APPROACH {
-            // On the goal side or level with the cube: go over it.
-            -u * PUSH_APPROACH + Vector::Z * PUSH_LIFT
-        } else {
-            -u * PUSH_APPROACH
-        };
-        let mut step = rel - target; // wrist − target, world frame
-        if step.length() > PUSH_MAX_STEP {
-            step = step.normalize() * PUSH_MAX_STEP;
-        }
-        let heading = Rotation::from_rotation_z(-yaw) * step;
-        reach[3 * hand..3 * hand + 3].copy_from_slice(&heading.to_array());
+    if planar.length() <= 1e-3 {
+        return reach;
     }
-    (walking_goal(0.0, 0.0, 0.0), reach, 1.0)
+    let u = planar.normalize();
+    // Pushing left (+y) takes the right hand, pushing right the left one.
+    let hand = if u.y >= 0.0 { 1 } else { 0 };
+    let rel = wrist_rel[hand];
+    let along = rel.x * u.x + rel.y * u.y;
+    let across = (Vector::new(rel.x, rel.y, 0.0) - u * along).length();
+    let behind = along < -PUSH_BEHIND && across < PUSH_ALIGNED && rel.z.abs() < PUSH_ALIGNED;
+    // Target of the hand relative to the cube.
+    let target = if behind {
+        box_to_goal - u * PUSH_CONTACT + Vector::X * PUSH_X_BIAS
+    } else if along > -PUSH_BEHIND && across < PUSH_APPROACH {
+        // On the goal side or level with the cube: go over it.
+        -u * PUSH_APPROACH + Vector::Z * PUSH_LIFT
+    } else {
+        -u * PUSH_APPROACH
+    };
+    let mut step = rel - target; // wrist − target, world frame
+    if step.length() > PUSH_MAX_STEP {
+        step = step.normalize() * PUSH_MAX_STEP;
+    }
+    let to_heading = Rotation::from_rotation_z(-yaw);
+    reach[3 * hand..3 * hand + 3].copy_from_slice(&(to_heading * step).to_array());
+    let other = 1 - hand;
+    let d = Vector::new(wrist_rel[other].x, wrist_rel[other].y, 0.0);
+    if d.length() < PUSH_KEEP_AWAY {
+        // wrist − target = −(the way out, sized to the missing distance).
+        let away = d.normalize_or_zero() * (PUSH_KEEP_AWAY - d.length());
+        reach[3 * other..3 * other + 3].copy_from_slice(&(to_heading * -away).to_array());
+    }
+    reach
 }
 
 #[cfg(test)]
@@ -358,20 +433,73 @@ mod tests {
         // Goal 0.3 m to the left (+y) of the cube: the right hand pushes.
         let mut obs = vec![0.0; 12];
         obs[0..3].copy_from_slice(&[0.0, -0.3, 0.0]);
-        obs[3..6].copy_from_slice(&[-0.3, 0.22, 0.05]); // left wrist − box
+        obs[3..6].copy_from_slice(&[-0.3, 0.32, 0.05]); // left wrist − box: out of the way
         obs[6..9].copy_from_slice(&[-0.3, -0.2, 0.05]); // right wrist − box: behind-right, not aligned
-        let (_, reach, w) = box_push(&obs, 0.0);
-        assert_eq!(w, 1.0);
+        let reach = push_reach(&obs, 0.0);
         assert_eq!(&reach[..3], &[0.0; 3]); // the left hand stays
                                             // Approach: towards (0, −0.10, 0) relative to the cube, so wrist − target = (−0.3, −0.1, 0.05).
         assert!((reach[3] + 0.25 * 0.3 / (0.3f32.powi(2) + 0.01 + 0.0025).sqrt()).abs() < 1e-4, "{reach:?}");
         // Behind and aligned: push to the goal.
         obs[6..9].copy_from_slice(&[0.0, -0.07, 0.0]);
-        let (_, reach, _) = box_push(&obs, 0.0);
-        // target = (0, 0.3 − 0.06, 0): wrist − target = (0, −0.31, 0), capped at 0.25.
-        assert!((reach[3]).abs() < 1e-6 && (reach[4] + 0.25).abs() < 1e-5, "{reach:?}");
+        let reach = push_reach(&obs, 0.0);
+        // target = (PUSH_X_BIAS, 0.3 − 0.06, 0): wrist − target = (−0.04, −0.31, 0), capped at 0.25.
+        let expected = Vector::new(-PUSH_X_BIAS, -0.31, 0.0).normalize() * PUSH_MAX_STEP;
+        assert!((reach[3] - expected.x).abs() < 1e-5 && (reach[4] - expected.y).abs() < 1e-5, "{reach:?}");
+        // The left hand 0.1 m beside the cube moves away, to PUSH_KEEP_AWAY: wrist − target = (0, −0.2, 0).
+        obs[3..6].copy_from_slice(&[0.0, 0.1, 0.0]);
+        let reach = push_reach(&obs, 0.0);
+        assert!(reach[0].abs() < 1e-6 && (reach[1] + (PUSH_KEEP_AWAY - 0.1)).abs() < 1e-6, "{reach:?}");
         // At the goal: nothing to do.
         obs[0..3].copy_from_slice(&[0.0, 0.0, 0.0]);
-        assert_eq!(box_push(&obs, 0.0).1, [0.0; 6]);
+        assert_eq!(push_reach(&obs, 0.0), [0.0; 6]);
+    }
+
+    #[test]
+    fn box_push_side_steps_to_a_far_push_then_settles_and_pushes() {
+        let mut approach = Approach::default();
+        // Cube straight ahead of the pelvis (wrists at ±0.2 m), goal 0.6 m to its left: the push's
+        // midpoint is 0.3 m to the left, beyond PUSH_STEP_MIN.
+        let mut obs = vec![0.0; 12];
+        obs[0..3].copy_from_slice(&[0.0, -0.6, 0.0]);
+        obs[3..6].copy_from_slice(&[-0.3, 0.2, 0.0]);
+        obs[6..9].copy_from_slice(&[-0.3, -0.2, 0.0]);
+        let (walk, reach, w) = box_push(&obs, 0.0, true, &mut approach);
+        // Every joint on walking, side-stepping left at the top speed (0.3 m × 1.5/s = 0.45 m/s).
+        assert_eq!((w, reach), (0.0, [0.0; 6]));
+        assert!(walk[0].abs() < 1e-6 && (walk[1] - 2.0 * 0.45).abs() < 1e-5 && walk[2] == 0.0, "{walk:?}");
+        // A turned robot turns back while stepping, and the step stays sideways in the world.
+        let (walk, _, _) = box_push(&obs, 0.2, false, &mut approach);
+        assert!(walk[2] < -0.2 && walk[0] > 0.0, "{walk:?}");
+        // Arrived within PUSH_STEP_STOP: walking stands still, then reaching pushes.
+        for h in 0..2 {
+            obs[3 * h + 4] += 0.2; // wrist − cube: the pelvis is 0.2 m to the left now
+        }
+        for step in 0..=SETTLE_STEPS {
+            let (walk, _, w) = box_push(&obs, 0.0, false, &mut approach);
+            assert_eq!((walk, w), ([0.0; 3], 0.0), "settling, step {step}");
+        }
+        let (walk, reach, w) = box_push(&obs, 0.0, false, &mut approach);
+        assert_eq!((walk, w), ([0.0; 3], 1.0));
+        assert_eq!(reach, push_reach(&obs, 0.0));
+        // A push whose midpoint lies near the pelvis starts at once; a new episode restarts.
+        obs[0..3].copy_from_slice(&[0.0, -0.2, 0.0]);
+        assert_eq!(box_push(&obs, 0.0, true, &mut approach).2, 1.0);
+        obs[0..3].copy_from_slice(&[0.0, 0.6, 0.0]);
+        assert_eq!(box_push(&obs, 0.0, false, &mut approach).2, 1.0, "mid-episode: no new side-step");
+        assert_eq!(box_push(&obs, 0.0, true, &mut approach).2, 0.0);
+    }
+
+    #[test]
+    fn box_push_side_step_ends_after_its_longest_walk() {
+        let mut approach = Approach::default();
+        let mut obs = vec![0.0; 12];
+        obs[0..3].copy_from_slice(&[0.0, -0.6, 0.0]);
+        obs[3..6].copy_from_slice(&[-0.3, 0.2, 0.0]);
+        obs[6..9].copy_from_slice(&[-0.3, -0.2, 0.0]);
+        // The robot never gets there: walking gives up after PUSH_STEP_MAX steps.
+        let walking: Vec<f32> =
+            (0..PUSH_STEP_MAX + 2).map(|t| box_push(&obs, 0.0, t == 0, &mut approach).0[1]).collect();
+        assert!(walking[..PUSH_STEP_MAX as usize].iter().all(|&v| v > 0.0), "{walking:?}");
+        assert_eq!(walking[PUSH_STEP_MAX as usize + 1], 0.0);
     }
 }
