@@ -1,24 +1,28 @@
-"""Can BoxPush step? Three hand-written blends of walking and reaching, scored like `sb-eval`.
+"""Can BoxPush step? Hand-written blends of walking and reaching, scored like `sb-eval`.
 
     python bench/box_push_compose.py [--skills-dir checkpoints/candidates] [--mode walkup] [--seed 0]
 
 BoxPush's goals lie up to 0.8 m to the side, where a standing hand does not reach
 (docs/scripted-blenders.md), so the robot has to step. Every mode pushes like the Rust script
-(`crates/sb-blend/src/scripted.rs`, `box_push`): the hand on the far side of the cube from its goal
-goes behind the cube (over it if needed), then drives it to the goal.
+(`crates/sb-blend/src/scripted.rs`, `push_reach`): the hand on the far side of the cube from its
+goal goes behind the cube (over it if needed), then drives it to the goal, aiming `--x-bias`
+beyond the push line, while the other hand keeps `--keep-away` from the cube.
 
-- `stand`: every joint on reaching (the Rust script, re-written here as the baseline).
+- `walkup`: the Rust script (`box_push`), re-written here so its knobs can be varied: every joint
+  on walking for a side-step that puts the pelvis in line with the push's midpoint (skipped for
+  pushes within `--min-step` of it; it ends `--stop-tol` short), a 0.3-s standstill, then the push
+  on reaching (`--reach-while-stepping`: the pushing arm on reaching meanwhile). The pelvis's place
+  comes from the observation alone, as in Rust: the wrists' midpoint.
+- `stand`: the push alone, every joint on reaching (the Rust script before the side-step).
 - `compose`: per-joint weights as a learned blender would use them: the legs on walking, the
   pushing arm on reaching (`--torso-on-reaching`: torso and both arms), walking commanded so that
   the hand's target stays at `--hand-y` beside and `--hand-x` ahead of the pelvis.
-- `walkup`: every joint on walking for a side-step that puts the push's midpoint `--hand-y` beside
-  the pelvis (skipped for pushes shorter than `--min-step`), a 0.3-s standstill, then `stand`
-  (`--reach-while-stepping`: the pushing arm on reaching meanwhile).
 
-Rollouts as `sb-eval --task box_push`: 2.5 s, no observation noise, pushes or friction
-randomisation; the score is the mean per-axis |cube − goal| after the last step before the
+Rollouts as `sb-eval --task box_push`: 2.5 s (`--episode-s`), no observation noise, pushes or
+friction randomisation; the score is the mean per-axis |cube − goal| after the last step before the
 episode ended; a fall is an episode that ended early. Also reported: how many rollouts ever got a
-hand behind the cube, and their score.
+hand behind the cube and their score, the error per axis (|z| counts cubes knocked off the table,
+1 m each) and overshoots; `--dump` lists every rollout.
 """
 from __future__ import annotations
 
@@ -35,7 +39,8 @@ ROOT = Path(__file__).resolve().parent.parent
 LEGS, TORSO, LEFT_ARM, RIGHT_ARM = range(0, 10), [10], range(11, 15), range(15, 19)
 # The Rust script's constants (m).
 CONTACT, APPROACH, LIFT, BEHIND, ALIGNED, MAX_STEP = 0.06, 0.10, 0.10, 0.03, 0.05, 0.25
-SETTLE_STEPS = 15
+SETTLE_STEPS, STEP_MAX = 15, 60
+X_BIAS, KEEP_AWAY = 0.04, 0.30
 SATURATED = 30.0
 
 
@@ -44,41 +49,33 @@ def rot_z(v: np.ndarray, angle: float) -> np.ndarray:
     return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
 
 
-X_BIAS = 0.0
-KEEP_AWAY = 0.0
-REACH_GAIN = 1.0
-PUSH_STEP_CAP = MAX_STEP
-ALIGNED_K = ALIGNED
-
-
-def push(o: np.ndarray, yaw: float, hand_latched: int | None = None, done_band: float = 1e-3):
+def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float):
     """The script's push: (pushing hand 0 left / 1 right or None, reaching subgoal (6), behind?)."""
     box_to_goal = -o[0:3]
     planar = np.array([box_to_goal[0], box_to_goal[1], 0.0])
     reach = np.zeros(6)
-    if np.linalg.norm(planar) < done_band:
+    if np.linalg.norm(planar) <= 1e-3:
         return None, reach, False
     u = planar / np.linalg.norm(planar)
-    hand = (1 if u[1] >= 0 else 0) if hand_latched is None else hand_latched
+    hand = 1 if u[1] >= 0 else 0
     rel = o[3 + 3 * hand:6 + 3 * hand]  # wrist − cube, world frame
     along = rel[0] * u[0] + rel[1] * u[1]
     across = np.linalg.norm(np.array([rel[0], rel[1], 0.0]) - u * along)
-    behind = along < -BEHIND and across < ALIGNED_K and abs(rel[2]) < ALIGNED_K
+    behind = along < -BEHIND and across < ALIGNED and abs(rel[2]) < ALIGNED
     if behind:
-        target = box_to_goal - u * CONTACT + np.array([X_BIAS, 0.0, 0.0])
+        target = box_to_goal - u * CONTACT + np.array([x_bias, 0.0, 0.0])
     elif along > -BEHIND and across < APPROACH:
         target = -u * APPROACH + np.array([0.0, 0.0, LIFT])
     else:
         target = -u * APPROACH
-    step = (rel - target) * REACH_GAIN
-    cap = PUSH_STEP_CAP if behind else MAX_STEP
-    if np.linalg.norm(step) > cap:
-        step = step / np.linalg.norm(step) * cap
+    step = rel - target
+    if np.linalg.norm(step) > MAX_STEP:
+        step = step / np.linalg.norm(step) * MAX_STEP
     reach[3 * hand:3 * hand + 3] = rot_z(step, -yaw)
     other = o[6 - 3 * hand:9 - 3 * hand]  # the other wrist − cube
     d = np.array([other[0], other[1], 0.0])
-    if KEEP_AWAY > 0 and np.linalg.norm(d) < KEEP_AWAY:
-        away = d / max(np.linalg.norm(d), 1e-6) * (KEEP_AWAY - np.linalg.norm(d))
+    if np.linalg.norm(d) < keep_away:
+        away = d / max(np.linalg.norm(d), 1e-9) * (keep_away - np.linalg.norm(d))
         reach[3 - 3 * hand:6 - 3 * hand] = rot_z(-away, -yaw)
     return hand, reach, behind
 
@@ -92,38 +89,23 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--skills-dir", default=str(ROOT / "checkpoints" / "candidates"))
     p.add_argument("--walking", help="walking policy folder (default: the one in --skills-dir)")
-    p.add_argument("--mode", choices=["stand", "compose", "walkup", "pushwalk"], default="walkup")
+    p.add_argument("--mode", choices=["walkup", "stand", "compose"], default="walkup")
     p.add_argument("--rollouts", type=int, default=60)
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--hand-y", type=float, default=0.15, help="sideways place of the pushing hand from the pelvis (m)")
-    p.add_argument("--hand-x", type=float, default=0.55, help="compose: forward place of the hand's target (m)")
+    p.add_argument("--episode-s", type=float, default=2.5, help="episode length (s); the task's is 2.5")
+    p.add_argument("--x-bias", type=float, default=X_BIAS, help="the push aims this far beyond its line, forward (m)")
+    p.add_argument("--keep-away", type=float, default=KEEP_AWAY, help="the other hand keeps this far from the cube (m)")
     p.add_argument("--gain", type=float, default=1.5, help="walking command per metre to go (1/s)")
-    p.add_argument("--min-step", type=float, default=0.3, help="walkup: shorter side-steps are skipped (m)")
-    p.add_argument("--torso-on-reaching", action="store_true", help="compose: torso and both arms on reaching")
-    p.add_argument("--trace", type=int, default=-1, metavar="K", help="print rollout K every 0.1 s")
+    p.add_argument("--min-step", type=float, default=0.2, help="walkup: shorter side-steps are skipped (m)")
+    p.add_argument("--stop-tol", type=float, default=0.12, help="walkup: the side-step ends this short (m)")
     p.add_argument("--reach-while-stepping", action="store_true",
                    help="walkup: the pushing arm on reaching during the side-step and the standstill")
+    p.add_argument("--hand-y", type=float, default=0.15, help="compose: sideways place of the pushing hand (m)")
+    p.add_argument("--hand-x", type=float, default=0.55, help="compose: forward place of the hand's target (m)")
+    p.add_argument("--torso-on-reaching", action="store_true", help="compose: torso and both arms on reaching")
+    p.add_argument("--trace", type=int, default=-1, metavar="K", help="print rollout K every 0.1 s")
     p.add_argument("--dump", action="store_true", help="print every rollout, worst first")
-    p.add_argument("--latch", action="store_true", help="the pushing hand is chosen once per episode")
-    p.add_argument("--done-band", type=float, default=1e-3, help="no push within this planar distance of the goal (m)")
-    p.add_argument("--push-speed", type=float, default=0.4, help="pushwalk: walking speed along the push (m/s)")
-    p.add_argument("--stop-at", type=float, default=0.12, help="pushwalk: stop walking this far from the goal (m)")
-    p.add_argument("--lead", type=float, default=0.25, help="pushwalk: farthest hand target while walking (m)")
-    p.add_argument("--x-bias", type=float, default=0.0, help="push target moved forward by this (m)")
-    p.add_argument("--keep-away", type=float, default=0.0, help="the other hand keeps this far from the cube (m)")
-    p.add_argument("--stop-tol", type=float, default=0.05, help="walkup: the side-step ends this close (m)")
-    p.add_argument("--settle", type=int, default=SETTLE_STEPS, help="walkup: standstill steps")
-    p.add_argument("--proxy", action="store_true", help="walkup: the pelvis from the wrists' midpoint")
-    p.add_argument("--reach-gain", type=float, default=1.0, help="the pushing hand's subgoal times this")
-    p.add_argument("--episode-s", type=float, default=2.5, help="episode length (s); the task's is 2.5")
-    p.add_argument("--aligned", type=float, default=ALIGNED, help="behind the cube within this across (m)")
-    p.add_argument("--wrist-x", type=float, default=0.0, help="walkup: walk forward until the wrists are this far behind the cube (m; 0: no)")
-    p.add_argument("--min-x", type=float, default=0.05, help="walkup: walk forward only when this far short (m)")
-    p.add_argument("--stop-tol-x", type=float, default=0.03, help="walkup: the forward walk ends this close (m)")
-    p.add_argument("--push-cap", type=float, default=MAX_STEP, help="largest subgoal while pushing (m)")
     a = p.parse_args()
-    global X_BIAS, KEEP_AWAY, REACH_GAIN, ALIGNED_K, PUSH_STEP_CAP
-    X_BIAS, KEEP_AWAY, REACH_GAIN, ALIGNED_K, PUSH_STEP_CAP = a.x_bias, a.keep_away, a.reach_gain, a.aligned, a.push_cap
 
     skills_dir = Path(a.skills_dir)
     walking = Path(a.walking) if a.walking else skills_dir / "h1_walking"
@@ -136,7 +118,6 @@ def main() -> None:
     cube = [o["name"] for o in env.state()["objects"]].index("box")
     goal_dim = env.obs_layout["goal"].stop
 
-    latched = np.full(n, -1)
     phase = np.zeros(n, int)  # walkup: 0 side-step, 1 standstill, 2 push
     phase_steps = np.zeros(n, int)
     ended, fell, behind_ever = np.zeros(n, bool), np.zeros(n, bool), np.zeros(n, bool)
@@ -148,62 +129,28 @@ def main() -> None:
         out = np.zeros((n, 3 + 6 + 2 * 19), np.float32)
         for i in range(n):
             o, yaw = obs[i], float(obs[i, yaw_at])
-            if t == 0 or not a.latch:
-                latched[i] = 1 if -o[1] >= 0 else 0
-            hand, reach, behind = push(o, yaw, int(latched[i]) if a.latch else None, a.done_band)
+            hand, reach, behind = push(o, yaw, a.x_bias, a.keep_away)
             behind_ever[i] |= behind and not ended[i]
             command, on_reaching = np.zeros(3), np.ones(19, bool)
             pelvis = state["base_pos"][i]
             if a.mode == "walkup":
-                # The pelvis relative to the cube, from the observation alone: the wrists'
-                # midpoint (the arms are on walking, near-symmetric, until the push).
-                pelvis_y = 0.5 * (o[4] + o[7]) if a.proxy else pelvis[1] - state["object_pos"][i, cube][1]
-                side = -1.0 if o[1] < 0 else 1.0  # pushing left (goal left of the cube) takes the right hand
-                left = -0.5 * o[1] - (pelvis_y + side * a.hand_y)
-                ahead = (0.5 * (o[3] + o[6]) + a.wrist_x) if a.wrist_x > 0 else 0.0  # > 0: walk forward
+                # The pelvis's sideways place relative to the cube, from the observation alone:
+                # the wrists' midpoint (the arms are on walking, near-symmetric, until the push).
+                left = -0.5 * o[1] - 0.5 * (o[4] + o[7])
                 if t == 0:
-                    phase[i] = 0 if abs(left) > a.min_step or ahead < -a.min_x else 2
-                if phase[i] == 0 and ((abs(left) < a.stop_tol and ahead > -a.stop_tol_x) or phase_steps[i] >= 60):
+                    phase[i] = 0 if abs(left) > a.min_step else 2
+                if phase[i] == 0 and (abs(left) < a.stop_tol or phase_steps[i] >= STEP_MAX):
                     phase[i], phase_steps[i] = 1, 0
-                elif phase[i] == 1 and phase_steps[i] >= a.settle:
+                elif phase[i] == 1 and phase_steps[i] >= SETTLE_STEPS:
                     phase[i] = 2
                 phase_steps[i] += 1
                 if phase[i] < 2:
                     on_reaching[:] = False
                     if a.reach_while_stepping and hand is not None:  # the pushing arm goes ahead
                         on_reaching[list(LEFT_ARM if hand == 0 else RIGHT_ARM)] = True
-                    vy = walk_speed(a.gain * left) if phase[i] == 0 and abs(left) > a.stop_tol else 0.0
-                    vx = walk_speed(-a.gain * ahead) if phase[i] == 0 and ahead < -a.stop_tol_x else 0.0
-                    command = np.array([vx, vy, np.clip(-1.5 * yaw, -1.0, 1.0) if phase[i] == 0 else 0.0])
-            elif a.mode == "pushwalk":
-                on_reaching[:] = False
-                on_reaching[TORSO + list(LEFT_ARM) + list(RIGHT_ARM)] = True
-                box = state["object_pos"][i, cube]
-                planar = -o[0:2]
-                dist = float(np.linalg.norm(planar))
-                if hand is not None and dist > 1e-3:
-                    u = planar / dist
-                    side = 1.0 if hand == 0 else -1.0
-                    behind_pt = box[:2] - u * APPROACH
-                    des = behind_pt - np.array([a.hand_x, side * a.hand_y])
-                    if behind and dist > a.stop_at:
-                        phase[i] = 1
-                        des = des + u * 0.3  # lead the cube: the body carries the hand along
-                        step = reach[3 * hand:3 * hand + 3]
-                        if np.linalg.norm(step) > a.lead:
-                            reach[3 * hand:3 * hand + 3] = step / np.linalg.norm(step) * a.lead
-                    elif dist <= a.stop_at:
-                        phase[i] = 2
-                    err = rot_z(np.array([*(des - pelvis[:2]), 0.0]), -yaw)[:2]
-                    v = a.gain * err
-                    if phase[i] == 1:
-                        v = v / max(np.linalg.norm(v), 1e-6) * a.push_speed
-                    elif phase[i] == 2 or np.linalg.norm(err) < 0.05:
-                        v = np.zeros(2)
-                    elif np.linalg.norm(v) < 0.3:
-                        v = v / np.linalg.norm(v) * 0.3
-                    command = np.array([np.clip(v[0], -0.5, 0.5), np.clip(v[1], -0.5, 0.5),
-                                        np.clip(-1.5 * yaw, -1.0, 1.0)])
+                    if phase[i] == 0:
+                        v = rot_z(np.array([0.0, walk_speed(a.gain * left), 0.0]), -yaw)
+                        command = np.array([v[0], v[1], np.clip(-1.5 * yaw, -1.0, 1.0)])
             elif a.mode == "compose" and hand is not None:
                 step = rot_z(reach[3 * hand:3 * hand + 3], yaw)  # wrist − target, world frame
                 target = o[3 + 3 * hand:6 + 3 * hand] + state["object_pos"][i, cube] - step

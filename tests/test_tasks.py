@@ -27,6 +27,34 @@ def test_box_push_goal_observation_matches_the_scene():
     np.testing.assert_allclose(obs[:, :3], g[:, 3:6] - g[:, :3], atol=1e-4)
 
 
+def test_the_clock_reads_exactly_0_1_at_an_episodes_first_step_only():
+    # The scripted BoxPush restarts its side-step there (scripted.rs, `box_push`): pin the fact.
+    env = sb.make("box_push", 3, seed=0, threads=1, episode_s=0.5)
+    env.reset()
+    clock = env.obs_layout["clock"]
+    starts = []
+    for _ in range(2 * env.max_episode_length + 3):
+        starts.append(bool(np.all(env.obs[:, clock] == np.array([0.0, 1.0], np.float32))))
+        env.step(zeros(env))
+    first = [t for t, s in enumerate(starts) if s]
+    assert first == [0, env.max_episode_length, 2 * env.max_episode_length], first
+
+
+def test_scripted_box_push_side_steps_to_a_far_push_on_walking():
+    script = sb._native.ScriptedBlender("box_push", str(sb.paths.policies_dir()))
+    env = sb.make("box_push", 16, seed=3, threads=1)
+    env.reset()
+    _, weights, subgoals = script.act(env.obs)
+    o = env.obs
+    # The push's midpoint relative to the wrists' midpoint (the pelvis), sideways.
+    to_go = -0.5 * o[:, 1] - 0.5 * (o[:, 4] + o[:, 7])
+    far = np.abs(to_go) > 0.2
+    assert far.any() and (~far).any()
+    np.testing.assert_array_equal(weights[far, 0], 1.0)  # walking drives every joint
+    assert np.all(np.sign(subgoals[far, 1]) == np.sign(to_go[far]))  # stepping towards the push
+    np.testing.assert_allclose(weights[~far, 1], 1.0, atol=1e-6)  # near pushes start on reaching
+
+
 def test_far_reach_targets_are_far_and_left():
     env = sb.make("far_reach", num_envs=32, seed=2, threads=1)
     env.reset()
