@@ -454,15 +454,20 @@ mod tests {
         assert_eq!(push_reach(&obs, 0.0), [0.0; 6]);
     }
 
-    #[test]
-    fn box_push_side_steps_to_a_far_push_then_settles_and_pushes() {
-        let mut approach = Approach::default();
-        // Cube straight ahead of the pelvis (wrists at ±0.2 m), goal 0.6 m to its left: the push's
-        // midpoint is 0.3 m to the left, beyond PUSH_STEP_MIN.
+    /// The cube straight ahead of the pelvis (wrists at ±0.2 m), its goal 0.6 m to the left: the
+    /// push's midpoint is 0.3 m to the left, beyond PUSH_STEP_MIN.
+    fn far_push_obs() -> Vec<f32> {
         let mut obs = vec![0.0; 12];
         obs[0..3].copy_from_slice(&[0.0, -0.6, 0.0]);
         obs[3..6].copy_from_slice(&[-0.3, 0.2, 0.0]);
         obs[6..9].copy_from_slice(&[-0.3, -0.2, 0.0]);
+        obs
+    }
+
+    #[test]
+    fn box_push_side_steps_to_a_far_push_then_settles_and_pushes() {
+        let mut approach = Approach::default();
+        let mut obs = far_push_obs();
         let (walk, reach, w) = box_push(&obs, 0.0, true, &mut approach);
         // Every joint on walking, side-stepping left at the top speed (0.3 m × 1.5/s = 0.45 m/s).
         assert_eq!((w, reach), (0.0, [0.0; 6]));
@@ -492,10 +497,7 @@ mod tests {
     #[test]
     fn box_push_side_step_ends_after_its_longest_walk() {
         let mut approach = Approach::default();
-        let mut obs = vec![0.0; 12];
-        obs[0..3].copy_from_slice(&[0.0, -0.6, 0.0]);
-        obs[3..6].copy_from_slice(&[-0.3, 0.2, 0.0]);
-        obs[6..9].copy_from_slice(&[-0.3, -0.2, 0.0]);
+        let obs = far_push_obs();
         // The robot never gets there: walking gives up after PUSH_STEP_MAX steps.
         let walking: Vec<f32> =
             (0..PUSH_STEP_MAX + 2).map(|t| box_push(&obs, 0.0, t == 0, &mut approach).0[1]).collect();
