@@ -1,5 +1,8 @@
 """Rendering: a frame of a rollout shows the robot (not a blank or constant image), videos are
 written in both formats, and bad input is a clear error."""
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -70,3 +73,15 @@ def test_sb_eval_writes_a_video(tmp_path):
     r = subprocess.run([str(sb_eval_binary()), "--task", "box_push", "--video", str(tmp_path / "x.avi")],
                        capture_output=True, text=True, env=env)
     assert r.returncode == 2 and "--video writes .mp4 or .gif" in r.stderr
+
+
+def test_a_process_can_render_then_train():
+    # Importing triton after the EGL context existed used to segfault the process (render.py).
+    pytest.importorskip("triton")
+    code = ("import skillblender as sb, torch\n"
+            "env = sb.make('box_push', num_envs=1, seed=0, threads=1); env.reset(); env.render()\n"
+            "import triton\n"
+            "x = torch.zeros(3, requires_grad=True); opt = torch.optim.AdamW([x]); x.sum().backward(); opt.step()\n"
+            "print('ok')\n")
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0 and run.stdout.strip() == "ok", run.stderr[-2000:]

@@ -33,6 +33,13 @@ MARKERS = 4  # spheres available for caller-supplied markers (e.g. wrist targets
 
 
 def _mujoco():
+    # Importing triton (torch's compiler, pulled in later by training's optimiser) after an EGL
+    # context exists crashes the process (a segfault in triton's native module). Importing it
+    # first does not, so a process may render, then train.
+    try:
+        import triton  # noqa: F401
+    except ImportError:
+        pass
     try:
         import mujoco
     except ImportError as e:
