@@ -1,13 +1,14 @@
 #!/usr/bin/env python3
 """How well the reaching skill reaches where BoxPush needs a hand: beside the cube on the table.
 
-    python bench/reach_cube_band.py [--policy checkpoints/candidates/h1_reaching] [--envs 16]
+    python bench/reach_cube_band.py [--policy checkpoints/candidates/h1_reaching] [--envs 16] [--hand right]
 
 Two measurements, no observation noise, pushes or friction randomisation, standing start:
 - **cube points**: the left wrist holds a point beside the cube (0.55 or 0.65 m ahead of the pelvis,
   the cube centre's range; z 1.07 m, 2 cm above the cube centre) for 1.5 s, from 0.45 m to the
   left to 0.10 m to the right of the pelvis; per point the mean |wrist − target| per axis and the
-  signed x error (negative: short of the target).
+  signed x error (negative: short of the target). `--hand right`: the right wrist, at the mirrored
+  points (y negated), the left one holding its place.
 - **band**: targets drawn only from the sampler's cube band (`reach_table_prob=1`), a new pair every
   second; per-axis error of both hands just before each switch, as `sb-eval` measures reaching.
 """
@@ -22,7 +23,9 @@ POINTS_X = (0.55, 0.65)
 POINTS_Y = (0.45, 0.30, 0.15, 0.0, -0.10)
 
 
-def cube_points(policy, n):
+def cube_points(policy, n, hand="left"):
+    moving = 0 if hand == "left" else 1
+    mirror = 1.0 if hand == "left" else -1.0
     rows = []
     for x in POINTS_X:
         for y in POINTS_Y:
@@ -30,18 +33,20 @@ def cube_points(policy, n):
             env.reset()
             s = env.state()
             base, yaw = s["base_pos"], s["rpy"][:, 2]
-            right = s["link_pos"][:, list(s["link_names"]).index("right_wrist_link")]
-            c, sn = np.cos(yaw), np.sin(yaw)
+            other = "right" if hand == "left" else "left"
+            held = s["link_pos"][:, list(s["link_names"]).index(f"{other}_wrist_link")]
+            c, sn, my = np.cos(yaw), np.sin(yaw), mirror * y
             goals = np.zeros((n, 6), np.float32)
-            goals[:, 0] = base[:, 0] + c * x - sn * y
-            goals[:, 1] = base[:, 1] + sn * x + c * y
-            goals[:, 2] = 1.07
-            goals[:, 3:] = right  # the right hand holds its place
+            m = 3 * moving
+            goals[:, m] = base[:, 0] + c * x - sn * my
+            goals[:, m + 1] = base[:, 1] + sn * x + c * my
+            goals[:, m + 2] = 1.07
+            goals[:, 3 - m:6 - m] = held  # the other hand holds its place
             env.set_goals(goals)
             obs = env.obs.copy()
             for _ in range(75):
                 obs = env.step(policy(obs))[0].copy()
-            d = obs[:, 0:3]  # wrist − target, heading frame
+            d = obs[:, m:m + 3]  # wrist − target, heading frame
             rows.append((x, y, np.abs(d).mean(0), d[:, 0].mean()))
     return rows
 
@@ -70,12 +75,14 @@ def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--policy", default="checkpoints/candidates/h1_reaching", help="exported reaching policy")
     p.add_argument("--envs", type=int, default=16, help="robots per cube point (the band uses 3×)")
+    p.add_argument("--hand", choices=["left", "right"], default="left", help="which wrist goes to the cube points")
     a = p.parse_args()
     policy = load_policy(a.policy)
-    print(f"reaching policy: {a.policy}\n\n| x ahead (m) | y (m) | mean \\|err\\| x / y / z (m) | signed x (m) |\n|---|---|---|---|")
-    rows = cube_points(policy, a.envs)
+    print(f"reaching policy: {a.policy}, {a.hand} hand\n\n| x ahead (m) | y (m) | mean \\|err\\| x / y / z (m) | signed x (m) |\n|---|---|---|---|")
+    rows = cube_points(policy, a.envs, a.hand)
+    sign = 1.0 if a.hand == "left" else -1.0
     for x, y, e, sx in rows:
-        print(f"| {x:.2f} | {y:+.2f} | {e[0]:.3f} / {e[1]:.3f} / {e[2]:.3f} | {sx:+.3f} |")
+        print(f"| {x:.2f} | {sign * y:+.2f} | {e[0]:.3f} / {e[1]:.3f} / {e[2]:.3f} | {sx:+.3f} |")
     print(f"\ncube points, mean per-axis error: {np.mean([e.mean() for _, _, e, _ in rows]):.4f} m")
     err, axes, samples, falls = band(policy, 3 * a.envs)
     print(f"cube band: mean per-axis error at switches {err:.4f} m (x / y / z {axes[0]:.4f} / {axes[1]:.4f} / "
