@@ -126,3 +126,51 @@ def test_reach_table_prob_draws_targets_beside_the_boxpush_cube():
         assert np.all(~((p[:, 0] < 0.15) & (np.abs(p[:, 1]) < 0.20)))
     with np.testing.assert_raises(ValueError):
         sb.make("h1_reaching", num_envs=2, seed=0, reach_table_prob=1.5)
+
+
+def test_reach_scene_prob_puts_boxpush_table_and_cube_in_front_of_the_robot():
+    # A share of the episodes has BoxPush's table 1 m ahead in the spawn heading and its cube at
+    # the table's near edge; the others park both far away. Episodes with the table draw half of
+    # each hand's targets from the cube band.
+    n = 400
+    env = sb.make("h1_reaching", num_envs=n, seed=4, threads=2, init_q_noise=0, reach_scene_prob=0.5)
+    s = env.state()
+    names = [o["name"] for o in s["objects"]]
+    assert names == ["table", "box"]
+    yaw = s["rpy"][:, 2]
+    table, cube = s["object_pos"][:, 0], s["object_pos"][:, 1]
+    placed = np.linalg.norm(table[:, :2], axis=1) < 5.0
+    assert 0.35 < placed.mean() < 0.65, placed.mean()
+    np.testing.assert_allclose(table[~placed], np.tile([50.0, 0.0, 0.975], ((~placed).sum(), 1)), atol=1e-5)
+    heading = np.stack([np.cos(yaw), np.sin(yaw)], 1)
+    ahead = (table[:, :2] * heading).sum(1)
+    np.testing.assert_allclose(ahead[placed], 1.0, atol=1e-4)
+    np.testing.assert_allclose(table[placed, 2], 0.975, atol=1e-5)
+    # The cube, in the robot's heading frame: 0.55–0.65 m ahead, ±0.3 m sideways, on the table top.
+    c, sn = np.cos(-yaw), np.sin(-yaw)
+    cx = c * cube[:, 0] - sn * cube[:, 1]
+    cy = sn * cube[:, 0] + c * cube[:, 1]
+    assert np.all((cx[placed] > 0.549) & (cx[placed] < 0.651) & (np.abs(cy[placed]) < 0.301))
+    np.testing.assert_allclose(cube[:, 2], 1.05, atol=1e-5)
+
+    # Cube-band targets (ahead of the rest wrist at table height, as in the test above).
+    rest = np.stack([s["link_pos"][:, list(s["link_names"]).index(f"{side}_wrist_link")] for side in ("left", "right")], 1)
+    d = env.goals().reshape(-1, 2, 3) - rest
+    c3, s3 = np.cos(-yaw)[:, None], np.sin(-yaw)[:, None]
+    dx = c3 * d[..., 0] - s3 * d[..., 1]
+    band = (dx > 0.25) & (d[..., 2] > -0.09) & (d[..., 2] < 0.03)
+    assert band[placed].mean() > 0.15 and band[~placed].mean() < 0.05, (band[placed].mean(), band[~placed].mean())
+
+    # The cube stays on its table, placed or parked, while the robot stands.
+    for _ in range(25):
+        env.step(np.zeros((n, 19), np.float32))
+    z = env.state()["object_pos"][:, 1, 2]
+    assert np.all(np.abs(z - 1.05) < 0.02), z.min()
+
+
+def test_reach_scene_prob_is_for_reaching_only_and_off_by_default():
+    assert [o["name"] for o in sb.make("h1_reaching", num_envs=1, seed=0).state()["objects"]] == []
+    with np.testing.assert_raises_regex(ValueError, "h1_reaching only"):
+        sb.make("h1_walking", num_envs=1, seed=0, reach_scene_prob=0.5)
+    with np.testing.assert_raises(ValueError):
+        sb.make("h1_reaching", num_envs=1, seed=0, reach_scene_prob=2.0)

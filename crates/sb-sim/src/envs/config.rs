@@ -67,6 +67,11 @@ pub struct EnvConfig {
     /// legs on walking, arms on reaching); a walking policy that never felt its arms move ended
     /// 35 of 60 BoxPush rollouts early within 2.5 s that way (docs/scripted-blenders.md). 0 by default.
     pub arm_motion_prob: f32,
+    /// Reaching: share of episodes with BoxPush's table and cube in front of the robot (its
+    /// hands' targets then drawn from the cube band half the time), so that reaching learns to
+    /// keep its forearms off the table and to hold a target against a cube it pushes.
+    /// **Deviation** (docs/deviations.md); 0 elsewhere, where the table and cube are not built.
+    pub reach_scene_prob: f32,
     /// Privileged (critic) frames stacked.
     pub critic_frames: usize,
     pub commands: CommandRanges,
@@ -104,6 +109,7 @@ impl Default for EnvConfig {
             init_upper_body_prob: 0.0,
             init_walking_prob: 0.0,
             arm_motion_prob: 0.0,
+            reach_scene_prob: 0.0,
             critic_frames: 3,
             // Official: vx [−1, 2] shrunk to [−1, 1] by its curriculum (quirk 6), vy [−1, 1],
             // heading ±π. Ours: the range the tasks command, in yaw-rate mode (the blender and any
@@ -134,7 +140,7 @@ impl EnvConfig {
     }
 
     /// Names accepted by [`EnvConfig::set`].
-    pub const KEYS: [&'static str; 25] = [
+    pub const KEYS: [&'static str; 26] = [
         "episode_s",
         "only_positive_rewards",
         "obs_noise",
@@ -157,6 +163,7 @@ impl EnvConfig {
         "stand_prob",
         "edge_prob",
         "reach_table_prob",
+        "reach_scene_prob",
         "goal_period_s",
         "goal_period_max_s",
         "implicit_coriolis",
@@ -209,6 +216,7 @@ impl EnvConfig {
             "stand_prob" if (0.0..=1.0).contains(&v) => self.commands.stand_prob = v,
             "edge_prob" if (0.0..=1.0).contains(&v) => self.commands.edge_prob = v,
             "reach_table_prob" if (0.0..=1.0).contains(&v) => self.commands.reach_table_prob = v,
+            "reach_scene_prob" if (0.0..=1.0).contains(&v) => self.reach_scene_prob = v,
             "goal_period_s" if v > 0.0 => {
                 let hi = self.goal_period_s.map_or(v, |(_, hi)| hi.max(v));
                 self.goal_period_s = Some((v, hi))

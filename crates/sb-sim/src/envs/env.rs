@@ -11,6 +11,8 @@ use super::context::{Ctx, CycleMean, FootState, Gait};
 use super::goals::{self, Anchors, Goal, GoalView};
 use super::kind::EnvKind;
 use super::rng::Rng;
+use super::skills::Skill;
+use super::tasks::box_push;
 
 /// Width of the shared proprioceptive block: q − q0, 0.05·q̇, last action, base ω, base rpy.
 pub const PROPRIO_DIM: usize = 3 * NUM_JOINTS + 6;
@@ -52,7 +54,15 @@ struct Bodies {
     /// Scene indices: the task's movable object, and the markers showing the goal.
     object: Option<usize>,
     markers: Vec<usize>,
+    /// Reaching with `reach_scene_prob`: the table and the cube, placed or parked per episode.
+    reach_scene: Option<(usize, usize)>,
 }
+
+/// Where reaching parks the table and cube in episodes without them: far from the robot, the
+/// cube resting on the table (so nothing falls or collides).
+const PARKED_TABLE: Vector = Vector::new(50.0, 0.0, 0.975);
+/// In episodes with the table, each hand's target comes from BoxPush's cube band this often.
+const SCENE_BAND_PROB: f32 = 0.5;
 
 /// Hip-yaw amplitude of the turning gait reference, rad per rad/s of commanded ωz: the left hip
 /// yaw follows −k·ωz·sin φ and the right +k·ωz·sin φ, so each foot turns towards the turn while it
@@ -213,6 +223,8 @@ pub struct Env {
     last_termination: Option<Termination>,
     /// The episode's env-driven torso and arms (`arm_motion_prob`), if it has them.
     arm_motion: Option<ArmMotion>,
+    /// Reaching with `reach_scene_prob`: whether this episode has the table in front.
+    table_episode: bool,
 }
 
 /// What ended an episode early: a contact on one of the spec's `terminate_on` links, or a
@@ -257,7 +269,12 @@ impl Env {
     /// `stream` (the env index) decorrelates the random streams of envs sharing a seed.
     pub fn new(model: &RobotModel, kind: EnvKind, cfg: &EnvConfig, seed: u64, stream: u64) -> Result<Self> {
         cfg.validate()?;
-        let mut world = World::new(model, &cfg.sim, &kind.scene())?;
+        let with_table = cfg.reach_scene_prob > 0.0;
+        if with_table && kind != EnvKind::Skill(Skill::Reaching) {
+            return Err(SimError::Config(format!("reach_scene_prob applies to h1_reaching only, not {}", kind.name())));
+        }
+        let scene = if with_table { box_push::table_scene() } else { kind.scene() };
+        let mut world = World::new(model, &cfg.sim, &scene)?;
         let frame = |w: &World, n: &str| w.frame(n);
         let bodies = Bodies {
             feet: [frame(&world, h1::FEET[0])?, frame(&world, h1::FEET[1])?],
@@ -267,6 +284,10 @@ impl Env {
             penalize: body_indices(&world, kind.penalize_on()),
             object: world.movable_object(),
             markers: world.markers().collect(),
+            reach_scene: match with_table {
+                true => Some((world.object_index("table")?, world.object_index("box")?)),
+                false => None,
+            },
         };
         let wrists = bodies.wrists.map(|f| world.frame_pose(f).translation);
         let shoulders = [frame(&world, h1::SHOULDERS[0])?, frame(&world, h1::SHOULDERS[1])?]
@@ -324,6 +345,7 @@ impl Env {
             history: vec![0.0; cfg.critic_frames * frame_dim],
             last_termination: None,
             arm_motion: None,
+            table_episode: false,
         };
         env.reset();
         let (markers, points) = (env.bodies.markers.len(), env.goal.marker_points().len());
@@ -458,6 +480,17 @@ impl Env {
         self.last_feet_z = self.bodies.feet.map(|f| self.world.frame_pose(f).translation.z - 0.05);
         self.push = [0.0; 5];
         self.history.fill(0.0);
+        if let Some((table, cube)) = self.bodies.reach_scene {
+            // In front of the robot as BoxPush has them (turned with the spawn heading), or parked.
+            self.table_episode = self.rng.unit() < self.cfg.reach_scene_prob;
+            let turn = Rotation::from_rotation_z(yaw);
+            let (table_at, cube_at) = match self.table_episode {
+                true => (turn * box_push::TABLE_CENTRE, turn * box_push::cube_spawn(&mut self.rng)),
+                false => (PARKED_TABLE, PARKED_TABLE + Vector::new(0.0, 0.0, 0.075)),
+            };
+            self.world.set_object_pose(table, crate::Pose::from_parts(table_at, turn));
+            self.world.set_object_pose(cube, crate::Pose::from_parts(cube_at, turn));
+        }
         self.new_goal();
         if let (Goal::Box { spawn, .. }, Some(i)) = (self.goal, self.bodies.object) {
             // Deviation: the official reset rewrites only the cube's position; we reset its
@@ -471,7 +504,13 @@ impl Env {
     fn new_goal(&mut self) {
         self.goal = match self.held_goal {
             Some(g) => g,
-            None => self.kind.sample_goal(&mut self.rng, &self.anchors, &self.cfg.commands).rotated_z(self.spawn_yaw),
+            None => {
+                let mut ranges = self.cfg.commands;
+                if self.table_episode {
+                    ranges.reach_table_prob = ranges.reach_table_prob.max(SCENE_BAND_PROB);
+                }
+                self.kind.sample_goal(&mut self.rng, &self.anchors, &ranges).rotated_z(self.spawn_yaw)
+            }
         };
         let (lo, hi) = self.goal_period;
         // A fixed period draws nothing, so those envs keep their random streams.

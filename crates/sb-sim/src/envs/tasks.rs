@@ -2,7 +2,7 @@
 //! task env is the skill env machinery with a scene and a task goal; the blender (Python, and
 //! `sb-blend` in Rust) drives frozen skills in it.
 
-mod box_push;
+pub(crate) mod box_push;
 mod button_press;
 mod far_reach;
 

@@ -15,44 +15,60 @@ const REWARDS: &[RewardTerm] =
 /// The cube starts at the near edge of the table, centred ±0.3 m; its goal up to 0.1 m further
 /// and ±0.5 m sideways.
 fn sample_goal(rng: &mut Rng, _: &Anchors, _: &CommandRanges) -> Goal {
-    let spawn = Vector::new(1.0 + rng.uniform(-0.45, -0.35), rng.uniform(-0.3, 0.3), 1.05);
+    let spawn = cube_spawn(rng);
     let target = spawn + Vector::new(rng.uniform(0.0, 0.1), rng.uniform(-0.5, 0.5), 0.0);
     Goal::Box { spawn, target }
 }
 
-/// A 0.9 × 1.5 × 0.05 m table with its top at z = 1.0 m, a 1 kg 0.1 m cube at its near edge (the
-/// scene's movable object), and the goal marker. `sample_goal` places cube and goal per episode.
-fn scene() -> SceneSpec {
-    let cube_half = Vector::splat(0.05);
-    SceneSpec {
-        name: "box_push".into(),
-        objects: vec![
-            ObjectSpec {
-                name: "table".into(),
-                shape: Shape::Cuboid { half_extents: Vector::new(0.45, 0.75, 0.025) },
-                kind: ObjectKind::Static,
-                pose: Pose::from_translation(Vector::new(1.0, 0.0, 0.975)),
-                friction: 1.0,
-                color: [0.55, 0.4, 0.3, 1.0],
-            },
-            ObjectSpec {
-                name: "box".into(),
-                shape: Shape::Cuboid { half_extents: cube_half },
-                kind: ObjectKind::Dynamic { mass: 1.0 },
-                pose: Pose::from_translation(Vector::new(0.6, 0.0, 1.05)),
-                friction: 1.0,
-                color: [0.9, 0.6, 0.1, 1.0],
-            },
-            ObjectSpec {
-                name: "goal".into(),
-                shape: Shape::Cuboid { half_extents: cube_half },
-                kind: ObjectKind::Marker,
-                pose: Pose::from_translation(Vector::new(0.65, 0.0, 1.05)),
-                friction: 0.0,
-                color: [0.1, 0.8, 0.2, 0.4],
-            },
-        ],
+/// Where an episode's cube starts (robot at the origin, facing +x).
+pub fn cube_spawn(rng: &mut Rng) -> Vector {
+    Vector::new(1.0 + rng.uniform(-0.45, -0.35), rng.uniform(-0.3, 0.3), 1.05)
+}
+
+/// The table's centre: 0.9 × 1.5 × 0.05 m, its top at z = 1.0 m, its near edge 0.55 m ahead.
+pub const TABLE_CENTRE: Vector = Vector::new(1.0, 0.0, 0.975);
+const CUBE_HALF: f32 = 0.05;
+
+fn table() -> ObjectSpec {
+    ObjectSpec {
+        name: "table".into(),
+        shape: Shape::Cuboid { half_extents: Vector::new(0.45, 0.75, 0.025) },
+        kind: ObjectKind::Static,
+        pose: Pose::from_translation(TABLE_CENTRE),
+        friction: 1.0,
+        color: [0.55, 0.4, 0.3, 1.0],
     }
+}
+
+fn cube() -> ObjectSpec {
+    ObjectSpec {
+        name: "box".into(),
+        shape: Shape::Cuboid { half_extents: Vector::splat(CUBE_HALF) },
+        kind: ObjectKind::Dynamic { mass: 1.0 },
+        pose: Pose::from_translation(Vector::new(0.6, 0.0, 1.05)),
+        friction: 1.0,
+        color: [0.9, 0.6, 0.1, 1.0],
+    }
+}
+
+/// The table, a 1 kg 0.1 m cube at its near edge (the scene's movable object), and the goal
+/// marker. `sample_goal` places cube and goal per episode.
+fn scene() -> SceneSpec {
+    let goal = ObjectSpec {
+        name: "goal".into(),
+        shape: Shape::Cuboid { half_extents: Vector::splat(CUBE_HALF) },
+        kind: ObjectKind::Marker,
+        pose: Pose::from_translation(Vector::new(0.65, 0.0, 1.05)),
+        friction: 0.0,
+        color: [0.1, 0.8, 0.2, 0.4],
+    };
+    SceneSpec { name: "box_push".into(), objects: vec![table(), cube(), goal] }
+}
+
+/// BoxPush's table and cube without a goal: the scene reaching trains in with
+/// `reach_scene_prob` (the env places or parks both per episode).
+pub fn table_scene() -> SceneSpec {
+    SceneSpec { name: "box_push_table".into(), objects: vec![table(), cube()] }
 }
 
 pub const SPEC: TaskSpec = TaskSpec {
