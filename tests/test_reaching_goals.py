@@ -1,7 +1,11 @@
 """The reaching skill's widened target space: what FarReach and BoxPush ask of a hand once the
 robot stands near the goal, inside the arm's reach, a new target every second."""
+from pathlib import Path
+
 import numpy as np
 import skillblender as sb
+
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def _offsets(n=4000, seed=0, **overrides):
@@ -174,3 +178,23 @@ def test_reach_scene_prob_is_for_reaching_only_and_off_by_default():
         sb.make("h1_walking", num_envs=1, seed=0, reach_scene_prob=0.5)
     with np.testing.assert_raises(ValueError):
         sb.make("h1_reaching", num_envs=1, seed=0, reach_scene_prob=2.0)
+
+
+def test_forearms_may_touch_the_table_and_cube_as_in_boxpush():
+    # Reaching ends an episode when a forearm ("elbow" link) touches anything; BoxPush does not,
+    # and in front of its table reaching would learn to keep off the cube it is meant to push.
+    # The shipped reaching, with half of its targets in the cube band: before forearm contacts
+    # with the table and cube were let through, 14 of these 32 episodes ended early.
+    from skillblender.export import load_policy
+
+    policy = load_policy(ROOT / "assets" / "policies" / "h1_reaching")
+    n = 32
+    env = sb.make("h1_reaching", num_envs=n, seed=11, threads=2, obs_noise=False, push_interval_s=0,
+                  friction_randomization=False, reach_scene_prob=1, episode_s=6.0)
+    ended, fell = np.zeros(n, bool), np.zeros(n, bool)
+    for _ in range(env.max_episode_length):
+        _, _, _, dones, info = env.step(policy(env.obs.copy()).astype(np.float32))
+        dones = dones.astype(bool)
+        fell |= dones & ~ended & ~info["time_outs"].astype(bool)
+        ended |= dones
+    assert fell.sum() <= 4, fell.sum()

@@ -56,6 +56,8 @@ struct Bodies {
     markers: Vec<usize>,
     /// Reaching with `reach_scene_prob`: the table and the cube, placed or parked per episode.
     reach_scene: Option<(usize, usize)>,
+    /// With the table: the `terminate_on` links BoxPush lets touch its table and cube.
+    forearms: Vec<usize>,
 }
 
 /// Where reaching parks the table and cube in episodes without them: far from the robot, the
@@ -287,6 +289,16 @@ impl Env {
             reach_scene: match with_table {
                 true => Some((world.object_index("table")?, world.object_index("box")?)),
                 false => None,
+            },
+            // Reaching's `terminate_on` links that BoxPush's does not list (the forearms).
+            forearms: {
+                let boxpush = box_push::SPEC.env.terminate_on;
+                let extra: Vec<&str> = kind.terminate_on().iter().copied().filter(|l| !boxpush.contains(l)).collect();
+                if with_table {
+                    body_indices(&world, &extra)
+                } else {
+                    vec![]
+                }
             },
         };
         let wrists = bodies.wrists.map(|f| world.frame_pose(f).translation);
@@ -693,6 +705,21 @@ impl Env {
                 .copied()
                 .filter(over)
                 .find(|&b| !self.termination(Some(b), &s.base).self_contact);
+        }
+        if self.table_episode && touched.is_some() {
+            // BoxPush lets the forearms touch its table and cube: so does reaching in front of
+            // them, or it would learn to keep off the cube it is meant to push.
+            let on_scene_only = |b: usize| {
+                let partners = self.termination(Some(b), &s.base).touching;
+                !partners.is_empty() && partners.iter().all(|p| p == "table" || p == "box")
+            };
+            touched = self
+                .bodies
+                .terminate
+                .iter()
+                .copied()
+                .filter(over)
+                .find(|&b| !(self.bodies.forearms.contains(&b) && on_scene_only(b)));
         }
         let terminated = touched.is_some() || !s.base.position.is_finite();
         if terminated {
