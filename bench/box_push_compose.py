@@ -6,7 +6,9 @@ BoxPush's goals lie up to 0.8 m to the side, where a standing hand does not reac
 (docs/scripted-blenders.md), so the robot has to step. Every mode pushes like the Rust script
 (`crates/sb-blend/src/scripted.rs`, `push_reach`): the hand on the far side of the cube from its
 goal goes behind the cube (over it if needed), then drives it to the goal, aiming `--x-bias`
-beyond the push line, while the other hand keeps `--keep-away` from the cube.
+beyond the push line, while the other hand keeps `--keep-away` from the cube. Session 18's
+variants of the push: `--approach-x-bias` (the approach aims further forward) and `--boost-rate`
+(a stalled push aims further and further beyond the goal).
 
 - `walkup`: the Rust script (`box_push`), re-written here so its knobs can be varied: every joint
   on walking for a side-step that puts the pelvis in line with the push's midpoint (skipped for
@@ -14,6 +16,10 @@ beyond the push line, while the other hand keeps `--keep-away` from the cube.
   on reaching (`--reach-while-stepping`: the pushing arm on reaching meanwhile). The pelvis's place
   comes from the observation alone, as in Rust: the wrists' midpoint.
 - `stand`: the push alone, every joint on reaching (the Rust script before the side-step).
+- `memoryless`: `walkup` with no per-rollout state, as a network without memory would have to
+  act (session 18): side-step while the pelvis (the simulator's) is more than `--min-step` from
+  the midpoint between the cube *now* and its goal, then walking stands until the legs are still
+  (`--settle-speed`), then the push.
 - `compose`: per-joint weights as a learned blender would use them: the legs on walking, the
   pushing arm on reaching (`--torso-on-reaching`: torso and both arms), walking commanded so that
   the hand's target stays at `--hand-y` beside and `--hand-x` ahead of the pelvis.
@@ -49,7 +55,8 @@ def rot_z(v: np.ndarray, angle: float) -> np.ndarray:
     return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
 
 
-def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float):
+def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_bias: float = 0.0,
+         boost: float = 0.0):
     """The script's push: (pushing hand 0 left / 1 right or None, reaching subgoal (6), behind?)."""
     box_to_goal = -o[0:3]
     planar = np.array([box_to_goal[0], box_to_goal[1], 0.0])
@@ -63,11 +70,11 @@ def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float):
     across = np.linalg.norm(np.array([rel[0], rel[1], 0.0]) - u * along)
     behind = along < -BEHIND and across < ALIGNED and abs(rel[2]) < ALIGNED
     if behind:
-        target = box_to_goal - u * CONTACT + np.array([x_bias, 0.0, 0.0])
+        target = box_to_goal - u * (CONTACT - boost) + np.array([x_bias, 0.0, 0.0])
     elif along > -BEHIND and across < APPROACH:
         target = -u * APPROACH + np.array([0.0, 0.0, LIFT])
     else:
-        target = -u * APPROACH
+        target = -u * APPROACH + np.array([approach_x_bias, 0.0, 0.0])
     step = rel - target
     if np.linalg.norm(step) > MAX_STEP:
         step = step / np.linalg.norm(step) * MAX_STEP
@@ -89,11 +96,18 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--skills-dir", default=str(ROOT / "checkpoints" / "candidates"))
     p.add_argument("--walking", help="walking policy folder (default: the one in --skills-dir)")
-    p.add_argument("--mode", choices=["walkup", "stand", "compose"], default="walkup")
+    p.add_argument("--mode", choices=["walkup", "stand", "compose", "memoryless"], default="walkup")
+    p.add_argument("--settle-speed", type=float, default=0.1,
+                   help="memoryless: reaching takes over once the legs' mean |joint speed| (obs units) is below this")
     p.add_argument("--rollouts", type=int, default=60)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--episode-s", type=float, default=2.5, help="episode length (s); the task's is 2.5")
     p.add_argument("--x-bias", type=float, default=X_BIAS, help="the push aims this far beyond its line, forward (m)")
+    p.add_argument("--approach-x-bias", type=float, default=0.0,
+                   help="the approach beside the cube aims this far forward of it (m)")
+    p.add_argument("--boost-rate", type=float, default=0.0, help="stalled pushes aim further by this (m/s)")
+    p.add_argument("--boost-max", type=float, default=0.15, help="at most this much further (m)")
+    p.add_argument("--stall-speed", type=float, default=0.05, help="a push stalls below this cube speed (m/s)")
     p.add_argument("--keep-away", type=float, default=KEEP_AWAY, help="the other hand keeps this far from the cube (m)")
     p.add_argument("--gain", type=float, default=1.5, help="walking command per metre to go (1/s)")
     p.add_argument("--min-step", type=float, default=0.2, help="walkup: shorter side-steps are skipped (m)")
@@ -124,12 +138,21 @@ def main() -> None:
     score = np.zeros(n)
     final = np.zeros((n, 3))  # cube − goal when the score is read
     start = env.obs[:, 0:3].copy()
+    boost, last_cube = np.zeros(n), env.obs[:, 0:2].copy()
     for t in range(env.max_episode_length):
         obs, state = env.obs.copy(), env.state()
         out = np.zeros((n, 3 + 6 + 2 * 19), np.float32)
         for i in range(n):
             o, yaw = obs[i], float(obs[i, yaw_at])
-            hand, reach, behind = push(o, yaw, a.x_bias, a.keep_away)
+            hand, reach, behind = push(o, yaw, a.x_bias, a.keep_away, a.approach_x_bias, boost[i])
+            # A stalled push (behind the cube, the cube not moving, still short of its goal)
+            # aims further and further beyond it, like a controller's integral term.
+            moved = np.linalg.norm(o[0:2] - last_cube[i])
+            last_cube[i] = o[0:2]
+            if behind and moved < a.stall_speed * env.dt and np.linalg.norm(o[0:2]) > 0.03:
+                boost[i] = min(boost[i] + a.boost_rate * env.dt, a.boost_max)
+            elif not behind:
+                boost[i] = 0.0
             behind_ever[i] |= behind and not ended[i]
             command, on_reaching = np.zeros(3), np.ones(19, bool)
             pelvis = state["base_pos"][i]
@@ -151,6 +174,17 @@ def main() -> None:
                     if phase[i] == 0:
                         v = rot_z(np.array([0.0, walk_speed(a.gain * left), 0.0]), -yaw)
                         command = np.array([v[0], v[1], np.clip(-1.5 * yaw, -1.0, 1.0)])
+            elif a.mode == "memoryless":
+                # No per-rollout state: the phase is a function of this step's observation (and
+                # the true pelvis, an upper bound). The push's midpoint: between the cube *now*
+                # and its goal.
+                left = -0.5 * o[1] - (pelvis - state["object_pos"][i, cube])[1]
+                if abs(left) > a.min_step:
+                    on_reaching[:] = False
+                    v = rot_z(np.array([0.0, walk_speed(a.gain * left), 0.0]), -yaw)
+                    command = np.array([v[0], v[1], np.clip(-1.5 * yaw, -1.0, 1.0)])
+                elif np.abs(o[30:40]).mean() > a.settle_speed:
+                    on_reaching[:] = False
             elif a.mode == "compose" and hand is not None:
                 step = rot_z(reach[3 * hand:3 * hand + 3], yaw)  # wrist − target, world frame
                 target = o[3 + 3 * hand:6 + 3 * hand] + state["object_pos"][i, cube] - step
