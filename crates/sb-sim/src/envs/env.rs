@@ -695,31 +695,18 @@ impl Env {
 
         let over = |b: &usize| contacts[*b].magnitude() > 1.0;
         let mut touched = self.bodies.terminate.iter().copied().find(over);
-        if self.arm_motion.is_some() && touched.is_some() {
-            // The env moves the arms: an elbow it drives into the torso is not the policy's fall.
-            // Only a contact with something other than the robot ends the episode.
-            touched = self
-                .bodies
-                .terminate
-                .iter()
-                .copied()
-                .filter(over)
-                .find(|&b| !self.termination(Some(b), &s.base).self_contact);
-        }
-        if self.table_episode && touched.is_some() {
-            // BoxPush lets the forearms touch its table and cube: so does reaching in front of
-            // them, or it would learn to keep off the cube it is meant to push.
-            let on_scene_only = |b: usize| {
-                let partners = self.termination(Some(b), &s.base).touching;
-                !partners.is_empty() && partners.iter().all(|p| p == "table" || p == "box")
+        if touched.is_some() && (self.arm_motion.is_some() || self.table_episode) {
+            // Contacts that do not end the episode: with the env moving the arms, the robot
+            // touching itself (an elbow it drives into the torso is not the policy's fall); in
+            // front of BoxPush's table, a forearm touching only the table or the cube, as BoxPush
+            // allows (else reaching would learn to keep off the cube it is meant to push).
+            let excused = |b: usize| {
+                let t = self.termination(Some(b), &s.base);
+                let on_scene_only = !t.touching.is_empty() && t.touching.iter().all(|p| p == "table" || p == "box");
+                (self.arm_motion.is_some() && t.self_contact)
+                    || (self.table_episode && self.bodies.forearms.contains(&b) && on_scene_only)
             };
-            touched = self
-                .bodies
-                .terminate
-                .iter()
-                .copied()
-                .filter(over)
-                .find(|&b| !(self.bodies.forearms.contains(&b) && on_scene_only(b)));
+            touched = self.bodies.terminate.iter().copied().filter(over).find(|&b| !excused(b));
         }
         let terminated = touched.is_some() || !s.base.position.is_finite();
         if terminated {
