@@ -287,7 +287,7 @@ impl Env {
             object: world.movable_object(),
             markers: world.markers().collect(),
             reach_scene: match with_table {
-                true => Some((world.object_index("table")?, world.object_index("box")?)),
+                true => Some((world.object_index(box_push::TABLE_NAME)?, world.object_index(box_push::CUBE_NAME)?)),
                 false => None,
             },
             // Reaching's `terminate_on` links that BoxPush's does not list (the forearms).
@@ -702,7 +702,8 @@ impl Env {
             // allows (else reaching would learn to keep off the cube it is meant to push).
             let excused = |b: usize| {
                 let t = self.termination(Some(b), &s.base);
-                let on_scene_only = !t.touching.is_empty() && t.touching.iter().all(|p| p == "table" || p == "box");
+                let on_scene_only = !t.touching.is_empty()
+                    && t.touching.iter().all(|p| p == box_push::TABLE_NAME || p == box_push::CUBE_NAME);
                 (self.arm_motion.is_some() && t.self_contact)
                     || (self.table_episode && self.bodies.forearms.contains(&b) && on_scene_only)
             };

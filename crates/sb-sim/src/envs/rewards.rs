@@ -40,6 +40,16 @@ pub fn tracking_lin_vel_cycle(c: &Ctx) -> f32 {
     (-10.0 * ((cmd[0] - m[0]).powi(2) + (cmd[1] - m[1]).powi(2)).sqrt()).exp()
 }
 
+/// **Addition (not in the official set), walking only:** the planar base velocity's departure
+/// from its gait-cycle mean, the stride's sway. With the cycle term the mean tracks the command;
+/// what the grid's instantaneous |v − cmd| still shows is this sway (≈ 0.1 m/s sideways), which
+/// `tracking_lin_vel` prices at 5 % (docs/deviations.md).
+pub fn base_sway(c: &Ctx) -> f32 {
+    let v = c.base.linvel_body;
+    let m = c.base_vel_cycle_mean;
+    (-10.0 * ((v.x - m[0]).powi(2) + (v.y - m[1]).powi(2)).sqrt()).exp()
+}
+
 pub fn tracking_ang_vel(c: &Ctx) -> f32 {
     (-5.0 * (c.command()[2] - c.base.angvel_body.z).powi(2)).exp()
 }
@@ -405,6 +415,20 @@ mod tests {
         assert!(close(eval(&f, tracking_lin_vel_cycle), (-1.0f32).exp()));
         f.cycle_mean = [0.5, 0.5, 0.3];
         assert!(close(eval(&f, tracking_lin_vel_cycle), 1.0));
+    }
+
+    #[test]
+    fn sway_reads_the_departure_from_the_cycle_mean_not_the_command() {
+        let mut f = fixture();
+        f.goal = Goal::Velocity { cmd: [0.5, 0.0, 0.0], heading: None };
+        // Steady at 0.3 m/s: far from the command, but no sway.
+        f.base.linvel_body = Vector::new(0.3, 0.0, 0.0);
+        f.cycle_mean = [0.3, 0.0, 0.0];
+        assert!(close(eval(&f, base_sway), 1.0));
+        // Mid-stride 0.1 m/s sideways of a mean that tracks the command.
+        f.base.linvel_body = Vector::new(0.5, 0.1, 0.0);
+        f.cycle_mean = [0.5, 0.0, 0.4];
+        assert!(close(eval(&f, base_sway), (-1.0f32).exp()));
     }
 
     #[test]

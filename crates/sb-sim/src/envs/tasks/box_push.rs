@@ -28,10 +28,13 @@ pub fn cube_spawn(rng: &mut Rng) -> Vector {
 /// The table's centre: 0.9 × 1.5 × 0.05 m, its top at z = 1.0 m, its near edge 0.55 m ahead.
 pub const TABLE_CENTRE: Vector = Vector::new(1.0, 0.0, 0.975);
 const CUBE_HALF: f32 = 0.05;
+/// The scene objects' names (the env looks them up, e.g. for reaching's `reach_scene_prob`).
+pub const TABLE_NAME: &str = "table";
+pub const CUBE_NAME: &str = "box";
 
 fn table() -> ObjectSpec {
     ObjectSpec {
-        name: "table".into(),
+        name: TABLE_NAME.into(),
         shape: Shape::Cuboid { half_extents: Vector::new(0.45, 0.75, 0.025) },
         kind: ObjectKind::Static,
         pose: Pose::from_translation(TABLE_CENTRE),
@@ -42,7 +45,7 @@ fn table() -> ObjectSpec {
 
 fn cube() -> ObjectSpec {
     ObjectSpec {
-        name: "box".into(),
+        name: CUBE_NAME.into(),
         shape: Shape::Cuboid { half_extents: Vector::splat(CUBE_HALF) },
         kind: ObjectKind::Dynamic { mass: 1.0 },
         pose: Pose::from_translation(Vector::new(0.6, 0.0, 1.05)),
