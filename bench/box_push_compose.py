@@ -8,7 +8,8 @@ BoxPush's goals lie up to 0.8 m to the side, where a standing hand does not reac
 goal goes behind the cube (over it if needed), then drives it to the goal, aiming `--x-bias`
 beyond the push line, while the other hand keeps `--keep-away` from the cube. Session 18's
 variants of the push: `--approach-x-bias` (the approach aims further forward) and `--boost-rate`
-(a stalled push aims further and further beyond the goal).
+(a stalled push aims further and further beyond the goal); session 19's `--approach-gain` (the
+approach point moves forward while the wrist falls short of it in x).
 
 - `walkup`: the Rust script (`box_push`), re-written here so its knobs can be varied: every joint
   on walking for a side-step that puts the pelvis in line with the push's midpoint (skipped for
@@ -19,7 +20,7 @@ variants of the push: `--approach-x-bias` (the approach aims further forward) an
 - `memoryless`: `walkup` with no per-rollout state, as a network without memory would have to
   act (session 18): side-step while the pelvis (the simulator's) is more than `--min-step` from
   the midpoint between the cube *now* and its goal, then walking stands until the legs are still
-  (`--settle-speed`), then the push.
+  (`--settle-speed`), then the push; `--step-until` bars side-steps after that time.
 - `compose`: per-joint weights as a learned blender would use them: the legs on walking, the
   pushing arm on reaching (`--torso-on-reaching`: torso and both arms), walking commanded so that
   the hand's target stays at `--hand-y` beside and `--hand-x` ahead of the pelvis.
@@ -56,13 +57,14 @@ def rot_z(v: np.ndarray, angle: float) -> np.ndarray:
 
 
 def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_bias: float = 0.0,
-         boost: float = 0.0):
-    """The script's push: (pushing hand 0 left / 1 right or None, reaching subgoal (6), behind?)."""
+         boost: float = 0.0, shift: float = 0.0):
+    """The script's push: (pushing hand 0 left / 1 right or None, reaching subgoal (6), behind?,
+    the approach's forward shortfall (m, > 0: the wrist is behind its approach point in x))."""
     box_to_goal = -o[0:3]
     planar = np.array([box_to_goal[0], box_to_goal[1], 0.0])
     reach = np.zeros(6)
     if np.linalg.norm(planar) <= 1e-3:
-        return None, reach, False
+        return None, reach, False, 0.0
     u = planar / np.linalg.norm(planar)
     hand = 1 if u[1] >= 0 else 0
     rel = o[3 + 3 * hand:6 + 3 * hand]  # wrist − cube, world frame
@@ -75,6 +77,10 @@ def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_
         target = -u * APPROACH + np.array([0.0, 0.0, LIFT])
     else:
         target = -u * APPROACH + np.array([approach_x_bias, 0.0, 0.0])
+    shortfall = 0.0
+    if not behind and not (along > -BEHIND and across < APPROACH):
+        shortfall = float(target[0] - rel[0])
+        target = target + np.array([shift, 0.0, 0.0])
     step = rel - target
     if np.linalg.norm(step) > MAX_STEP:
         step = step / np.linalg.norm(step) * MAX_STEP
@@ -84,7 +90,7 @@ def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_
     if np.linalg.norm(d) < keep_away:
         away = d / max(np.linalg.norm(d), 1e-9) * (keep_away - np.linalg.norm(d))
         reach[3 - 3 * hand:6 - 3 * hand] = rot_z(-away, -yaw)
-    return hand, reach, behind
+    return hand, reach, behind, shortfall
 
 
 def walk_speed(v: float, v_min: float = 0.3, v_max: float = 0.5) -> float:
@@ -99,6 +105,8 @@ def main() -> None:
     p.add_argument("--mode", choices=["walkup", "stand", "compose", "memoryless"], default="walkup")
     p.add_argument("--settle-speed", type=float, default=0.1,
                    help="memoryless: reaching takes over once the legs' mean |joint speed| (obs units) is below this")
+    p.add_argument("--step-until", type=float, default=float("inf"),
+                   help="memoryless: no side-step after this time into the episode (s), as a blender seeing the time could act")
     p.add_argument("--rollouts", type=int, default=60)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--episode-s", type=float, default=2.5, help="episode length (s); the task's is 2.5")
@@ -108,6 +116,9 @@ def main() -> None:
     p.add_argument("--boost-rate", type=float, default=0.0, help="stalled pushes aim further by this (m/s)")
     p.add_argument("--boost-max", type=float, default=0.15, help="at most this much further (m)")
     p.add_argument("--stall-speed", type=float, default=0.05, help="a push stalls below this cube speed (m/s)")
+    p.add_argument("--approach-gain", type=float, default=0.0,
+                   help="the approach point moves forward by this × the wrist's forward shortfall per second (1/s)")
+    p.add_argument("--approach-max", type=float, default=0.08, help="at most this far forward (m)")
     p.add_argument("--keep-away", type=float, default=KEEP_AWAY, help="the other hand keeps this far from the cube (m)")
     p.add_argument("--gain", type=float, default=1.5, help="walking command per metre to go (1/s)")
     p.add_argument("--min-step", type=float, default=0.2, help="walkup: shorter side-steps are skipped (m)")
@@ -139,12 +150,17 @@ def main() -> None:
     final = np.zeros((n, 3))  # cube − goal when the score is read
     start = env.obs[:, 0:3].copy()
     boost, last_cube = np.zeros(n), env.obs[:, 0:2].copy()
+    shift = np.zeros(n)  # the approach point's forward shift (`--approach-gain`)
     for t in range(env.max_episode_length):
         obs, state = env.obs.copy(), env.state()
         out = np.zeros((n, 3 + 6 + 2 * 19), np.float32)
         for i in range(n):
             o, yaw = obs[i], float(obs[i, yaw_at])
-            hand, reach, behind = push(o, yaw, a.x_bias, a.keep_away, a.approach_x_bias, boost[i])
+            hand, reach, behind, shortfall = push(o, yaw, a.x_bias, a.keep_away, a.approach_x_bias, boost[i], shift[i])
+            # A hand that stops short of its approach point in x gets one further forward, like a
+            # controller's integral term; only during the push phase (walkup's phase 2).
+            if phase[i] == 2 or a.mode != "walkup":
+                shift[i] = np.clip(shift[i] + a.approach_gain * shortfall * env.dt, 0.0, a.approach_max)
             # A stalled push (behind the cube, the cube not moving, still short of its goal)
             # aims further and further beyond it, like a controller's integral term.
             moved = np.linalg.norm(o[0:2] - last_cube[i])
@@ -179,7 +195,7 @@ def main() -> None:
                 # the true pelvis, an upper bound). The push's midpoint: between the cube *now*
                 # and its goal.
                 left = -0.5 * o[1] - (pelvis - state["object_pos"][i, cube])[1]
-                if abs(left) > a.min_step:
+                if abs(left) > a.min_step and t * env.dt < a.step_until:
                     on_reaching[:] = False
                     v = rot_z(np.array([0.0, walk_speed(a.gain * left), 0.0]), -yaw)
                     command = np.array([v[0], v[1], np.clip(-1.5 * yaw, -1.0, 1.0)])
