@@ -40,14 +40,22 @@ pub fn tracking_lin_vel_cycle(c: &Ctx) -> f32 {
     (-10.0 * ((cmd[0] - m[0]).powi(2) + (cmd[1] - m[1]).powi(2)).sqrt()).exp()
 }
 
-/// **Addition (not in the official set), walking only:** the planar base velocity's departure
-/// from its gait-cycle mean, the stride's sway. With the cycle term the mean tracks the command;
-/// what the grid's instantaneous |v − cmd| still shows is this sway (≈ 0.1 m/s sideways), which
-/// `tracking_lin_vel` prices at 5 % (docs/deviations.md).
+/// **Addition (not in the official set), walking only, weight 0 by default:** the planar base
+/// velocity's departure from its gait-cycle mean, the stride's sway. The mean trails the velocity
+/// by half a cycle, so this also prices every change of speed, the ones a new command asks for
+/// included (docs/deviations.md).
 pub fn base_sway(c: &Ctx) -> f32 {
     let v = c.base.linvel_body;
     let m = c.base_vel_cycle_mean;
     (-10.0 * ((v.x - m[0]).powi(2) + (v.y - m[1]).powi(2)).sqrt()).exp()
+}
+
+/// **Addition (not in the official set), walking only:** the instantaneous sideways velocity
+/// against the command, priced sharply. The official terms are flat there (`tracking_lin_vel`
+/// loses 5 % at 0.1 m/s), so the stride's ≈ 0.1-m/s sideways sway, most of the grid's remaining
+/// |vy − cmd|, costs little; this loses 63 % (docs/deviations.md).
+pub fn tracking_vy_sharp(c: &Ctx) -> f32 {
+    (-10.0 * (c.command()[1] - c.base.linvel_body.y).abs()).exp()
 }
 
 pub fn tracking_ang_vel(c: &Ctx) -> f32 {
@@ -429,6 +437,17 @@ mod tests {
         f.base.linvel_body = Vector::new(0.5, 0.1, 0.0);
         f.cycle_mean = [0.5, 0.0, 0.4];
         assert!(close(eval(&f, base_sway), (-1.0f32).exp()));
+    }
+
+    #[test]
+    fn sharp_vy_tracking_reads_the_instantaneous_sideways_velocity_only() {
+        let mut f = fixture();
+        f.goal = Goal::Velocity { cmd: [0.5, 0.2, 0.3], heading: None };
+        f.base.linvel_body = Vector::new(0.0, 0.2, 0.0);
+        f.cycle_mean = [0.0, 0.0, 0.0];
+        assert!(close(eval(&f, tracking_vy_sharp), 1.0));
+        f.base.linvel_body = Vector::new(0.5, 0.3, 0.0);
+        assert!(close(eval(&f, tracking_vy_sharp), (-1.0f32).exp()));
     }
 
     #[test]

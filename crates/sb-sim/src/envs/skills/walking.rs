@@ -19,8 +19,10 @@ const REWARDS: &[RewardTerm] = &[
     term("tracking_lin_vel", 2.4, r::tracking_lin_vel),
     // **Addition** (since walking iteration 22,401): the gait-cycle mean against the command.
     term("tracking_lin_vel_cycle", 1.5, r::tracking_lin_vel_cycle),
-    // **Addition** (since walking iteration 26,107): the stride's sway about that mean.
-    term("base_sway", 1.5, r::base_sway),
+    // **Additions** (session 19): the stride's sway about that mean (off; the run `walk_sway4`
+    // tried 4.0), and the instantaneous vy against the command, sharply.
+    term("base_sway", 0.0, r::base_sway),
+    term("tracking_vy_sharp", 3.0, r::tracking_vy_sharp),
     term("tracking_ang_vel", 2.2, r::tracking_ang_vel),
     term("vel_mismatch_exp", 0.5, r::vel_mismatch_exp),
     term("low_speed", 0.2, r::low_speed),
