@@ -40,14 +40,12 @@ pub fn tracking_lin_vel_cycle(c: &Ctx) -> f32 {
     (-10.0 * ((cmd[0] - m[0]).powi(2) + (cmd[1] - m[1]).powi(2)).sqrt()).exp()
 }
 
-/// **Addition (not in the official set), walking only, weight 0 by default:** the planar base
+/// **Addition (not in the official set), walking only, weight 0 by default:** the sideways base
 /// velocity's departure from its gait-cycle mean, the stride's sway. The mean trails the velocity
-/// by half a cycle, so this also prices every change of speed, the ones a new command asks for
-/// included (docs/deviations.md).
+/// by half a cycle, so this also prices every change of sideways speed, the ones a new command
+/// asks for included; the forward speed is left out for that reason (docs/deviations.md).
 pub fn base_sway(c: &Ctx) -> f32 {
-    let v = c.base.linvel_body;
-    let m = c.base_vel_cycle_mean;
-    (-10.0 * ((v.x - m[0]).powi(2) + (v.y - m[1]).powi(2)).sqrt()).exp()
+    (-10.0 * (c.base.linvel_body.y - c.base_vel_cycle_mean[1]).abs()).exp()
 }
 
 /// **Addition (not in the official set), walking only:** the instantaneous sideways velocity
@@ -437,6 +435,10 @@ mod tests {
         f.base.linvel_body = Vector::new(0.5, 0.1, 0.0);
         f.cycle_mean = [0.5, 0.0, 0.4];
         assert!(close(eval(&f, base_sway), (-1.0f32).exp()));
+        // Speeding up forwards is not sway.
+        f.base.linvel_body = Vector::new(0.8, 0.0, 0.0);
+        f.cycle_mean = [0.5, 0.0, 0.0];
+        assert!(close(eval(&f, base_sway), 1.0));
     }
 
     #[test]
