@@ -71,14 +71,13 @@ def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_
     along = rel[0] * u[0] + rel[1] * u[1]
     across = np.linalg.norm(np.array([rel[0], rel[1], 0.0]) - u * along)
     behind = along < -BEHIND and across < ALIGNED and abs(rel[2]) < ALIGNED
+    shortfall = 0.0
     if behind:
         target = box_to_goal - u * (CONTACT - boost) + np.array([x_bias, 0.0, 0.0])
     elif along > -BEHIND and across < APPROACH:
         target = -u * APPROACH + np.array([0.0, 0.0, LIFT])
     else:
         target = -u * APPROACH + np.array([approach_x_bias, 0.0, 0.0])
-    shortfall = 0.0
-    if not behind and not (along > -BEHIND and across < APPROACH):
         shortfall = float(target[0] - rel[0])
         target = target + np.array([shift, 0.0, 0.0])
     step = rel - target

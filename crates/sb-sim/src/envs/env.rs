@@ -701,11 +701,14 @@ impl Env {
             // front of BoxPush's table, a forearm touching only the table or the cube, as BoxPush
             // allows (else reaching would learn to keep off the cube it is meant to push).
             let excused = |b: usize| {
+                let forearm_at_table = self.table_episode && self.bodies.forearms.contains(&b);
+                if self.arm_motion.is_none() && !forearm_at_table {
+                    return false; // no exemption can apply: skip listing the contacts
+                }
                 let t = self.termination(Some(b), &s.base);
                 let on_scene_only = !t.touching.is_empty()
                     && t.touching.iter().all(|p| p == box_push::TABLE_NAME || p == box_push::CUBE_NAME);
-                (self.arm_motion.is_some() && t.self_contact)
-                    || (self.table_episode && self.bodies.forearms.contains(&b) && on_scene_only)
+                (self.arm_motion.is_some() && t.self_contact) || (forearm_at_table && on_scene_only)
             };
             touched = self.bodies.terminate.iter().copied().filter(over).find(|&b| !excused(b));
         }
