@@ -1,14 +1,13 @@
 """Skills trained for a blend: the legs driven by a frozen walking policy (skillblender/compose.py)."""
-from pathlib import Path
 
 import numpy as np
 import pytest
 import skillblender as sb
 import torch
 from skillblender.compose import LegsOnWalkingEnv, gait_clock
+from skillblender.paths import policies_dir
 
-ROOT = Path(__file__).resolve().parent.parent
-WALKING = ROOT / "checkpoints" / "candidates" / "h1_walking"
+WALKING = policies_dir() / "h1_walking"  # the omnidirectional walking, as the legs
 
 
 def test_the_gait_clock_is_the_one_a_task_env_observes():
@@ -40,7 +39,7 @@ def test_the_walking_legs_carry_a_reaching_robot_where_they_are_commanded():
 def test_legs_on_walking_refuses_what_cannot_drive_the_legs(tmp_path):
     base = sb.make("h1_reaching", num_envs=2, seed=0, threads=1)
     with pytest.raises(ValueError, match="not h1_walking"):
-        LegsOnWalkingEnv(base, ROOT / "checkpoints" / "candidates" / "h1_reaching", share=0.5)
+        LegsOnWalkingEnv(base, policies_dir() / "h1_reaching", share=0.5)
     with pytest.raises(ValueError, match="share"):
         LegsOnWalkingEnv(base, WALKING, share=1.5)
 

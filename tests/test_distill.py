@@ -1,7 +1,7 @@
 """The scripted blender through the binding (a teacher for learned blenders) and the DAgger
 distillation that turns it into a learned blender policy."""
 import json
-from pathlib import Path
+import shutil
 
 import numpy as np
 import pytest
@@ -11,8 +11,6 @@ from skillblender.distill import main as distill_main
 from skillblender.export import load_policy
 from skillblender.paths import policies_dir
 from skillblender.train import main as train_main
-
-ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_scripted_blender_binding_blends_with_per_joint_weights_and_keeps_state_per_row():
@@ -57,10 +55,11 @@ def test_distillation_exports_a_blender_that_learned_the_scripts_weights(tmp_pat
     assert train_main(["task", "far_reach", "--out", str(run), "--init-from", str(out / "policy"), "--iterations", "1",
                        "--num-envs", "4", "--threads", "1", "--torch-threads", "1"]) is None
     assert (run / "policy" / "policy.json").is_file()
-    other = tmp_path / "ppo_other"
+    other, other_skills = tmp_path / "ppo_other", tmp_path / "other_skills"
+    shutil.copytree(policies_dir() / "box_push" / "skills", other_skills)  # another walking and reaching
     with pytest.raises(SystemExit) as e:
         train_main(["task", "far_reach", "--out", str(other), "--init-from", str(out / "policy"), "--iterations", "1",
-                    "--num-envs", "4", "--threads", "1", "--skills-dir", str(ROOT / "checkpoints" / "candidates")])
+                    "--num-envs", "4", "--threads", "1", "--skills-dir", str(other_skills)])
     assert e.value.code != 0 and not (other / "checkpoint.pt").exists()
 
 
