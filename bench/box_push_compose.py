@@ -9,7 +9,10 @@ goal goes behind the cube (over it if needed), then drives it to the goal, aimin
 beyond the push line, while the other hand keeps `--keep-away` from the cube. Session 18's
 variants of the push: `--approach-x-bias` (the approach aims further forward) and `--boost-rate`
 (a stalled push aims further and further beyond the goal); session 19's `--approach-gain` (the
-approach point moves forward while the wrist falls short of it in x).
+approach point moves forward while the wrist falls short of it in x); session 20's
+`--left-step-delay` (a side-step to the left waits for the gait clock to let the left foot lead).
+The summary splits the score by pushing hand and push length: a reaching skill that pushes worse
+with one hand shows there.
 
 - `walkup`: the Rust script (`box_push`), re-written here so its knobs can be varied: every joint
   on walking for a side-step that puts the pelvis in line with the push's midpoint (skipped for
@@ -122,6 +125,9 @@ def main() -> None:
     p.add_argument("--gain", type=float, default=1.5, help="walking command per metre to go (1/s)")
     p.add_argument("--min-step", type=float, default=0.2, help="walkup: shorter side-steps are skipped (m)")
     p.add_argument("--stop-tol", type=float, default=0.12, help="walkup: the side-step ends this short (m)")
+    p.add_argument("--left-step-delay", type=float, default=0.0,
+                   help="walkup: a side-step to the left (+y) waits this long after the reset (s): the "
+                        "gait clock starts with the right foot leading, so a left step begins late")
     p.add_argument("--reach-while-stepping", action="store_true",
                    help="walkup: the pushing arm on reaching during the side-step and the standstill")
     p.add_argument("--hand-y", type=float, default=0.15, help="compose: sideways place of the pushing hand (m)")
@@ -186,7 +192,9 @@ def main() -> None:
                     on_reaching[:] = False
                     if a.reach_while_stepping and hand is not None:  # the pushing arm goes ahead
                         on_reaching[list(LEFT_ARM if hand == 0 else RIGHT_ARM)] = True
-                    if phase[i] == 0:
+                    if phase[i] == 0 and left > 0 and t * env.dt < a.left_step_delay:
+                        phase_steps[i] -= 1  # standing until the gait clock lets the left foot lead
+                    elif phase[i] == 0:
                         v = rot_z(np.array([0.0, walk_speed(a.gain * left), 0.0]), -yaw)
                         command = np.array([v[0], v[1], np.clip(-1.5 * yaw, -1.0, 1.0)])
             elif a.mode == "memoryless":
@@ -241,6 +249,13 @@ def main() -> None:
     print(f"  per axis |x| {np.abs(final[:, 0]).mean():.4f}  |y| {np.abs(final[:, 1]).mean():.4f}  "
           f"|z| {np.abs(final[:, 2]).mean():.4f} m; overshoot past the goal in {(along > 0.01).sum()} "
           f"(by {along[along > 0.01].mean() if (along > 0.01).any() else 0.0:.3f} m on average)")
+    # Per pushing hand (a push to the left, +y, takes the right hand) and push length.
+    right_hand, far = start[:, 1] < 0, np.abs(start[:, 1]) >= 0.2
+    for name, h in (("left", ~right_hand), ("right", right_hand)):
+        parts = [f"{'|dy| ≥ 0.2' if f else '|dy| < 0.2'}: {score[h & (far == f)].mean():.4f} (n {(h & (far == f)).sum()})"
+                 for f in (False, True) if (h & (far == f)).any()]
+        print(f"  {name} hand: {score[h].mean():.4f} m (n {h.sum()}), never behind the cube in "
+              f"{(h & ~behind_ever).sum()}; " + ", ".join(parts))
     if a.dump:
         for i in np.argsort(-score):
             print(f"  {i:3d} start {start[i].round(3)} final {final[i].round(3)} behind {behind_ever[i]} fell {fell[i]}")

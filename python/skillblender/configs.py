@@ -54,13 +54,15 @@ BASE = {
     },
 }
 
-# rsl-rl's symmetry extension for walking (`sb-train skill h1_walking --symmetry`): a mirror loss,
+# rsl-rl's symmetry extension (`sb-train skill h1_walking|h1_reaching --symmetry`): a mirror loss,
 # MSE between the actions for mirrored observations and the mirrored actions (skillblender/
 # symmetry.py). Measured: data augmentation alone left a warm-started, left-turning policy as
 # asymmetric as before over 530 iterations (symmetry loss 1.33 → 1.48, still no right turns):
 # PPO clips the mirrored samples' ratios, which start far from 1, so they carry no gradient.
-WALKING_SYMMETRY = {"use_data_augmentation": False, "use_mirror_loss": True, "mirror_loss_coeff": 0.5,
-                    "data_augmentation_func": "skillblender.symmetry:mirror_walking"}
+# Reaching uses the same loss with its own mirror (both hands swap).
+SYMMETRY = {skill: {"use_data_augmentation": False, "use_mirror_loss": True, "mirror_loss_coeff": 0.5,
+                    "data_augmentation_func": f"skillblender.symmetry:{func}"}
+            for skill, func in (("h1_walking", "mirror_walking"), ("h1_reaching", "mirror_reaching"))}
 
 # Per-skill differences (none of the official ones differ in PPO settings).
 SKILLS: dict[str, dict] = {

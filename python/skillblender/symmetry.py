@@ -1,13 +1,20 @@
-"""Left-right mirror of the walking skill's observations and actions, for rsl-rl's symmetry
-extension (Mittal et al., ICRA 2024): `--symmetry` adds its mirror loss, which asks the policy to
-answer a mirrored observation with the mirrored action, so it learns both sides of a gait from
-either (configs.WALKING_SYMMETRY; data augmentation is the extension's other mode).
+"""Left-right mirror of the walking and reaching skills' observations and actions, for rsl-rl's
+symmetry extension (Mittal et al., ICRA 2024): `--symmetry` adds its mirror loss, which asks the
+policy to answer a mirrored observation with the mirrored action, so it learns both sides of a gait
+(or both hands) from either (configs.SYMMETRY; data augmentation is the extension's other mode).
 
     sb-train skill h1_walking ... --symmetry
+    sb-train skill h1_reaching ... --symmetry
 
 Why: a walking policy trained without it learned to turn left only (+0.32 rad/s at ωz = +1, none
 at −1, although the robot and the command distribution are symmetric): it found one side of the
-turning gait first and never the other.
+turning gait first and never the other. Reaching policies trained without it push BoxPush's cube
+well with one hand and badly with the other, a different hand for different runs
+(docs/scripted-blenders.md, session 20).
+
+Reaching's goal block (wrist − target per hand, heading frame) mirrors as the two hands swap and
+y flips; it has no gait clock. Its critic's raw goal holds world-frame targets, mirrored as if the
+robot faced +x, like the push velocities (critic-only; the mirror loss reads the actor's half).
 
 The mirror is the reflection about the robot's sagittal (x–z) plane: left and right joints swap,
 the joints that rotate about x or z (hip yaw and roll, torso, shoulder roll and yaw) change sign;
@@ -92,15 +99,73 @@ def mirror_critic_obs(obs: torch.Tensor) -> torch.Tensor:
                      dim=1)
 
 
-def mirror_walking(env=None, obs=None, actions=None):
-    """rsl-rl's `data_augmentation_func`: the batch followed by its mirror image."""
+def _augment(mirrors: dict, obs, actions):
     out_obs = out_actions = None
     if obs is not None:
-        out_obs = type(obs)({k: torch.cat([obs[k], MIRRORS[k](obs[k])], dim=0) for k in obs.keys()},
+        out_obs = type(obs)({k: torch.cat([obs[k], mirrors[k](obs[k])], dim=0) for k in obs.keys()},
                             batch_size=[2 * obs.batch_size[0]])
     if actions is not None:
         out_actions = torch.cat([actions, _joints(actions)], dim=0)
     return out_obs, out_actions
 
 
+def mirror_walking(env=None, obs=None, actions=None):
+    """rsl-rl's `data_augmentation_func`: the batch followed by its mirror image."""
+    return _augment(MIRRORS, obs, actions)
+
+
 MIRRORS = {"policy": mirror_actor_obs, "critic": mirror_critic_obs}
+
+
+# Reaching: [goal 6 = wrist − target, left then right (heading frame) | q 19 | q̇ 19 | last action 19
+# | ω 3 | rpy 3]; the critic frame [raw targets 6 | goal obs 6 | q−q₀ | 0.05·q̇ | actions | base z |
+# 2·v 3 | ω 3 | rpy 3 | push 5 | friction | added mass | foot contacts 2] (privileged_frame_dim).
+REACHING_CRITIC_FRAME = 88
+
+
+def _hands(x: torch.Tensor) -> torch.Tensor:
+    """Two points (left, right): swapped, y flipped."""
+    return torch.cat([_signs(x[:, 3:6], LIN_SIGN), _signs(x[:, 0:3], LIN_SIGN)], dim=1)
+
+
+def mirror_reaching_actor_obs(obs: torch.Tensor) -> torch.Tensor:
+    n = NUM_JOINTS
+    parts, at = [_hands(obs[:, 0:6])], 6
+    for _ in range(3):
+        parts.append(_joints(obs[:, at:at + n]))
+        at += n
+    parts += [_signs(obs[:, at:at + 3], ANG_SIGN), _signs(obs[:, at + 3:at + 6], RPY_SIGN)]
+    assert at + 6 == obs.shape[1], "not the reaching actor layout"
+    return torch.cat(parts, dim=1)
+
+
+def _mirror_reaching_critic_frame(f: torch.Tensor) -> torch.Tensor:
+    n = NUM_JOINTS
+    out, at = [_hands(f[:, 0:6]), _hands(f[:, 6:12])], 12
+    for _ in range(3):
+        out.append(_joints(f[:, at:at + n]))
+        at += n
+    out.append(f[:, at:at + 1])  # base height
+    out.append(_signs(f[:, at + 1:at + 4], LIN_SIGN))
+    out.append(_signs(f[:, at + 4:at + 7], ANG_SIGN))
+    out.append(_signs(f[:, at + 7:at + 10], RPY_SIGN))
+    out.append(_signs(f[:, at + 10:at + 15], PUSH_SIGN))
+    out.append(f[:, at + 15:at + 17])  # friction, added mass
+    out.append(f[:, [at + 18, at + 17]])  # foot contacts swap
+    assert at + 19 == REACHING_CRITIC_FRAME, "not the reaching critic layout"
+    return torch.cat(out, dim=1)
+
+
+def mirror_reaching_critic_obs(obs: torch.Tensor) -> torch.Tensor:
+    frames = obs.shape[1] // REACHING_CRITIC_FRAME
+    assert frames * REACHING_CRITIC_FRAME == obs.shape[1], "not the reaching critic layout"
+    return torch.cat([_mirror_reaching_critic_frame(obs[:, k * REACHING_CRITIC_FRAME:(k + 1) * REACHING_CRITIC_FRAME])
+                      for k in range(frames)], dim=1)
+
+
+REACHING_MIRRORS = {"policy": mirror_reaching_actor_obs, "critic": mirror_reaching_critic_obs}
+
+
+def mirror_reaching(env=None, obs=None, actions=None):
+    """rsl-rl's `data_augmentation_func` for reaching: the batch followed by its mirror image."""
+    return _augment(REACHING_MIRRORS, obs, actions)

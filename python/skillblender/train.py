@@ -306,11 +306,11 @@ def _requested_config(base: dict, args) -> dict:
     if getattr(args, "logger", None):
         cfg["logger"] = _logger_config(args.logger, args.log_project)
     if getattr(args, "symmetry", False):  # on; without the flag a resumed run keeps what it had
-        if getattr(args, "skill", None) != "h1_walking":
-            raise CliError("--symmetry mirrors the h1_walking layouts only")
-        from .configs import WALKING_SYMMETRY
+        from .configs import SYMMETRY
 
-        cfg["algorithm"]["symmetry_cfg"] = copy.deepcopy(WALKING_SYMMETRY)
+        if getattr(args, "skill", None) not in SYMMETRY:
+            raise CliError(f"--symmetry mirrors the {' and '.join(SYMMETRY)} layouts only")
+        cfg["algorithm"]["symmetry_cfg"] = copy.deepcopy(SYMMETRY[args.skill])
     legs = getattr(args, "legs_on_walking", None)
     if legs is not None:  # like --symmetry: a resumed run keeps what it had without the flag
         if getattr(args, "skill", None) == "h1_walking":
@@ -888,7 +888,7 @@ def _run_args(s, what: str) -> None:
                         "`ray start --head` made on this machine)")
     if what == "skill":
         s.add_argument("--symmetry", action="store_true",
-                       help="h1_walking: rsl-rl's symmetry extension with a left-right mirror loss (the policy "
+                       help="h1_walking, h1_reaching: rsl-rl's symmetry extension with a left-right mirror loss (the policy "
                             "must answer a mirrored observation with the mirrored action; skillblender/symmetry.py). "
                             "Kept in config.json; a resumed run keeps it without the flag")
         s.add_argument("--legs-on-walking", metavar="DIR",
