@@ -52,51 +52,59 @@ def _signs(x: torch.Tensor, signs) -> torch.Tensor:
     return x * x.new_tensor(signs)
 
 
-def mirror_actor_obs(obs: torch.Tensor) -> torch.Tensor:
-    """Actor observation [goal 3 | clock 2 | q 19 | q̇ 19 | last action 19 | ω 3 | rpy 3]."""
+def _actor_proprio(obs: torch.Tensor, at: int, skill: str) -> list[torch.Tensor]:
+    """The actor's [q 19 | q̇ 19 | last action 19 | ω 3 | rpy 3] from column `at` to the end."""
     n = NUM_JOINTS
-    parts = [_signs(obs[:, 0:3], COMMAND_SIGN), -obs[:, 3:5]]
-    at = 5
-    for _ in range(3):
-        parts.append(_joints(obs[:, at:at + n]))
-        at += n
-    parts += [_signs(obs[:, at:at + 3], ANG_SIGN), _signs(obs[:, at + 3:at + 6], RPY_SIGN)]
-    assert at + 6 == obs.shape[1], "not the walking actor layout"
-    return torch.cat(parts, dim=1)
+    parts = [_joints(obs[:, at + k * n:at + (k + 1) * n]) for k in range(3)]
+    at += 3 * n
+    assert at + 6 == obs.shape[1], f"not the {skill} actor layout"
+    return parts + [_signs(obs[:, at:at + 3], ANG_SIGN), _signs(obs[:, at + 3:at + 6], RPY_SIGN)]
 
 
-CRITIC_FRAME = 105  # privileged_frame_dim(h1_walking)
-
-
-def _mirror_critic_frame(f: torch.Tensor) -> torch.Tensor:
-    """[raw goal 3 | goal obs 3 | q−q₀ 19 | 0.05·q̇ 19 | actions 19 | base z | 2·v 3 | ω 3 | rpy 3 |
-    push 5 | friction | added mass | foot contacts 2 | gait sin, cos | stance 2 | q − q_ref 19]."""
+def _critic_body(f: torch.Tensor, at: int) -> tuple[list[torch.Tensor], int]:
+    """A critic frame's [q−q₀ 19 | 0.05·q̇ 19 | actions 19 | base z | 2·v 3 | ω 3 | rpy 3 | push 5 |
+    friction | added mass | foot contacts 2] from column `at`, and the column after it."""
     n = NUM_JOINTS
-    out = [_signs(f[:, 0:3], COMMAND_SIGN), _signs(f[:, 3:6], COMMAND_SIGN)]
-    at = 6
-    for _ in range(3):
-        out.append(_joints(f[:, at:at + n]))
-        at += n
+    out = [_joints(f[:, at + k * n:at + (k + 1) * n]) for k in range(3)]
+    at += 3 * n
     out.append(f[:, at:at + 1])  # base height
     out.append(_signs(f[:, at + 1:at + 4], LIN_SIGN))
     out.append(_signs(f[:, at + 4:at + 7], ANG_SIGN))
     out.append(_signs(f[:, at + 7:at + 10], RPY_SIGN))
     out.append(_signs(f[:, at + 10:at + 15], PUSH_SIGN))
     out.append(f[:, at + 15:at + 17])  # friction, added mass
-    at += 17
-    out.append(f[:, [at + 1, at]])  # foot contacts swap
-    out.append(-f[:, at + 2:at + 4])  # gait phase + half a cycle
-    out.append(f[:, [at + 5, at + 4]])  # stance swap
-    out.append(_joints(f[:, at + 6:at + 6 + n]))
-    assert at + 6 + n == CRITIC_FRAME, "not the walking critic layout"
+    out.append(f[:, [at + 18, at + 17]])  # foot contacts swap
+    return out, at + 19
+
+
+def _per_frame(obs: torch.Tensor, frame_dim: int, mirror_frame, skill: str) -> torch.Tensor:
+    frames = obs.shape[1] // frame_dim
+    assert frames * frame_dim == obs.shape[1], f"not the {skill} critic layout"
+    return torch.cat([mirror_frame(obs[:, k * frame_dim:(k + 1) * frame_dim]) for k in range(frames)], dim=1)
+
+
+def mirror_actor_obs(obs: torch.Tensor) -> torch.Tensor:
+    """Actor observation [goal 3 | clock 2 | q 19 | q̇ 19 | last action 19 | ω 3 | rpy 3]."""
+    head = [_signs(obs[:, 0:3], COMMAND_SIGN), -obs[:, 3:5]]
+    return torch.cat(head + _actor_proprio(obs, 5, "walking"), dim=1)
+
+
+CRITIC_FRAME = 105  # privileged_frame_dim(h1_walking)
+
+
+def _mirror_critic_frame(f: torch.Tensor) -> torch.Tensor:
+    """[raw goal 3 | goal obs 3 | body (`_critic_body`) | gait sin, cos | stance 2 | q − q_ref 19]."""
+    out, at = _critic_body(f, 6)
+    out = [_signs(f[:, 0:3], COMMAND_SIGN), _signs(f[:, 3:6], COMMAND_SIGN)] + out
+    out.append(-f[:, at:at + 2])  # gait phase + half a cycle
+    out.append(f[:, [at + 3, at + 2]])  # stance swap
+    out.append(_joints(f[:, at + 4:at + 4 + NUM_JOINTS]))
+    assert at + 4 + NUM_JOINTS == CRITIC_FRAME, "not the walking critic layout"
     return torch.cat(out, dim=1)
 
 
 def mirror_critic_obs(obs: torch.Tensor) -> torch.Tensor:
-    frames = obs.shape[1] // CRITIC_FRAME
-    assert frames * CRITIC_FRAME == obs.shape[1], "not the walking critic layout"
-    return torch.cat([_mirror_critic_frame(obs[:, k * CRITIC_FRAME:(k + 1) * CRITIC_FRAME]) for k in range(frames)],
-                     dim=1)
+    return _per_frame(obs, CRITIC_FRAME, _mirror_critic_frame, "walking")
 
 
 def _augment(mirrors: dict, obs, actions):
@@ -129,38 +137,17 @@ def _hands(x: torch.Tensor) -> torch.Tensor:
 
 
 def mirror_reaching_actor_obs(obs: torch.Tensor) -> torch.Tensor:
-    n = NUM_JOINTS
-    parts, at = [_hands(obs[:, 0:6])], 6
-    for _ in range(3):
-        parts.append(_joints(obs[:, at:at + n]))
-        at += n
-    parts += [_signs(obs[:, at:at + 3], ANG_SIGN), _signs(obs[:, at + 3:at + 6], RPY_SIGN)]
-    assert at + 6 == obs.shape[1], "not the reaching actor layout"
-    return torch.cat(parts, dim=1)
+    return torch.cat([_hands(obs[:, 0:6])] + _actor_proprio(obs, 6, "reaching"), dim=1)
 
 
 def _mirror_reaching_critic_frame(f: torch.Tensor) -> torch.Tensor:
-    n = NUM_JOINTS
-    out, at = [_hands(f[:, 0:6]), _hands(f[:, 6:12])], 12
-    for _ in range(3):
-        out.append(_joints(f[:, at:at + n]))
-        at += n
-    out.append(f[:, at:at + 1])  # base height
-    out.append(_signs(f[:, at + 1:at + 4], LIN_SIGN))
-    out.append(_signs(f[:, at + 4:at + 7], ANG_SIGN))
-    out.append(_signs(f[:, at + 7:at + 10], RPY_SIGN))
-    out.append(_signs(f[:, at + 10:at + 15], PUSH_SIGN))
-    out.append(f[:, at + 15:at + 17])  # friction, added mass
-    out.append(f[:, [at + 18, at + 17]])  # foot contacts swap
-    assert at + 19 == REACHING_CRITIC_FRAME, "not the reaching critic layout"
-    return torch.cat(out, dim=1)
+    out, at = _critic_body(f, 12)
+    assert at == REACHING_CRITIC_FRAME, "not the reaching critic layout"
+    return torch.cat([_hands(f[:, 0:6]), _hands(f[:, 6:12])] + out, dim=1)
 
 
 def mirror_reaching_critic_obs(obs: torch.Tensor) -> torch.Tensor:
-    frames = obs.shape[1] // REACHING_CRITIC_FRAME
-    assert frames * REACHING_CRITIC_FRAME == obs.shape[1], "not the reaching critic layout"
-    return torch.cat([_mirror_reaching_critic_frame(obs[:, k * REACHING_CRITIC_FRAME:(k + 1) * REACHING_CRITIC_FRAME])
-                      for k in range(frames)], dim=1)
+    return _per_frame(obs, REACHING_CRITIC_FRAME, _mirror_reaching_critic_frame, "reaching")
 
 
 REACHING_MIRRORS = {"policy": mirror_reaching_actor_obs, "critic": mirror_reaching_critic_obs}
