@@ -79,6 +79,14 @@ def _blends_in_env(name: str, cfg: dict) -> bool:
     return is_task(name) and cfg["actor"]["class_name"].endswith(":BlenderOutputModel")
 
 
+def _is_residual(cfg: dict) -> bool:
+    """A residual run (`--residual-on`): PPO trains a correction to one skill's subgoal on top of
+    a frozen blender (residual.py)."""
+    from .residual import CLASS_NAME
+
+    return cfg["actor"]["class_name"] == CLASS_NAME
+
+
 def _rsl_env(name: str, env, cfg: dict, run_dir: Path | None = None):
     """The rsl-rl view of `env`: PPO's actions are joint targets, or for `BlenderOutputModel` the
     blender's outputs (exploration noise on them; the env blends the frozen skills)."""
@@ -98,6 +106,10 @@ def _rsl_env(name: str, env, cfg: dict, run_dir: Path | None = None):
             teacher = _native.ScriptedBlender(name, str(skills_dir))
         except (KeyError, ValueError) as e:
             raise CliError(f"{name}: no scripted teacher: {e}") from None
+    if _is_residual(cfg):
+        from .residual import ResidualBlendingEnv
+
+        return ResidualBlendingEnv(env, cfg["actor"]["base"], cfg["actor"]["residual_skill"], teacher)
     if _blends_in_env(name, cfg):
         a = cfg["actor"]
         a["num_joints"] = env.num_actions
@@ -132,6 +144,20 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
     torch.manual_seed(seed)
     np.random.seed(seed)
     env = _make_env(name, cfg, seed, threads, 1 if workers else cfg["num_envs"])
+    if _is_residual(cfg) and run_dir and not Path(cfg["actor"]["base"]).is_relative_to(run_dir.resolve()):
+        # Like the skills: the run blends its own copy of the base (and the base's own skills).
+        own = run_dir / "base"
+        shutil.rmtree(own, ignore_errors=True)
+        shutil.copytree(cfg["actor"]["base"], own, ignore=shutil.ignore_patterns("*.png", "*.md", "*.gif", "*.json.tmp"))
+        cfg["actor"]["base"] = str(own.resolve())
+    if _is_residual(cfg):
+        from .residual import BaseBlender
+
+        base = BaseBlender(Path(cfg["actor"]["base"]))
+        if base.meta["env"] != name:
+            raise CliError(f"--init-from {cfg['actor']['base']} is a {base.meta['env']} blender, not {name}")
+        cfg["actor"]["skills"] = base.skill_dirs
+        cfg["actor"]["task_goal_dim"] = base.meta["blend"]["task_goal_dim"]
     if is_task(name) and "skills" not in cfg["actor"]:
         # A new blender run copies its frozen skills into the run: resuming or exporting it later
         # uses exactly these, whatever happens to assets/policies meanwhile.
@@ -168,6 +194,8 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
             raise CliError("--legs-on-walking runs the walking policy in this process: it does not run with --workers")
         if uses_teacher(cfg):
             raise CliError("PPOWithTeacher labels the rollouts in this process: it does not run with --workers")
+        if _is_residual(cfg):
+            raise CliError("--residual-on runs the base blender in this process: it does not run with --workers")
 
         try:
             rsl_env = ray_rollouts.RayEnv(name, cfg, seed, workers, threads or 1, ray_address)
@@ -179,6 +207,12 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
     else:
         rsl_env = _rsl_env(name, env, cfg, run_dir)
     return env, rsl_env, _new_runner(runner_class, rsl_env, cfg)
+
+
+def _exported(runner):
+    """The actor as an export writes it (a residual run: folded with its base into one blender)."""
+    actor = runner.alg.get_policy()
+    return actor.export_view() if hasattr(actor, "export_view") else actor
 
 
 def _runner_class():
@@ -334,6 +368,25 @@ def _requested_config(base: dict, args) -> dict:
         cfg["algorithm"]["class_name"] = CLASS_NAME
         cfg["algorithm"]["teacher_coef"] = coef
         cfg["algorithm"].setdefault("teacher_keep_normalizer", True)
+    residual = getattr(args, "residual_on", None)
+    if residual is not None:
+        if not args.init_from:
+            raise CliError("--residual-on trains a correction on top of a blender: pass it as --init-from")
+        if getattr(args, "skills_dir", None):
+            raise CliError("--residual-on blends the skills the --init-from blender carries; drop --skills-dir")
+        from .residual import CLASS_NAME, BaseBlender
+
+        try:
+            BaseBlender(Path(args.init_from)).subgoal_slice(residual)
+        except (ValueError, OSError) as e:
+            raise CliError(f"--residual-on {residual}: {e}") from None
+        std = cfg["actor"]["distribution_cfg"]["init_std"] if any(
+            kv.startswith("actor.distribution_cfg.init_std=") for kv in getattr(args, "set", None) or []) else 0.02
+        # A small network (the base does the rest), exploring a few centimetres around the base's subgoal.
+        cfg["actor"] = {"class_name": CLASS_NAME, "hidden_dims": [128, 128, 64], "activation": "elu",
+                        "obs_normalization": False,
+                        "distribution_cfg": {**cfg["actor"]["distribution_cfg"], "init_std": std},
+                        "base": str(Path(args.init_from).resolve()), "residual_skill": residual}
     if args.num_envs is not None:
         cfg["num_envs"] = args.num_envs
     return cfg
@@ -535,7 +588,7 @@ def _train_with(args, out, resume, meta, session, cfg, seed, iterations, env, rs
     out.mkdir(parents=True, exist_ok=True)
     runner.logger.log_dir = str(out / "tensorboard")
     env_steps, wall0, start_it = 0, 0.0, 0
-    if args.init_from:
+    if args.init_from and not _is_residual(cfg):  # a residual run's --init-from is its frozen base
         warm_start(runner.alg.actor, Path(args.init_from), env)
     if resume is not None:
         try:
@@ -570,7 +623,7 @@ def _train_with(args, out, resume, meta, session, cfg, seed, iterations, env, rs
     if last_it >= start_it:  # something was trained in this session: keep it
         _save(runner, out, env_steps, wall)
         from .export import export_actor
-        export_actor(runner.alg.get_policy(), out / "policy", env=env, iterations=last_it + 1, env_steps=env_steps,
+        export_actor(_exported(runner), out / "policy", env=env, iterations=last_it + 1, env_steps=env_steps,
                      extra={"seed": seed, "wall_s": round(wall, 1)})
     session.update(ended_iteration=last_it, env_steps=env_steps, stopped=reason)
     _write_atomic(out / CONFIG, json.dumps(meta, indent=2) + "\n")
@@ -800,7 +853,7 @@ def export_checkpoint(run: Path, checkpoint: Path | None = None, dest: Path | No
     extra = {"seed": meta["seed"], "wall_s": round(float(infos["wall_s"]), 1)}
     if len(each) > 1:
         extra["averaged_iterations"] = [int(c["iter"]) for c in each]
-    export_actor(runner.alg.get_policy(), dest or run / "policy", env=env, iterations=int(loaded["iter"]) + 1,
+    export_actor(_exported(runner), dest or run / "policy", env=env, iterations=int(loaded["iter"]) + 1,
                  env_steps=int(infos["env_steps"]), extra=extra)
     return int(loaded["iter"])
 
@@ -946,6 +999,10 @@ def _main(argv) -> int:
     t.add_argument("--skills-dir", help="folder holding the frozen skill policies (default: assets/policies)")
     t.add_argument("--init-from", help="start the blender from an exported blender over the same skills (warm "
                                         "start), e.g. a distilled one: python -m skillblender.distill")
+    t.add_argument("--residual-on", metavar="SKILL",
+                   help="keep the --init-from blender frozen and train only a correction to SKILL's subgoal "
+                        "(PPO's actions and noise, std 0.02 unless --set actor.distribution_cfg.init_std=…); the "
+                        "export folds both into one blender (skillblender/residual.py). Kept in config.json")
     e = sub.add_parser("export", help="copy a run's policy into a folder with its training curve")
     e.add_argument("run")
     e.add_argument("--to", required=True)
