@@ -124,3 +124,17 @@ def test_ppo_with_teacher_labels_each_state_with_the_script_and_pulls_the_blende
     with pytest.raises(SystemExit):
         train_main(["task", "far_reach", "--out", str(tmp_path / "neg"), "--teacher", "-1", "--iterations", "1"])
     assert not (tmp_path / "neg").exists()
+
+
+def test_subgoal_weight_trades_the_weights_fit_for_the_subgoals(tmp_path):
+    """The same script data (one round, all script-driven), fitted with the subgoal error weighted
+    1 and 100: the heavier weight fits the subgoals closer."""
+    mse = {}
+    for w in (1, 100):
+        out = tmp_path / f"w{w}"
+        assert distill_main(["far_reach", "--out", str(out), "--rounds", "1", "--steps", "20", "--num-envs", "8",
+                             "--threads", "1", "--epochs", "8", "--subgoal-weight", str(w)]) == 0
+        mse[w] = json.loads((out / "distill.json").read_text())["rounds"][0]["subgoal_mse"]
+    assert mse[100] < mse[1]
+    with pytest.raises(SystemExit, match="must be > 0"):
+        distill_main(["far_reach", "--out", str(tmp_path / "bad"), "--subgoal-weight", "0"])

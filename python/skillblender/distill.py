@@ -37,6 +37,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--epochs", type=int, default=2, help="passes over all data gathered so far, per round")
     p.add_argument("--batch", type=int, default=2048)
     p.add_argument("--lr", type=float, default=1e-3)
+    p.add_argument("--subgoal-weight", type=float, default=1.0,
+                   help="weight of the subgoal squared error against the weights' cross-entropy (default 1)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--threads", type=int, default=None, help="simulator threads (default: all cores)")
     return p
@@ -78,6 +80,8 @@ def main(argv=None) -> int:
     from .train import _build
 
     a = _parser().parse_args(argv)
+    if not a.subgoal_weight > 0:
+        raise SystemExit(f"distill: --subgoal-weight must be > 0, got {a.subgoal_weight}")
     if a.task not in TASKS:
         raise SystemExit(f"distill: unknown task {a.task!r} (known: {', '.join(TASKS)})")
     skills_dir = Path(a.skills_dir) if a.skills_dir else policies_dir()
@@ -132,7 +136,7 @@ def main(argv=None) -> int:
             for i in range(0, len(X), a.batch):
                 idx = perm[i:i + a.batch]
                 ce, mse = imitation_loss(actor, X[idx], W[idx], G[idx])
-                loss = ce + mse
+                loss = ce + a.subgoal_weight * mse
                 opt.zero_grad()
                 loss.backward()
                 opt.step()

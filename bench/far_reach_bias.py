@@ -1,0 +1,75 @@
+#!/usr/bin/env python3
+"""Where FarReach's wrists end up against their targets: the signed wrist − target error at each
+target switch (heading frame, x forward, y left, z up), from the scripted blender or a learned one,
+and what a constant offset on the reaching subgoal would change.
+
+    python bench/far_reach_bias.py [--policy scripted | assets/policies/far_reach] [--offset dx,dy,dz,dx,dy,dz]
+
+Reaching drives its subgoal (wrist − target) towards zero and settles at a steady-state error; a
+subgoal shifted by that error moves the wrist onto the target. A mean signed error far from zero
+is what a learned correction of the subgoal can remove (`sb-train task --residual-on`,
+skillblender/residual.py); the part that is left ("about the mean") it cannot, unless it depends on
+the state. Rollouts as `sb-eval`'s (a new target every 5 s; no observation noise, pushes or friction
+randomisation).
+"""
+import argparse
+
+import numpy as np
+import skillblender as sb
+import torch
+from skillblender import _native
+from skillblender.blend import blend_torch
+from skillblender.export import load_policy
+from skillblender.hierarchical import frozen_skills
+from skillblender.paths import policies_dir
+
+NEW_TARGET = 0.2  # a goal-block jump larger than this (m) is a target switch (as the script's)
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--policy", default="scripted", help="`scripted` (over --skills-dir) or a blender folder")
+    p.add_argument("--skills-dir", default=str(policies_dir()))
+    p.add_argument("--offset", default="0,0,0,0,0,0", help="added to reaching's subgoal (left xyz, right xyz; m)")
+    p.add_argument("--envs", type=int, default=64)
+    p.add_argument("--seed", type=int, default=5)
+    a = p.parse_args()
+    offset = np.array([float(v) for v in a.offset.split(",")], np.float32)
+    if offset.shape != (6,):
+        raise SystemExit("--offset takes 6 numbers: left x,y,z then right x,y,z")
+    env = sb.make("far_reach", a.envs, seed=a.seed, threads=1, obs_noise=False, push_interval_s=0,
+                  friction_randomization=False, goal_period_s=5.0)  # sb-eval's 5-s targets
+    if a.policy == "scripted":
+        script = _native.ScriptedBlender("far_reach", a.skills_dir)
+        dirs = [f"{a.skills_dir}/{s}" for s in script.skill_names]
+    else:
+        blender = load_policy(a.policy)
+        dirs = [f"{a.policy}/{s['dir']}" for s in blender.meta["blend"]["skills"]]
+    skills = [f.as_blend_skill() for f in frozen_skills(dirs)]
+    at = skills[0].goal_dim  # walking's subgoal first, then reaching's
+    goal_dim = env.obs_layout["goal"].stop
+    obs, _ = env.reset()
+    last = obs[:, :6].copy()
+    errors = []
+    for _ in range(int(round(25.0 / env.dt))):
+        if a.policy == "scripted":
+            _, w, g = script.act(obs)
+            out = np.concatenate([g, np.log(np.clip(w, 1e-12, 1.0)).reshape(len(w), -1)], axis=1)
+        else:
+            out = blender(obs)
+        out = out.astype(np.float32)
+        out[:, at:at + 6] += offset
+        with torch.no_grad():
+            act, _, _ = blend_torch(torch.from_numpy(out), torch.from_numpy(obs), goal_dim, skills, env.num_actions)
+        obs, _, _, done, _ = env.step(np.ascontiguousarray(act.numpy()))
+        switch = (np.abs(obs[:, :6] - last).max(axis=1) > NEW_TARGET) & ~done.astype(bool)
+        errors.extend(last[switch])
+        last = obs[:, :6].copy()
+    e = np.array(errors)
+    print(f"{a.policy}, offset {offset.tolist()}: {len(e)} switches in {a.envs} rollouts × 25 s (seed {a.seed})")
+    print("mean signed error, left x y z | right x y z (m):", " ".join(f"{v:+.4f}" for v in e.mean(0)))
+    print(f"mean per-axis |error|: {np.abs(e).mean():.4f} m; about the mean: {np.abs(e - e.mean(0)).mean():.4f} m")
+
+
+if __name__ == "__main__":
+    main()
