@@ -138,3 +138,38 @@ def test_subgoal_weight_trades_the_weights_fit_for_the_subgoals(tmp_path):
     assert mse[100] < mse[1]
     with pytest.raises(SystemExit, match="must be > 0"):
         distill_main(["far_reach", "--out", str(tmp_path / "bad"), "--subgoal-weight", "0"])
+
+
+def test_goal_passthrough_starts_the_reaching_subgoal_as_the_task_goal(tmp_path):
+    torch = pytest.importorskip("torch")
+    from skillblender.hierarchical import BlendedModel, init_goal_passthrough
+    from tensordict import TensorDict
+
+    skills = [str(policies_dir() / "far_reach" / "skills" / s) for s in ("h1_walking", "h1_reaching")]
+    obs = TensorDict({"policy": torch.zeros(2, 71)}, batch_size=[2])
+    actor = BlendedModel(obs, {"actor": ["policy"]}, "actor", 19, hidden_dims=(40, 30, 20), skills=skills,
+                         task_goal_dim=6)
+    g = torch.Generator().manual_seed(0)
+    norm = actor.obs_normalizer
+    norm._mean.copy_(torch.randn(norm._mean.shape, generator=g))
+    norm._std.copy_(torch.rand(norm._std.shape, generator=g) + 0.5)
+    last = [m for m in actor.mlp if isinstance(m, torch.nn.Linear)][-1]
+    with torch.no_grad():  # only the carried values reach the output
+        last.weight.zero_()
+        last.bias.zero_()
+    init_goal_passthrough(actor, "h1_reaching", (0, 6))
+    raw = norm._mean + 2.0 * norm._std * torch.randn(64, 71, generator=g)  # above the shift (−10 std)
+    out = actor.mlp(actor.obs_normalizer(raw)).detach()
+    torch.testing.assert_close(out[:, 3:9], raw[:, 0:6], atol=1e-4, rtol=0)  # reaching's subgoal: the goal
+    assert out[:, :3].abs().max() == 0 and out[:, 9:].abs().max() == 0  # walking's and the weights: untouched
+    with pytest.raises(ValueError, match="not h1_squatting"):
+        init_goal_passthrough(actor, "h1_squatting", (0, 6))
+    with pytest.raises(ValueError, match="more than 30 units"):
+        init_goal_passthrough(actor, "h1_reaching", (0, 30))
+
+    out = tmp_path / "pt"
+    assert distill_main(["far_reach", "--out", str(out), "--rounds", "1", "--steps", "5", "--num-envs", "4",
+                         "--threads", "1", "--goal-passthrough"]) == 0
+    assert load_policy(out / "policy").meta["layers"] == [71, 518, 262, 134, 47]
+    with pytest.raises(SystemExit, match="no goal passthrough is set for button_press"):
+        distill_main(["button_press", "--out", str(tmp_path / "bp"), "--goal-passthrough"])

@@ -83,6 +83,14 @@ BLENDER = {
         "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 1.0, "std_type": "scalar"},
     },
 }
+# Where a task's script takes a skill's subgoal straight from the task goal (or from it plus an
+# offset): `python -m skillblender.distill --goal-passthrough` starts the network carrying those
+# observation values into that subgoal (hierarchical.init_goal_passthrough). FarReach's reaching
+# subgoal is its goal block (wrist − target); BoxPush's is wrist − cube (its goal values 3:9) minus
+# the push's offset from the cube.
+GOAL_PASSTHROUGH = {"far_reach": {"skill": "h1_reaching", "goal": [0, 6]},
+                    "box_push": {"skill": "h1_reaching", "goal": [3, 9]}}
+
 # Per-task differences from BLENDER (none today). Every task env of the binding trains with
 # BLENDER, so a new task needs no entry here.
 TASK_SETTINGS: dict[str, dict] = {}

@@ -40,6 +40,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--subgoal-weight", type=float, default=1.0,
                    help="weight of the subgoal squared error against the weights' cross-entropy (default 1)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--goal-passthrough", action="store_true",
+                   help="give the network extra units that carry the task goal into a skill's subgoal from the "
+                        "start (configs.GOAL_PASSTHROUGH: FarReach's wrist − target into reaching's; "
+                        "skillblender.hierarchical.init_goal_passthrough)")
     p.add_argument("--threads", type=int, default=None, help="simulator threads (default: all cores)")
     return p
 
@@ -89,6 +93,16 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     cfg = train_config(a.task)
     cfg["num_envs"] = a.num_envs
+    passthrough = None
+    if a.goal_passthrough:
+        from .configs import GOAL_PASSTHROUGH
+
+        if a.task not in GOAL_PASSTHROUGH:
+            raise SystemExit(f"distill: no goal passthrough is set for {a.task} (configs.GOAL_PASSTHROUGH: "
+                             f"{', '.join(GOAL_PASSTHROUGH)})")
+        passthrough = GOAL_PASSTHROUGH[a.task]
+        k = passthrough["goal"][1] - passthrough["goal"][0]
+        cfg["actor"]["hidden_dims"] = [h + k for h in cfg["actor"]["hidden_dims"]]
     env, _, runner = _build(a.task, cfg, a.seed, a.threads, skills_dir, run_dir=out)
     actor = runner.alg.get_policy()
     teacher = _native.ScriptedBlender(a.task, str(skills_dir))
@@ -126,6 +140,10 @@ def main(argv=None) -> int:
             obs, _, _, done, info = env.step(np.ascontiguousarray(act, dtype=np.float32))
             fell += int((done.astype(bool) & ~info["time_outs"].astype(bool)).sum())
             env_steps += a.num_envs
+        if r == 0 and passthrough:  # the normaliser now holds its statistics
+            from .hierarchical import init_goal_passthrough
+
+            init_goal_passthrough(actor, passthrough["skill"], tuple(passthrough["goal"]))
         X = torch.from_numpy(np.concatenate(data_obs))
         W = torch.from_numpy(np.concatenate(data_w))
         G = torch.from_numpy(np.concatenate(data_g))

@@ -107,3 +107,46 @@ class BlenderOutputModel(MLPModel):
         if output_dim_ != output_dim(self.blend_skills, num_joints, per_joint):
             raise ValueError(f"the env takes {output_dim_} blender outputs, the skills need "
                              f"{output_dim(self.blend_skills, num_joints, per_joint)}")
+
+
+def init_goal_passthrough(actor, skill: str, goal: tuple[int, int], shift: float = 10.0) -> None:
+    """Sets a blender MLP's last k units in every hidden layer (k = goal[1] − goal[0]) to carry the
+    task observation's values goal[0]:goal[1] into `skill`'s subgoal, so that the subgoal starts as
+    those values plus what the other units add (initially small).
+
+    Why: a script's reaching subgoal is often the task goal itself (FarReach: wrist − target) or
+    that plus an offset; a network that must rebuild the identity through three ELU layers strays
+    1.2–1.6 cm per axis from it (docs/scripted-blenders.md). The units read the normalised input,
+    shifted by `shift` into ELU's linear range (exact for inputs above −`shift` standard
+    deviations), and the output layer undoes the shift and the normalisation. They are ordinary
+    weights: training may change them, and the export is a plain MLP. Call after the observation
+    normaliser holds its statistics."""
+    k = goal[1] - goal[0]
+    linears = [m for m in actor.mlp if isinstance(m, nn.Linear)]
+    at = 0
+    for f in actor.frozen:
+        if f.name == skill:
+            break
+        at += f.goal_dim
+    else:
+        raise ValueError(f"the blender blends {', '.join(f.name for f in actor.frozen)}, not {skill}")
+    if not all(layer.out_features > k for layer in linears[:-1]):
+        raise ValueError(f"every hidden layer needs more than {k} units for the passthrough")
+    norm = actor.obs_normalizer
+    scale = (norm._std.reshape(-1) + norm.eps)[goal[0]:goal[1]]
+    mean = norm._mean.reshape(-1)[goal[0]:goal[1]]
+    with torch.no_grad():
+        for i, layer in enumerate(linears):
+            if i == 0:
+                layer.weight[-k:] = 0.0
+                layer.weight[-k:, goal[0]:goal[1]] = torch.eye(k)
+                layer.bias[-k:] = shift
+            elif i < len(linears) - 1:
+                layer.weight[-k:] = 0.0
+                layer.weight[:, -k:] = 0.0  # the other units do not read the carried values
+                layer.weight[-k:, -k:] = torch.eye(k)
+                layer.bias[-k:] = 0.0
+            else:
+                layer.weight[:, -k:] = 0.0
+                layer.weight[at:at + k, -k:] = torch.diag(scale)
+                layer.bias[at:at + k] += mean - shift * scale
