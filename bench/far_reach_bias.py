@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Where FarReach's wrists end up against their targets: the signed wrist − target error at each
 target switch (heading frame, x forward, y left, z up), from the scripted blender or a learned one,
-and what a constant offset on the reaching subgoal would change.
+what a constant offset on the reaching subgoal would change, and how far a learned blender's
+reaching subgoal strays from the script's (which is the goal block itself) while reaching drives
+the joints.
 
     python bench/far_reach_bias.py [--policy scripted | assets/policies/far_reach] [--offset dx,dy,dz,dx,dy,dz]
 
@@ -50,7 +52,7 @@ def main() -> None:
     goal_dim = env.obs_layout["goal"].stop
     obs, _ = env.reset()
     last = obs[:, :6].copy()
-    errors = []
+    errors, strays = [], []
     for _ in range(int(round(25.0 / env.dt))):
         if a.policy == "scripted":
             _, w, g = script.act(obs)
@@ -60,7 +62,9 @@ def main() -> None:
         out = out.astype(np.float32)
         out[:, at:at + 6] += offset
         with torch.no_grad():
-            act, _, _ = blend_torch(torch.from_numpy(out), torch.from_numpy(obs), goal_dim, skills, env.num_actions)
+            act, w, _ = blend_torch(torch.from_numpy(out), torch.from_numpy(obs), goal_dim, skills, env.num_actions)
+        reaching = w[:, 1].mean(dim=1).numpy() > 0.9
+        strays.extend(np.clip(out[reaching, at:at + 6], skills[1].low, skills[1].high) - obs[reaching, :6])
         obs, _, _, done, _ = env.step(np.ascontiguousarray(act.numpy()))
         switch = (np.abs(obs[:, :6] - last).max(axis=1) > NEW_TARGET) & ~done.astype(bool)
         errors.extend(last[switch])
@@ -69,6 +73,9 @@ def main() -> None:
     print(f"{a.policy}, offset {offset.tolist()}: {len(e)} switches in {a.envs} rollouts × 25 s (seed {a.seed})")
     print("mean signed error, left x y z | right x y z (m):", " ".join(f"{v:+.4f}" for v in e.mean(0)))
     print(f"mean per-axis |error|: {np.abs(e).mean():.4f} m; about the mean: {np.abs(e - e.mean(0)).mean():.4f} m")
+    d = np.array(strays) - offset
+    print(f"reaching subgoal − goal block while reaching drives the joints ({len(d)} steps): mean per-axis "
+          f"|.| {' '.join(f'{v:.4f}' for v in np.abs(d).mean(0))} m, RMS {np.sqrt((d ** 2).mean()):.4f}")
 
 
 if __name__ == "__main__":
