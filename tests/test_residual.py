@@ -57,7 +57,8 @@ def test_a_residual_run_trains_and_exports_one_blender_equal_to_its_base_before_
               "--iterations", "2", "--critic-warmup", "2", "--num-envs", "4", "--threads", "1",
               "--torch-threads", "1"])
     meta = json.loads((out / "policy" / "policy.json").read_text())
-    assert meta["layers"] == [71, 512 + 128, 256 + 128, 128 + 64, 47]
+    base = load_policy(BASE).meta["layers"]  # the base's hidden units, then the residual's 128-128-64
+    assert meta["layers"] == [71, base[1] + 128, base[2] + 128, base[3] + 64, 47]
     assert [s["name"] for s in meta["blend"]["skills"]] == ["h1_walking", "h1_reaching"]
     obs = np.random.default_rng(1).normal(size=(16, 71)).astype(np.float32)
     np.testing.assert_allclose(load_policy(out / "policy")(obs), load_policy(BASE)(obs), atol=1e-5)
