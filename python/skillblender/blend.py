@@ -35,6 +35,16 @@ def output_dim(skills: Sequence[Skill], num_joints: int, per_joint: bool = True)
     return sum(s.goal_dim for s in skills) + len(skills) * (num_joints if per_joint else 1)
 
 
+def subgoal_slice(skills: Sequence[tuple[str, int]], skill: str) -> slice:
+    """Where `skill`'s subgoal sits in a blender's output, from its skills' (name, goal_dim) in order."""
+    at = 0
+    for name, goal_dim in skills:
+        if name == skill:
+            return slice(at, at + goal_dim)
+        at += goal_dim
+    raise ValueError(f"the blender blends {', '.join(n for n, _ in skills)}, not {skill}")
+
+
 def blend_torch(out, task_obs, task_goal_dim: int, skills: Sequence[Skill], num_joints: int,
                 per_joint: bool = True):
     """Torch tensors in and out (gradients flow through the frozen skills into `out`).

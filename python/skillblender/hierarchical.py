@@ -21,7 +21,7 @@ from rsl_rl.models import MLPModel
 from rsl_rl.modules import MLP
 
 from . import _native
-from .blend import Skill, blend_torch, output_dim
+from .blend import Skill, blend_torch, output_dim, subgoal_slice
 from .export import load_policy
 
 
@@ -123,13 +123,7 @@ def init_goal_passthrough(actor, skill: str, goal: tuple[int, int], shift: float
     normaliser holds its statistics."""
     k = goal[1] - goal[0]
     linears = [m for m in actor.mlp if isinstance(m, nn.Linear)]
-    at = 0
-    for f in actor.frozen:
-        if f.name == skill:
-            break
-        at += f.goal_dim
-    else:
-        raise ValueError(f"the blender blends {', '.join(f.name for f in actor.frozen)}, not {skill}")
+    at = subgoal_slice([(f.name, f.goal_dim) for f in actor.frozen], skill).start
     if not all(layer.out_features > k for layer in linears[:-1]):
         raise ValueError(f"every hidden layer needs more than {k} units for the passthrough")
     norm = actor.obs_normalizer

@@ -24,6 +24,7 @@ import torch
 import torch.nn as nn
 from rsl_rl.models import MLPModel
 
+from .blend import subgoal_slice
 from .export import load_policy
 from .hierarchical import frozen_skills
 from .rsl import BlendingEnv
@@ -57,13 +58,10 @@ class BaseBlender:
 
     def subgoal_slice(self, skill: str) -> slice:
         """Where `skill`'s subgoal sits in the blender's output."""
-        at = 0
-        for s in self.meta["blend"]["skills"]:
-            if s["name"] == skill:
-                return slice(at, at + s["goal_dim"])
-            at += s["goal_dim"]
-        names = [s["name"] for s in self.meta["blend"]["skills"]]
-        raise ValueError(f"the blender in {self.dir} blends {', '.join(names)}, not {skill}")
+        try:
+            return subgoal_slice([(s["name"], s["goal_dim"]) for s in self.meta["blend"]["skills"]], skill)
+        except ValueError as e:
+            raise ValueError(f"{self.dir}: {e}") from None
 
 
 class ResidualBlenderModel(MLPModel):
