@@ -10,7 +10,10 @@ beyond the push line, while the other hand keeps `--keep-away` from the cube. Se
 variants of the push: `--approach-x-bias` (the approach aims further forward) and `--boost-rate`
 (a stalled push aims further and further beyond the goal); session 19's `--approach-gain` (the
 approach point moves forward while the wrist falls short of it in x); session 20's
-`--left-step-delay` (a side-step to the left waits for the gait clock to let the left foot lead).
+`--left-step-delay` (a side-step to the left waits for the gait clock to let the left foot lead);
+session 22's mirror (pushes to the left run as the mirror image of pushes to the right; the Rust
+script does it since, `--no-mirror` turns it off) and `--edge-margin` / `--edge-shift` (a cube
+near the table's edge is pushed towards a goal further forward; the Rust script's defaults).
 The summary splits the score by pushing hand and push length: a reaching skill that pushes worse
 with one hand shows there.
 
@@ -42,6 +45,7 @@ from pathlib import Path
 import numpy as np
 import skillblender as sb
 import torch
+from skillblender import symmetry
 from skillblender.blend import blend_torch
 from skillblender.hierarchical import frozen_skills
 
@@ -52,6 +56,7 @@ CONTACT, APPROACH, LIFT, BEHIND, ALIGNED, MAX_STEP = 0.06, 0.10, 0.10, 0.03, 0.0
 SETTLE_STEPS, STEP_MAX = 15, 60
 X_BIAS, KEEP_AWAY = 0.04, 0.30
 SATURATED = 30.0
+REST_WRIST_X, TABLE_EDGE_X, EDGE_MARGIN, EDGE_SHIFT = 0.297, 0.55, 0.05, 0.05
 
 
 def rot_z(v: np.ndarray, angle: float) -> np.ndarray:
@@ -60,10 +65,10 @@ def rot_z(v: np.ndarray, angle: float) -> np.ndarray:
 
 
 def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_bias: float = 0.0,
-         boost: float = 0.0, shift: float = 0.0):
+         boost: float = 0.0, shift: float = 0.0, goal_shift: float = 0.0):
     """The script's push: (pushing hand 0 left / 1 right or None, reaching subgoal (6), behind?,
     the approach's forward shortfall (m, > 0: the wrist is behind its approach point in x))."""
-    box_to_goal = -o[0:3]
+    box_to_goal = -o[0:3] + np.array([goal_shift, 0.0, 0.0])
     planar = np.array([box_to_goal[0], box_to_goal[1], 0.0])
     reach = np.zeros(6)
     if np.linalg.norm(planar) <= 1e-3:
@@ -93,6 +98,14 @@ def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_
         away = d / max(np.linalg.norm(d), 1e-9) * (keep_away - np.linalg.norm(d))
         reach[3 - 3 * hand:6 - 3 * hand] = rot_z(-away, -yaw)
     return hand, reach, behind, shortfall
+
+
+def mirror_task_obs(obs: torch.Tensor) -> torch.Tensor:
+    """BoxPush's observation [cube − goal 3 | wrist L − cube 3 | wrist R − cube 3 | clock 2 | proprio]
+    seen in the mirror (the x–z plane): y flips, the hands swap, the gait clock moves half a cycle."""
+    lin = obs.new_tensor(symmetry.LIN_SIGN)
+    head = [obs[:, 0:3] * lin, obs[:, 6:9] * lin, obs[:, 3:6] * lin, -obs[:, 9:11]]
+    return torch.cat(head + symmetry._actor_proprio(obs, 11, "box_push"), dim=1)
 
 
 def walk_speed(v: float, v_min: float = 0.3, v_max: float = 0.5) -> float:
@@ -133,6 +146,14 @@ def main() -> None:
     p.add_argument("--hand-y", type=float, default=0.15, help="compose: sideways place of the pushing hand (m)")
     p.add_argument("--hand-x", type=float, default=0.55, help="compose: forward place of the hand's target (m)")
     p.add_argument("--torso-on-reaching", action="store_true", help="compose: torso and both arms on reaching")
+    p.add_argument("--no-mirror", dest="mirror", action="store_false",
+                   help="pushes to the left (+y, the right hand's) run as they are, not as the mirror image of a "
+                        "push to the right (where the script and both skills see the mirrored observation and "
+                        "the joints get the mirrored action; the Rust script's PUSH_MIRROR_LEFT)")
+    p.add_argument("--edge-margin", type=float, default=EDGE_MARGIN,
+                   help="a cube starting closer than this to the table's near edge (m; estimated from the "
+                        "wrists at the start) is pushed towards a goal moved --edge-shift further forward")
+    p.add_argument("--edge-shift", type=float, default=EDGE_SHIFT, help="see --edge-margin (m)")
     p.add_argument("--trace", type=int, default=-1, metavar="K", help="print rollout K every 0.1 s")
     p.add_argument("--dump", action="store_true", help="print every rollout, worst first")
     a = p.parse_args()
@@ -154,14 +175,25 @@ def main() -> None:
     score = np.zeros(n)
     final = np.zeros((n, 3))  # cube − goal when the score is read
     start = env.obs[:, 0:3].copy()
+    cube_start = env.state()["object_pos"][:, cube].copy()  # world; the table's near edge is at x 0.55
     boost, last_cube = np.zeros(n), env.obs[:, 0:2].copy()
     shift = np.zeros(n)  # the approach point's forward shift (`--approach-gain`)
+    # `--mirror`: decided once per rollout, from the push's direction at the start.
+    mirrored = (env.obs[:, 1] < 0) if a.mirror else np.zeros(n, bool)
+    # The cube's place from the observation at the start: the rest wrists sit REST_WRIST_X ahead of
+    # the pelvis; the table's near edge is TABLE_EDGE_X ahead of it.
+    cube_x_seen = REST_WRIST_X - 0.5 * (env.obs[:, 3] + env.obs[:, 6])
+    goal_shift = np.where(cube_x_seen - TABLE_EDGE_X < a.edge_margin, a.edge_shift, 0.0)
     for t in range(env.max_episode_length):
-        obs, state = env.obs.copy(), env.state()
+        real_obs, state = env.obs.copy(), env.state()
+        obs = real_obs.copy()
+        if mirrored.any():
+            obs[mirrored] = mirror_task_obs(torch.from_numpy(real_obs[mirrored])).numpy()
         out = np.zeros((n, 3 + 6 + 2 * 19), np.float32)
         for i in range(n):
             o, yaw = obs[i], float(obs[i, yaw_at])
-            hand, reach, behind, shortfall = push(o, yaw, a.x_bias, a.keep_away, a.approach_x_bias, boost[i], shift[i])
+            hand, reach, behind, shortfall = push(o, yaw, a.x_bias, a.keep_away, a.approach_x_bias, boost[i], shift[i],
+                                                  goal_shift[i])
             # A hand that stops short of its approach point in x gets one further forward, like a
             # controller's integral term; only during the push phase (walkup's phase 2).
             if phase[i] == 2 or a.mode != "walkup":
@@ -223,12 +255,17 @@ def main() -> None:
                     on_reaching[TORSO + list(LEFT_ARM) + list(RIGHT_ARM)] = True
             if i == a.trace and t % 5 == 0:
                 print(f"t {t * env.dt:4.2f} s  phase {phase[i]}  pelvis y {pelvis[1]:+.3f}  command {command.round(2)}  "
-                      f"wrists − cube {o[3:6].round(2)} {o[6:9].round(2)}  cube − goal {o[0:3].round(2)}")
+                      f"wrists − cube {o[3:6].round(2)} {o[6:9].round(2)}  cube − goal {o[0:3].round(2)}  "
+                      f"cube {state['object_pos'][i, cube].round(2)}  pelvis x, z {pelvis[[0, 2]].round(2)}  "
+                      f"pitch {state['rpy'][i, 1]:+.2f}")
             out[i, 0:3] = [2.0 * command[0], 2.0 * command[1], command[2]]  # walking's goal_scale
             out[i, 3:9] = reach
             out[i, 28:47] = np.where(on_reaching, SATURATED, -SATURATED)  # walking logits stay 0
         with torch.no_grad():
             actions, _, _ = blend_torch(torch.from_numpy(out), torch.from_numpy(obs), goal_dim, skills, 19)
+            if mirrored.any():
+                actions[mirrored] = symmetry._joints(actions[mirrored])
+        obs = real_obs
         error_before = np.abs(obs[:, 0:3]).mean(axis=1)
         _, _, _, dones, info = env.step(actions.numpy())
         dones = dones.astype(bool)
@@ -256,9 +293,14 @@ def main() -> None:
                  for f in (False, True) if (h & (far == f)).any()]
         print(f"  {name} hand: {score[h].mean():.4f} m (n {h.sum()}), never behind the cube in "
               f"{(h & ~behind_ever).sum()}; " + ", ".join(parts))
+    off = final[:, 2] < -0.2
+    print(f"  cube x seen at the start − true: {np.abs(cube_x_seen - cube_start[:, 0]).max():.3f} m at most")
+    print(f"  cubes off the table: {off.sum()} / {n}; by the cube's start x (world, the table edge at 0.55): " + ", ".join(
+        f"[{lo:.3f}, {lo + 0.025:.3f}) {off[(cube_start[:, 0] >= lo) & (cube_start[:, 0] < lo + 0.025)].sum()} / "
+        f"{((cube_start[:, 0] >= lo) & (cube_start[:, 0] < lo + 0.025)).sum()}" for lo in (0.55, 0.575, 0.6, 0.625)))
     if a.dump:
         for i in np.argsort(-score):
-            print(f"  {i:3d} start {start[i].round(3)} final {final[i].round(3)} behind {behind_ever[i]} fell {fell[i]}")
+            print(f"  {i:3d} cube at {cube_start[i, :2].round(3)} start {start[i].round(3)} final {final[i].round(3)} behind {behind_ever[i]} fell {fell[i]}")
 
 
 if __name__ == "__main__":

@@ -29,12 +29,13 @@ from __future__ import annotations
 
 import torch
 
+from skillblender._native import H1_MIRROR_PERM, H1_MIRROR_SIGN
+
 # Joint order (sb_sim::h1::JOINT_NAMES): left leg 0–4, right leg 5–9, torso 10, left arm 11–14,
-# right arm 15–18. Mirror: swap sides; flip hip yaw/roll, torso, shoulder roll/yaw.
-JOINT_PERM = [5, 6, 7, 8, 9, 0, 1, 2, 3, 4, 10, 15, 16, 17, 18, 11, 12, 13, 14]
-_LEG_SIGN = [-1.0, -1.0, 1.0, 1.0, 1.0]
-_ARM_SIGN = [1.0, -1.0, -1.0, 1.0]
-JOINT_SIGN = _LEG_SIGN * 2 + [-1.0] + _ARM_SIGN * 2
+# right arm 15–18. Mirror: swap sides; flip hip yaw/roll, torso, shoulder roll/yaw. The map is
+# Rust's (sb_sim::h1::MIRROR_PERM / MIRROR_SIGN), which BoxPush's scripted blender uses too.
+JOINT_PERM = list(H1_MIRROR_PERM)
+JOINT_SIGN = list(H1_MIRROR_SIGN)
 
 NUM_JOINTS = 19
 COMMAND_SIGN = [1.0, -1.0, -1.0]  # (vx, vy, ωz), also their scaled goal block

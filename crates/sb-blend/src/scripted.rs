@@ -8,7 +8,9 @@
 
 use std::path::Path;
 
+use sb_sim::envs::tasks::TABLE_NEAR_EDGE_X;
 use sb_sim::envs::{obs_layout, EnvKind, Skill, Task};
+use sb_sim::h1;
 use sb_sim::{Rotation, Vector};
 
 use crate::blend::{BlendSkill, BlendTrace, Blender, Weighting};
@@ -75,6 +77,23 @@ const PUSH_STEP_MIN: f32 = 0.20;
 const PUSH_STEP_STOP: f32 = 0.12;
 const PUSH_STEP_MAX: u32 = 60;
 const PUSH_WALK_GAIN: f32 = 1.5;
+/// A push to the left (+y, the right hand's) runs as the mirror image of a push to the right: the
+/// script and both skills see the mirrored observation ([`ScriptedBlender::mirror_box_push_obs`]),
+/// and the joints get the mirrored action. The robot and the scene are symmetric; the reaching
+/// skill is not: it pushes with its left hand far better than with its right (session 20). So
+/// every push is one the strong hand makes. In `bench/box_push_compose.py` (100 rollouts, seeds
+/// 1 / 2) the mirror takes the script from 0.0669 / 0.0580 to 0.0588 / 0.0543 m; with
+/// `PUSH_EDGE_MARGIN` as well, 0.0516 / 0.0493 (docs/scripted-blenders.md, session 22).
+const PUSH_MIRROR_LEFT: bool = true;
+/// A cube whose centre starts within `PUSH_EDGE_MARGIN` of the table's near edge is pushed
+/// towards a goal `PUSH_EDGE_SHIFT` further forward (m). A sideways push drags the cube towards the
+/// robot, and from there it falls off the edge: without this, 14 of the 84 cubes that started
+/// within 2.5 cm of the edge fell (seeds 0 and 3, 200 rollouts each, mirrored pushes), 1 of the
+/// 113 that started beyond 0.6 m. The script sees the cube's place from the wrists at the start,
+/// which rest `REST_WRIST_X` ahead of the pelvis (±0.02 m: the reset's joint noise).
+const PUSH_EDGE_MARGIN: f32 = 0.05;
+const PUSH_EDGE_SHIFT: f32 = 0.05;
+const REST_WRIST_X: f32 = 0.297;
 
 pub struct ScriptedBlender {
     pub task: Task,
@@ -85,6 +104,7 @@ pub struct ScriptedBlender {
     /// Index of the gait clock (sin, cos) in the task observation, if the task observes one:
     /// it reads exactly (0, 1) at the first step of an episode.
     clock_at: Option<usize>,
+    layout: Vec<(&'static str, std::ops::Range<usize>)>,
     obs_dim: usize,
     /// Per rollout (row of the batch), where its approach to the current target stands.
     rows: std::sync::Mutex<Vec<Approach>>,
@@ -98,6 +118,10 @@ struct Approach {
     last_goal: [f32; 6],
     phase: Phase,
     push: PushPhase,
+    /// BoxPush: this episode runs in the mirror (`PUSH_MIRROR_LEFT`).
+    mirrored: bool,
+    /// BoxPush: the push aims at a goal this much further forward (`PUSH_EDGE_MARGIN`).
+    goal_shift_x: f32,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -122,7 +146,13 @@ enum Phase {
 
 impl Default for Approach {
     fn default() -> Self {
-        Self { last_goal: [f32::INFINITY; 6], phase: Phase::Walk { near_steps: 0 }, push: PushPhase::Push }
+        Self {
+            last_goal: [f32::INFINITY; 6],
+            phase: Phase::Walk { near_steps: 0 },
+            push: PushPhase::Push,
+            mirrored: false,
+            goal_shift_x: 0.0,
+        }
     }
 }
 
@@ -199,6 +229,7 @@ impl ScriptedBlender {
             yaw_at: euler.1.end - 1,
             clock_at,
             obs_dim: layout.last().expect("a layout").1.end,
+            layout,
             rows: std::sync::Mutex::new(vec![]),
         })
     }
@@ -207,16 +238,19 @@ impl ScriptedBlender {
         self.obs_dim
     }
 
+    /// The first step of an episode: the gait clock reads exactly (0, 1) there and never again
+    /// within one.
+    fn episode_start(&self, obs: &[f32]) -> bool {
+        self.clock_at.is_some_and(|c| obs[c] == 0.0 && obs[c + 1] == 1.0)
+    }
+
     /// The blender output for one observation row, given its rollout's approach state:
     /// [walking subgoal 3 | reaching subgoal 6 | walking logits 19 | reaching logits 19].
-    fn script(&self, obs: &[f32], approach: &mut Approach, out: &mut [f32]) {
+    fn script(&self, obs: &[f32], episode_start: bool, approach: &mut Approach, out: &mut [f32]) {
         let yaw = obs[self.yaw_at];
         let (walk, reach, w_reach) = match self.task {
             Task::FarReach => far_reach(obs, yaw, approach),
-            Task::BoxPush => {
-                let start = self.clock_at.is_some_and(|c| obs[c] == 0.0 && obs[c + 1] == 1.0);
-                box_push(obs, yaw, start, approach)
-            }
+            Task::BoxPush => box_push(obs, yaw, episode_start, approach),
             Task::ButtonPress => button_press(obs, yaw, approach),
         };
         let j = self.blender.num_joints;
@@ -229,16 +263,93 @@ impl ScriptedBlender {
 
     /// Blended actions for `batch` task observations (one row per rollout, the same rollout in
     /// the same row at every call), with weights and subgoals in `trace`.
+    /// BoxPush runs mirrored episodes in the mirror (`PUSH_MIRROR_LEFT`): their rows are mirrored
+    /// on the way in, their actions, weights and subgoals on the way out.
     pub fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: BlendTrace) {
-        let od = self.blender.output_dim();
+        let (od, d, j) = (self.blender.output_dim(), self.obs_dim, self.blender.num_joints);
         let mut out = vec![0.0; batch * od];
+        let mut seen = obs.to_vec(); // what the script and the skills see
         let mut rows = self.rows.lock().unwrap_or_else(|e| e.into_inner());
         rows.resize(batch, Approach::default());
         for (r, approach) in rows.iter_mut().enumerate() {
-            self.script(&obs[r * self.obs_dim..(r + 1) * self.obs_dim], approach, &mut out[r * od..(r + 1) * od]);
+            let row = &obs[r * d..(r + 1) * d];
+            let start = self.episode_start(row);
+            if self.task == Task::BoxPush {
+                if start {
+                    (approach.mirrored, approach.goal_shift_x) = box_push_episode(row);
+                }
+                if approach.mirrored {
+                    self.mirror_box_push_obs(row, &mut seen[r * d..(r + 1) * d]);
+                }
+            }
+            self.script(&seen[r * d..(r + 1) * d], start, approach, &mut out[r * od..(r + 1) * od]);
         }
-        self.blender.compose(&out, obs, batch, actions, trace);
+        let BlendTrace { weights, subgoals } = trace;
+        self.blender.compose(
+            &out,
+            &seen,
+            batch,
+            actions,
+            BlendTrace { weights: &mut *weights, subgoals: &mut *subgoals },
+        );
+        let (k, ng) = (self.blender.skills.len(), self.blender.subgoal_dim());
+        for (r, approach) in rows.iter().enumerate() {
+            if !approach.mirrored {
+                continue;
+            }
+            let mut m = [0.0; h1::NUM_JOINTS];
+            h1::mirror_joints(&actions[r * j..(r + 1) * j], &mut m);
+            actions[r * j..(r + 1) * j].copy_from_slice(&m);
+            for i in 0..k {
+                let w = &mut weights[(r * k + i) * j..(r * k + i + 1) * j];
+                let mirrored: Vec<f32> = h1::MIRROR_PERM.iter().map(|&p| w[p]).collect();
+                w.copy_from_slice(&mirrored);
+            }
+            mirror_subgoals(&mut subgoals[r * ng..(r + 1) * ng]);
+        }
     }
+
+    /// A BoxPush observation row as the mirror image of its world would give it (the reflection
+    /// about the world's x–z plane, which maps the table and the cube's range onto themselves):
+    /// y flips, the hands swap, the gait clock moves half a cycle (the other foot leads), the
+    /// joints mirror (`h1::mirror_joints`), roll and yaw change sign (as do ωx and ωz).
+    fn mirror_box_push_obs(&self, obs: &[f32], out: &mut [f32]) {
+        let flip_y = |v: &[f32], to: &mut [f32]| to.copy_from_slice(&[v[0], -v[1], v[2]]);
+        for (name, r) in &self.layout {
+            let (src, dst) = (&obs[r.clone()], &mut out[r.clone()]);
+            match *name {
+                // [cube − goal | left wrist − cube | right wrist − cube], world frame.
+                "goal" => {
+                    flip_y(&src[0..3], &mut dst[0..3]);
+                    flip_y(&src[6..9], &mut dst[3..6]);
+                    flip_y(&src[3..6], &mut dst[6..9]);
+                }
+                "clock" => dst.iter_mut().zip(src).for_each(|(d, s)| *d = -s),
+                "dof_pos" | "dof_vel" | "last_action" => h1::mirror_joints(src, dst),
+                "base_ang_vel" | "base_euler" => dst.copy_from_slice(&[-src[0], src[1], -src[2]]),
+                other => unreachable!("BoxPush observes no `{other}` block"),
+            }
+        }
+    }
+}
+
+/// BoxPush, at an episode's first step: whether it runs in the mirror (a push to the left,
+/// `PUSH_MIRROR_LEFT`), and how much further forward its push aims (`PUSH_EDGE_MARGIN`).
+fn box_push_episode(obs: &[f32]) -> (bool, f32) {
+    let mirrored = PUSH_MIRROR_LEFT && obs[1] < 0.0; // cube − goal: the goal lies to the left
+    let cube_x = REST_WRIST_X - 0.5 * (obs[3] + obs[6]); // wrist − cube, x, both hands
+    let shift = if cube_x - TABLE_NEAR_EDGE_X < PUSH_EDGE_MARGIN { PUSH_EDGE_SHIFT } else { 0.0 };
+    (mirrored, shift)
+}
+
+/// This script's subgoals [walking (2·vx, 2·vy, ωz) | reaching: left, right wrist − target,
+/// heading frame] in the mirror: vy and ωz change sign, the hands swap with y flipped.
+fn mirror_subgoals(g: &mut [f32]) {
+    g[1] = -g[1];
+    g[2] = -g[2];
+    let (left, right) = ([g[3], -g[4], g[5]], [g[6], -g[7], g[8]]);
+    g[3..6].copy_from_slice(&right);
+    g[6..9].copy_from_slice(&left);
 }
 
 /// Walking goal block (2·vx, 2·vy, ωz) for a body-frame command.
@@ -338,15 +449,16 @@ fn box_push(obs: &[f32], yaw: f32, episode_start: bool, approach: &mut Approach)
             (walking_goal(v.x, v.y, wz), [0.0; 6], 0.0)
         }
         PushPhase::Settle(_) => (walking_goal(0.0, 0.0, 0.0), [0.0; 6], 0.0),
-        PushPhase::Push => (walking_goal(0.0, 0.0, 0.0), push_reach(obs, yaw), 1.0),
+        PushPhase::Push => (walking_goal(0.0, 0.0, 0.0), push_reach(obs, yaw, approach.goal_shift_x), 1.0),
     }
 }
 
 /// BoxPush's push, the reaching subgoal: the hand on the far side of the cube from its goal goes
 /// behind the cube (over it if it starts on the wrong side), then drives it to the goal; the
-/// other hand stays where it is, or moves away from the cube when within `PUSH_KEEP_AWAY`.
-fn push_reach(obs: &[f32], yaw: f32) -> [f32; 6] {
-    let box_to_goal = -vec3(&obs[0..3]);
+/// other hand stays where it is, or moves away from the cube when within `PUSH_KEEP_AWAY`. The
+/// push aims at a goal `goal_shift_x` further forward (`PUSH_EDGE_MARGIN`).
+fn push_reach(obs: &[f32], yaw: f32, goal_shift_x: f32) -> [f32; 6] {
+    let box_to_goal = -vec3(&obs[0..3]) + Vector::X * goal_shift_x;
     let wrist_rel = [vec3(&obs[3..6]), vec3(&obs[6..9])]; // wrist − box, world frame
     let planar = Vector::new(box_to_goal.x, box_to_goal.y, 0.0);
     let mut reach = [0.0; 6];
@@ -435,23 +547,23 @@ mod tests {
         obs[0..3].copy_from_slice(&[0.0, -0.3, 0.0]);
         obs[3..6].copy_from_slice(&[-0.3, 0.32, 0.05]); // left wrist − box: out of the way
         obs[6..9].copy_from_slice(&[-0.3, -0.2, 0.05]); // right wrist − box: behind-right, not aligned
-        let reach = push_reach(&obs, 0.0);
+        let reach = push_reach(&obs, 0.0, 0.0);
         assert_eq!(&reach[..3], &[0.0; 3]); // the left hand stays
                                             // Approach: towards (0, −0.10, 0) relative to the cube, so wrist − target = (−0.3, −0.1, 0.05).
         assert!((reach[3] + 0.25 * 0.3 / (0.3f32.powi(2) + 0.01 + 0.0025).sqrt()).abs() < 1e-4, "{reach:?}");
         // Behind and aligned: push to the goal.
         obs[6..9].copy_from_slice(&[0.0, -0.07, 0.0]);
-        let reach = push_reach(&obs, 0.0);
+        let reach = push_reach(&obs, 0.0, 0.0);
         // target = (PUSH_X_BIAS, 0.3 − 0.06, 0): wrist − target = (−0.04, −0.31, 0), capped at 0.25.
         let expected = Vector::new(-PUSH_X_BIAS, -0.31, 0.0).normalize() * PUSH_MAX_STEP;
         assert!((reach[3] - expected.x).abs() < 1e-5 && (reach[4] - expected.y).abs() < 1e-5, "{reach:?}");
         // The left hand 0.1 m beside the cube moves away, to PUSH_KEEP_AWAY: wrist − target = (0, −0.2, 0).
         obs[3..6].copy_from_slice(&[0.0, 0.1, 0.0]);
-        let reach = push_reach(&obs, 0.0);
+        let reach = push_reach(&obs, 0.0, 0.0);
         assert!(reach[0].abs() < 1e-6 && (reach[1] + (PUSH_KEEP_AWAY - 0.1)).abs() < 1e-6, "{reach:?}");
         // At the goal: nothing to do.
         obs[0..3].copy_from_slice(&[0.0, 0.0, 0.0]);
-        assert_eq!(push_reach(&obs, 0.0), [0.0; 6]);
+        assert_eq!(push_reach(&obs, 0.0, 0.0), [0.0; 6]);
     }
 
     /// The cube straight ahead of the pelvis (wrists at ±0.2 m), its goal 0.6 m to the left: the
@@ -485,13 +597,93 @@ mod tests {
         }
         let (walk, reach, w) = box_push(&obs, 0.0, false, &mut approach);
         assert_eq!((walk, w), ([0.0; 3], 1.0));
-        assert_eq!(reach, push_reach(&obs, 0.0));
+        assert_eq!(reach, push_reach(&obs, 0.0, 0.0));
         // A push whose midpoint lies near the pelvis starts at once; a new episode restarts.
         obs[0..3].copy_from_slice(&[0.0, -0.2, 0.0]);
         assert_eq!(box_push(&obs, 0.0, true, &mut approach).2, 1.0);
         obs[0..3].copy_from_slice(&[0.0, 0.6, 0.0]);
         assert_eq!(box_push(&obs, 0.0, false, &mut approach).2, 1.0, "mid-episode: no new side-step");
         assert_eq!(box_push(&obs, 0.0, true, &mut approach).2, 0.0);
+    }
+
+    fn box_push_script() -> ScriptedBlender {
+        let skills = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/policies");
+        ScriptedBlender::load(Task::BoxPush, &skills).expect("the shipped skills")
+    }
+
+    /// A BoxPush observation at an episode's first step: cube − goal `to_goal`, the wrists at
+    /// `left` and `right` from the cube, every other value distinct and mirror-asymmetric.
+    fn box_push_row(script: &ScriptedBlender, to_goal: [f32; 3], left: [f32; 3], right: [f32; 3]) -> Vec<f32> {
+        let mut obs: Vec<f32> = (0..script.obs_dim()).map(|i| 0.01 * ((i * 7) % 13) as f32 - 0.06).collect();
+        obs[0..3].copy_from_slice(&to_goal);
+        obs[3..6].copy_from_slice(&left);
+        obs[6..9].copy_from_slice(&right);
+        obs[9..11].copy_from_slice(&[0.0, 1.0]); // the gait clock at an episode's start
+        obs
+    }
+
+    #[test]
+    fn the_mirrored_box_push_observation_swaps_the_hands_and_undoes_itself() {
+        let script = box_push_script();
+        let obs = box_push_row(&script, [0.01, -0.3, 0.02], [-0.3, 0.2, 0.04], [-0.28, -0.21, 0.03]);
+        let (mut once, mut twice) = (vec![0.0; obs.len()], vec![0.0; obs.len()]);
+        script.mirror_box_push_obs(&obs, &mut once);
+        script.mirror_box_push_obs(&once, &mut twice);
+        assert_eq!(twice, obs);
+        assert_eq!(&once[0..9], &[0.01, 0.3, 0.02, -0.28, 0.21, 0.03, -0.3, -0.2, 0.04]);
+        assert_eq!(&once[9..11], &[-0.0, -1.0], "the gait clock half a cycle on");
+        let q = 11; // dof_pos: the left hip yaw takes minus the right one's
+        assert_eq!(once[q], -obs[q + 5]);
+        let euler = script.yaw_at - 2;
+        assert_eq!(&once[euler..euler + 3], &[-obs[euler], obs[euler + 1], -obs[euler + 2]]);
+    }
+
+    #[test]
+    fn a_push_to_the_left_is_the_mirror_image_of_the_push_to_the_right() {
+        let script = box_push_script();
+        // Short pushes (no side-step: reaching drives every joint, and reaching sees no clock).
+        let left = box_push_row(&script, [0.0, -0.1, 0.0], [-0.3, 0.2, 0.04], [-0.28, -0.21, 0.03]);
+        let mut right = vec![0.0; left.len()];
+        script.mirror_box_push_obs(&left, &mut right);
+        right[9..11].copy_from_slice(&[0.0, 1.0]); // its own episode's start
+        let (k, j, ng) = (2, h1::NUM_JOINTS, script.blender.subgoal_dim());
+        let act = |row: &[f32]| {
+            let script = box_push_script();
+            let (mut actions, mut weights, mut subgoals) = (vec![0.0; j], vec![0.0; k * j], vec![0.0; ng]);
+            script.act(row, 1, &mut actions, BlendTrace { weights: &mut weights, subgoals: &mut subgoals });
+            let approach = script.rows.lock().unwrap()[0];
+            (actions, weights, subgoals, approach)
+        };
+        let (a_left, w_left, g_left, approach) = act(&left);
+        let (a_right, _, g_right, _) = act(&right);
+        assert!(approach.mirrored);
+        let mut mirrored = [0.0; h1::NUM_JOINTS];
+        h1::mirror_joints(&a_right, &mut mirrored);
+        for (jj, (a, b)) in a_left.iter().zip(&mirrored).enumerate() {
+            assert!((a - b).abs() < 1e-5, "joint {jj}: {a} against {b}");
+        }
+        // The trace is the world's, not the mirror's: the right hand pushes, reaching has every joint.
+        assert!(g_left[6..9].iter().any(|v| v.abs() > 0.01) && g_left[7] == -g_right[4], "{g_left:?}");
+        assert!(w_left[j..].iter().all(|&w| w > 0.999));
+    }
+
+    #[test]
+    fn box_push_episodes_mirror_left_pushes_and_aim_cubes_at_the_table_edge_further_forward() {
+        let cube_x_at = |x: f32| -(x - REST_WRIST_X); // wrist − cube, x, for a cube at x
+        let row = |to_goal_y: f32, cube_x: f32| {
+            let mut obs = vec![0.0; 9];
+            obs[1] = to_goal_y;
+            obs[3] = cube_x_at(cube_x);
+            obs[6] = cube_x_at(cube_x);
+            obs
+        };
+        assert_eq!(box_push_episode(&row(-0.2, 0.64)), (true, 0.0));
+        assert_eq!(box_push_episode(&row(0.2, 0.64)), (false, 0.0));
+        assert_eq!(box_push_episode(&row(0.2, TABLE_NEAR_EDGE_X + 0.01)), (false, PUSH_EDGE_SHIFT));
+        // The shift moves the push's aim forward.
+        let obs = row(0.2, 0.56);
+        let (plain, shifted) = (push_reach(&obs, 0.0, 0.0), push_reach(&obs, 0.0, PUSH_EDGE_SHIFT));
+        assert!(plain != shifted, "{plain:?}");
     }
 
     #[test]

@@ -509,6 +509,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(env_spec, m)?)?;
     m.add("POLICY_DT", sb_sim::SimConfig::default().policy_dt())?;
+    // The H1's left–right mirror in joint space (skillblender/symmetry.py).
+    m.add("H1_MIRROR_PERM", sb_sim::h1::MIRROR_PERM.to_vec())?;
+    m.add("H1_MIRROR_SIGN", sb_sim::h1::MIRROR_SIGN.to_vec())?;
     // The policy format tag, Rust's definition (Python's `export.FORMAT` is checked against it).
     m.add("POLICY_FORMAT", sb_blend::policy::FORMAT)?;
     Ok(())

@@ -3,6 +3,7 @@
 //! `sb-blend` in Rust) drives frozen skills in it.
 
 pub(crate) mod box_push;
+pub use box_push::TABLE_NEAR_EDGE_X;
 mod button_press;
 mod far_reach;
 

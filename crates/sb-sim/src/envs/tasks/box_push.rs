@@ -27,6 +27,9 @@ pub fn cube_spawn(rng: &mut Rng) -> Vector {
 
 /// The table's centre: 0.9 × 1.5 × 0.05 m, its top at z = 1.0 m, its near edge 0.55 m ahead.
 pub const TABLE_CENTRE: Vector = Vector::new(1.0, 0.0, 0.975);
+const TABLE_HALF: Vector = Vector::new(0.45, 0.75, 0.025);
+/// The x of the table's edge nearest the robot's start (m).
+pub const TABLE_NEAR_EDGE_X: f32 = TABLE_CENTRE.x - TABLE_HALF.x;
 const CUBE_HALF: f32 = 0.05;
 /// The scene objects' names (the env looks them up, e.g. for reaching's `reach_scene_prob`).
 pub const TABLE_NAME: &str = "table";
@@ -35,7 +38,7 @@ pub const CUBE_NAME: &str = "box";
 fn table() -> ObjectSpec {
     ObjectSpec {
         name: TABLE_NAME.into(),
-        shape: Shape::Cuboid { half_extents: Vector::new(0.45, 0.75, 0.025) },
+        shape: Shape::Cuboid { half_extents: TABLE_HALF },
         kind: ObjectKind::Static,
         pose: Pose::from_translation(TABLE_CENTRE),
         friction: 1.0,
