@@ -88,8 +88,8 @@ const PUSH_MIRROR_LEFT: bool = true;
 /// A cube whose centre starts within `PUSH_EDGE_MARGIN` of the table's near edge is pushed
 /// towards a goal `PUSH_EDGE_SHIFT` further forward (m). A sideways push drags the cube towards the
 /// robot, and from there it falls off the edge: without this, 14 of the 84 cubes that started
-/// within 2.5 cm of the edge fell (seeds 0 and 3, 200 rollouts each, mirrored pushes), 1 of the
-/// 113 that started beyond 0.6 m. The script sees the cube's place from the wrists at the start,
+/// within 2.5 cm of the edge fell (seeds 0 and 3, 200 rollouts each, mirrored pushes), 2 of the
+/// 214 that started beyond 0.6 m. The script sees the cube's place from the wrists at the start,
 /// which rest `REST_WRIST_X` ahead of the pelvis (±0.02 m: the reset's joint noise).
 const PUSH_EDGE_MARGIN: f32 = 0.05;
 const PUSH_EDGE_SHIFT: f32 = 0.05;
