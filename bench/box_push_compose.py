@@ -13,7 +13,9 @@ approach point moves forward while the wrist falls short of it in x); session 20
 `--left-step-delay` (a side-step to the left waits for the gait clock to let the left foot lead);
 session 22's mirror (pushes to the left run as the mirror image of pushes to the right; the Rust
 script does it since, `--no-mirror` turns it off) and `--edge-margin` / `--edge-shift` (a cube
-near the table's edge is pushed towards a goal further forward; the Rust script's defaults).
+near the table's edge is pushed towards a goal further forward, more so while it is near the edge:
+`--edge-gain`), `--x-bias-scale` / `--x-bias-low` (the x bias fades as the cube reaches its goal's
+x, and turns the other way past it) and `--aligned`; the defaults are the Rust script's.
 The summary splits the score by pushing hand and push length: a reaching skill that pushes worse
 with one hand shows there.
 
@@ -56,7 +58,7 @@ CONTACT, APPROACH, LIFT, BEHIND, ALIGNED, MAX_STEP = 0.06, 0.10, 0.10, 0.03, 0.0
 SETTLE_STEPS, STEP_MAX = 15, 60
 X_BIAS, KEEP_AWAY = 0.04, 0.30
 SATURATED = 30.0
-REST_WRIST_X, TABLE_EDGE_X, EDGE_MARGIN, EDGE_SHIFT = 0.297, 0.55, 0.05, 0.05
+REST_WRIST_X, TABLE_EDGE_X, EDGE_MARGIN, EDGE_SHIFT, EDGE_GAIN, X_BIAS_FADE = 0.297, 0.55, 0.05, 0.05, 2.0, 0.05
 
 
 def rot_z(v: np.ndarray, angle: float) -> np.ndarray:
@@ -65,7 +67,7 @@ def rot_z(v: np.ndarray, angle: float) -> np.ndarray:
 
 
 def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_bias: float = 0.0,
-         boost: float = 0.0, shift: float = 0.0, goal_shift: float = 0.0):
+         boost: float = 0.0, shift: float = 0.0, goal_shift: float = 0.0, aligned: float = ALIGNED):
     """The script's push: (pushing hand 0 left / 1 right or None, reaching subgoal (6), behind?,
     the approach's forward shortfall (m, > 0: the wrist is behind its approach point in x))."""
     box_to_goal = -o[0:3] + np.array([goal_shift, 0.0, 0.0])
@@ -78,7 +80,7 @@ def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_
     rel = o[3 + 3 * hand:6 + 3 * hand]  # wrist − cube, world frame
     along = rel[0] * u[0] + rel[1] * u[1]
     across = np.linalg.norm(np.array([rel[0], rel[1], 0.0]) - u * along)
-    behind = along < -BEHIND and across < ALIGNED and abs(rel[2]) < ALIGNED
+    behind = along < -BEHIND and across < aligned and abs(rel[2]) < ALIGNED
     shortfall = 0.0
     if behind:
         target = box_to_goal - u * (CONTACT - boost) + np.array([x_bias, 0.0, 0.0])
@@ -134,6 +136,13 @@ def main() -> None:
     p.add_argument("--approach-gain", type=float, default=0.0,
                    help="the approach point moves forward by this × the wrist's forward shortfall per second (1/s)")
     p.add_argument("--approach-max", type=float, default=0.08, help="at most this far forward (m)")
+    p.add_argument("--edge-gain", type=float, default=EDGE_GAIN,
+                   help="the push also aims this × (edge margin − the cube's distance to the edge now) further forward")
+    p.add_argument("--aligned", type=float, default=ALIGNED,
+                   help="a hand counts as behind the cube within this distance across the push line (m)")
+    p.add_argument("--x-bias-scale", type=float, default=X_BIAS_FADE,
+                   help="the x bias is scaled by (goal − cube).x / this, clipped to [--x-bias-low, 1] (m; 0: off)")
+    p.add_argument("--x-bias-low", type=float, default=-1.0, help="see --x-bias-scale")
     p.add_argument("--keep-away", type=float, default=KEEP_AWAY, help="the other hand keeps this far from the cube (m)")
     p.add_argument("--gain", type=float, default=1.5, help="walking command per metre to go (1/s)")
     p.add_argument("--min-step", type=float, default=0.2, help="walkup: shorter side-steps are skipped (m)")
@@ -184,6 +193,9 @@ def main() -> None:
     # the pelvis; the table's near edge is TABLE_EDGE_X ahead of it.
     cube_x_seen = REST_WRIST_X - 0.5 * (env.obs[:, 3] + env.obs[:, 6])
     goal_shift = np.where(cube_x_seen - TABLE_EDGE_X < a.edge_margin, a.edge_shift, 0.0)
+    start_seen = env.obs[:, 0:3].copy()  # cube − goal at the start, as the script sees it
+    if a.mirror:
+        start_seen[mirrored, 1] *= -1
     for t in range(env.max_episode_length):
         real_obs, state = env.obs.copy(), env.state()
         obs = real_obs.copy()
@@ -192,8 +204,15 @@ def main() -> None:
         out = np.zeros((n, 3 + 6 + 2 * 19), np.float32)
         for i in range(n):
             o, yaw = obs[i], float(obs[i, yaw_at])
-            hand, reach, behind, shortfall = push(o, yaw, a.x_bias, a.keep_away, a.approach_x_bias, boost[i], shift[i],
-                                                  goal_shift[i])
+            x_bias = a.x_bias
+            if a.x_bias_scale > 0:  # the bias fades as the cube reaches its goal's x (or the shifted one)
+                x_bias *= float(np.clip((goal_shift[i] - o[0]) / a.x_bias_scale, a.x_bias_low, 1.0))
+            # The cube's place now: where it started (seen at the start) plus how far it has moved,
+            # which the goal's fixed place gives: (cube − goal) now − (cube − goal) at the start.
+            cube_x_now = cube_x_seen[i] + o[0] - start_seen[i, 0]
+            dyn_shift = a.edge_gain * max(0.0, a.edge_margin - (cube_x_now - TABLE_EDGE_X))
+            hand, reach, behind, shortfall = push(o, yaw, x_bias, a.keep_away, a.approach_x_bias, boost[i], shift[i],
+                                                  goal_shift[i] + dyn_shift, a.aligned)
             # A hand that stops short of its approach point in x gets one further forward, like a
             # controller's integral term; only during the push phase (walkup's phase 2).
             if phase[i] == 2 or a.mode != "walkup":

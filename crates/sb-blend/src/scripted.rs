@@ -62,8 +62,11 @@ const PUSH_ALIGNED: f32 = 0.05;
 const PUSH_MAX_STEP: f32 = 0.25;
 /// The pushing hand's target sits this far beyond the push line, away from the robot (m): a
 /// standing hand sweeps in an arc about its shoulder and drags the cube towards the robot, off the
-/// table's near edge, where the cube starts 0–0.1 m from it.
+/// table's near edge, where the cube starts 0–0.1 m from it. The bias fades as the cube comes
+/// within `PUSH_X_BIAS_FADE` of its goal's x, and turns the other way past it (since session 22:
+/// cubes slid 0.1–0.3 m past their goals in x).
 const PUSH_X_BIAS: f32 = 0.04;
+const PUSH_X_BIAS_FADE: f32 = 0.05;
 /// The other hand keeps at least this far from the cube, sideways (m): the pushed cube comes its
 /// way and, caught, gets pulled off the table.
 const PUSH_KEEP_AWAY: f32 = 0.30;
@@ -91,8 +94,12 @@ const PUSH_MIRROR_LEFT: bool = true;
 /// within 2.5 cm of the edge fell (seeds 0 and 3, 200 rollouts each, mirrored pushes), 2 of the
 /// 214 that started beyond 0.6 m. The script sees the cube's place from the wrists at the start,
 /// which rest `REST_WRIST_X` ahead of the pelvis (±0.02 m: the reset's joint noise).
+/// And while the cube is within `PUSH_EDGE_MARGIN` of the edge, the push aims `PUSH_EDGE_GAIN` ×
+/// the missing distance further forward still. The script knows the cube's x as where it
+/// started plus how far it has moved, which cube − goal gives (the goal stays put).
 const PUSH_EDGE_MARGIN: f32 = 0.05;
 const PUSH_EDGE_SHIFT: f32 = 0.05;
+const PUSH_EDGE_GAIN: f32 = 2.0;
 const REST_WRIST_X: f32 = 0.297;
 
 pub struct ScriptedBlender {
@@ -120,8 +127,30 @@ struct Approach {
     push: PushPhase,
     /// BoxPush: this episode runs in the mirror (`PUSH_MIRROR_LEFT`).
     mirrored: bool,
-    /// BoxPush: the push aims at a goal this much further forward (`PUSH_EDGE_MARGIN`).
-    goal_shift_x: f32,
+    /// BoxPush: where the push aims, fixed at the episode's first step.
+    aim: PushAim,
+}
+
+/// BoxPush: what the push's aim needs from an episode's first step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PushAim {
+    /// The cube's x (m; world, the robot starting at the origin), and cube − goal in x, then.
+    cube_x: f32,
+    to_goal_x: f32,
+    /// The goal's shift forward for a cube that starts at the edge (`PUSH_EDGE_SHIFT`).
+    shift_x: f32,
+}
+
+impl PushAim {
+    /// For a task observation now: how far forward of the goal the push aims, and the x bias
+    /// of the pushing hand's target (m).
+    fn now(&self, obs: &[f32]) -> (f32, f32) {
+        let cube_x = self.cube_x + obs[0] - self.to_goal_x;
+        let to_edge = cube_x - TABLE_NEAR_EDGE_X;
+        let shift = self.shift_x + PUSH_EDGE_GAIN * (PUSH_EDGE_MARGIN - to_edge).max(0.0);
+        let bias = PUSH_X_BIAS * ((self.shift_x - obs[0]) / PUSH_X_BIAS_FADE).clamp(-1.0, 1.0);
+        (shift, bias)
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -151,7 +180,8 @@ impl Default for Approach {
             phase: Phase::Walk { near_steps: 0 },
             push: PushPhase::Push,
             mirrored: false,
-            goal_shift_x: 0.0,
+            // Far from the edge, the goal not shifted: the full x bias until the cube nears its goal.
+            aim: PushAim { cube_x: f32::INFINITY, to_goal_x: 0.0, shift_x: 0.0 },
         }
     }
 }
@@ -276,7 +306,7 @@ impl ScriptedBlender {
             let start = self.episode_start(row);
             if self.task == Task::BoxPush {
                 if start {
-                    (approach.mirrored, approach.goal_shift_x) = box_push_episode(row);
+                    (approach.mirrored, approach.aim) = box_push_episode(row);
                 }
                 if approach.mirrored {
                     self.mirror_box_push_obs(row, &mut seen[r * d..(r + 1) * d]);
@@ -334,12 +364,13 @@ impl ScriptedBlender {
 }
 
 /// BoxPush, at an episode's first step: whether it runs in the mirror (a push to the left,
-/// `PUSH_MIRROR_LEFT`), and how much further forward its push aims (`PUSH_EDGE_MARGIN`).
-fn box_push_episode(obs: &[f32]) -> (bool, f32) {
+/// `PUSH_MIRROR_LEFT`), and where its push aims (`PUSH_EDGE_MARGIN`). Mirroring keeps x, so
+/// either frame's row gives the same aim.
+fn box_push_episode(obs: &[f32]) -> (bool, PushAim) {
     let mirrored = PUSH_MIRROR_LEFT && obs[1] < 0.0; // cube − goal: the goal lies to the left
     let cube_x = REST_WRIST_X - 0.5 * (obs[3] + obs[6]); // wrist − cube, x, both hands
-    let shift = if cube_x - TABLE_NEAR_EDGE_X < PUSH_EDGE_MARGIN { PUSH_EDGE_SHIFT } else { 0.0 };
-    (mirrored, shift)
+    let shift_x = if cube_x - TABLE_NEAR_EDGE_X < PUSH_EDGE_MARGIN { PUSH_EDGE_SHIFT } else { 0.0 };
+    (mirrored, PushAim { cube_x, to_goal_x: obs[0], shift_x })
 }
 
 /// This script's subgoals [walking (2·vx, 2·vy, ωz) | reaching: left, right wrist − target,
@@ -449,15 +480,19 @@ fn box_push(obs: &[f32], yaw: f32, episode_start: bool, approach: &mut Approach)
             (walking_goal(v.x, v.y, wz), [0.0; 6], 0.0)
         }
         PushPhase::Settle(_) => (walking_goal(0.0, 0.0, 0.0), [0.0; 6], 0.0),
-        PushPhase::Push => (walking_goal(0.0, 0.0, 0.0), push_reach(obs, yaw, approach.goal_shift_x), 1.0),
+        PushPhase::Push => {
+            let (shift_x, x_bias) = approach.aim.now(obs);
+            (walking_goal(0.0, 0.0, 0.0), push_reach(obs, yaw, shift_x, x_bias), 1.0)
+        }
     }
 }
 
 /// BoxPush's push, the reaching subgoal: the hand on the far side of the cube from its goal goes
 /// behind the cube (over it if it starts on the wrong side), then drives it to the goal; the
 /// other hand stays where it is, or moves away from the cube when within `PUSH_KEEP_AWAY`. The
-/// push aims at a goal `goal_shift_x` further forward (`PUSH_EDGE_MARGIN`).
-fn push_reach(obs: &[f32], yaw: f32, goal_shift_x: f32) -> [f32; 6] {
+/// push aims at a goal `goal_shift_x` further forward (`PUSH_EDGE_MARGIN`), the hand's target
+/// `x_bias` beyond the push line (`PUSH_X_BIAS`).
+fn push_reach(obs: &[f32], yaw: f32, goal_shift_x: f32, x_bias: f32) -> [f32; 6] {
     let box_to_goal = -vec3(&obs[0..3]) + Vector::X * goal_shift_x;
     let wrist_rel = [vec3(&obs[3..6]), vec3(&obs[6..9])]; // wrist − box, world frame
     let planar = Vector::new(box_to_goal.x, box_to_goal.y, 0.0);
@@ -474,7 +509,7 @@ fn push_reach(obs: &[f32], yaw: f32, goal_shift_x: f32) -> [f32; 6] {
     let behind = along < -PUSH_BEHIND && across < PUSH_ALIGNED && rel.z.abs() < PUSH_ALIGNED;
     // Target of the hand relative to the cube.
     let target = if behind {
-        box_to_goal - u * PUSH_CONTACT + Vector::X * PUSH_X_BIAS
+        box_to_goal - u * PUSH_CONTACT + Vector::X * x_bias
     } else if along > -PUSH_BEHIND && across < PUSH_APPROACH {
         // On the goal side or level with the cube: go over it.
         -u * PUSH_APPROACH + Vector::Z * PUSH_LIFT
@@ -547,23 +582,23 @@ mod tests {
         obs[0..3].copy_from_slice(&[0.0, -0.3, 0.0]);
         obs[3..6].copy_from_slice(&[-0.3, 0.32, 0.05]); // left wrist − box: out of the way
         obs[6..9].copy_from_slice(&[-0.3, -0.2, 0.05]); // right wrist − box: behind-right, not aligned
-        let reach = push_reach(&obs, 0.0, 0.0);
+        let reach = push_reach(&obs, 0.0, 0.0, PUSH_X_BIAS);
         assert_eq!(&reach[..3], &[0.0; 3]); // the left hand stays
                                             // Approach: towards (0, −0.10, 0) relative to the cube, so wrist − target = (−0.3, −0.1, 0.05).
         assert!((reach[3] + 0.25 * 0.3 / (0.3f32.powi(2) + 0.01 + 0.0025).sqrt()).abs() < 1e-4, "{reach:?}");
         // Behind and aligned: push to the goal.
         obs[6..9].copy_from_slice(&[0.0, -0.07, 0.0]);
-        let reach = push_reach(&obs, 0.0, 0.0);
+        let reach = push_reach(&obs, 0.0, 0.0, PUSH_X_BIAS);
         // target = (PUSH_X_BIAS, 0.3 − 0.06, 0): wrist − target = (−0.04, −0.31, 0), capped at 0.25.
         let expected = Vector::new(-PUSH_X_BIAS, -0.31, 0.0).normalize() * PUSH_MAX_STEP;
         assert!((reach[3] - expected.x).abs() < 1e-5 && (reach[4] - expected.y).abs() < 1e-5, "{reach:?}");
         // The left hand 0.1 m beside the cube moves away, to PUSH_KEEP_AWAY: wrist − target = (0, −0.2, 0).
         obs[3..6].copy_from_slice(&[0.0, 0.1, 0.0]);
-        let reach = push_reach(&obs, 0.0, 0.0);
+        let reach = push_reach(&obs, 0.0, 0.0, PUSH_X_BIAS);
         assert!(reach[0].abs() < 1e-6 && (reach[1] + (PUSH_KEEP_AWAY - 0.1)).abs() < 1e-6, "{reach:?}");
         // At the goal: nothing to do.
         obs[0..3].copy_from_slice(&[0.0, 0.0, 0.0]);
-        assert_eq!(push_reach(&obs, 0.0, 0.0), [0.0; 6]);
+        assert_eq!(push_reach(&obs, 0.0, 0.0, PUSH_X_BIAS), [0.0; 6]);
     }
 
     /// The cube straight ahead of the pelvis (wrists at ±0.2 m), its goal 0.6 m to the left: the
@@ -597,7 +632,7 @@ mod tests {
         }
         let (walk, reach, w) = box_push(&obs, 0.0, false, &mut approach);
         assert_eq!((walk, w), ([0.0; 3], 1.0));
-        assert_eq!(reach, push_reach(&obs, 0.0, 0.0));
+        assert_eq!(reach, push_reach(&obs, 0.0, 0.0, PUSH_X_BIAS));
         // A push whose midpoint lies near the pelvis starts at once; a new episode restarts.
         obs[0..3].copy_from_slice(&[0.0, -0.2, 0.0]);
         assert_eq!(box_push(&obs, 0.0, true, &mut approach).2, 1.0);
@@ -677,12 +712,28 @@ mod tests {
             obs[6] = cube_x_at(cube_x);
             obs
         };
-        assert_eq!(box_push_episode(&row(-0.2, 0.64)), (true, 0.0));
-        assert_eq!(box_push_episode(&row(0.2, 0.64)), (false, 0.0));
-        assert_eq!(box_push_episode(&row(0.2, TABLE_NEAR_EDGE_X + 0.01)), (false, PUSH_EDGE_SHIFT));
+        let shift = |obs: &[f32]| box_push_episode(obs).1.shift_x;
+        assert!(box_push_episode(&row(-0.2, 0.64)).0 && !box_push_episode(&row(0.2, 0.64)).0);
+        assert_eq!((shift(&row(0.2, 0.64)), shift(&row(0.2, TABLE_NEAR_EDGE_X + 0.01))), (0.0, PUSH_EDGE_SHIFT));
+        let close = |a: f32, b: f32| (a - b).abs() < 1e-5;
+        // A cube far from the edge: no shift, and the x bias fades as the cube nears its goal's x,
+        // turning the other way past it.
+        let mut obs = row(0.2, 0.64);
+        obs[0] = -0.08; // the goal 8 cm further forward
+        let aim = box_push_episode(&obs).1;
+        assert_eq!(aim.now(&obs), (0.0, PUSH_X_BIAS));
+        obs[0] = -0.5 * PUSH_X_BIAS_FADE;
+        assert!(close(aim.now(&obs).1, 0.5 * PUSH_X_BIAS));
+        obs[0] = 0.1;
+        assert_eq!(aim.now(&obs).1, -PUSH_X_BIAS);
+        // A cube at the edge: shifted, and more so when it slides towards the robot.
+        let mut obs = row(0.2, TABLE_NEAR_EDGE_X + 0.02);
+        let aim = box_push_episode(&obs).1;
+        assert!(close(aim.now(&obs).0, PUSH_EDGE_SHIFT + PUSH_EDGE_GAIN * (PUSH_EDGE_MARGIN - 0.02)));
+        obs[0] -= 0.02; // it moved 2 cm closer to the robot (and its goal stayed put)
+        assert!(close(aim.now(&obs).0, PUSH_EDGE_SHIFT + PUSH_EDGE_GAIN * PUSH_EDGE_MARGIN));
         // The shift moves the push's aim forward.
-        let obs = row(0.2, 0.56);
-        let (plain, shifted) = (push_reach(&obs, 0.0, 0.0), push_reach(&obs, 0.0, PUSH_EDGE_SHIFT));
+        let (plain, shifted) = (push_reach(&obs, 0.0, 0.0, 0.0), push_reach(&obs, 0.0, PUSH_EDGE_SHIFT, 0.0));
         assert!(plain != shifted, "{plain:?}");
     }
 
