@@ -3,8 +3,9 @@
 //! alone, over today's frozen skills. It is the ceiling check of the skills: if a script cannot
 //! solve a task, no blender trained over the same skills will either (issue 10).
 //!
-//! Both scripts drive walking and reaching through the same composition as a learned blender
-//! ([`Blender::compose`]); they only replace its network.
+//! The scripts drive walking and reaching through the same composition as a learned blender
+//! ([`Blender::compose`]); they only replace its network. BoxPush's also runs pushes to the left
+//! in the mirror (`PUSH_MIRROR_LEFT`), which a learned blender over the same skills cannot do.
 
 use std::path::Path;
 
