@@ -193,9 +193,7 @@ def main() -> None:
     # the pelvis; the table's near edge is TABLE_EDGE_X ahead of it.
     cube_x_seen = REST_WRIST_X - 0.5 * (env.obs[:, 3] + env.obs[:, 6])
     goal_shift = np.where(cube_x_seen - TABLE_EDGE_X < a.edge_margin, a.edge_shift, 0.0)
-    start_seen = env.obs[:, 0:3].copy()  # cube − goal at the start, as the script sees it
-    if a.mirror:
-        start_seen[mirrored, 1] *= -1
+    start_x = env.obs[:, 0].copy()  # cube − goal in x at the start (the mirror keeps x)
     for t in range(env.max_episode_length):
         real_obs, state = env.obs.copy(), env.state()
         obs = real_obs.copy()
@@ -209,7 +207,7 @@ def main() -> None:
                 x_bias *= float(np.clip((goal_shift[i] - o[0]) / a.x_bias_scale, a.x_bias_low, 1.0))
             # The cube's place now: where it started (seen at the start) plus how far it has moved,
             # which the goal's fixed place gives: (cube − goal) now − (cube − goal) at the start.
-            cube_x_now = cube_x_seen[i] + o[0] - start_seen[i, 0]
+            cube_x_now = cube_x_seen[i] + o[0] - start_x[i]
             dyn_shift = a.edge_gain * max(0.0, a.edge_margin - (cube_x_now - TABLE_EDGE_X))
             hand, reach, behind, shortfall = push(o, yaw, x_bias, a.keep_away, a.approach_x_bias, boost[i], shift[i],
                                                   goal_shift[i] + dyn_shift, a.aligned)

@@ -333,7 +333,7 @@ impl ScriptedBlender {
             actions[r * j..(r + 1) * j].copy_from_slice(&m);
             for i in 0..k {
                 let w = &mut weights[(r * k + i) * j..(r * k + i + 1) * j];
-                let mirrored: Vec<f32> = h1::MIRROR_PERM.iter().map(|&p| w[p]).collect();
+                let mirrored: [f32; h1::NUM_JOINTS] = std::array::from_fn(|jj| w[h1::MIRROR_PERM[jj]]);
                 w.copy_from_slice(&mirrored);
             }
             mirror_subgoals(&mut subgoals[r * ng..(r + 1) * ng]);
