@@ -92,6 +92,7 @@ def test_blender_smoke_run_exports_its_skills(tmp_path):
     assert [p for p in cfg_skills] == [str((out / "skills" / s).resolve()) for s in ("h1_walking", "h1_reaching")]
     assert [s["name"] for s in blend["skills"]] == ["h1_walking", "h1_reaching"]
     assert meta["action_dim"] == 3 + 6 + 2 * 19 and blend["task_goal_dim"] == 9
+    assert blend["mirror"] == "left_pushes", "BoxPush's blender runs left pushes in the mirror (configs.py)"
     for s in blend["skills"]:
         assert (out / "policy" / s["dir"] / "policy.safetensors").is_file()
     # The exported blender composes the same actions as the trained torch model.

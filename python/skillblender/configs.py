@@ -91,9 +91,12 @@ BLENDER = {
 GOAL_PASSTHROUGH = {"far_reach": {"skill": "h1_reaching", "goal": [0, 6]},
                     "box_push": {"skill": "h1_reaching", "goal": [3, 9]}}
 
-# Per-task differences from BLENDER (none today). Every task env of the binding trains with
-# BLENDER, so a new task needs no entry here.
-TASK_SETTINGS: dict[str, dict] = {}
+# Per-task differences from BLENDER. Every task env of the binding trains with BLENDER, so a new
+# task needs no entry here.
+# - BoxPush's blender runs pushes to the left as the mirror image of pushes to the right (as its
+#   script does): the reaching skill pushes well only with its left hand (skillblender/mirror.py).
+#   `--set mirror=none` trains without it.
+TASK_SETTINGS: dict[str, dict] = {"box_push": {"mirror": "left_pushes"}}
 
 
 def _merge(base: dict, extra: dict) -> dict:

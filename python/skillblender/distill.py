@@ -44,6 +44,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="give the network extra units that carry the task goal into a skill's subgoal from the "
                         "start (configs.GOAL_PASSTHROUGH: FarReach's wrist − target into reaching's; "
                         "skillblender.hierarchical.init_goal_passthrough)")
+    p.add_argument("--mirror", metavar="RULE",
+                   help="run these episodes in the mirror (skillblender/mirror.py): left_pushes, or none; default: "
+                        "the task's config (BoxPush: left_pushes, as its script)")
     p.add_argument("--threads", type=int, default=None, help="simulator threads (default: all cores)")
     return p
 
@@ -93,6 +96,8 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     cfg = train_config(a.task)
     cfg["num_envs"] = a.num_envs
+    if a.mirror is not None:
+        cfg["mirror"] = a.mirror
     passthrough = None
     if a.goal_passthrough:
         from .configs import GOAL_PASSTHROUGH

@@ -62,6 +62,10 @@ def policy_module(policy_dir: Path):
     blend = net.meta.get("blend")
     if blend is None:
         return top, ["actions"]
+    if blend.get("mirror"):
+        # The mirror keeps per-rollout state (each episode's decision), which one ONNX graph does not.
+        raise ValueError(f"{policy_dir} runs episodes in the mirror ({blend['mirror']}): ONNX export covers "
+                         "blenders without one (crates/sb-blend/src/mirror.rs)")
     skills = nn.ModuleList()
     specs = []
     for s in blend["skills"]:

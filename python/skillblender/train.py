@@ -158,6 +158,19 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
             raise CliError(f"--init-from {cfg['actor']['base']} is a {base.meta['env']} blender, not {name}")
         cfg["actor"]["skills"] = base.skill_dirs
         cfg["actor"]["task_goal_dim"] = base.meta["blend"]["task_goal_dim"]
+        # The correction acts in the world its base sees: mirrored or not, as the base was trained.
+        cfg["mirror"] = base.meta["blend"].get("mirror")
+    if cfg.get("mirror") in (None, "none"):
+        cfg.pop("mirror", None)
+    elif workers:
+        raise CliError("a blender with a mirror runs it in this process: it does not run with --workers")
+    else:
+        from .mirror import MirroredEpisodes
+
+        try:
+            env = MirroredEpisodes(env, cfg["mirror"])
+        except (KeyError, ValueError) as e:  # an unknown rule, or one of another task
+            raise CliError(f"mirror: {e}") from None
     if is_task(name) and "skills" not in cfg["actor"]:
         # A new blender run copies its frozen skills into the run: resuming or exporting it later
         # uses exactly these, whatever happens to assets/policies meanwhile.
@@ -249,6 +262,10 @@ def warm_start(actor, policy_dir: Path, env) -> None:
         if not theirs.is_file() or theirs.read_bytes() != skill.files["policy.safetensors"]:
             raise CliError(f"--init-from {policy_dir} was not trained over the {skill.name} policy this run blends "
                            f"({skill.dir}); pass the same --skills-dir")
+    theirs, ours = p.meta.get("blend", {}).get("mirror"), getattr(env, "mirror_rule", None)
+    if theirs != ours:
+        raise CliError(f"--init-from {policy_dir} runs with the mirror {theirs or 'none'}, this run with "
+                       f"{ours or 'none'} (--set mirror=...)")
     linears = [m for m in actor.mlp if isinstance(m, torch.nn.Linear)]
     if [linears[0].in_features] + [layer.out_features for layer in linears] != p.meta["layers"]:
         raise CliError(f"--init-from {policy_dir} has layers {p.meta['layers']}, the config builds others")

@@ -6,6 +6,7 @@
 use std::cell::Cell;
 use std::path::Path;
 
+use crate::mirror::{EpisodeMirror, MirrorRule};
 use crate::policy::{Policy, PolicyError};
 
 thread_local! {
@@ -16,6 +17,8 @@ thread_local! {
     /// borrowed cell.
     static NET_OUT: Cell<Vec<f32>> = const { Cell::new(Vec::new()) };
     static SKILL_IO: Cell<(Vec<f32>, Vec<f32>)> = const { Cell::new((Vec::new(), Vec::new())) };
+    /// What a blender with a mirror sees (its mirrored rows mirrored).
+    static SEEN: Cell<Vec<f32>> = const { Cell::new(Vec::new()) };
 }
 
 /// `buf` resized to `n` values (contents unspecified; callers overwrite them).
@@ -137,6 +140,8 @@ pub struct BlendedPolicy {
     pub net: Policy,
     pub blender: Blender,
     pub skill_names: Vec<String>,
+    /// The episodes it runs in the mirror (`blend.mirror`), if any.
+    pub mirror: Option<EpisodeMirror>,
 }
 
 impl BlendedPolicy {
@@ -175,14 +180,55 @@ impl BlendedPolicy {
         {
             return Err(sidecar(format!("skill {} needs more shared observations than the task has", s.1.name)));
         }
-        Ok(Self { net, blender, skill_names: meta.skills.iter().map(|s| s.name.clone()).collect() })
+        let mirror = match &meta.mirror {
+            None => None,
+            Some(name) => {
+                let rule = MirrorRule::from_name(name).ok_or_else(|| sidecar(format!("unknown mirror `{name}`")))?;
+                let Some(sb_sim::envs::EnvKind::Task(task)) = sb_sim::envs::EnvKind::from_name(&net.meta.env) else {
+                    return Err(sidecar(format!("a mirror needs a task blender, not {}", net.meta.env)));
+                };
+                let mirror = EpisodeMirror::new(rule, task).map_err(sidecar)?;
+                if mirror.obs_dim() != net.meta.obs_dim {
+                    return Err(sidecar(format!(
+                        "the mirror reads {} observations, the network {}",
+                        mirror.obs_dim(),
+                        net.meta.obs_dim
+                    )));
+                }
+                Some(mirror)
+            }
+        };
+        Ok(Self { net, blender, skill_names: meta.skills.iter().map(|s| s.name.clone()).collect(), mirror })
     }
 
-    /// Blended actions for `batch` task observations, with weights and subgoals in `trace`.
+    /// Blended actions for `batch` task observations, with weights and subgoals in `trace`. With
+    /// a mirror, one row per rollout, the same rollout in the same row at every call: the
+    /// mirrored episodes' rows are mirrored on the way in, their actions and trace on the way out.
     pub fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: BlendTrace) {
         let mut out = NET_OUT.take();
-        self.net.act(obs, batch, sized(&mut out, batch * self.blender.output_dim()));
-        self.blender.compose(&out, obs, batch, actions, trace);
+        let out_rows = sized(&mut out, batch * self.blender.output_dim());
+        match &self.mirror {
+            None => {
+                self.net.act(obs, batch, out_rows);
+                self.blender.compose(out_rows, obs, batch, actions, trace);
+            }
+            Some(mirror) => {
+                let mut seen = SEEN.take();
+                let seen_rows = sized(&mut seen, obs.len());
+                mirror.observe(obs, batch, seen_rows);
+                self.net.act(seen_rows, batch, out_rows);
+                let BlendTrace { weights, subgoals } = trace;
+                self.blender.compose(
+                    out_rows,
+                    seen_rows,
+                    batch,
+                    actions,
+                    BlendTrace { weights: &mut *weights, subgoals: &mut *subgoals },
+                );
+                mirror.restore(actions, batch, Some(BlendTrace { weights, subgoals }));
+                SEEN.set(seen);
+            }
+        }
         NET_OUT.set(out);
     }
 }

@@ -7,6 +7,7 @@
 //! - [`packed`]: the AVX-512 dense-layer kernel with weights packed at load time (used by `mlp`
 //!   where the CPU has it);
 //! - [`blend`]: the blender composition over frozen skills, and a task's exported blender;
+//! - [`mirror`]: episodes run as their mirror image (BoxPush pushes to the left);
 //! - [`scripted`]: a hand-written blender per task over the shipped skills (the skills' ceiling
 //!   check);
 //! - [`eval`]: rollouts under the evaluation protocol with the paper's metrics;
@@ -15,12 +16,14 @@
 pub mod blend;
 pub mod eval;
 pub mod mcap_log;
+pub mod mirror;
 pub mod mlp;
 pub mod packed;
 pub mod policy;
 pub mod scripted;
 
 pub use blend::{BlendSkill, BlendTrace, BlendedPolicy, Blender, Weighting};
+pub use mirror::{EpisodeMirror, MirrorRule};
 pub use mlp::Mlp;
 pub use policy::{Policy, PolicyError, PolicyMeta};
 pub use scripted::ScriptedBlender;

@@ -48,6 +48,9 @@ pub struct BlendMeta {
     pub weighting: String,
     pub task_goal_dim: usize,
     pub num_joints: usize,
+    /// Which episodes the blender runs in the mirror (`left_pushes`, crate::mirror); none if absent.
+    #[serde(default)]
+    pub mirror: Option<String>,
 }
 
 /// The sidecar (docs/policy-format.md).

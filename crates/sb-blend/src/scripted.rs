@@ -5,16 +5,16 @@
 //!
 //! The scripts drive walking and reaching through the same composition as a learned blender
 //! ([`Blender::compose`]); they only replace its network. BoxPush's also runs pushes to the left
-//! in the mirror (`PUSH_MIRROR_LEFT`), which a learned blender over the same skills cannot do.
+//! in the mirror (`PUSH_MIRROR_LEFT`, [`crate::mirror`]).
 
 use std::path::Path;
 
 use sb_sim::envs::tasks::TABLE_NEAR_EDGE_X;
 use sb_sim::envs::{obs_layout, EnvKind, Skill, Task};
-use sb_sim::h1;
 use sb_sim::{Rotation, Vector};
 
 use crate::blend::{BlendSkill, BlendTrace, Blender, Weighting};
+use crate::mirror::{EpisodeMirror, MirrorRule};
 use crate::policy::{Policy, PolicyError};
 
 /// Weight logit that makes a skill's softmax share 0 or 1 to within e⁻³⁰.
@@ -82,8 +82,8 @@ const PUSH_STEP_STOP: f32 = 0.12;
 const PUSH_STEP_MAX: u32 = 60;
 const PUSH_WALK_GAIN: f32 = 1.5;
 /// A push to the left (+y, the right hand's) runs as the mirror image of a push to the right: the
-/// script and both skills see the mirrored observation ([`ScriptedBlender::mirror_box_push_obs`]),
-/// and the joints get the mirrored action. The robot and the scene are symmetric; the reaching
+/// script and both skills see the mirrored observation ([`EpisodeMirror`]), and the joints get
+/// the mirrored action. The robot and the scene are symmetric; the reaching
 /// skill is not: it pushes with its left hand far better than with its right (session 20). So
 /// every push is one the strong hand makes. In `bench/box_push_compose.py` (100 rollouts, seeds
 /// 1 / 2) the mirror takes the script from 0.0669 / 0.0580 to 0.0588 / 0.0543 m; with
@@ -112,8 +112,9 @@ pub struct ScriptedBlender {
     /// Index of the gait clock (sin, cos) in the task observation, if the task observes one:
     /// it reads exactly (0, 1) at the first step of an episode.
     clock_at: Option<usize>,
-    layout: Vec<(&'static str, std::ops::Range<usize>)>,
     obs_dim: usize,
+    /// BoxPush: the episodes that run in the mirror (`PUSH_MIRROR_LEFT`).
+    mirror: Option<EpisodeMirror>,
     /// Per rollout (row of the batch), where its approach to the current target stands.
     rows: std::sync::Mutex<Vec<Approach>>,
 }
@@ -126,8 +127,6 @@ struct Approach {
     last_goal: [f32; 6],
     phase: Phase,
     push: PushPhase,
-    /// BoxPush: this episode runs in the mirror (`PUSH_MIRROR_LEFT`).
-    mirrored: bool,
     /// BoxPush: where the push aims, fixed at the episode's first step.
     aim: PushAim,
 }
@@ -180,7 +179,6 @@ impl Default for Approach {
             last_goal: [f32::INFINITY; 6],
             phase: Phase::Walk { near_steps: 0 },
             push: PushPhase::Push,
-            mirrored: false,
             // Far from the edge, the goal not shifted: the full x bias until the cube nears its goal.
             aim: PushAim { cube_x: f32::INFINITY, to_goal_x: 0.0, shift_x: 0.0 },
         }
@@ -260,7 +258,8 @@ impl ScriptedBlender {
             yaw_at: euler.1.end - 1,
             clock_at,
             obs_dim: layout.last().expect("a layout").1.end,
-            layout,
+            mirror: (task == Task::BoxPush && PUSH_MIRROR_LEFT)
+                .then(|| EpisodeMirror::new(MirrorRule::LeftPushes, task).expect("BoxPush observes its gait clock")),
             rows: std::sync::Mutex::new(vec![]),
         })
     }
@@ -297,21 +296,18 @@ impl ScriptedBlender {
     /// BoxPush runs mirrored episodes in the mirror (`PUSH_MIRROR_LEFT`): their rows are mirrored
     /// on the way in, their actions, weights and subgoals on the way out.
     pub fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: BlendTrace) {
-        let (od, d, j) = (self.blender.output_dim(), self.obs_dim, self.blender.num_joints);
+        let (od, d) = (self.blender.output_dim(), self.obs_dim);
         let mut out = vec![0.0; batch * od];
         let mut seen = obs.to_vec(); // what the script and the skills see
+        if let Some(mirror) = &self.mirror {
+            mirror.observe(obs, batch, &mut seen);
+        }
         let mut rows = self.rows.lock().unwrap_or_else(|e| e.into_inner());
         rows.resize(batch, Approach::default());
         for (r, approach) in rows.iter_mut().enumerate() {
-            let row = &obs[r * d..(r + 1) * d];
-            let start = self.episode_start(row);
-            if self.task == Task::BoxPush {
-                if start {
-                    (approach.mirrored, approach.aim) = box_push_episode(row);
-                }
-                if approach.mirrored {
-                    self.mirror_box_push_obs(row, &mut seen[r * d..(r + 1) * d]);
-                }
+            let start = self.episode_start(&obs[r * d..(r + 1) * d]);
+            if self.task == Task::BoxPush && start {
+                approach.aim = box_push_aim(&obs[r * d..(r + 1) * d]);
             }
             self.script(&seen[r * d..(r + 1) * d], start, approach, &mut out[r * od..(r + 1) * od]);
         }
@@ -323,65 +319,18 @@ impl ScriptedBlender {
             actions,
             BlendTrace { weights: &mut *weights, subgoals: &mut *subgoals },
         );
-        let (k, ng) = (self.blender.skills.len(), self.blender.subgoal_dim());
-        for (r, approach) in rows.iter().enumerate() {
-            if !approach.mirrored {
-                continue;
-            }
-            let mut m = [0.0; h1::NUM_JOINTS];
-            h1::mirror_joints(&actions[r * j..(r + 1) * j], &mut m);
-            actions[r * j..(r + 1) * j].copy_from_slice(&m);
-            for i in 0..k {
-                let w = &mut weights[(r * k + i) * j..(r * k + i + 1) * j];
-                let mirrored: [f32; h1::NUM_JOINTS] = std::array::from_fn(|jj| w[h1::MIRROR_PERM[jj]]);
-                w.copy_from_slice(&mirrored);
-            }
-            mirror_subgoals(&mut subgoals[r * ng..(r + 1) * ng]);
-        }
-    }
-
-    /// A BoxPush observation row as the mirror image of its world would give it (the reflection
-    /// about the world's x–z plane, which maps the table and the cube's range onto themselves):
-    /// y flips, the hands swap, the gait clock moves half a cycle (the other foot leads), the
-    /// joints mirror (`h1::mirror_joints`), roll and yaw change sign (as do ωx and ωz).
-    fn mirror_box_push_obs(&self, obs: &[f32], out: &mut [f32]) {
-        let flip_y = |v: &[f32], to: &mut [f32]| to.copy_from_slice(&[v[0], -v[1], v[2]]);
-        for (name, r) in &self.layout {
-            let (src, dst) = (&obs[r.clone()], &mut out[r.clone()]);
-            match *name {
-                // [cube − goal | left wrist − cube | right wrist − cube], world frame.
-                "goal" => {
-                    flip_y(&src[0..3], &mut dst[0..3]);
-                    flip_y(&src[6..9], &mut dst[3..6]);
-                    flip_y(&src[3..6], &mut dst[6..9]);
-                }
-                "clock" => dst.iter_mut().zip(src).for_each(|(d, s)| *d = -s),
-                "dof_pos" | "dof_vel" | "last_action" => h1::mirror_joints(src, dst),
-                "base_ang_vel" | "base_euler" => dst.copy_from_slice(&[-src[0], src[1], -src[2]]),
-                other => unreachable!("BoxPush observes no `{other}` block"),
-            }
+        if let Some(mirror) = &self.mirror {
+            mirror.restore(actions, batch, Some(BlendTrace { weights, subgoals }));
         }
     }
 }
 
-/// BoxPush, at an episode's first step: whether it runs in the mirror (a push to the left,
-/// `PUSH_MIRROR_LEFT`), and where its push aims (`PUSH_EDGE_MARGIN`). Mirroring keeps x, so
-/// either frame's row gives the same aim.
-fn box_push_episode(obs: &[f32]) -> (bool, PushAim) {
-    let mirrored = PUSH_MIRROR_LEFT && obs[1] < 0.0; // cube − goal: the goal lies to the left
+/// BoxPush, at an episode's first step: where its push aims (`PUSH_EDGE_MARGIN`). Mirroring keeps
+/// x, so either frame's row gives the same aim.
+fn box_push_aim(obs: &[f32]) -> PushAim {
     let cube_x = REST_WRIST_X - 0.5 * (obs[3] + obs[6]); // wrist − cube, x, both hands
     let shift_x = if cube_x - TABLE_NEAR_EDGE_X < PUSH_EDGE_MARGIN { PUSH_EDGE_SHIFT } else { 0.0 };
-    (mirrored, PushAim { cube_x, to_goal_x: obs[0], shift_x })
-}
-
-/// This script's subgoals [walking (2·vx, 2·vy, ωz) | reaching: left, right wrist − target,
-/// heading frame] in the mirror: vy and ωz change sign, the hands swap with y flipped.
-fn mirror_subgoals(g: &mut [f32]) {
-    g[1] = -g[1];
-    g[2] = -g[2];
-    let (left, right) = ([g[3], -g[4], g[5]], [g[6], -g[7], g[8]]);
-    g[3..6].copy_from_slice(&right);
-    g[6..9].copy_from_slice(&left);
+    PushAim { cube_x, to_goal_x: obs[0], shift_x }
 }
 
 /// Walking goal block (2·vx, 2·vy, ωz) for a body-frame command.
@@ -535,6 +484,8 @@ fn push_reach(obs: &[f32], yaw: f32, goal_shift_x: f32, x_bias: f32) -> [f32; 6]
 
 #[cfg(test)]
 mod tests {
+    use sb_sim::h1;
+
     use super::*;
 
     #[test]
@@ -663,8 +614,9 @@ mod tests {
         let script = box_push_script();
         let obs = box_push_row(&script, [0.01, -0.3, 0.02], [-0.3, 0.2, 0.04], [-0.28, -0.21, 0.03]);
         let (mut once, mut twice) = (vec![0.0; obs.len()], vec![0.0; obs.len()]);
-        script.mirror_box_push_obs(&obs, &mut once);
-        script.mirror_box_push_obs(&once, &mut twice);
+        let mirror = script.mirror.as_ref().expect("BoxPush mirrors");
+        mirror.mirror_obs(&obs, &mut once);
+        mirror.mirror_obs(&once, &mut twice);
         assert_eq!(twice, obs);
         assert_eq!(&once[0..9], &[0.01, 0.3, 0.02, -0.28, 0.21, 0.03, -0.3, -0.2, 0.04]);
         assert_eq!(&once[9..11], &[-0.0, -1.0], "the gait clock half a cycle on");
@@ -680,19 +632,19 @@ mod tests {
         // Short pushes (no side-step: reaching drives every joint, and reaching sees no clock).
         let left = box_push_row(&script, [0.0, -0.1, 0.0], [-0.3, 0.2, 0.04], [-0.28, -0.21, 0.03]);
         let mut right = vec![0.0; left.len()];
-        script.mirror_box_push_obs(&left, &mut right);
+        script.mirror.as_ref().expect("BoxPush mirrors").mirror_obs(&left, &mut right);
         right[9..11].copy_from_slice(&[0.0, 1.0]); // its own episode's start
         let (k, j, ng) = (2, h1::NUM_JOINTS, script.blender.subgoal_dim());
         let act = |row: &[f32]| {
             let script = box_push_script();
             let (mut actions, mut weights, mut subgoals) = (vec![0.0; j], vec![0.0; k * j], vec![0.0; ng]);
             script.act(row, 1, &mut actions, BlendTrace { weights: &mut weights, subgoals: &mut subgoals });
-            let approach = script.rows.lock().unwrap()[0];
-            (actions, weights, subgoals, approach)
+            let mirrored = script.mirror.as_ref().expect("BoxPush mirrors").mirrored()[0];
+            (actions, weights, subgoals, mirrored)
         };
-        let (a_left, w_left, g_left, approach) = act(&left);
-        let (a_right, _, g_right, _) = act(&right);
-        assert!(approach.mirrored);
+        let (a_left, w_left, g_left, mirrored_left) = act(&left);
+        let (a_right, _, g_right, mirrored_right) = act(&right);
+        assert!(mirrored_left && !mirrored_right);
         let mut mirrored = [0.0; h1::NUM_JOINTS];
         h1::mirror_joints(&a_right, &mut mirrored);
         for (jj, (a, b)) in a_left.iter().zip(&mirrored).enumerate() {
@@ -704,7 +656,7 @@ mod tests {
     }
 
     #[test]
-    fn box_push_episodes_mirror_left_pushes_and_aim_cubes_at_the_table_edge_further_forward() {
+    fn box_push_episodes_aim_cubes_at_the_table_edge_further_forward() {
         let cube_x_at = |x: f32| -(x - REST_WRIST_X); // wrist − cube, x, for a cube at x
         let row = |to_goal_y: f32, cube_x: f32| {
             let mut obs = vec![0.0; 9];
@@ -713,15 +665,14 @@ mod tests {
             obs[6] = cube_x_at(cube_x);
             obs
         };
-        let shift = |obs: &[f32]| box_push_episode(obs).1.shift_x;
-        assert!(box_push_episode(&row(-0.2, 0.64)).0 && !box_push_episode(&row(0.2, 0.64)).0);
+        let shift = |obs: &[f32]| box_push_aim(obs).shift_x;
         assert_eq!((shift(&row(0.2, 0.64)), shift(&row(0.2, TABLE_NEAR_EDGE_X + 0.01))), (0.0, PUSH_EDGE_SHIFT));
         let close = |a: f32, b: f32| (a - b).abs() < 1e-5;
         // A cube far from the edge: no shift, and the x bias fades as the cube nears its goal's x,
         // turning the other way past it.
         let mut obs = row(0.2, 0.64);
         obs[0] = -0.08; // the goal 8 cm further forward
-        let aim = box_push_episode(&obs).1;
+        let aim = box_push_aim(&obs);
         assert_eq!(aim.now(&obs), (0.0, PUSH_X_BIAS));
         obs[0] = -0.5 * PUSH_X_BIAS_FADE;
         assert!(close(aim.now(&obs).1, 0.5 * PUSH_X_BIAS));
@@ -729,7 +680,7 @@ mod tests {
         assert_eq!(aim.now(&obs).1, -PUSH_X_BIAS);
         // A cube at the edge: shifted, and more so when it slides towards the robot.
         let mut obs = row(0.2, TABLE_NEAR_EDGE_X + 0.02);
-        let aim = box_push_episode(&obs).1;
+        let aim = box_push_aim(&obs);
         assert!(close(aim.now(&obs).0, PUSH_EDGE_SHIFT + PUSH_EDGE_GAIN * (PUSH_EDGE_MARGIN - 0.02)));
         obs[0] -= 0.02; // it moved 2 cm closer to the robot (and its goal stayed put)
         assert!(close(aim.now(&obs).0, PUSH_EDGE_SHIFT + PUSH_EDGE_GAIN * PUSH_EDGE_MARGIN));

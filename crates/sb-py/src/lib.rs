@@ -501,10 +501,84 @@ impl ScriptedBlender {
     }
 }
 
+/// Episodes run in the mirror (crates/sb-blend/src/mirror.rs): each row (one rollout, in the
+/// same row at every call) decides at its episode's first step whether the controller sees the
+/// mirror image of its world, and keeps the decision for the episode.
+#[pyclass(module = "skillblender._native")]
+struct EpisodeMirror {
+    inner: sb_blend::EpisodeMirror,
+}
+
+#[pymethods]
+impl EpisodeMirror {
+    #[new]
+    fn new(task: &str, rule: &str) -> PyResult<Self> {
+        let Some(EnvKind::Task(t)) = EnvKind::from_name(task) else {
+            return Err(PyKeyError::new_err(format!("unknown task `{task}`")));
+        };
+        let Some(r) = sb_blend::MirrorRule::from_name(rule) else {
+            let known: Vec<&str> = sb_blend::MirrorRule::ALL.iter().map(|r| r.name()).collect();
+            return Err(PyValueError::new_err(format!("unknown mirror `{rule}` (known: {})", known.join(", "))));
+        };
+        Ok(Self { inner: sb_blend::EpisodeMirror::new(r, t).map_err(PyValueError::new_err)? })
+    }
+
+    #[getter]
+    fn rule(&self) -> &'static str {
+        self.inner.rule.name()
+    }
+
+    /// Per row: its episode runs in the mirror (as of the last `observe`).
+    #[getter]
+    fn mirrored(&self) -> Vec<bool> {
+        self.inner.mirrored()
+    }
+
+    /// Task observations (batch × obs_dim) → what the controller sees (a new array): decides for
+    /// the rows at an episode's first step, mirrors the mirrored rows.
+    fn observe<'py>(&self, py: Python<'py>, obs: PyReadonlyArray2<'py, f32>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let (batch, dim) = (obs.shape()[0], obs.shape()[1]);
+        if dim != self.inner.obs_dim() {
+            return Err(PyValueError::new_err(format!(
+                "obs has {dim} columns, the task observes {}",
+                self.inner.obs_dim()
+            )));
+        }
+        let x = obs.as_slice().map_err(|_| PyValueError::new_err("obs must be C-contiguous"))?;
+        let mut seen = vec![0.0; x.len()];
+        self.inner.observe(x, batch, &mut seen);
+        Array2::from_shape_vec((batch, dim), seen)
+            .map_err(|e| PyValueError::new_err(e.to_string()))
+            .map(|a| a.into_pyarray(py))
+    }
+
+    /// Joint actions the controller gave (batch × 19, in what it saw) → the world's (a new array).
+    fn restore<'py>(
+        &self,
+        py: Python<'py>,
+        actions: PyReadonlyArray2<'py, f32>,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let (batch, j) = (actions.shape()[0], actions.shape()[1]);
+        if j != sb_sim::h1::NUM_JOINTS || batch != self.inner.mirrored().len() {
+            return Err(PyValueError::new_err(format!(
+                "actions must be {} × {}, one row per observed row; got {batch} × {j}",
+                self.inner.mirrored().len(),
+                sb_sim::h1::NUM_JOINTS
+            )));
+        }
+        let mut a = actions.as_slice().map_err(|_| PyValueError::new_err("actions must be C-contiguous"))?.to_vec();
+        self.inner.restore(&mut a, batch, None);
+        Array2::from_shape_vec((batch, j), a)
+            .map_err(|e| PyValueError::new_err(e.to_string()))
+            .map(|a| a.into_pyarray(py))
+    }
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<VecEnv>()?;
     m.add_class::<ScriptedBlender>()?;
+    m.add_class::<EpisodeMirror>()?;
     m.add_function(wrap_pyfunction!(list_envs, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(env_spec, m)?)?;

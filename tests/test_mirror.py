@@ -1,0 +1,55 @@
+"""Episodes run in the mirror (skillblender/mirror.py, crates/sb-blend/src/mirror.rs)."""
+import numpy as np
+import pytest
+import skillblender as sb
+from skillblender.mirror import MirroredEpisodes
+
+
+def test_every_push_reads_as_one_to_the_right_and_the_robot_gets_the_mirrored_action():
+    raw = sb.make("box_push", 12, seed=2, threads=1)
+    env = MirroredEpisodes(sb.make("box_push", 12, seed=2, threads=1), "left_pushes")
+    raw.reset()
+    obs, _ = env.reset()
+    left = raw.obs[:, 1] < 0  # cube − goal y: the goal lies to the left
+    assert 0 < left.sum() < 12, "the draw holds pushes both ways"
+    assert np.array_equal(env.mirrored, left)
+    assert (obs[:, 1] >= 0).all(), "seen in the mirror, every push goes to the right"
+    assert np.array_equal(obs[~left], raw.obs[~left]) and np.array_equal(obs[left, 1], -raw.obs[left, 1])
+    # Same seed, same world: the wrapped env steps the robot with the mirror image of the actions
+    # given for the mirrored envs.
+    rng = np.random.default_rng(0)
+    for _ in range(5):
+        a = rng.uniform(-0.5, 0.5, (12, 19)).astype(np.float32)
+        world = a.copy()
+        world[left] = sb._native.H1_MIRROR_SIGN * a[left][:, sb._native.H1_MIRROR_PERM]
+        raw.step(world)
+        env.step(a)
+        assert np.array_equal(env.env.obs, raw.obs)
+    assert np.array_equal(env.mirrored, left), "an episode keeps its decision"
+
+
+def test_a_mirror_refuses_other_tasks_and_unknown_rules():
+    with pytest.raises(ValueError, match="applies to box_push"):
+        MirroredEpisodes(sb.make("far_reach", 2, seed=0, threads=1), "left_pushes")
+    with pytest.raises(ValueError, match="unknown mirror"):
+        MirroredEpisodes(sb.make("box_push", 2, seed=0, threads=1), "right_pushes")
+    m = sb._native.EpisodeMirror("box_push", "left_pushes")
+    with pytest.raises(ValueError, match="columns"):
+        m.observe(np.zeros((2, 5), np.float32))
+
+
+def test_a_blender_continues_only_in_the_world_it_was_trained_in(tmp_path, capsys):
+    from skillblender.paths import policies_dir
+    from skillblender.train import main as train_main
+
+    shipped = policies_dir() / "box_push"  # trained without the mirror
+    args = ["task", "box_push", "--init-from", str(shipped), "--skills-dir", str(shipped / "skills"),
+            "--iterations", "1", "--num-envs", "4", "--threads", "1", "--torch-threads", "1"]
+    with pytest.raises(SystemExit) as e:
+        train_main([*args, "--out", str(tmp_path / "mirrored")])
+    assert e.value.code != 0 and "mirror" in capsys.readouterr().err
+    assert not (tmp_path / "mirrored" / "checkpoint.pt").exists()
+    train_main([*args, "--out", str(tmp_path / "plain"), "--set", "mirror=none"])
+    import json
+
+    assert "mirror" not in json.loads((tmp_path / "plain" / "policy" / "policy.json").read_text())["blend"]
