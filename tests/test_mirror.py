@@ -39,17 +39,24 @@ def test_a_mirror_refuses_other_tasks_and_unknown_rules():
 
 
 def test_a_blender_continues_only_in_the_world_it_was_trained_in(tmp_path, capsys):
+    import json
+
+    from skillblender.onnx_export import export_onnx
     from skillblender.paths import policies_dir
     from skillblender.train import main as train_main
 
-    shipped = policies_dir() / "box_push"  # trained without the mirror
+    shipped = policies_dir() / "box_push"  # trained with the mirror
+    assert json.loads((shipped / "policy.json").read_text())["blend"]["mirror"] == "left_pushes"
     args = ["task", "box_push", "--init-from", str(shipped), "--skills-dir", str(shipped / "skills"),
-            "--iterations", "1", "--num-envs", "4", "--threads", "1", "--torch-threads", "1"]
+            "--iterations", "1", "--num-envs", "4", "--threads", "1", "--torch-threads", "1",
+            "--set", "actor.hidden_dims=[518, 262, 134]"]  # its network carries the goal passthrough's units
     with pytest.raises(SystemExit) as e:
-        train_main([*args, "--out", str(tmp_path / "mirrored")])
+        train_main([*args, "--out", str(tmp_path / "plain"), "--set", "mirror=none"])
     assert e.value.code != 0 and "mirror" in capsys.readouterr().err
-    assert not (tmp_path / "mirrored" / "checkpoint.pt").exists()
-    train_main([*args, "--out", str(tmp_path / "plain"), "--set", "mirror=none"])
-    import json
-
-    assert "mirror" not in json.loads((tmp_path / "plain" / "policy" / "policy.json").read_text())["blend"]
+    assert not (tmp_path / "plain" / "checkpoint.pt").exists()
+    train_main([*args, "--out", str(tmp_path / "mirrored")])
+    assert json.loads((tmp_path / "mirrored" / "policy" / "policy.json").read_text())["blend"]["mirror"] == "left_pushes"
+    # One ONNX graph keeps no per-rollout decision: such a blender is refused, nothing written.
+    with pytest.raises(ValueError, match="mirror"):
+        export_onnx(shipped, tmp_path / "b.onnx")
+    assert not (tmp_path / "b.onnx").exists()

@@ -62,10 +62,6 @@ def policy_module(policy_dir: Path):
     blend = net.meta.get("blend")
     if blend is None:
         return top, ["actions"]
-    if blend.get("mirror"):
-        # The mirror keeps per-rollout state (each episode's decision), which one ONNX graph does not.
-        raise ValueError(f"{policy_dir} runs episodes in the mirror ({blend['mirror']}): ONNX export covers "
-                         "blenders without one (crates/sb-blend/src/mirror.rs)")
     skills = nn.ModuleList()
     specs = []
     for s in blend["skills"]:
@@ -93,6 +89,11 @@ def export_onnx(policy_dir, out_path=None) -> Path:
 
     policy_dir = Path(policy_dir)
     out = Path(out_path) if out_path else policy_dir / "policy.onnx"
+    mirror = load_policy(policy_dir).meta.get("blend", {}).get("mirror")
+    if mirror:
+        # The mirror keeps per-rollout state (each episode's decision), which one ONNX graph does not.
+        raise ValueError(f"{policy_dir} runs episodes in the mirror ({mirror}): ONNX export covers "
+                         "blenders without one (crates/sb-blend/src/mirror.rs)")
     module, outputs = policy_module(policy_dir)
     module.eval()
     obs_dim = load_policy(policy_dir).obs_dim

@@ -209,18 +209,25 @@ def replay(states: Path, out: Path, size) -> int:
 
 
 def torch_policy(directory):
-    """numpy obs → actions of the exported policy in `directory`; a blender with its frozen skills."""
+    """numpy obs → actions of the exported policy in `directory`; a blender with its frozen skills
+    (and its mirror, if it runs some episodes in the mirror: one rollout per row, every call)."""
     import torch
 
+    from . import _native
+    from .export import load_policy
     from .onnx_export import policy_module
 
     module, _ = policy_module(directory)
     module.eval()
+    meta = load_policy(directory).meta
+    mirror = _native.EpisodeMirror(meta["env"], meta["blend"]["mirror"]) if meta.get("blend", {}).get("mirror") else None
 
     def act(obs):
+        seen = mirror.observe(np.ascontiguousarray(obs, np.float32)) if mirror else obs
         with torch.inference_mode():
-            out = module(torch.from_numpy(np.ascontiguousarray(obs, np.float32)))
-        return (out[0] if isinstance(out, tuple) else out).numpy()
+            out = module(torch.from_numpy(np.ascontiguousarray(seen, np.float32)))
+        a = (out[0] if isinstance(out, tuple) else out).numpy()
+        return mirror.restore(np.ascontiguousarray(a)) if mirror else a
 
     return act
 

@@ -262,7 +262,9 @@ mod tests {
     #[test]
     fn a_mirrored_blender_acts_as_the_mirror_image_of_itself() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../assets/policies/box_push");
-        let plain = BlendedPolicy::load(&dir).expect("the shipped blender");
+        let mut plain = BlendedPolicy::load(&dir).expect("the shipped blender");
+        assert_eq!(plain.mirror.as_ref().map(|m| m.rule), Some(MirrorRule::LeftPushes), "shipped with the mirror");
+        plain.mirror = None;
         let mut with_mirror = BlendedPolicy::load(&dir).expect("the shipped blender");
         let m = box_push_mirror();
         let left = row(&m, [0.0, -0.2, 0.0], [0.0, 1.0]);
