@@ -47,7 +47,6 @@ from pathlib import Path
 import numpy as np
 import skillblender as sb
 import torch
-from skillblender import symmetry
 from skillblender.blend import blend_torch
 from skillblender.hierarchical import frozen_skills
 
@@ -100,14 +99,6 @@ def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_
         away = d / max(np.linalg.norm(d), 1e-9) * (keep_away - np.linalg.norm(d))
         reach[3 - 3 * hand:6 - 3 * hand] = rot_z(-away, -yaw)
     return hand, reach, behind, shortfall
-
-
-def mirror_task_obs(obs: torch.Tensor) -> torch.Tensor:
-    """BoxPush's observation [cube − goal 3 | wrist L − cube 3 | wrist R − cube 3 | clock 2 | proprio]
-    seen in the mirror (the x–z plane): y flips, the hands swap, the gait clock moves half a cycle."""
-    lin = obs.new_tensor(symmetry.LIN_SIGN)
-    head = [obs[:, 0:3] * lin, obs[:, 6:9] * lin, obs[:, 3:6] * lin, -obs[:, 9:11]]
-    return torch.cat(head + symmetry._actor_proprio(obs, 11, "box_push"), dim=1)
 
 
 def walk_speed(v: float, v_min: float = 0.3, v_max: float = 0.5) -> float:
@@ -187,8 +178,9 @@ def main() -> None:
     cube_start = env.state()["object_pos"][:, cube].copy()  # world; the table's near edge is at x 0.55
     boost, last_cube = np.zeros(n), env.obs[:, 0:2].copy()
     shift = np.zeros(n)  # the approach point's forward shift (`--approach-gain`)
-    # `--mirror`: decided once per rollout, from the push's direction at the start.
-    mirrored = (env.obs[:, 1] < 0) if a.mirror else np.zeros(n, bool)
+    # `--mirror`: the Rust script's mirror (crates/sb-blend/src/mirror.rs), decided once per
+    # rollout from the push's direction at the start.
+    mirror = sb._native.EpisodeMirror("box_push", "left_pushes") if a.mirror else None
     # The cube's place from the observation at the start: the rest wrists sit REST_WRIST_X ahead of
     # the pelvis; the table's near edge is TABLE_EDGE_X ahead of it.
     cube_x_seen = REST_WRIST_X - 0.5 * (env.obs[:, 3] + env.obs[:, 6])
@@ -196,9 +188,7 @@ def main() -> None:
     start_x = env.obs[:, 0].copy()  # cube − goal in x at the start (the mirror keeps x)
     for t in range(env.max_episode_length):
         real_obs, state = env.obs.copy(), env.state()
-        obs = real_obs.copy()
-        if mirrored.any():
-            obs[mirrored] = mirror_task_obs(torch.from_numpy(real_obs[mirrored])).numpy()
+        obs = mirror.observe(real_obs) if mirror else real_obs.copy()
         out = np.zeros((n, 3 + 6 + 2 * 19), np.float32)
         for i in range(n):
             o, yaw = obs[i], float(obs[i, yaw_at])
@@ -280,8 +270,8 @@ def main() -> None:
             out[i, 28:47] = np.where(on_reaching, SATURATED, -SATURATED)  # walking logits stay 0
         with torch.no_grad():
             actions, _, _ = blend_torch(torch.from_numpy(out), torch.from_numpy(obs), goal_dim, skills, 19)
-            if mirrored.any():
-                actions[mirrored] = symmetry._joints(actions[mirrored])
+            if mirror:
+                actions = torch.from_numpy(mirror.restore(actions.numpy()))
         obs = real_obs
         error_before = np.abs(obs[:, 0:3]).mean(axis=1)
         _, _, _, dones, info = env.step(actions.numpy())
