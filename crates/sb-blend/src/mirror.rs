@@ -50,12 +50,20 @@ impl MirrorRule {
     }
 }
 
+/// Whether a task observation row is its episode's first step: the gait clock (sin, cos) at
+/// `clock_at` reads exactly (0, 1) there and never again within one.
+pub fn first_step(row: &[f32], clock_at: usize) -> bool {
+    row[clock_at] == 0.0 && row[clock_at + 1] == 1.0
+}
+
 /// One task's mirror and every rollout's decision.
 pub struct EpisodeMirror {
     pub rule: MirrorRule,
     layout: Vec<(&'static str, Range<usize>)>,
     obs_dim: usize,
     clock_at: usize,
+    /// The task's skills in blending order, with their subgoal widths.
+    skills: Vec<(Skill, usize)>,
     /// Per rollout: its episode runs in the mirror.
     rows: Mutex<Vec<bool>>,
 }
@@ -71,17 +79,16 @@ impl EpisodeMirror {
             format!("{} observes no gait clock: its episodes' first steps cannot be told", task.name())
         })?;
         let obs_dim = layout.last().map_or(0, |(_, r)| r.end);
-        Ok(Self { rule, layout, obs_dim, clock_at, rows: Mutex::new(vec![]) })
+        let skills = task
+            .skills()
+            .iter()
+            .map(|s| Skill::from_name(s).map(|k| (k, k.goal_dim())).ok_or_else(|| format!("unknown skill {s}")))
+            .collect::<Result<_, _>>()?;
+        Ok(Self { rule, layout, obs_dim, clock_at, skills, rows: Mutex::new(vec![]) })
     }
 
     pub fn obs_dim(&self) -> usize {
         self.obs_dim
-    }
-
-    /// The first step of an episode: the gait clock reads exactly (0, 1) there and never again
-    /// within one.
-    pub fn episode_start(&self, row: &[f32]) -> bool {
-        row[self.clock_at] == 0.0 && row[self.clock_at + 1] == 1.0
     }
 
     /// Whether an episode whose first observation is `row` runs in the mirror.
@@ -100,7 +107,7 @@ impl EpisodeMirror {
         rows.resize(batch, false);
         for (r, mirrored) in rows.iter_mut().enumerate() {
             let (row, out) = (&obs[r * d..(r + 1) * d], &mut seen[r * d..(r + 1) * d]);
-            if self.episode_start(row) {
+            if first_step(row, self.clock_at) {
                 *mirrored = self.decide(row);
             }
             if *mirrored {
@@ -121,10 +128,7 @@ impl EpisodeMirror {
     pub fn restore(&self, actions: &mut [f32], batch: usize, trace: Option<BlendTrace>) {
         let j = h1::NUM_JOINTS;
         assert_eq!(actions.len(), batch * j, "action buffer size");
-        let skills = self.rule.task().skills();
-        let goal_dims: Vec<usize> =
-            skills.iter().map(|s| Skill::from_name(s).expect("a task names known skills").goal_dim()).collect();
-        let (k, ng) = (skills.len(), goal_dims.iter().sum::<usize>());
+        let (k, ng) = (self.skills.len(), self.skills.iter().map(|(_, d)| d).sum::<usize>());
         let rows = self.rows.lock().unwrap_or_else(|e| e.into_inner());
         let mut trace = trace;
         for (r, _) in rows.iter().enumerate().take(batch).filter(|(_, &m)| m) {
@@ -138,8 +142,8 @@ impl EpisodeMirror {
                     w.copy_from_slice(&mirrored);
                 }
                 let mut at = r * ng;
-                for (s, dim) in skills.iter().zip(&goal_dims) {
-                    mirror_subgoal(Skill::from_name(s).expect("known"), &mut subgoals[at..at + dim]);
+                for &(skill, dim) in &self.skills {
+                    mirror_subgoal(skill, &mut subgoals[at..at + dim]);
                     at += dim;
                 }
             }

@@ -14,7 +14,7 @@ use sb_sim::envs::{obs_layout, EnvKind, Skill, Task};
 use sb_sim::{Rotation, Vector};
 
 use crate::blend::{BlendSkill, BlendTrace, Blender, Weighting};
-use crate::mirror::{EpisodeMirror, MirrorRule};
+use crate::mirror::{first_step, EpisodeMirror, MirrorRule};
 use crate::policy::{Policy, PolicyError};
 
 /// Weight logit that makes a skill's softmax share 0 or 1 to within e⁻³⁰.
@@ -268,10 +268,9 @@ impl ScriptedBlender {
         self.obs_dim
     }
 
-    /// The first step of an episode: the gait clock reads exactly (0, 1) there and never again
-    /// within one.
+    /// The first step of an episode (`mirror::first_step`); never, for a task without a clock.
     fn episode_start(&self, obs: &[f32]) -> bool {
-        self.clock_at.is_some_and(|c| obs[c] == 0.0 && obs[c + 1] == 1.0)
+        self.clock_at.is_some_and(|c| first_step(obs, c))
     }
 
     /// The blender output for one observation row, given its rollout's approach state:

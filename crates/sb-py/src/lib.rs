@@ -559,10 +559,10 @@ impl EpisodeMirror {
         actions: PyReadonlyArray2<'py, f32>,
     ) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let (batch, j) = (actions.shape()[0], actions.shape()[1]);
-        if j != sb_sim::h1::NUM_JOINTS || batch != self.inner.mirrored().len() {
+        let observed = self.inner.mirrored().len();
+        if j != sb_sim::h1::NUM_JOINTS || batch != observed {
             return Err(PyValueError::new_err(format!(
-                "actions must be {} × {}, one row per observed row; got {batch} × {j}",
-                self.inner.mirrored().len(),
+                "actions must be {observed} × {}, one row per observed row; got {batch} × {j}",
                 sb_sim::h1::NUM_JOINTS
             )));
         }
