@@ -13,7 +13,10 @@ softmax weights) to output what the script outputs, on the states the network it
 
 Targets: the script's per-joint weights (cross-entropy against the network's softmax) and its
 subgoals (squared error, both clamped to the skills' subgoal ranges). The network carries no
-memory, so it has to read the script's phase (walking, standing, reaching) from the observation.
+memory, so it has to read the script's phase (walking, standing, reaching) from the observation;
+with `--feedback` it also reads its own previous weights and subgoals (skillblender/feedback.py),
+which tell it the phase it was in. An env driven by the script then feeds back the script's
+output, one driven by the network its own.
 """
 from __future__ import annotations
 
@@ -47,6 +50,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--mirror", metavar="RULE",
                    help="run these episodes in the mirror (skillblender/mirror.py): left_pushes, or none; default: "
                         "the task's config (BoxPush: left_pushes, as its script)")
+    p.add_argument("--feedback", action="store_true",
+                   help="the network also reads its own previous weights and subgoals (skillblender/feedback.py; "
+                        "tasks with a gait clock: box_push)")
     p.add_argument("--threads", type=int, default=None, help="simulator threads (default: all cores)")
     return p
 
@@ -84,7 +90,7 @@ def main(argv=None) -> int:
     from .configs import TASKS, train_config
     from .export import export_actor
     from .paths import policies_dir
-    from .train import _build
+    from .train import CliError, _build
 
     a = _parser().parse_args(argv)
     if not a.subgoal_weight > 0:
@@ -98,6 +104,8 @@ def main(argv=None) -> int:
     cfg["num_envs"] = a.num_envs
     if a.mirror is not None:
         cfg["mirror"] = a.mirror
+    if a.feedback:
+        cfg["feedback"] = True
     passthrough = None
     if a.goal_passthrough:
         from .configs import GOAL_PASSTHROUGH
@@ -108,7 +116,11 @@ def main(argv=None) -> int:
         passthrough = GOAL_PASSTHROUGH[a.task]
         k = passthrough["goal"][1] - passthrough["goal"][0]
         cfg["actor"]["hidden_dims"] = [h + k for h in cfg["actor"]["hidden_dims"]]
-    env, _, runner = _build(a.task, cfg, a.seed, a.threads, skills_dir, run_dir=out)
+    try:
+        env, _, runner = _build(a.task, cfg, a.seed, a.threads, skills_dir, run_dir=out)
+    except CliError as e:
+        raise SystemExit(f"distill: {e}") from None
+    od = getattr(env, "task_obs_dim", env.num_obs)  # the task observation; a feedback block after it
     actor = runner.alg.get_policy()
     teacher = _native.ScriptedBlender(a.task, str(skills_dir))
     if teacher.skill_names != [f.name for f in actor.frozen]:
@@ -116,6 +128,8 @@ def main(argv=None) -> int:
     from .blend import blend_torch
     from .teacher import imitation_loss
 
+    low = torch.cat([torch.full((s.goal_dim,), s.low) for s in actor.blend_skills])
+    high = torch.cat([torch.full((s.goal_dim,), s.high) for s in actor.blend_skills])
     opt = torch.optim.Adam(actor.mlp.parameters(), lr=a.lr)
     rng = np.random.default_rng(a.seed)
     data_obs, data_w, data_g = [], [], []
@@ -130,21 +144,31 @@ def main(argv=None) -> int:
         fell = 0
         for _ in range(a.steps):
             x = torch.from_numpy(obs)
-            expert_actions, w_star, g_star = teacher.act(obs)
+            expert_actions, w_star, g_star = teacher.act(np.ascontiguousarray(obs[:, :od]))
             if r == 0:
                 actor.obs_normalizer.train()
                 actor.obs_normalizer.update(x)
             with torch.no_grad():
                 out_net = actor.mlp(actor.obs_normalizer(x))
-                student, _, _ = blend_torch(out_net, x, actor.task_goal_dim, actor.blend_skills, actor.num_joints,
-                                            actor.per_joint)
+                student, w_net, g_net = blend_torch(out_net, x[:, :od], actor.task_goal_dim, actor.blend_skills,
+                                                    actor.num_joints, actor.per_joint)
             act = np.where(scripted_env[:, None], expert_actions, student.numpy())
+            if a.feedback:  # what each env's driver output, as the blender will read it next step
+                g_script = torch.from_numpy(g_star).clamp(low, high).numpy()
+                env.remember(np.where(scripted_env[:, None, None], w_star, w_net.numpy()),
+                             np.where(scripted_env[:, None], g_script, g_net.numpy()))
             data_obs.append(obs.copy())
             data_w.append(w_star)
             data_g.append(g_star)
             obs, _, _, done, info = env.step(np.ascontiguousarray(act, dtype=np.float32))
             fell += int((done.astype(bool) & ~info["time_outs"].astype(bool)).sum())
             env_steps += a.num_envs
+        if r == 0 and a.feedback:
+            # The feedback block is bounded (weights in [0, 1], clamped subgoals) and round 0's
+            # statistics of it describe nothing the blender will see later: left unscaled.
+            norm = actor.obs_normalizer
+            for stat, value in (("_mean", 0.0), ("_var", 1.0), ("_std", 1.0)):
+                getattr(norm, stat)[..., od:] = value
         if r == 0 and passthrough:  # the normaliser now holds its statistics
             from .hierarchical import init_goal_passthrough
 

@@ -89,11 +89,15 @@ def export_onnx(policy_dir, out_path=None) -> Path:
 
     policy_dir = Path(policy_dir)
     out = Path(out_path) if out_path else policy_dir / "policy.onnx"
-    mirror = load_policy(policy_dir).meta.get("blend", {}).get("mirror")
-    if mirror:
-        # The mirror keeps per-rollout state (each episode's decision), which one ONNX graph does not.
-        raise ValueError(f"{policy_dir} runs episodes in the mirror ({mirror}): ONNX export covers "
+    blend = load_policy(policy_dir).meta.get("blend", {})
+    # A mirror or feedback keeps per-rollout state (each episode's decision, the last output),
+    # which one ONNX graph does not.
+    if blend.get("mirror"):
+        raise ValueError(f"{policy_dir} runs episodes in the mirror ({blend['mirror']}): ONNX export covers "
                          "blenders without one (crates/sb-blend/src/mirror.rs)")
+    if blend.get("feedback"):
+        raise ValueError(f"{policy_dir} reads its own previous output (feedback): ONNX export covers "
+                         "blenders without it (crates/sb-blend/src/feedback.rs)")
     module, outputs = policy_module(policy_dir)
     module.eval()
     obs_dim = load_policy(policy_dir).obs_dim

@@ -210,13 +210,17 @@ def replay(states: Path, out: Path, size) -> int:
 
 def torch_policy(directory):
     """numpy obs → actions of the exported policy in `directory`; a blender with its frozen skills
-    (and its mirror, if it runs some episodes in the mirror: one rollout per row, every call)."""
+    (and its mirror, if it runs some episodes in the mirror: one rollout per row, every call). A
+    blender that reads its own previous output runs on sb-eval's Rust inference, which keeps it."""
     import torch
 
     from . import _native
     from .export import load_policy
     from .onnx_export import policy_module
 
+    if load_policy(directory).meta.get("blend", {}).get("feedback"):
+        rust = _native.BlendedPolicy(str(directory))
+        return lambda obs: rust.act(np.ascontiguousarray(obs, np.float32))[0]
     module, _ = policy_module(directory)
     module.eval()
     meta = load_policy(directory).meta

@@ -171,6 +171,17 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
             env = MirroredEpisodes(env, cfg["mirror"])
         except (KeyError, ValueError) as e:  # an unknown rule, or one of another task
             raise CliError(f"mirror: {e}") from None
+    if cfg.get("feedback"):  # the blender reads its own previous output (skillblender/feedback.py)
+        if workers:
+            raise CliError("a blender with feedback keeps it in this process: it does not run with --workers")
+        from . import _native
+        from .feedback import BlenderFeedback
+
+        try:
+            env = BlenderFeedback(env, sum(_native.env_spec(s)["goal_dim"] for s in env.task_skills),
+                                  len(env.task_skills), env.num_actions)
+        except (AttributeError, ValueError) as e:  # a skill env, or a task without a gait clock
+            raise CliError(f"feedback: {e}") from None
     if is_task(name) and "skills" not in cfg["actor"]:
         # A new blender run copies its frozen skills into the run: resuming or exporting it later
         # uses exactly these, whatever happens to assets/policies meanwhile.
@@ -523,6 +534,10 @@ def _check_args(args) -> None:
         raise CliError(f"--critic-warmup must be ≥ 0, got {args.critic_warmup}")
     if args.resume and args.init_from:
         raise CliError("--init-from starts a new run from a policy; it cannot be combined with --resume")
+    sidecar = Path(args.init_from or "") / "policy.json"
+    if args.init_from and sidecar.is_file() and json.loads(sidecar.read_text()).get("blend", {}).get("feedback"):
+        raise CliError(f"--init-from {args.init_from} reads its own previous output (blend.feedback): PPO does not "
+                       "train such blenders")
     if args.resume and getattr(args, "skills_dir", None):
         raise CliError("--skills-dir applies to a new run; a resumed run keeps the skills it started with")
     if args.workers is not None and args.workers < 1:
@@ -583,6 +598,9 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
         if changes:
             session["changes"] = changes
         iterations = args.iterations
+    if cfg.get("feedback"):
+        raise CliError("PPO does not train blenders that read their own previous output (feedback); distil one: "
+                       "python -m skillblender.distill <task> --feedback")
     import torch  # after the checks: a bad flag is answered without loading torch
     from tqdm import tqdm
 

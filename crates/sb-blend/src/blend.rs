@@ -6,6 +6,9 @@
 use std::cell::Cell;
 use std::path::Path;
 
+use sb_sim::envs::{obs_layout, EnvKind};
+
+use crate::feedback::Feedback;
 use crate::mirror::{EpisodeMirror, MirrorRule};
 use crate::policy::{Policy, PolicyError};
 
@@ -19,6 +22,8 @@ thread_local! {
     static SKILL_IO: Cell<(Vec<f32>, Vec<f32>)> = const { Cell::new((Vec::new(), Vec::new())) };
     /// What a blender with a mirror sees (its mirrored rows mirrored).
     static SEEN: Cell<Vec<f32>> = const { Cell::new(Vec::new()) };
+    /// The network input of a blender with feedback.
+    static NET_IN: Cell<Vec<f32>> = const { Cell::new(Vec::new()) };
 }
 
 /// `buf` resized to `n` values (contents unspecified; callers overwrite them).
@@ -142,6 +147,10 @@ pub struct BlendedPolicy {
     pub skill_names: Vec<String>,
     /// The episodes it runs in the mirror (`blend.mirror`), if any.
     pub mirror: Option<EpisodeMirror>,
+    /// Its own previous output, read by its network (`blend.feedback`), if it does.
+    pub feedback: Option<Feedback>,
+    /// Width of the task observation (the network reads the feedback after it).
+    obs_dim: usize,
 }
 
 impl BlendedPolicy {
@@ -174,7 +183,21 @@ impl BlendedPolicy {
                 blender.output_dim()
             )));
         }
-        let proprio = net.meta.obs_dim - meta.task_goal_dim;
+        let task = || match EnvKind::from_name(&net.meta.env) {
+            Some(EnvKind::Task(task)) => Ok(task),
+            _ => Err(sidecar(format!("a mirror or feedback needs a task blender, not {}", net.meta.env))),
+        };
+        let feedback = match meta.feedback {
+            false => None,
+            true => Some(Feedback::new(task()?, &blender).map_err(sidecar)?),
+        };
+        let obs_dim = net.meta.obs_dim.checked_sub(feedback.as_ref().map_or(0, Feedback::dim)).ok_or_else(|| {
+            sidecar(format!("the network reads {} values, fewer than its feedback", net.meta.obs_dim))
+        })?;
+        if obs_dim < meta.task_goal_dim {
+            return Err(sidecar(format!("the network reads {obs_dim} task observations, fewer than the task goal")));
+        }
+        let proprio = obs_dim - meta.task_goal_dim;
         if let Some(s) =
             blender.skills.iter().zip(&meta.skills).find(|(b, _)| b.policy.meta.obs_dim - b.goal_dim > proprio)
         {
@@ -184,51 +207,61 @@ impl BlendedPolicy {
             None => None,
             Some(name) => {
                 let rule = MirrorRule::from_name(name).ok_or_else(|| sidecar(format!("unknown mirror `{name}`")))?;
-                let Some(sb_sim::envs::EnvKind::Task(task)) = sb_sim::envs::EnvKind::from_name(&net.meta.env) else {
-                    return Err(sidecar(format!("a mirror needs a task blender, not {}", net.meta.env)));
-                };
-                let mirror = EpisodeMirror::new(rule, task).map_err(sidecar)?;
-                if mirror.obs_dim() != net.meta.obs_dim {
-                    return Err(sidecar(format!(
-                        "the mirror reads {} observations, the network {}",
-                        mirror.obs_dim(),
-                        net.meta.obs_dim
-                    )));
-                }
-                Some(mirror)
+                Some(EpisodeMirror::new(rule, task()?).map_err(sidecar)?)
             }
         };
-        Ok(Self { net, blender, skill_names: meta.skills.iter().map(|s| s.name.clone()).collect(), mirror })
+        if mirror.is_some() || feedback.is_some() {
+            let task_obs_dim = obs_layout(EnvKind::Task(task()?)).last().map_or(0, |(_, r)| r.end);
+            if task_obs_dim != obs_dim {
+                return Err(sidecar(format!(
+                    "{} observes {task_obs_dim} values, the network reads {obs_dim} besides any feedback",
+                    net.meta.env
+                )));
+            }
+        }
+        let skill_names = meta.skills.iter().map(|s| s.name.clone()).collect();
+        Ok(Self { net, blender, skill_names, mirror, feedback, obs_dim })
+    }
+
+    /// Width of the task observation it acts on.
+    pub fn obs_dim(&self) -> usize {
+        self.obs_dim
     }
 
     /// Blended actions for `batch` task observations, with weights and subgoals in `trace`. With
     /// a mirror, one row per rollout, the same rollout in the same row at every call: the
     /// mirrored episodes' rows are mirrored on the way in, their actions and trace on the way out.
     pub fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: BlendTrace) {
-        let mut out = NET_OUT.take();
+        let (mut out, mut seen, mut input) = (NET_OUT.take(), SEEN.take(), NET_IN.take());
         let out_rows = sized(&mut out, batch * self.blender.output_dim());
-        match &self.mirror {
-            None => {
-                self.net.act(obs, batch, out_rows);
-                self.blender.compose(out_rows, obs, batch, actions, trace);
-            }
+        let seen_rows: &[f32] = match &self.mirror {
+            None => obs,
             Some(mirror) => {
-                let mut seen = SEEN.take();
-                let seen_rows = sized(&mut seen, obs.len());
-                mirror.observe(obs, batch, seen_rows);
-                self.net.act(seen_rows, batch, out_rows);
-                let BlendTrace { weights, subgoals } = trace;
-                self.blender.compose(
-                    out_rows,
-                    seen_rows,
-                    batch,
-                    actions,
-                    BlendTrace { weights: &mut *weights, subgoals: &mut *subgoals },
-                );
-                mirror.restore(actions, batch, Some(BlendTrace { weights, subgoals }));
-                SEEN.set(seen);
+                let rows = sized(&mut seen, obs.len());
+                mirror.observe(obs, batch, rows);
+                rows
             }
+        };
+        let net_in: &[f32] = match &self.feedback {
+            None => seen_rows,
+            Some(feedback) => {
+                let rows = sized(&mut input, batch * (self.obs_dim + feedback.dim()));
+                feedback.input(obs, seen_rows, batch, rows);
+                rows
+            }
+        };
+        self.net.act(net_in, batch, out_rows);
+        let BlendTrace { weights, subgoals } = trace;
+        let trace = BlendTrace { weights: &mut *weights, subgoals: &mut *subgoals };
+        self.blender.compose(out_rows, seen_rows, batch, actions, trace);
+        if let Some(feedback) = &self.feedback {
+            feedback.remember(weights, subgoals, batch);
+        }
+        if let Some(mirror) = &self.mirror {
+            mirror.restore(actions, batch, Some(BlendTrace { weights, subgoals }));
         }
         NET_OUT.set(out);
+        SEEN.set(seen);
+        NET_IN.set(input);
     }
 }

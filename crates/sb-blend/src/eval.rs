@@ -19,7 +19,7 @@ use crate::scripted::ScriptedBlender;
 /// What drives the env.
 pub enum Controller {
     Skill(Policy),
-    Blend(BlendedPolicy),
+    Blend(Box<BlendedPolicy>),
     /// A task's hand-written blender over the frozen skills (`--policy scripted`).
     Scripted(ScriptedBlender),
 }
@@ -43,7 +43,7 @@ impl Controller {
                 let skills = skills_dir.map_or_else(|| assets_dir().join("policies"), Path::to_path_buf);
                 Controller::Scripted(ScriptedBlender::load(t, &skills).map_err(|e| e.to_string())?)
             }
-            EnvKind::Task(_) => Controller::Blend(BlendedPolicy::load(&dir).map_err(|e| e.to_string())?),
+            EnvKind::Task(_) => Controller::Blend(Box::new(BlendedPolicy::load(&dir).map_err(|e| e.to_string())?)),
         };
         if controller.env_name() != name {
             return Err(format!("policy {} was trained on {}, not {name}", dir.display(), controller.env_name()));
@@ -62,7 +62,7 @@ impl Controller {
     fn obs_dim(&self) -> usize {
         match self {
             Controller::Skill(p) => p.meta.obs_dim,
-            Controller::Blend(b) => b.net.meta.obs_dim,
+            Controller::Blend(b) => b.obs_dim(),
             Controller::Scripted(s) => s.obs_dim(),
         }
     }

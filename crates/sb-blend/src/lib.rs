@@ -8,6 +8,7 @@
 //!   where the CPU has it);
 //! - [`blend`]: the blender composition over frozen skills, and a task's exported blender;
 //! - [`mirror`]: episodes run as their mirror image (BoxPush pushes to the left);
+//! - [`feedback`]: a blender that reads its own previous output;
 //! - [`scripted`]: a hand-written blender per task over the shipped skills (the skills' ceiling
 //!   check);
 //! - [`eval`]: rollouts under the evaluation protocol with the paper's metrics;
@@ -15,6 +16,7 @@
 
 pub mod blend;
 pub mod eval;
+pub mod feedback;
 pub mod mcap_log;
 pub mod mirror;
 pub mod mlp;

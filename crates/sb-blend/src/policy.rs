@@ -51,6 +51,10 @@ pub struct BlendMeta {
     /// Which episodes the blender runs in the mirror (`left_pushes`, crate::mirror); none if absent.
     #[serde(default)]
     pub mirror: Option<String>,
+    /// Its network reads its own previous subgoals and weights after the task observation
+    /// (crate::feedback); false if absent.
+    #[serde(default)]
+    pub feedback: bool,
 }
 
 /// The sidecar (docs/policy-format.md).

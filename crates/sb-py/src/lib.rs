@@ -466,38 +466,75 @@ impl ScriptedBlender {
 
     /// For task observations (batch × obs_dim): the blended actions (batch × 19), the per-joint
     /// weights (batch × skills × 19) and the subgoals (batch × Σ goal widths).
-    #[allow(clippy::type_complexity)]
-    fn act<'py>(
-        &self,
-        py: Python<'py>,
-        obs: PyReadonlyArray2<'py, f32>,
-    ) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, numpy::PyArray3<f32>>, Bound<'py, PyArray2<f32>>)> {
-        let (batch, dim) = (obs.shape()[0], obs.shape()[1]);
-        if dim != self.inner.obs_dim() {
-            return Err(PyValueError::new_err(format!(
-                "obs has {dim} columns, the task observes {}",
-                self.inner.obs_dim()
-            )));
-        }
-        let x = obs.as_slice().map_err(|_| PyValueError::new_err("obs must be C-contiguous"))?.to_vec();
-        if let Some(i) = x.iter().position(|v| !v.is_finite()) {
-            return Err(PyValueError::new_err(format!("obs row {} is not finite", i / dim)));
-        }
-        let b = &self.inner.blender;
-        let (k, j, ng) = (b.skills.len(), b.num_joints, b.subgoal_dim());
-        let mut actions = vec![0.0; batch * j];
-        let mut weights = vec![0.0; batch * k * j];
-        let mut subgoals = vec![0.0; batch * ng];
-        py.detach(|| {
-            let trace = sb_blend::BlendTrace { weights: &mut weights, subgoals: &mut subgoals };
-            self.inner.act(&x, batch, &mut actions, trace)
-        });
-        let shape_err = |e: numpy::ndarray::ShapeError| PyValueError::new_err(e.to_string());
-        Ok((
-            Array2::from_shape_vec((batch, j), actions).map_err(shape_err)?.into_pyarray(py),
-            Array3::from_shape_vec((batch, k, j), weights).map_err(shape_err)?.into_pyarray(py),
-            Array2::from_shape_vec((batch, ng), subgoals).map_err(shape_err)?.into_pyarray(py),
-        ))
+    fn act<'py>(&self, py: Python<'py>, obs: PyReadonlyArray2<'py, f32>) -> PyResult<BlendOutput<'py>> {
+        let inner = &self.inner;
+        blend_act(py, obs, inner.obs_dim(), &inner.blender, |x, batch, actions, trace| {
+            inner.act(x, batch, actions, trace)
+        })
+    }
+}
+
+/// A blender's (actions, weights, subgoals) as numpy arrays.
+type BlendOutput<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, numpy::PyArray3<f32>>, Bound<'py, PyArray2<f32>>);
+
+/// One call of a blending controller (`act`, over `blender`'s skills) on a checked batch of task
+/// observations, the GIL released.
+fn blend_act<'py>(
+    py: Python<'py>,
+    obs: PyReadonlyArray2<'py, f32>,
+    obs_dim: usize,
+    blender: &sb_blend::Blender,
+    act: impl Fn(&[f32], usize, &mut [f32], sb_blend::BlendTrace) + Send + Sync,
+) -> PyResult<BlendOutput<'py>> {
+    let (batch, dim) = (obs.shape()[0], obs.shape()[1]);
+    if dim != obs_dim {
+        return Err(PyValueError::new_err(format!("obs has {dim} columns, the task observes {obs_dim}")));
+    }
+    let x = obs.as_slice().map_err(|_| PyValueError::new_err("obs must be C-contiguous"))?.to_vec();
+    if let Some(i) = x.iter().position(|v| !v.is_finite()) {
+        return Err(PyValueError::new_err(format!("obs row {} is not finite", i / dim)));
+    }
+    let (k, j, ng) = (blender.skills.len(), blender.num_joints, blender.subgoal_dim());
+    let mut actions = vec![0.0; batch * j];
+    let mut weights = vec![0.0; batch * k * j];
+    let mut subgoals = vec![0.0; batch * ng];
+    py.detach(|| act(&x, batch, &mut actions, sb_blend::BlendTrace { weights: &mut weights, subgoals: &mut subgoals }));
+    let shape_err = |e: numpy::ndarray::ShapeError| PyValueError::new_err(e.to_string());
+    Ok((
+        Array2::from_shape_vec((batch, j), actions).map_err(shape_err)?.into_pyarray(py),
+        Array3::from_shape_vec((batch, k, j), weights).map_err(shape_err)?.into_pyarray(py),
+        Array2::from_shape_vec((batch, ng), subgoals).map_err(shape_err)?.into_pyarray(py),
+    ))
+}
+
+/// An exported blender through sb-eval's Rust inference (crates/sb-blend/src/blend.rs): with its
+/// mirror and feedback, if it has them, so it keeps per-row state (each row is one rollout, in the
+/// same row at every call).
+#[pyclass(module = "skillblender._native")]
+struct BlendedPolicy {
+    inner: sb_blend::BlendedPolicy,
+}
+
+#[pymethods]
+impl BlendedPolicy {
+    #[new]
+    fn new(policy_dir: PathBuf) -> PyResult<Self> {
+        let inner = sb_blend::BlendedPolicy::load(&policy_dir).map_err(|e| PyValueError::new_err(e.to_string()))?;
+        Ok(Self { inner })
+    }
+
+    #[getter]
+    fn obs_dim(&self) -> usize {
+        self.inner.obs_dim()
+    }
+
+    /// For task observations (batch × obs_dim): the blended actions (batch × 19), the per-joint
+    /// weights (batch × skills × 19) and the subgoals (batch × Σ goal widths), in the world's frame.
+    fn act<'py>(&self, py: Python<'py>, obs: PyReadonlyArray2<'py, f32>) -> PyResult<BlendOutput<'py>> {
+        let inner = &self.inner;
+        blend_act(py, obs, inner.obs_dim(), &inner.blender, |x, batch, actions, trace| {
+            inner.act(x, batch, actions, trace)
+        })
     }
 }
 
@@ -578,6 +615,7 @@ impl EpisodeMirror {
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<VecEnv>()?;
     m.add_class::<ScriptedBlender>()?;
+    m.add_class::<BlendedPolicy>()?;
     m.add_class::<EpisodeMirror>()?;
     m.add_function(wrap_pyfunction!(list_envs, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
