@@ -168,3 +168,24 @@ class VecEnv:
     def __repr__(self) -> str:
         return (f"VecEnv({self.name!r}, num_envs={self.num_envs}, num_obs={self.num_obs}, "
                 f"num_privileged_obs={self.num_privileged_obs}, dt={self.dt})")
+
+
+class EnvWrapper:
+    """A view of a `VecEnv` (or of another wrapper): what it does not define is the env's, and
+    setting `episode_lengths` sets the env's."""
+
+    def __init__(self, env):
+        self.env = env
+
+    def __getattr__(self, name):
+        if name == "env":  # not set yet: no recursion
+            raise AttributeError(name)
+        return getattr(self.env, name)
+
+    @property
+    def episode_lengths(self) -> np.ndarray:
+        return self.env.episode_lengths
+
+    @episode_lengths.setter
+    def episode_lengths(self, lengths) -> None:
+        self.env.episode_lengths = lengths

@@ -22,13 +22,15 @@ from __future__ import annotations
 
 import numpy as np
 
+from .env import EnvWrapper
+
 
 def feedback_dim(subgoal_dim: int, skills: int, num_joints: int = 19) -> int:
     """Width of the feedback block: [subgoals | weights, skill-major]."""
     return subgoal_dim + skills * num_joints
 
 
-class BlenderFeedback:
+class BlenderFeedback(EnvWrapper):
     """A task `VecEnv` (or a wrapper of one) whose observation ends with the blender's previous
     weights and subgoals. `obs` is this wrapper's own buffer, overwritten by every `reset()` and
     `step()` (the env's aliasing rule); everything else is the env's."""
@@ -38,16 +40,13 @@ class BlenderFeedback:
             # sb-eval tells an episode's first step by the gait clock (crates/sb-blend/src/feedback.rs)
             raise ValueError(f"{env.name} observes no gait clock: a blender with feedback cannot tell its "
                              "episodes' first steps")
-        self.env = env
+        super().__init__(env)
         self.task_obs_dim = env.num_obs
         self.subgoal_dim, self.weight_dim = subgoal_dim, skills * num_joints
         self.feedback_dim = feedback_dim(subgoal_dim, skills, num_joints)
         self.obs = np.zeros((env.num_envs, self.task_obs_dim + self.feedback_dim), np.float32)
         self._next = np.zeros((env.num_envs, self.feedback_dim), np.float32)
         self.obs[:, :self.task_obs_dim] = env.obs
-
-    def __getattr__(self, name):  # everything else is the env's
-        return getattr(self.env, name)
 
     @property
     def num_obs(self) -> int:
@@ -56,14 +55,6 @@ class BlenderFeedback:
     @property
     def obs_layout(self) -> dict:
         return {**self.env.obs_layout, "feedback": slice(self.task_obs_dim, self.num_obs)}
-
-    @property
-    def episode_lengths(self) -> np.ndarray:
-        return self.env.episode_lengths
-
-    @episode_lengths.setter
-    def episode_lengths(self, lengths) -> None:
-        self.env.episode_lengths = lengths
 
     def remember(self, weights, subgoals) -> None:
         """This step's blender output, for the next observation: weights [N, K, J], clamped

@@ -17,23 +17,20 @@ from __future__ import annotations
 import numpy as np
 
 from . import _native
-from .env import VecEnv
+from .env import EnvWrapper, VecEnv
 
 
-class MirroredEpisodes:
+class MirroredEpisodes(EnvWrapper):
     """A `VecEnv` whose mirrored episodes (per `rule`) observe and act in the mirror. `obs` is this
     wrapper's own buffer, overwritten by every `reset()` and `step()` (the env's aliasing rule);
     `privileged_obs`, rewards and dones are the env's, unmirrored (the critic sees the world)."""
 
     def __init__(self, env: VecEnv, rule: str):
-        self.env = env
+        super().__init__(env)
         self.mirror = _native.EpisodeMirror(env.name, rule)
         self.mirror_rule = rule
         self.obs = np.zeros_like(env.obs)
         self._see()
-
-    def __getattr__(self, name):  # everything else is the env's
-        return getattr(self.env, name)
 
     def _see(self) -> None:
         self.obs[:] = self.mirror.observe(self.env.obs)
@@ -42,14 +39,6 @@ class MirroredEpisodes:
     def mirrored(self) -> np.ndarray:
         """Per env: its episode runs in the mirror."""
         return np.array(self.mirror.mirrored, dtype=bool)
-
-    @property
-    def episode_lengths(self) -> np.ndarray:
-        return self.env.episode_lengths
-
-    @episode_lengths.setter
-    def episode_lengths(self, lengths) -> None:
-        self.env.episode_lengths = lengths
 
     def reset(self):
         self.env.reset()

@@ -467,25 +467,47 @@ impl ScriptedBlender {
     /// For task observations (batch × obs_dim): the blended actions (batch × 19), the per-joint
     /// weights (batch × skills × 19) and the subgoals (batch × Σ goal widths).
     fn act<'py>(&self, py: Python<'py>, obs: PyReadonlyArray2<'py, f32>) -> PyResult<BlendOutput<'py>> {
-        let inner = &self.inner;
-        blend_act(py, obs, inner.obs_dim(), &inner.blender, |x, batch, actions, trace| {
-            inner.act(x, batch, actions, trace)
-        })
+        blend_act(py, obs, &self.inner)
     }
 }
 
 /// A blender's (actions, weights, subgoals) as numpy arrays.
 type BlendOutput<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, numpy::PyArray3<f32>>, Bound<'py, PyArray2<f32>>);
 
-/// One call of a blending controller (`act`, over `blender`'s skills) on a checked batch of task
-/// observations, the GIL released.
-fn blend_act<'py>(
-    py: Python<'py>,
-    obs: PyReadonlyArray2<'py, f32>,
-    obs_dim: usize,
-    blender: &sb_blend::Blender,
-    act: impl Fn(&[f32], usize, &mut [f32], sb_blend::BlendTrace) + Send + Sync,
-) -> PyResult<BlendOutput<'py>> {
+/// A Rust blender that Python calls: the script or an exported blender.
+trait Blends: Sync {
+    fn obs_dim(&self) -> usize;
+    fn blender(&self) -> &sb_blend::Blender;
+    fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: sb_blend::BlendTrace);
+}
+
+impl Blends for sb_blend::ScriptedBlender {
+    fn obs_dim(&self) -> usize {
+        self.obs_dim()
+    }
+    fn blender(&self) -> &sb_blend::Blender {
+        &self.blender
+    }
+    fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: sb_blend::BlendTrace) {
+        self.act(obs, batch, actions, trace)
+    }
+}
+
+impl Blends for sb_blend::BlendedPolicy {
+    fn obs_dim(&self) -> usize {
+        self.obs_dim()
+    }
+    fn blender(&self) -> &sb_blend::Blender {
+        &self.blender
+    }
+    fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: sb_blend::BlendTrace) {
+        self.act(obs, batch, actions, trace)
+    }
+}
+
+/// One call of a Rust blender on a checked batch of task observations, the GIL released.
+fn blend_act<'py>(py: Python<'py>, obs: PyReadonlyArray2<'py, f32>, b: &impl Blends) -> PyResult<BlendOutput<'py>> {
+    let (obs_dim, blender) = (b.obs_dim(), b.blender());
     let (batch, dim) = (obs.shape()[0], obs.shape()[1]);
     if dim != obs_dim {
         return Err(PyValueError::new_err(format!("obs has {dim} columns, the task observes {obs_dim}")));
@@ -498,7 +520,9 @@ fn blend_act<'py>(
     let mut actions = vec![0.0; batch * j];
     let mut weights = vec![0.0; batch * k * j];
     let mut subgoals = vec![0.0; batch * ng];
-    py.detach(|| act(&x, batch, &mut actions, sb_blend::BlendTrace { weights: &mut weights, subgoals: &mut subgoals }));
+    py.detach(|| {
+        b.act(&x, batch, &mut actions, sb_blend::BlendTrace { weights: &mut weights, subgoals: &mut subgoals })
+    });
     let shape_err = |e: numpy::ndarray::ShapeError| PyValueError::new_err(e.to_string());
     Ok((
         Array2::from_shape_vec((batch, j), actions).map_err(shape_err)?.into_pyarray(py),
@@ -531,10 +555,7 @@ impl BlendedPolicy {
     /// For task observations (batch × obs_dim): the blended actions (batch × 19), the per-joint
     /// weights (batch × skills × 19) and the subgoals (batch × Σ goal widths), in the world's frame.
     fn act<'py>(&self, py: Python<'py>, obs: PyReadonlyArray2<'py, f32>) -> PyResult<BlendOutput<'py>> {
-        let inner = &self.inner;
-        blend_act(py, obs, inner.obs_dim(), &inner.blender, |x, batch, actions, trace| {
-            inner.act(x, batch, actions, trace)
-        })
+        blend_act(py, obs, &self.inner)
     }
 }
 
