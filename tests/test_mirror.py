@@ -60,3 +60,32 @@ def test_a_blender_continues_only_in_the_world_it_was_trained_in(tmp_path, capsy
     with pytest.raises(ValueError, match="mirror"):
         export_onnx(shipped, tmp_path / "b.onnx")
     assert not (tmp_path / "b.onnx").exists()
+
+
+def test_the_script_labels_a_mirrored_episode_as_it_runs_it_from_its_first_step():
+    """Distillation and PPOWithTeacher label the states of a blender that runs in the mirror with
+    `script_labels`: the script is given the world's observation (whose gait clock tells the first
+    step) and its outputs come back in the frame it saw. Given the mirrored observation instead,
+    as before session 24, it never saw a mirrored episode start: no side-step."""
+    from skillblender.mirror import script_labels
+    from skillblender.paths import policies_dir
+
+    env = MirroredEpisodes(sb.make("box_push", 16, seed=3, threads=1), "left_pushes")
+    env.reset()
+    ours, world, before = (sb._native.ScriptedBlender("box_push", str(policies_dir())) for _ in range(3))
+    m = env.mirrored
+    assert m.any() and (~m).any()
+    perm = sb._native.H1_MIRROR_PERM
+    for step in range(3):
+        actions, w, g = script_labels(ours, env)
+        _, w_world, g_world = world.act(np.ascontiguousarray(env.world_obs))
+        np.testing.assert_array_equal(w[~m], w_world[~m])
+        np.testing.assert_array_equal(g[~m], g_world[~m])
+        np.testing.assert_allclose(w[m], w_world[m][:, :, perm])  # the joints swap sides
+        np.testing.assert_allclose(g[m, :3], g_world[m, :3] * np.array([1, -1, -1]))  # vy and ωz flip
+        if step == 0:
+            side_step = m & (w[:, 0] > 0.5).all(axis=1)  # every joint on walking: a side-step first
+            assert side_step.any(), "the draw holds mirrored episodes that start with a side-step"
+            _, w_before, _ = before.act(np.ascontiguousarray(env.obs))
+            assert (w_before[side_step, 1] > 0.5).all(), "the old labels pushed at once"
+        env.step(actions)

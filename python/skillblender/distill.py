@@ -126,6 +126,7 @@ def main(argv=None) -> int:
     if teacher.skill_names != [f.name for f in actor.frozen]:
         raise SystemExit(f"distill: the script blends {teacher.skill_names}, the blender {[f.name for f in actor.frozen]}")
     from .blend import blend_torch
+    from .mirror import script_labels
     from .teacher import imitation_loss
 
     low = torch.cat([torch.full((s.goal_dim,), s.low) for s in actor.blend_skills])
@@ -144,7 +145,7 @@ def main(argv=None) -> int:
         fell = 0
         for _ in range(a.steps):
             x = torch.from_numpy(obs)
-            expert_actions, w_star, g_star = teacher.act(np.ascontiguousarray(obs[:, :od]))
+            expert_actions, w_star, g_star = script_labels(teacher, env)
             if r == 0:
                 actor.obs_normalizer.train()
                 actor.obs_normalizer.update(x)

@@ -36,6 +36,11 @@ class MirroredEpisodes(EnvWrapper):
         self.obs[:] = self.mirror.observe(self.env.obs)
 
     @property
+    def world_obs(self) -> np.ndarray:
+        """The env's own observation, unmirrored (the script's input: `script_labels`)."""
+        return self.env.obs
+
+    @property
     def mirrored(self) -> np.ndarray:
         """Per env: its episode runs in the mirror."""
         return np.array(self.mirror.mirrored, dtype=bool)
@@ -53,3 +58,20 @@ class MirroredEpisodes(EnvWrapper):
 
     def __repr__(self) -> str:
         return f"MirroredEpisodes({self.env!r}, {self.mirror_rule!r})"
+
+
+def script_labels(script, env):
+    """A task script's (actions, weights, subgoals) for `env`'s current state, in the frame a
+    blender trained on `env` acts in: the mirrored frame for an episode `env` runs in the mirror.
+
+    The script (`_native.ScriptedBlender`) keeps per-episode state and tells an episode's first
+    step by the gait clock reading (0, 1); a mirrored observation's clock reads half a cycle on
+    there. So the script is given the world's observation and runs its own mirror (BoxPush's
+    rule is the env's, `left_pushes`), and hands back what it output in the frame it saw. Before
+    this (session 23), a distillation in the mirror labelled every mirrored episode with a script
+    that never saw it start: no side-step, and the push aimed as for the row's previous episode."""
+    if getattr(env, "mirror_rule", None) is None:
+        return script.act(np.ascontiguousarray(env.obs[:, :script.obs_dim]))
+    if env.mirror_rule != "left_pushes":
+        raise ValueError(f"the script runs the mirror left_pushes, the env {env.mirror_rule}")
+    return script.act(np.ascontiguousarray(env.world_obs), frame="seen")

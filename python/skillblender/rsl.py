@@ -31,7 +31,9 @@ class RslRlEnv(RslVecEnv):
         """The script's outputs for the current observations; called once per state, in order, since
         the script keeps each env's phase (walk, settle, reach) between calls."""
         if self.teacher is not None:
-            _, w, g = self.teacher.act(self.env.obs)
+            from .mirror import script_labels
+
+            _, w, g = script_labels(self.teacher, self.env)
             self.labels = torch.from_numpy(np.concatenate([w.reshape(len(w), -1), g], axis=1))
 
     # The runner sets this to randomise initial episode lengths; the counters live in Rust.

@@ -295,6 +295,19 @@ impl ScriptedBlender {
     /// BoxPush runs mirrored episodes in the mirror (`PUSH_MIRROR_LEFT`): their rows are mirrored
     /// on the way in, their actions, weights and subgoals on the way out.
     pub fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: BlendTrace) {
+        let BlendTrace { weights, subgoals } = trace;
+        self.act_as_seen(obs, batch, actions, BlendTrace { weights: &mut *weights, subgoals: &mut *subgoals });
+        if let Some(mirror) = &self.mirror {
+            mirror.restore(actions, batch, Some(BlendTrace { weights, subgoals }));
+        }
+    }
+
+    /// As [`Self::act`], the actions, weights and subgoals left in the frame the script saw: a
+    /// mirrored episode's stay mirrored. For a learned blender that runs in the same mirror and
+    /// learns from the script: it must see what the script saw, and the script must be given the
+    /// world's observation, whose gait clock tells each episode's first step (a mirrored clock
+    /// reads half a cycle on there).
+    pub fn act_as_seen(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: BlendTrace) {
         let (od, d) = (self.blender.output_dim(), self.obs_dim);
         let mut out = vec![0.0; batch * od];
         let mut seen = obs.to_vec(); // what the script and the skills see
@@ -310,17 +323,7 @@ impl ScriptedBlender {
             }
             self.script(&seen[r * d..(r + 1) * d], start, approach, &mut out[r * od..(r + 1) * od]);
         }
-        let BlendTrace { weights, subgoals } = trace;
-        self.blender.compose(
-            &out,
-            &seen,
-            batch,
-            actions,
-            BlendTrace { weights: &mut *weights, subgoals: &mut *subgoals },
-        );
-        if let Some(mirror) = &self.mirror {
-            mirror.restore(actions, batch, Some(BlendTrace { weights, subgoals }));
-        }
+        self.blender.compose(&out, &seen, batch, actions, trace);
     }
 }
 

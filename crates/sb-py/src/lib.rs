@@ -465,9 +465,32 @@ impl ScriptedBlender {
     }
 
     /// For task observations (batch × obs_dim): the blended actions (batch × 19), the per-joint
-    /// weights (batch × skills × 19) and the subgoals (batch × Σ goal widths).
-    fn act<'py>(&self, py: Python<'py>, obs: PyReadonlyArray2<'py, f32>) -> PyResult<BlendOutput<'py>> {
-        blend_act(py, obs, &self.inner)
+    /// weights (batch × skills × 19) and the subgoals (batch × Σ goal widths). `frame="seen"`
+    /// leaves all three in the frame the script saw (mirrored for an episode it runs in the
+    /// mirror; the observations are still the world's): labels for a blender that runs in the
+    /// same mirror.
+    #[pyo3(signature = (obs, frame="world"))]
+    fn act<'py>(&self, py: Python<'py>, obs: PyReadonlyArray2<'py, f32>, frame: &str) -> PyResult<BlendOutput<'py>> {
+        match frame {
+            "world" => blend_act(py, obs, &self.inner),
+            "seen" => blend_act(py, obs, &AsSeen(&self.inner)),
+            _ => Err(PyValueError::new_err(format!("frame must be \"world\" or \"seen\", got {frame:?}"))),
+        }
+    }
+}
+
+/// The script with its outputs in the frame it saw (`ScriptedBlender::act_as_seen`).
+struct AsSeen<'a>(&'a sb_blend::ScriptedBlender);
+
+impl Blends for AsSeen<'_> {
+    fn obs_dim(&self) -> usize {
+        self.0.obs_dim()
+    }
+    fn blender(&self) -> &sb_blend::Blender {
+        &self.0.blender
+    }
+    fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: sb_blend::BlendTrace) {
+        self.0.act_as_seen(obs, batch, actions, trace)
     }
 }
 
@@ -481,29 +504,23 @@ trait Blends: Sync {
     fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: sb_blend::BlendTrace);
 }
 
-impl Blends for sb_blend::ScriptedBlender {
-    fn obs_dim(&self) -> usize {
-        self.obs_dim()
-    }
-    fn blender(&self) -> &sb_blend::Blender {
-        &self.blender
-    }
-    fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: sb_blend::BlendTrace) {
-        self.act(obs, batch, actions, trace)
-    }
+/// Both blenders have these as inherent methods (which a call inside the impl resolves to).
+macro_rules! impl_blends {
+    ($($t:ty),*) => {$(
+        impl Blends for $t {
+            fn obs_dim(&self) -> usize {
+                self.obs_dim()
+            }
+            fn blender(&self) -> &sb_blend::Blender {
+                &self.blender
+            }
+            fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: sb_blend::BlendTrace) {
+                self.act(obs, batch, actions, trace)
+            }
+        }
+    )*};
 }
-
-impl Blends for sb_blend::BlendedPolicy {
-    fn obs_dim(&self) -> usize {
-        self.obs_dim()
-    }
-    fn blender(&self) -> &sb_blend::Blender {
-        &self.blender
-    }
-    fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: sb_blend::BlendTrace) {
-        self.act(obs, batch, actions, trace)
-    }
-}
+impl_blends!(sb_blend::ScriptedBlender, sb_blend::BlendedPolicy);
 
 /// One call of a Rust blender on a checked batch of task observations, the GIL released.
 fn blend_act<'py>(py: Python<'py>, obs: PyReadonlyArray2<'py, f32>, b: &impl Blends) -> PyResult<BlendOutput<'py>> {
