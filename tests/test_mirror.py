@@ -41,15 +41,17 @@ def test_a_mirror_refuses_other_tasks_and_unknown_rules():
 def test_a_blender_continues_only_in_the_world_it_was_trained_in(tmp_path, capsys):
     import json
 
+    from skillblender.distill import main as distill_main
     from skillblender.onnx_export import export_onnx
-    from skillblender.paths import policies_dir
     from skillblender.train import main as train_main
 
-    shipped = policies_dir() / "box_push"  # trained with the mirror
-    assert json.loads((shipped / "policy.json").read_text())["blend"]["mirror"] == "left_pushes"
-    args = ["task", "box_push", "--init-from", str(shipped), "--skills-dir", str(shipped / "skills"),
-            "--iterations", "1", "--num-envs", "4", "--threads", "1", "--torch-threads", "1",
-            "--set", "actor.hidden_dims=[518, 262, 134]"]  # its network carries the goal passthrough's units
+    bc = tmp_path / "bc"  # BoxPush distils in the mirror by default (configs.TASK_SETTINGS)
+    distill_main(["box_push", "--out", str(bc), "--rounds", "1", "--steps", "5", "--num-envs", "2", "--threads", "1",
+                  "--epochs", "1"])
+    blender = bc / "policy"
+    assert json.loads((blender / "policy.json").read_text())["blend"]["mirror"] == "left_pushes"
+    args = ["task", "box_push", "--init-from", str(blender), "--skills-dir", str(blender / "skills"),
+            "--iterations", "1", "--num-envs", "4", "--threads", "1", "--torch-threads", "1"]
     with pytest.raises(SystemExit) as e:
         train_main([*args, "--out", str(tmp_path / "plain"), "--set", "mirror=none"])
     assert e.value.code != 0 and "mirror" in capsys.readouterr().err
@@ -58,7 +60,7 @@ def test_a_blender_continues_only_in_the_world_it_was_trained_in(tmp_path, capsy
     assert json.loads((tmp_path / "mirrored" / "policy" / "policy.json").read_text())["blend"]["mirror"] == "left_pushes"
     # One ONNX graph keeps no per-rollout decision: such a blender is refused, nothing written.
     with pytest.raises(ValueError, match="mirror"):
-        export_onnx(shipped, tmp_path / "b.onnx")
+        export_onnx(blender, tmp_path / "b.onnx")
     assert not (tmp_path / "b.onnx").exists()
 
 
