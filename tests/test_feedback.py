@@ -86,3 +86,9 @@ def test_ppo_and_onnx_refuse_a_blender_with_feedback_and_render_runs_it_in_rust(
     env = sb.make("box_push", 2, seed=0, threads=1)
     obs, _ = env.reset()
     assert act(obs).shape == (2, 19)
+    broken = tmp_path / "broken"  # a corrupt sidecar gets a one-line error, not a traceback
+    broken.mkdir()
+    (broken / "policy.json").write_text("{not json")
+    with pytest.raises(SystemExit) as e:
+        train_main(["task", "box_push", "--out", str(tmp_path / "ppo2"), "--init-from", str(broken), "--iterations", "1"])
+    assert e.value.code != 0 and "not a policy sidecar" in capsys.readouterr().err

@@ -127,10 +127,9 @@ def main(argv=None) -> int:
         raise SystemExit(f"distill: the script blends {teacher.skill_names}, the blender {[f.name for f in actor.frozen]}")
     from .blend import blend_torch
     from .mirror import script_labels
-    from .teacher import imitation_loss
+    from .teacher import imitation_loss, subgoal_bounds
 
-    low = torch.cat([torch.full((s.goal_dim,), s.low) for s in actor.blend_skills])
-    high = torch.cat([torch.full((s.goal_dim,), s.high) for s in actor.blend_skills])
+    low, high = subgoal_bounds(actor.blend_skills)
     opt = torch.optim.Adam(actor.mlp.parameters(), lr=a.lr)
     rng = np.random.default_rng(a.seed)
     data_obs, data_w, data_g = [], [], []

@@ -32,13 +32,18 @@ def imitation_loss(actor, raw_obs: torch.Tensor, weights: torch.Tensor, subgoals
     of its subgoals against the script's, clamped to the skills' subgoal ranges)."""
     skills = actor.blend_skills
     n_goal = sum(s.goal_dim for s in skills)
-    low = torch.cat([torch.full((s.goal_dim,), s.low) for s in skills])
-    high = torch.cat([torch.full((s.goal_dim,), s.high) for s in skills])
+    low, high = subgoal_bounds(skills)
     out = actor.mlp(actor.obs_normalizer(raw_obs))
     logp = torch.log_softmax(out[:, n_goal:].reshape(-1, len(skills), weights.shape[-1]), dim=1)
     ce = -(weights * logp).sum(1).mean()
     mse = ((out[:, :n_goal] - subgoals.clamp(low, high)) ** 2).mean()
     return ce, mse
+
+
+def subgoal_bounds(skills) -> tuple[torch.Tensor, torch.Tensor]:
+    """The skills' subgoal clamps, one value per subgoal entry: (low, high)."""
+    return (torch.cat([torch.full((s.goal_dim,), s.low) for s in skills]),
+            torch.cat([torch.full((s.goal_dim,), s.high) for s in skills]))
 
 
 def split_labels(labels: torch.Tensor, num_skills: int, num_joints: int):

@@ -535,7 +535,11 @@ def _check_args(args) -> None:
     if args.resume and args.init_from:
         raise CliError("--init-from starts a new run from a policy; it cannot be combined with --resume")
     sidecar = Path(args.init_from or "") / "policy.json"
-    if args.init_from and sidecar.is_file() and json.loads(sidecar.read_text()).get("blend", {}).get("feedback"):
+    try:
+        feedback = args.init_from and sidecar.is_file() and json.loads(sidecar.read_text()).get("blend", {}).get("feedback")
+    except (ValueError, AttributeError) as e:  # not JSON, or not an object
+        raise CliError(f"--init-from {args.init_from}: {sidecar} is not a policy sidecar ({e})") from None
+    if feedback:
         raise CliError(f"--init-from {args.init_from} reads its own previous output (blend.feedback): PPO does not "
                        "train such blenders")
     if args.resume and getattr(args, "skills_dir", None):
