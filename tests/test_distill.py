@@ -173,3 +173,43 @@ def test_goal_passthrough_starts_the_reaching_subgoal_as_the_task_goal(tmp_path)
     assert load_policy(out / "policy").meta["layers"] == [71, 518, 262, 134, 47]
     with pytest.raises(SystemExit, match="no goal passthrough is set for button_press"):
         distill_main(["button_press", "--out", str(tmp_path / "bp"), "--goal-passthrough"])
+
+
+def test_polish_epochs_fit_the_gathered_data_closer_and_keep_the_blender_before_them(tmp_path):
+    out = tmp_path / "polished"
+    assert distill_main(["far_reach", "--out", str(out), "--rounds", "1", "--steps", "20", "--num-envs", "8",
+                         "--threads", "1", "--epochs", "1", "--polish-epochs", "30", "--save-data"]) == 0
+    data = np.load(out / "data.npz")
+    assert data["obs"].shape[0] == data["weights"].shape[0] == data["subgoals"].shape[0] == 160
+    log = json.loads((out / "distill.json").read_text())["rounds"]
+    assert [r.get("polish_epoch") for r in log[1:]] == list(range(30))
+
+    def subgoal_mse(policy):
+        p = load_policy(policy)
+        skills = p.meta["blend"]["skills"]
+        low = np.concatenate([[s["low"]] * s["goal_dim"] for s in skills])
+        high = np.concatenate([[s["high"]] * s["goal_dim"] for s in skills])
+        out_net = p(data["obs"])[:, :len(low)]
+        return float(((out_net - np.clip(data["subgoals"], low, high)) ** 2).mean())
+
+    assert subgoal_mse(out / "policy") < 0.5 * subgoal_mse(out / "policy_rounds")
+    with pytest.raises(SystemExit, match="must be ≥ 0"):
+        distill_main(["far_reach", "--out", str(tmp_path / "bad"), "--polish-epochs", "-1"])
+
+    # A fresh network of another shape fitted to the same states, without the simulator: it
+    # counts the env steps that gathered them and fits them better than the unpolished blender.
+    refit = tmp_path / "refit"
+    assert distill_main(["far_reach", "--out", str(refit), "--from-data", str(out / "data.npz"), "--polish-epochs",
+                         "30", "--hidden-dims", "256,128", "--threads", "1"]) == 0
+    meta = load_policy(refit / "policy").meta
+    assert meta["layers"] == [71, 256, 128, 47] and meta["training"]["env_steps"] == 160
+    assert subgoal_mse(refit / "policy") < 0.5 * subgoal_mse(out / "policy_rounds")
+    assert (refit / "policy" / "training_curve.png").stat().st_size > 5000
+    with pytest.raises(SystemExit, match="71 observation and 9 subgoal columns, this blender takes 118"):
+        distill_main(["far_reach", "--out", str(tmp_path / "fb"), "--from-data", str(out / "data.npz"),
+                      "--polish-epochs", "1", "--feedback", "--threads", "1"])
+    with pytest.raises(SystemExit, match="give it more than 0"):
+        distill_main(["far_reach", "--out", str(tmp_path / "none"), "--from-data", str(out / "data.npz")])
+    with pytest.raises(SystemExit, match="comma-separated"):
+        distill_main(["far_reach", "--out", str(tmp_path / "dims"), "--hidden-dims", "256,x"])
+    assert not (tmp_path / "dims").exists()

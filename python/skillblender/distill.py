@@ -40,6 +40,10 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--epochs", type=int, default=2, help="passes over all data gathered so far, per round")
     p.add_argument("--batch", type=int, default=2048)
     p.add_argument("--lr", type=float, default=1e-3)
+    p.add_argument("--polish-epochs", type=int, default=0,
+                   help="after the last round, this many more passes over all data gathered, the learning rate "
+                        "falling from --lr to 0 (cosine); the blender before them is kept in policy_rounds/ "
+                        "(default 0: none)")
     p.add_argument("--subgoal-weight", type=float, default=1.0,
                    help="weight of the subgoal squared error against the weights' cross-entropy (default 1)")
     p.add_argument("--seed", type=int, default=0)
@@ -54,20 +58,46 @@ def _parser() -> argparse.ArgumentParser:
                    help="the network also reads its own previous weights and subgoals (skillblender/feedback.py; "
                         "tasks with a gait clock: box_push)")
     p.add_argument("--threads", type=int, default=None, help="simulator threads (default: all cores)")
+    p.add_argument("--save-data", action="store_true",
+                   help="also write every labelled state to OUT/data.npz (obs, weights, subgoals): a later fit "
+                        "without the simulator (--from-data)")
+    p.add_argument("--from-data", metavar="NPZ",
+                   help="no DAgger rounds: fit a fresh network to the labelled states of an earlier --save-data run "
+                        "for --polish-epochs passes (the same task, skills and flags it was gathered with)")
+    p.add_argument("--hidden-dims", metavar="N,N,N",
+                   help="the blender network's hidden layers (default: the task's training config, 512,256,128)")
     return p
 
 
 def plot_rounds(rounds: list[dict], png: Path, title: str) -> None:
     """The distillation curve: the weight cross-entropy and subgoal error on all data gathered so
-    far, and the falls of each round's rollouts, against env steps."""
+    far, and the falls of each round's rollouts, against env steps; the polish epochs' end (if any)
+    as stars."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    steps = np.array([r["env_steps"] for r in rounds]) / 1e6
+    polish = [r for r in rounds if "polish_epoch" in r]
+    rounds = [r for r in rounds if "round" in r]
     fig, ax = plt.subplots(figsize=(7, 3.5))
+    if not rounds:  # a fit to earlier data (--from-data): its epochs
+        ax.plot([r["weight_ce"] for r in polish], "o-", label="weight cross-entropy")
+        ax.plot([r["subgoal_mse"] for r in polish], "s-", label="subgoal squared error")
+        ax.set_yscale("log")
+        ax.set_xlabel("epoch over the data")
+        ax.set_ylabel("loss")
+        ax.legend(loc="upper right", fontsize=8)
+        ax.set_title(title)
+        fig.tight_layout()
+        fig.savefig(png, dpi=110)
+        plt.close(fig)
+        return
+    steps = np.array([r["env_steps"] for r in rounds]) / 1e6
     ax.plot(steps, [r["weight_ce"] for r in rounds], "o-", label="weight cross-entropy")
     ax.plot(steps, [r["subgoal_mse"] for r in rounds], "s-", label="subgoal squared error")
+    if polish:  # no new env steps: the polished losses stand at the last round's
+        ax.plot([steps[-1]] * 2, [polish[-1]["weight_ce"], polish[-1]["subgoal_mse"]], "k*", markersize=10,
+                label=f"after {len(polish)} polish epochs")
     ax.set_yscale("log")
     ax.set_xlabel("env steps (millions)")
     ax.set_ylabel("loss on all data so far")
@@ -95,17 +125,35 @@ def main(argv=None) -> int:
     a = _parser().parse_args(argv)
     if not a.subgoal_weight > 0:
         raise SystemExit(f"distill: --subgoal-weight must be > 0, got {a.subgoal_weight}")
+    if a.polish_epochs < 0:
+        raise SystemExit(f"distill: --polish-epochs must be ≥ 0, got {a.polish_epochs}")
+    if a.from_data and not a.polish_epochs:
+        raise SystemExit("distill: --from-data fits for --polish-epochs passes: give it more than 0")
     if a.task not in TASKS:
         raise SystemExit(f"distill: unknown task {a.task!r} (known: {', '.join(TASKS)})")
     skills_dir = Path(a.skills_dir) if a.skills_dir else policies_dir()
     out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
     cfg = train_config(a.task)
     cfg["num_envs"] = a.num_envs
     if a.mirror is not None:
         cfg["mirror"] = a.mirror
     if a.feedback:
         cfg["feedback"] = True
+    if a.hidden_dims:
+        try:
+            cfg["actor"]["hidden_dims"] = [int(h) for h in a.hidden_dims.split(",")]
+        except ValueError:
+            raise SystemExit(f"distill: --hidden-dims takes comma-separated layer widths, got {a.hidden_dims!r}") \
+                from None
+        if not all(h > 0 for h in cfg["actor"]["hidden_dims"]):
+            raise SystemExit(f"distill: --hidden-dims must be positive, got {a.hidden_dims!r}")
+    data = None
+    if a.from_data:
+        try:
+            with np.load(a.from_data) as f:
+                data = {k: f[k] for k in ("obs", "weights", "subgoals")}
+        except (OSError, KeyError, ValueError) as e:
+            raise SystemExit(f"distill: cannot read the labelled states in {a.from_data}: {e}") from None
     passthrough = None
     if a.goal_passthrough:
         from .configs import GOAL_PASSTHROUGH
@@ -116,6 +164,7 @@ def main(argv=None) -> int:
         passthrough = GOAL_PASSTHROUGH[a.task]
         k = passthrough["goal"][1] - passthrough["goal"][0]
         cfg["actor"]["hidden_dims"] = [h + k for h in cfg["actor"]["hidden_dims"]]
+    out.mkdir(parents=True, exist_ok=True)
     try:
         env, _, runner = _build(a.task, cfg, a.seed, a.threads, skills_dir, run_dir=out)
     except CliError as e:
@@ -131,11 +180,52 @@ def main(argv=None) -> int:
 
     low, high = subgoal_bounds(actor.blend_skills)
     opt = torch.optim.Adam(actor.mlp.parameters(), lr=a.lr)
+
+    def fit_epoch(X, W, G, schedule=None) -> list[tuple[float, float]]:
+        """One pass over the data in random batches; `schedule(i)` sets the learning rate of batch i."""
+        out = []
+        perm = torch.randperm(len(X))
+        for n, i in enumerate(range(0, len(X), a.batch)):
+            if schedule is not None:
+                for group in opt.param_groups:
+                    group["lr"] = schedule(n)
+            idx = perm[i:i + a.batch]
+            ce, mse = imitation_loss(actor, X[idx], W[idx], G[idx])
+            opt.zero_grad()
+            (ce + a.subgoal_weight * mse).backward()
+            opt.step()
+            out.append((ce.item(), mse.item()))
+        return out
+
+    def start_network() -> None:
+        """What the network needs once its observation normaliser holds its statistics."""
+        actor.obs_normalizer.eval()
+        if a.feedback:
+            # The feedback block is bounded (weights in [0, 1], clamped subgoals) and round 0's
+            # statistics of it describe nothing the blender will see later: left unscaled.
+            norm = actor.obs_normalizer
+            for stat, value in (("_mean", 0.0), ("_var", 1.0), ("_std", 1.0)):
+                getattr(norm, stat)[..., od:] = value
+        if passthrough:
+            from .hierarchical import init_goal_passthrough
+
+            init_goal_passthrough(actor, passthrough["skill"], tuple(passthrough["goal"]))
+
     rng = np.random.default_rng(a.seed)
     data_obs, data_w, data_g = [], [], []
     log, t0, env_steps = [], time.time(), 0
+    if data is not None:
+        if data["obs"].shape[1] != env.num_obs or data["subgoals"].shape[1] != len(low):
+            raise SystemExit(f"distill: {a.from_data} holds {data['obs'].shape[1]} observation and "
+                             f"{data['subgoals'].shape[1]} subgoal columns, this blender takes {env.num_obs} and "
+                             f"{len(low)}: gathered with other flags (--feedback?) or skills")
+        X, W, G = (torch.from_numpy(data[k]) for k in ("obs", "weights", "subgoals"))
+        env_steps = len(X)  # the data's cost (a state per env step): this fit steps no env
+        actor.obs_normalizer.train()
+        actor.obs_normalizer.update(X)
+        start_network()
     obs, _ = env.reset()
-    bar = tqdm(range(a.rounds), desc=f"distil {a.task}", unit="round")
+    bar = tqdm(range(0 if data is not None else a.rounds), desc=f"distil {a.task}", unit="round")
     for r in bar:
         # DAgger: round r drives a shrinking share of the envs with the script, the rest with the
         # network; every visited state is labelled by the script.
@@ -163,42 +253,45 @@ def main(argv=None) -> int:
             obs, _, _, done, info = env.step(np.ascontiguousarray(act, dtype=np.float32))
             fell += int((done.astype(bool) & ~info["time_outs"].astype(bool)).sum())
             env_steps += a.num_envs
-        if r == 0 and a.feedback:
-            # The feedback block is bounded (weights in [0, 1], clamped subgoals) and round 0's
-            # statistics of it describe nothing the blender will see later: left unscaled.
-            norm = actor.obs_normalizer
-            for stat, value in (("_mean", 0.0), ("_var", 1.0), ("_std", 1.0)):
-                getattr(norm, stat)[..., od:] = value
-        if r == 0 and passthrough:  # the normaliser now holds its statistics
-            from .hierarchical import init_goal_passthrough
-
-            init_goal_passthrough(actor, passthrough["skill"], tuple(passthrough["goal"]))
+        if r == 0:
+            start_network()
         X = torch.from_numpy(np.concatenate(data_obs))
         W = torch.from_numpy(np.concatenate(data_w))
         G = torch.from_numpy(np.concatenate(data_g))
-        actor.obs_normalizer.eval()
         losses = []
         for _ in range(a.epochs):
-            perm = torch.randperm(len(X))
-            for i in range(0, len(X), a.batch):
-                idx = perm[i:i + a.batch]
-                ce, mse = imitation_loss(actor, X[idx], W[idx], G[idx])
-                loss = ce + a.subgoal_weight * mse
-                opt.zero_grad()
-                loss.backward()
-                opt.step()
-                losses.append((ce.item(), mse.item()))
+            losses += fit_epoch(X, W, G)
         ce, mse = np.mean(losses[-20:], axis=0)
         log.append({"round": r, "script_share": round(beta, 3), "falls": fell, "samples": len(X),
                     "weight_ce": round(float(ce), 5), "subgoal_mse": round(float(mse), 5),
                     "env_steps": env_steps, "wall_s": round(time.time() - t0, 1)})
         bar.set_postfix(script=f"{beta:.2f}", falls=fell, ce=f"{ce:.4f}", mse=f"{mse:.4f}")
-    export_actor(actor, out / "policy", env=env, iterations=a.rounds, env_steps=env_steps,
-                 extra={"seed": a.seed, "wall_s": round(time.time() - t0, 1),
-                        "distilled_from": f"scripted {a.task} over {skills_dir}"})
+    if a.save_data:
+        np.savez(out / "data.npz", obs=X.numpy(), weights=W.numpy(), subgoals=G.numpy())
+    extra = {"seed": a.seed, "distilled_from": f"scripted {a.task} over {skills_dir}"}
+    if a.from_data:
+        extra["fitted_to"] = str(a.from_data)
+    elif a.polish_epochs:
+        # The data's last passes with a falling learning rate: the subgoals' precision, which the
+        # push needs to within centimetres, is what the rounds' single pass at a fixed rate leaves
+        # short (docs/scripted-blenders.md, session 25).
+        export_actor(actor, out / "policy_rounds", env=env, iterations=a.rounds, env_steps=env_steps,
+                     extra={**extra, "wall_s": round(time.time() - t0, 1)})
+    if a.polish_epochs:
+        per_epoch = -(-len(X) // a.batch)
+        total = a.polish_epochs * per_epoch
+        for e in tqdm(range(a.polish_epochs), desc="polish", unit="epoch"):
+            losses = fit_epoch(X, W, G, lambda n, e=e: 0.5 * a.lr * (1 + np.cos(np.pi * (e * per_epoch + n) / total)))
+            ce, mse = np.mean(losses, axis=0)
+            log.append({"polish_epoch": e, "samples": len(X), "weight_ce": round(float(ce), 5),
+                        "subgoal_mse": round(float(mse), 5), "env_steps": env_steps,
+                        "wall_s": round(time.time() - t0, 1)})
+    export_actor(actor, out / "policy", env=env, iterations=0 if data is not None else a.rounds, env_steps=env_steps,
+                 extra={**extra, "wall_s": round(time.time() - t0, 1), "polish_epochs": a.polish_epochs})
     (out / "distill.json").write_text(json.dumps({"args": vars(a), "rounds": log}, indent=1) + "\n")
     plot_rounds(log, out / "policy" / "training_curve.png",
-                f"{a.task}: blender distilled from its script ({a.rounds} DAgger rounds)")
+                f"{a.task}: blender fitted to {Path(a.from_data).parent.name}'s labelled states" if data is not None
+                else f"{a.task}: blender distilled from its script ({a.rounds} DAgger rounds)")
     print(f"distilled blender written to {out / 'policy'} ({env_steps:,} env steps, {time.time() - t0:.0f} s)")
     return 0
 
