@@ -58,6 +58,9 @@ def _parser() -> argparse.ArgumentParser:
                    help="the network also reads its own previous weights and subgoals (skillblender/feedback.py; "
                         "tasks with a gait clock: box_push)")
     p.add_argument("--threads", type=int, default=None, help="simulator threads (default: all cores)")
+    p.add_argument("--torch-threads", type=int, default=None,
+                   help="threads of the network's fitting (default: torch's, all cores; give 1 to each of two runs "
+                        "that share two cores)")
     p.add_argument("--save-data", action="store_true",
                    help="also write every labelled state to OUT/data.npz (obs, weights, subgoals): a later fit "
                         "without the simulator (--from-data)")
@@ -127,6 +130,8 @@ def main(argv=None) -> int:
         raise SystemExit(f"distill: --subgoal-weight must be > 0, got {a.subgoal_weight}")
     if a.polish_epochs < 0:
         raise SystemExit(f"distill: --polish-epochs must be ≥ 0, got {a.polish_epochs}")
+    if a.torch_threads is not None and a.torch_threads < 1:
+        raise SystemExit(f"distill: --torch-threads must be ≥ 1, got {a.torch_threads}")
     if a.from_data and not a.polish_epochs:
         raise SystemExit("distill: --from-data fits for --polish-epochs passes: give it more than 0")
     if a.task not in TASKS:
@@ -164,6 +169,8 @@ def main(argv=None) -> int:
         passthrough = GOAL_PASSTHROUGH[a.task]
         k = passthrough["goal"][1] - passthrough["goal"][0]
         cfg["actor"]["hidden_dims"] = [h + k for h in cfg["actor"]["hidden_dims"]]
+    if a.torch_threads:
+        torch.set_num_threads(a.torch_threads)
     out.mkdir(parents=True, exist_ok=True)
     try:
         env, _, runner = _build(a.task, cfg, a.seed, a.threads, skills_dir, run_dir=out)
