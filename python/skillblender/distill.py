@@ -17,6 +17,10 @@ memory, so it has to read the script's phase (walking, standing, reaching) from 
 with `--feedback` it also reads its own previous weights and subgoals (skillblender/feedback.py),
 which tell it the phase it was in. An env driven by the script then feeds back the script's
 output, one driven by the network its own.
+
+`--polish-epochs N` ends with N passes over all the data at a falling learning rate;
+`--save-data` keeps the labelled states and `--from-data` fits a fresh network to them without
+the simulator (how the shipped BoxPush blender was made: assets/policies/box_push/results.md).
 """
 from __future__ import annotations
 
