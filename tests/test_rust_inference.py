@@ -30,11 +30,19 @@ def test_rust_matches_torch_on_shipped_policy(policy, act_exe):
         obs = (p.mean + 2.0 * p.std * rng.standard_normal((batch, p.obs_dim))).astype(np.float32)
         out = subprocess.run([act_exe, policy, str(batch), "2"], input=obs.tobytes(), capture_output=True, check=True)
         rust = np.frombuffer(out.stdout, np.float32).reshape(batch, -1)
-        want = policy_forward(policy, obs)
-        # Relative beyond 1: float32 sums of 512 products differ by rounding in proportion to their
-        # size, and a blender's saturated weight logits reach ~100.
-        err = float((np.abs(rust - want) / np.maximum(1.0, np.abs(want))).max())
-        assert err <= 1e-5, f"{policy.name} batch {batch}: max |rust − torch| / max(1, |torch|) = {err:.2e}"
+        exact = policy_forward(policy, obs, dtype=torch.float64)
+        # Both float32 passes round; how much depends on the network (a blender whose goal
+        # passthrough carries values shifted by 10 through its layers rounds more: torch itself
+        # strays 2e-5 from the float64 pass on the shipped BoxPush blender). So Rust's error
+        # against float64 is held to 1e-5 or 4 × torch's own, whichever is larger; a kernel defect
+        # (a wrong tile edge, a missed row) is off by orders more. Relative beyond 1: a blender's
+        # saturated weight logits reach ~100.
+        scale = np.maximum(1.0, np.abs(exact))
+        err = float((np.abs(rust - exact) / scale).max())
+        err_torch = float((np.abs(policy_forward(policy, obs) - exact) / scale).max())
+        assert err <= max(1e-5, 4.0 * err_torch), (
+            f"{policy.name} batch {batch}: max |rust − float64| / max(1, |float64|) = {err:.2e} "
+            f"(torch float32: {err_torch:.2e})")
 
 
 def test_act_refuses_a_short_input(act_exe):
