@@ -31,14 +31,13 @@ def test_rust_matches_torch_on_shipped_policy(policy, act_exe):
         out = subprocess.run([act_exe, policy, str(batch), "2"], input=obs.tobytes(), capture_output=True, check=True)
         rust = np.frombuffer(out.stdout, np.float32).reshape(batch, -1)
         exact = policy_forward(policy, obs, dtype=torch.float64)
-        # Both float32 passes round; how much depends on the network: at batch 1024 torch itself
-        # strays 3.6e-6 from the float64 pass on far_reach's blender, 1.3e-5 on session 23's
+        # Both float32 passes round, by how much depends on the network: at batch 1024 torch
+        # itself strays 3.6e-6 from the float64 pass on far_reach's blender, 1.3e-5 on session 23's
         # BoxPush blender and 2.2e-5 on session 25's, so a fixed 1e-5 between Rust and torch was
-        # float32's own noise (it failed on the latter). Rust's error
-        # against float64 is held to 1e-5 or 10 × torch's own, whichever is larger (Rust was 3 × at
-        # batch 13 on BoxPush: its kernel sums in another order); a kernel defect
-        # (a wrong tile edge, a missed row) is off by orders more. Relative beyond 1: a blender's
-        # saturated weight logits reach ~100.
+        # float32's own noise (it failed on the latter). Rust's error against float64 is held to
+        # 1e-5 or 10 × torch's own, whichever is larger (Rust was 3 × at batch 13 on BoxPush: its
+        # kernel sums in another order); a kernel defect (a wrong tile edge, a missed row) is off by
+        # orders more. Relative beyond 1: a blender's saturated weight logits reach ~100.
         scale = np.maximum(1.0, np.abs(exact))
         err = float((np.abs(rust - exact) / scale).max())
         err_torch = float((np.abs(policy_forward(policy, obs) - exact) / scale).max())

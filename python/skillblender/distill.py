@@ -72,7 +72,7 @@ def _parser() -> argparse.ArgumentParser:
                    help="no DAgger rounds: fit a fresh network to the labelled states of an earlier --save-data run "
                         "for --polish-epochs passes (the same task, skills and flags it was gathered with)")
     p.add_argument("--hidden-dims", metavar="N,N,N",
-                   help="the blender network's hidden layers (default: the task's training config, 512,256,128)")
+                   help="the blender network's hidden layers (default: the task's training config)")
     return p
 
 
@@ -87,31 +87,24 @@ def plot_rounds(rounds: list[dict], png: Path, title: str) -> None:
     polish = [r for r in rounds if "polish_epoch" in r]
     rounds = [r for r in rounds if "round" in r]
     fig, ax = plt.subplots(figsize=(7, 3.5))
-    if not rounds:  # a fit to earlier data (--from-data): its epochs
+    if not rounds:  # a fit to earlier data (--from-data): the losses per epoch
         ax.plot([r["weight_ce"] for r in polish], "o-", label="weight cross-entropy")
         ax.plot([r["subgoal_mse"] for r in polish], "s-", label="subgoal squared error")
-        ax.set_yscale("log")
         ax.set_xlabel("epoch over the data")
-        ax.set_ylabel("loss")
-        ax.legend(loc="upper right", fontsize=8)
-        ax.set_title(title)
-        fig.tight_layout()
-        fig.savefig(png, dpi=110)
-        plt.close(fig)
-        return
-    steps = np.array([r["env_steps"] for r in rounds]) / 1e6
-    ax.plot(steps, [r["weight_ce"] for r in rounds], "o-", label="weight cross-entropy")
-    ax.plot(steps, [r["subgoal_mse"] for r in rounds], "s-", label="subgoal squared error")
-    if polish:  # no new env steps: the polished losses stand at the last round's
-        ax.plot([steps[-1]] * 2, [polish[-1]["weight_ce"], polish[-1]["subgoal_mse"]], "k*", markersize=10,
-                label=f"after {len(polish)} polish epochs")
+    else:
+        steps = np.array([r["env_steps"] for r in rounds]) / 1e6
+        ax.plot(steps, [r["weight_ce"] for r in rounds], "o-", label="weight cross-entropy")
+        ax.plot(steps, [r["subgoal_mse"] for r in rounds], "s-", label="subgoal squared error")
+        if polish:  # no new env steps: the polished losses stand at the last round's
+            ax.plot([steps[-1]] * 2, [polish[-1]["weight_ce"], polish[-1]["subgoal_mse"]], "k*", markersize=10,
+                    label=f"after {len(polish)} polish epochs")
+        ax.set_xlabel("env steps (millions)")
+        ax2 = ax.twinx()
+        ax2.bar(steps, [r["falls"] for r in rounds], width=0.6 * (steps[1] - steps[0]) if len(steps) > 1 else 0.01,
+                color="tab:red", alpha=0.25, label="falls in the round")
+        ax2.set_ylabel("falls per round", color="tab:red")
     ax.set_yscale("log")
-    ax.set_xlabel("env steps (millions)")
     ax.set_ylabel("loss on all data so far")
-    ax2 = ax.twinx()
-    ax2.bar(steps, [r["falls"] for r in rounds], width=0.6 * (steps[1] - steps[0]) if len(steps) > 1 else 0.01,
-            color="tab:red", alpha=0.25, label="falls in the round")
-    ax2.set_ylabel("falls per round", color="tab:red")
     ax.legend(loc="upper right", fontsize=8)
     ax.set_title(title)
     fig.tight_layout()
