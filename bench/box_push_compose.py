@@ -15,7 +15,9 @@ session 22's mirror (pushes to the left run as the mirror image of pushes to the
 script does it since, `--no-mirror` turns it off) and `--edge-margin` / `--edge-shift` (a cube
 near the table's edge is pushed towards a goal further forward, more so while it is near the edge:
 `--edge-gain`), `--x-bias-scale` / `--x-bias-low` (the x bias fades as the cube reaches its goal's
-x, and turns the other way past it) and `--aligned`; the defaults are the Rust script's.
+x, and turns the other way past it) and `--aligned`; session 26's `--behind-band` / `--band-centre` (the push's targets blended across
+its tests' thresholds instead of switched, as a smooth network fitted to the script does); the
+defaults are the Rust script's.
 The summary splits the score by pushing hand and push length: a reaching skill that pushes worse
 with one hand shows there.
 
@@ -65,8 +67,14 @@ def rot_z(v: np.ndarray, angle: float) -> np.ndarray:
     return np.array([c * v[0] - s * v[1], s * v[0] + c * v[1], v[2]])
 
 
+def smoothstep(x: float) -> float:
+    x = min(max(x, 0.0), 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
 def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_bias: float = 0.0,
-         boost: float = 0.0, shift: float = 0.0, goal_shift: float = 0.0, aligned: float = ALIGNED):
+         boost: float = 0.0, shift: float = 0.0, goal_shift: float = 0.0, aligned: float = ALIGNED,
+         band: float = 0.0, band_centre: float = 0.5):
     """The script's push: (pushing hand 0 left / 1 right or None, reaching subgoal (6), behind?,
     the approach's forward shortfall (m, > 0: the wrist is behind its approach point in x))."""
     box_to_goal = -o[0:3] + np.array([goal_shift, 0.0, 0.0])
@@ -81,7 +89,20 @@ def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_
     across = np.linalg.norm(np.array([rel[0], rel[1], 0.0]) - u * along)
     behind = along < -BEHIND and across < aligned and abs(rel[2]) < ALIGNED
     shortfall = 0.0
-    if behind:
+    if band > 0.0:
+        # The script's three targets blended by how far the hand is inside each test (smoothstep
+        # over ±band/2 around its threshold) instead of switched: what a network that cannot
+        # draw the tests' edges sharply does (docs/scripted-blenders.md, session 26).
+        def inside(margin: float) -> float:
+            return smoothstep(margin / band + band_centre)
+
+        s_behind = inside(-along - BEHIND) * inside(aligned - across) * inside(ALIGNED - abs(rel[2]))
+        s_over = inside(along + BEHIND) * inside(APPROACH - across)
+        pushing = box_to_goal - u * (CONTACT - boost) + np.array([x_bias, 0.0, 0.0])
+        approach = -u * APPROACH + np.array([approach_x_bias + shift, 0.0, LIFT * s_over])
+        target = s_behind * pushing + (1.0 - s_behind) * approach
+        behind = s_behind > 0.5
+    elif behind:
         target = box_to_goal - u * (CONTACT - boost) + np.array([x_bias, 0.0, 0.0])
     elif along > -BEHIND and across < APPROACH:
         target = -u * APPROACH + np.array([0.0, 0.0, LIFT])
@@ -134,6 +155,12 @@ def main() -> None:
     p.add_argument("--x-bias-scale", type=float, default=X_BIAS_FADE,
                    help="the x bias is scaled by (goal − cube).x / this, clipped to [--x-bias-low, 1] (m; 0: off)")
     p.add_argument("--x-bias-low", type=float, default=-1.0, help="see --x-bias-scale")
+    p.add_argument("--behind-band", type=float, default=0.0,
+                   help="blend the push's targets over this width around the script's behind / over-the-cube "
+                        "tests instead of switching (m; 0: switch, as the script)")
+    p.add_argument("--band-centre", type=float, default=0.5,
+                   help="where the script's threshold sits in the blend (0.5: its middle; 1: the blend lies wholly "
+                        "outside the script's region, which the hand is then fully inside)")
     p.add_argument("--keep-away", type=float, default=KEEP_AWAY, help="the other hand keeps this far from the cube (m)")
     p.add_argument("--gain", type=float, default=1.5, help="walking command per metre to go (1/s)")
     p.add_argument("--min-step", type=float, default=0.2, help="walkup: shorter side-steps are skipped (m)")
@@ -200,7 +227,8 @@ def main() -> None:
             cube_x_now = cube_x_seen[i] + o[0] - start_x[i]
             dyn_shift = a.edge_gain * max(0.0, a.edge_margin - (cube_x_now - TABLE_EDGE_X))
             hand, reach, behind, shortfall = push(o, yaw, x_bias, a.keep_away, a.approach_x_bias, boost[i], shift[i],
-                                                  goal_shift[i] + dyn_shift, a.aligned)
+                                                  goal_shift[i] + dyn_shift, a.aligned, a.behind_band,
+                                                  a.band_centre)
             # A hand that stops short of its approach point in x gets one further forward, like a
             # controller's integral term; only during the push phase (walkup's phase 2).
             if phase[i] == 2 or a.mode != "walkup":

@@ -1,0 +1,167 @@
+"""How closely can a memoryless network fit BoxPush's script labels, and what keeps it from them?
+
+    python -m skillblender.distill box_push --skills-dir checkpoints/box_push_skills \\
+        --out runs/bc/box_push_fixp ... --save-data                  # the labelled states
+    python bench/box_push_label_fit.py runs/bc/box_push_fixp/data.npz [--experts 6] [--privileged aim,time]
+
+Fits the distilled blender's network (512-256-128 ELU, wrist − cube carried into reaching's
+subgoal exactly, as `--goal-passthrough` starts it) to the labelled states of a `distill
+--save-data` run, and scores it on states it was not fitted to: those of every eighth env row
+(whole trajectories, so no neighbouring states leak across). Two questions:
+
+- `--privileged aim,time`: the network also reads what the script remembers and the
+  observation does not show: its aim (the goal's forward shift for a cube that started within
+  5 cm of the table's edge, and the cube's distance to the edge now, from its start plus its
+  displacement: `crates/sb-blend/src/scripted.rs`, `PushAim`) and the time into the episode
+  (its phases: side-step, standstill, push). Both recomputed here from the trajectories, as the
+  script computes them. How much of the fit's error is the script's memory?
+- `--experts K`: the output layer gives K candidate outputs and a softmax gate over them (a
+  mixture of experts), which can switch where the labels switch. How much is the labels' jumps?
+
+It also reports where the error sits: the share of push states within 3 steps of a label jump
+of more than 3 cm (the script's "behind the cube" test flipping), and their share of the error.
+Results: docs/scripted-blenders.md, session 26.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn as nn
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from box_push_compose import EDGE_MARGIN, EDGE_SHIFT, REST_WRIST_X, TABLE_EDGE_X  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+GOAL, WRISTS, CLOCK = slice(0, 3), slice(3, 9), slice(9, 11)  # the task observation's blocks
+N_GOAL, N_JOINTS, N_SKILLS = 9, 19, 2  # walking (3) + reaching (6) subgoals, per-joint logits
+EPISODE_STEPS = 125  # BoxPush's evaluation: 2.5 s
+
+
+def privileged(obs: np.ndarray, num_envs: int) -> np.ndarray:
+    """Per state (goal shift, cube's distance to the table edge now, time into the episode / 2.5 s),
+    from the trajectories: data rows are step-major over `num_envs` envs."""
+    steps = len(obs) // num_envs
+    o = obs.reshape(steps, num_envs, -1)
+    start = np.zeros((steps, num_envs), bool)
+    start[0] = True
+    jump = np.abs(np.diff(o[:, :, GOAL], axis=0)).max(-1) > 0.05
+    clock_zero = (np.abs(o[1:, :, 9]) < 1e-3) & (np.abs(np.abs(o[1:, :, 10]) - 1.0) < 1e-3)
+    start[1:] = jump & clock_zero  # a reset: the goal block jumps and the clock reads its start
+    out = np.zeros((steps, num_envs, 3), np.float32)
+    for e in range(num_envs):
+        cube_x = goal_x = shift = 0.0
+        t0 = 0
+        for t in range(steps):
+            if start[t, e]:
+                cube_x = REST_WRIST_X - 0.5 * (o[t, e, 3] + o[t, e, 6])  # as the script: from the wrists
+                goal_x, t0 = o[t, e, 0], t
+                shift = EDGE_SHIFT if cube_x - TABLE_EDGE_X < EDGE_MARGIN else 0.0
+            to_edge = cube_x + (o[t, e, 0] - goal_x) - TABLE_EDGE_X
+            out[t, e] = [shift, to_edge, min(t - t0, EPISODE_STEPS) / EPISODE_STEPS]
+    return out.reshape(-1, 3)
+
+
+class Net(nn.Module):
+    def __init__(self, n_in: int, experts: int, mean: torch.Tensor, std: torch.Tensor):
+        super().__init__()
+        self.experts, self.mean, self.std = experts, mean, std
+        self.out_dim = N_GOAL + N_SKILLS * N_JOINTS
+        self.trunk = nn.Sequential(nn.Linear(n_in, 512), nn.ELU(), nn.Linear(512, 256), nn.ELU(),
+                                   nn.Linear(256, 128), nn.ELU())
+        self.head = nn.Linear(128, experts * self.out_dim + (experts if experts > 1 else 0))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        y = self.head(self.trunk((x - self.mean) / self.std))
+        if self.experts > 1:
+            gate = torch.softmax(y[:, self.experts * self.out_dim:], dim=1)
+            y = (y[:, :self.experts * self.out_dim].reshape(-1, self.experts, self.out_dim) * gate[:, :, None]).sum(1)
+        return torch.cat([y[:, :3], y[:, 3:9] + x[:, WRISTS], y[:, 9:]], dim=1)  # the passthrough
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("data", help="OUT/data.npz of `python -m skillblender.distill box_push ... --save-data`")
+    p.add_argument("--policy", default=str(ROOT / "assets" / "policies" / "box_push"),
+                   help="a box_push blender whose policy.json gives the skills' subgoal ranges")
+    p.add_argument("--num-envs", type=int, default=128, help="the run's --num-envs (rows per step)")
+    p.add_argument("--experts", type=int, default=1, help="outputs mixed by a softmax gate (1: a plain layer)")
+    p.add_argument("--privileged", default="", help="comma list of extra inputs: aim, time (default: none)")
+    p.add_argument("--epochs", type=int, default=10)
+    p.add_argument("--subgoal-weight", type=float, default=300.0)
+    p.add_argument("--seed", type=int, default=0)
+    a = p.parse_args()
+    extra = [f for f in a.privileged.split(",") if f]
+    if unknown := set(extra) - {"aim", "time"}:
+        raise SystemExit(f"box_push_label_fit: unknown --privileged {sorted(unknown)} (known: aim, time)")
+    if a.experts < 1 or a.epochs < 1:
+        raise SystemExit("box_push_label_fit: --experts and --epochs must be ≥ 1")
+    torch.manual_seed(a.seed)
+    torch.set_num_threads(1)
+    with np.load(a.data) as f:
+        obs, weights, subgoals = f["obs"], f["weights"], f["subgoals"]
+    if len(obs) % a.num_envs:
+        raise SystemExit(f"box_push_label_fit: {len(obs)} states are not whole steps of {a.num_envs} envs")
+    skills = json.loads((Path(a.policy) / "policy.json").read_text())["blend"]["skills"]
+    low = np.concatenate([[s["low"]] * s["goal_dim"] for s in skills]).astype(np.float32)
+    high = np.concatenate([[s["high"]] * s["goal_dim"] for s in skills]).astype(np.float32)
+    subgoals = np.clip(subgoals, low, high)
+    cols = [obs]
+    if extra:
+        priv = privileged(obs, a.num_envs)
+        cols += [priv[:, :2]] * ("aim" in extra) + [priv[:, 2:]] * ("time" in extra)
+    X = torch.from_numpy(np.concatenate(cols, axis=1).astype(np.float32))
+    W, G = torch.from_numpy(weights), torch.from_numpy(subgoals)
+    env_row = np.arange(len(X)) % a.num_envs
+    val = torch.from_numpy(np.flatnonzero(env_row % 8 == 0))
+    train = torch.from_numpy(np.flatnonzero(env_row % 8 != 0))
+    net = Net(X.shape[1], a.experts, X[train].mean(0), X[train].std(0) + 1e-2)
+    opt = torch.optim.Adam(net.parameters(), lr=1e-3)
+
+    def losses(idx):
+        y = net(X[idx])
+        logp = torch.log_softmax(y[:, N_GOAL:].reshape(-1, N_SKILLS, N_JOINTS), dim=1)
+        return -(W[idx] * logp).sum(1).mean(), (y[:, :N_GOAL] - G[idx]) ** 2
+
+    batch, t0 = 2048, time.time()
+    per_epoch = -(-len(train) // batch)
+    for epoch in range(a.epochs):
+        order = train[torch.randperm(len(train))]
+        for b in range(per_epoch):
+            lr = 0.5e-3 * (1 + np.cos(np.pi * (epoch * per_epoch + b) / (a.epochs * per_epoch)))  # cosine to 0
+            for group in opt.param_groups:
+                group["lr"] = lr
+            ce, sq = losses(order[b * batch:(b + 1) * batch])
+            opt.zero_grad()
+            (ce + a.subgoal_weight * sq.mean()).backward()
+            opt.step()
+        with torch.no_grad():
+            ce, sq = losses(val)
+        print(f"epoch {epoch + 1}/{a.epochs} ({time.time() - t0:.0f} s): held-out weight cross-entropy {ce:.4f}, "
+              f"reaching subgoal squared error {sq[:, 3:].mean():.6f} m²", flush=True)
+    reach = sq[:, 3:].mean(1).numpy()
+    # Where the error sits: push states (reaching's mean weight ≥ 0.5) near a label jump > 3 cm.
+    vi = val.numpy()
+    push = weights[vi, 1].mean(1) >= 0.5
+    steps = len(obs) // a.num_envs
+    g = subgoals.reshape(steps, a.num_envs, -1)[:, :, 3:9]
+    jumps = np.zeros((steps, a.num_envs), bool)
+    jumps[1:] = np.abs(np.diff(g, axis=0)).max(-1) > 0.03
+    near = np.zeros_like(jumps)
+    for k in range(-3, 4):
+        near |= np.roll(jumps, k, axis=0)
+    near = near.reshape(-1)[vi]
+    q = np.quantile(reach[push], [0.5, 0.9, 0.99])
+    print(f"{Path(a.data).parent.name}, experts {a.experts}, privileged {extra or 'none'}: held-out reaching "
+          f"subgoal error {reach[push].mean():.6f} m² over push states (median {q[0]:.6f}, p90 {q[1]:.5f}, "
+          f"p99 {q[2]:.5f}); {near[push].mean():.0%} of them within 3 steps of a label jump > 3 cm, "
+          f"{reach[push & near].sum() / reach[push].sum():.0%} of the error")
+
+
+if __name__ == "__main__":
+    main()
