@@ -206,3 +206,25 @@ def test_the_box_push_bench_pushes_like_the_rust_script():
     assert (np.abs(want) > 1e-3).sum() > 16  # the pushing hands move
     np.testing.assert_allclose(subgoals[:, 3:9], want, atol=1e-5)
     np.testing.assert_allclose(weights[:, 1], 1.0, atol=1e-6)
+
+
+def test_the_box_push_script_reports_its_push_mode_per_row():
+    # The gate of a learned blender learns these modes (docs/scripted-blenders.md, session 26).
+    script = sb._native.ScriptedBlender("box_push", str(sb.paths.policies_dir()))
+    none = script.push_mode_count - 1
+    assert script.push_mode_count == 7
+    env = sb.make("box_push", 16, seed=4, threads=1)
+    env.reset()
+    seen = []
+    for _ in range(100):
+        actions, weights, _ = script.act(np.ascontiguousarray(env.obs[:, :script.obs_dim]))
+        modes = script.push_modes()
+        assert modes.dtype == np.uint8 and modes.shape == (16,) and modes.max() <= none
+        # No push (side-step, standstill) exactly where reaching does not drive the arms.
+        pushing = weights[:, 1].mean(1) > 0.99
+        assert np.all((modes == none) | pushing)
+        seen.append(modes)
+        env.step(actions)
+    seen = np.concatenate(seen)
+    # Hands approach, then get behind their cubes and push.
+    assert {0, 2} <= set(seen.tolist()) or {3, 5} <= set(seen.tolist())

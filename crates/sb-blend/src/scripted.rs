@@ -129,6 +129,39 @@ struct Approach {
     push: PushPhase,
     /// BoxPush: where the push aims, fixed at the episode's first step.
     aim: PushAim,
+    /// BoxPush: the push's mode at the last step ([`PushMode`]), a label for a learned
+    /// blender's gate.
+    mode: PushMode,
+}
+
+/// BoxPush: what the script's push did at a step. The reaching subgoal jumps where the mode
+/// changes, so a learned blender that imitates the script learns the mode as well (a gate over
+/// one subgoal per mode) and can switch as sharply (docs/scripted-blenders.md, session 26).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PushMode {
+    /// The pushing hand (0 left, 1 right) is behind the cube and drives it to its goal.
+    Behind(u8),
+    /// The pushing hand is level with the cube or on its goal side: it goes over it.
+    Over(u8),
+    /// The pushing hand makes for its approach point behind the cube.
+    Approach(u8),
+    /// No push: the side-step, the standstill before the push, or the cube on its goal.
+    None,
+}
+
+impl PushMode {
+    /// How many modes there are (hand × behind / over / approach, then none).
+    pub const COUNT: usize = 7;
+
+    /// The mode's index: 3 × hand + (0 behind, 1 over, 2 approach); `COUNT − 1` for none.
+    pub fn index(self) -> u8 {
+        match self {
+            PushMode::Behind(h) => 3 * h,
+            PushMode::Over(h) => 3 * h + 1,
+            PushMode::Approach(h) => 3 * h + 2,
+            PushMode::None => (Self::COUNT - 1) as u8,
+        }
+    }
 }
 
 /// BoxPush: what the push's aim needs from an episode's first step.
@@ -181,6 +214,7 @@ impl Default for Approach {
             push: PushPhase::Push,
             // Far from the edge, the goal not shifted: the full x bias until the cube nears its goal.
             aim: PushAim { cube_x: f32::INFINITY, to_goal_x: 0.0, shift_x: 0.0 },
+            mode: PushMode::None,
         }
     }
 }
@@ -266,6 +300,14 @@ impl ScriptedBlender {
 
     pub fn obs_dim(&self) -> usize {
         self.obs_dim
+    }
+
+    /// BoxPush: each row's push mode at the last call of [`Self::act`] ([`PushMode::index`]), in
+    /// the frame the script saw (a mirrored episode's hands are swapped); `PushMode::None` for
+    /// the other tasks.
+    pub fn push_modes(&self) -> Vec<u8> {
+        let rows = self.rows.lock().unwrap_or_else(|e| e.into_inner());
+        rows.iter().map(|r| r.mode.index()).collect()
     }
 
     /// The first step of an episode (`mirror::first_step`); never, for a task without a clock.
@@ -424,6 +466,7 @@ fn box_push(obs: &[f32], yaw: f32, episode_start: bool, approach: &mut Approach)
         PushPhase::Settle(k) => PushPhase::Settle(k + 1),
         PushPhase::Push => PushPhase::Push,
     };
+    approach.mode = PushMode::None;
     match approach.push {
         PushPhase::SideStep(_) => {
             let speed = (PUSH_WALK_GAIN * to_go.abs()).clamp(WALK_MIN_SPEED, WALK_VY).copysign(to_go);
@@ -434,7 +477,9 @@ fn box_push(obs: &[f32], yaw: f32, episode_start: bool, approach: &mut Approach)
         PushPhase::Settle(_) => (walking_goal(0.0, 0.0, 0.0), [0.0; 6], 0.0),
         PushPhase::Push => {
             let (shift_x, x_bias) = approach.aim.now(obs);
-            (walking_goal(0.0, 0.0, 0.0), push_reach(obs, yaw, shift_x, x_bias), 1.0)
+            let (reach, mode) = push_reach(obs, yaw, shift_x, x_bias);
+            approach.mode = mode;
+            (walking_goal(0.0, 0.0, 0.0), reach, 1.0)
         }
     }
 }
@@ -444,13 +489,13 @@ fn box_push(obs: &[f32], yaw: f32, episode_start: bool, approach: &mut Approach)
 /// other hand stays where it is, or moves away from the cube when within `PUSH_KEEP_AWAY`. The
 /// push aims at a goal `goal_shift_x` further forward (`PUSH_EDGE_MARGIN`), the hand's target
 /// `x_bias` beyond the push line (`PUSH_X_BIAS`).
-fn push_reach(obs: &[f32], yaw: f32, goal_shift_x: f32, x_bias: f32) -> [f32; 6] {
+fn push_reach(obs: &[f32], yaw: f32, goal_shift_x: f32, x_bias: f32) -> ([f32; 6], PushMode) {
     let box_to_goal = -vec3(&obs[0..3]) + Vector::X * goal_shift_x;
     let wrist_rel = [vec3(&obs[3..6]), vec3(&obs[6..9])]; // wrist − box, world frame
     let planar = Vector::new(box_to_goal.x, box_to_goal.y, 0.0);
     let mut reach = [0.0; 6];
     if planar.length() <= 1e-3 {
-        return reach;
+        return (reach, PushMode::None);
     }
     let u = planar.normalize();
     // Pushing left (+y) takes the right hand, pushing right the left one.
@@ -460,13 +505,14 @@ fn push_reach(obs: &[f32], yaw: f32, goal_shift_x: f32, x_bias: f32) -> [f32; 6]
     let across = (Vector::new(rel.x, rel.y, 0.0) - u * along).length();
     let behind = along < -PUSH_BEHIND && across < PUSH_ALIGNED && rel.z.abs() < PUSH_ALIGNED;
     // Target of the hand relative to the cube.
-    let target = if behind {
-        box_to_goal - u * PUSH_CONTACT + Vector::X * x_bias
+    let hand_id = hand as u8;
+    let (target, mode) = if behind {
+        (box_to_goal - u * PUSH_CONTACT + Vector::X * x_bias, PushMode::Behind(hand_id))
     } else if along > -PUSH_BEHIND && across < PUSH_APPROACH {
         // On the goal side or level with the cube: go over it.
-        -u * PUSH_APPROACH + Vector::Z * PUSH_LIFT
+        (-u * PUSH_APPROACH + Vector::Z * PUSH_LIFT, PushMode::Over(hand_id))
     } else {
-        -u * PUSH_APPROACH
+        (-u * PUSH_APPROACH, PushMode::Approach(hand_id))
     };
     let mut step = rel - target; // wrist − target, world frame
     if step.length() > PUSH_MAX_STEP {
@@ -481,7 +527,7 @@ fn push_reach(obs: &[f32], yaw: f32, goal_shift_x: f32, x_bias: f32) -> [f32; 6]
         let away = d.normalize_or_zero() * (PUSH_KEEP_AWAY - d.length());
         reach[3 * other..3 * other + 3].copy_from_slice(&(to_heading * -away).to_array());
     }
-    reach
+    (reach, mode)
 }
 
 #[cfg(test)]
@@ -536,23 +582,28 @@ mod tests {
         obs[0..3].copy_from_slice(&[0.0, -0.3, 0.0]);
         obs[3..6].copy_from_slice(&[-0.3, 0.32, 0.05]); // left wrist − box: out of the way
         obs[6..9].copy_from_slice(&[-0.3, -0.2, 0.05]); // right wrist − box: behind-right, not aligned
-        let reach = push_reach(&obs, 0.0, 0.0, PUSH_X_BIAS);
+        let (reach, mode) = push_reach(&obs, 0.0, 0.0, PUSH_X_BIAS);
+        assert_eq!(mode, PushMode::Approach(1));
         assert_eq!(&reach[..3], &[0.0; 3]); // the left hand stays
                                             // Approach: towards (0, −0.10, 0) relative to the cube, so wrist − target = (−0.3, −0.1, 0.05).
         assert!((reach[3] + 0.25 * 0.3 / (0.3f32.powi(2) + 0.01 + 0.0025).sqrt()).abs() < 1e-4, "{reach:?}");
         // Behind and aligned: push to the goal.
         obs[6..9].copy_from_slice(&[0.0, -0.07, 0.0]);
-        let reach = push_reach(&obs, 0.0, 0.0, PUSH_X_BIAS);
+        let (reach, mode) = push_reach(&obs, 0.0, 0.0, PUSH_X_BIAS);
+        assert_eq!((mode, mode.index()), (PushMode::Behind(1), 3));
         // target = (PUSH_X_BIAS, 0.3 − 0.06, 0): wrist − target = (−0.04, −0.31, 0), capped at 0.25.
         let expected = Vector::new(-PUSH_X_BIAS, -0.31, 0.0).normalize() * PUSH_MAX_STEP;
         assert!((reach[3] - expected.x).abs() < 1e-5 && (reach[4] - expected.y).abs() < 1e-5, "{reach:?}");
         // The left hand 0.1 m beside the cube moves away, to PUSH_KEEP_AWAY: wrist − target = (0, −0.2, 0).
         obs[3..6].copy_from_slice(&[0.0, 0.1, 0.0]);
-        let reach = push_reach(&obs, 0.0, 0.0, PUSH_X_BIAS);
+        let (reach, _) = push_reach(&obs, 0.0, 0.0, PUSH_X_BIAS);
         assert!(reach[0].abs() < 1e-6 && (reach[1] + (PUSH_KEEP_AWAY - 0.1)).abs() < 1e-6, "{reach:?}");
+        // The right hand level with the cube, on the goal's side of it: over the cube.
+        obs[6..9].copy_from_slice(&[0.0, 0.02, 0.0]);
+        assert_eq!(push_reach(&obs, 0.0, 0.0, PUSH_X_BIAS).1, PushMode::Over(1));
         // At the goal: nothing to do.
         obs[0..3].copy_from_slice(&[0.0, 0.0, 0.0]);
-        assert_eq!(push_reach(&obs, 0.0, 0.0, PUSH_X_BIAS), [0.0; 6]);
+        assert_eq!(push_reach(&obs, 0.0, 0.0, PUSH_X_BIAS), ([0.0; 6], PushMode::None));
     }
 
     /// The cube straight ahead of the pelvis (wrists at ±0.2 m), its goal 0.6 m to the left: the
@@ -571,7 +622,7 @@ mod tests {
         let mut obs = far_push_obs();
         let (walk, reach, w) = box_push(&obs, 0.0, true, &mut approach);
         // Every joint on walking, side-stepping left at the top speed (0.3 m × 1.5/s = 0.45 m/s).
-        assert_eq!((w, reach), (0.0, [0.0; 6]));
+        assert_eq!((w, reach, approach.mode), (0.0, [0.0; 6], PushMode::None));
         assert!(walk[0].abs() < 1e-6 && (walk[1] - 2.0 * 0.45).abs() < 1e-5 && walk[2] == 0.0, "{walk:?}");
         // A turned robot turns back while stepping, and the step stays sideways in the world.
         let (walk, _, _) = box_push(&obs, 0.2, false, &mut approach);
@@ -586,7 +637,7 @@ mod tests {
         }
         let (walk, reach, w) = box_push(&obs, 0.0, false, &mut approach);
         assert_eq!((walk, w), ([0.0; 3], 1.0));
-        assert_eq!(reach, push_reach(&obs, 0.0, 0.0, PUSH_X_BIAS));
+        assert_eq!((reach, approach.mode), push_reach(&obs, 0.0, 0.0, PUSH_X_BIAS));
         // A push whose midpoint lies near the pelvis starts at once; a new episode restarts.
         obs[0..3].copy_from_slice(&[0.0, -0.2, 0.0]);
         assert_eq!(box_push(&obs, 0.0, true, &mut approach).2, 1.0);
@@ -687,7 +738,7 @@ mod tests {
         obs[0] -= 0.02; // it moved 2 cm closer to the robot (and its goal stayed put)
         assert!(close(aim.now(&obs).0, PUSH_EDGE_SHIFT + PUSH_EDGE_GAIN * PUSH_EDGE_MARGIN));
         // The shift moves the push's aim forward.
-        let (plain, shifted) = (push_reach(&obs, 0.0, 0.0, 0.0), push_reach(&obs, 0.0, PUSH_EDGE_SHIFT, 0.0));
+        let (plain, shifted) = (push_reach(&obs, 0.0, 0.0, 0.0).0, push_reach(&obs, 0.0, PUSH_EDGE_SHIFT, 0.0).0);
         assert!(plain != shifted, "{plain:?}");
     }
 
