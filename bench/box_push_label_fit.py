@@ -14,7 +14,9 @@ subgoal exactly, as `--goal-passthrough` starts it) to the labelled states of a 
   5 cm of the table's edge, and the cube's distance to the edge now, from its start plus its
   displacement: `crates/sb-blend/src/scripted.rs`, `PushAim`) and the time into the episode
   (its phases: side-step, standstill, push). Both recomputed here from the trajectories, as the
-  script computes them. How much of the fit's error is the script's memory?
+  script computes them. How much of the fit's error is the script's memory? `start` gives
+  instead what the aim is computed from, the goal block at the episode's first step: a memory
+  that knows nothing of the script's rule.
 - `--experts K`: the output layer gives K candidate outputs and a softmax gate over them (a
   mixture of experts), which can switch where the labels switch. How much is the labels' jumps?
 - `--gate`: the reaching subgoal is a softmax-gated mix of one candidate per mode of the
@@ -79,8 +81,9 @@ def push_modes(obs: np.ndarray, priv: np.ndarray, reaching_weight: np.ndarray) -
 
 
 def privileged(obs: np.ndarray, num_envs: int) -> np.ndarray:
-    """Per state (goal shift, cube's distance to the table edge now, time into the episode / 2.5 s),
-    from the trajectories: data rows are step-major over `num_envs` envs."""
+    """Per state (goal shift, cube's distance to the table edge now, time into the episode / 2.5 s,
+    the goal block at the episode's first step (9)), from the trajectories: data rows are
+    step-major over `num_envs` envs."""
     steps = len(obs) // num_envs
     o = obs.reshape(steps, num_envs, -1)
     start = np.zeros((steps, num_envs), bool)
@@ -88,17 +91,18 @@ def privileged(obs: np.ndarray, num_envs: int) -> np.ndarray:
     jump = np.abs(np.diff(o[:, :, GOAL], axis=0)).max(-1) > 0.05
     clock_zero = (np.abs(o[1:, :, 9]) < 1e-3) & (np.abs(np.abs(o[1:, :, 10]) - 1.0) < 1e-3)
     start[1:] = jump & clock_zero  # a reset: the goal block jumps and the clock reads its start
-    out = np.zeros((steps, num_envs, 3), np.float32)
+    out = np.zeros((steps, num_envs, 12), np.float32)
     for e in range(num_envs):
         cube_x = goal_x = shift = 0.0
-        t0 = 0
+        t0, first = 0, o[0, e, GOAL.start:WRISTS.stop]
         for t in range(steps):
             if start[t, e]:
                 cube_x, goal_x, shift = episode_start_aim(o[t, e])
-                t0 = t
+                t0, first = t, o[t, e, GOAL.start:WRISTS.stop]
             to_edge = cube_x + (o[t, e, 0] - goal_x) - TABLE_EDGE_X
-            out[t, e] = [shift, to_edge, min(t - t0, EPISODE_STEPS) / EPISODE_STEPS]
-    return out.reshape(-1, 3)
+            out[t, e, :3] = [shift, to_edge, min(t - t0, EPISODE_STEPS) / EPISODE_STEPS]
+            out[t, e, 3:] = first
+    return out.reshape(-1, 12)
 
 
 class Net(nn.Module):
@@ -134,6 +138,12 @@ class Net(nn.Module):
         return torch.cat([out[:, :3], reach + x[:, WRISTS], out[:, 9:]], dim=1), gate_logits  # the passthrough
 
 
+def memory_columns(priv: np.ndarray, extra: list[str]) -> list[np.ndarray]:
+    """The inputs `--privileged` names, from `privileged`'s columns."""
+    return ([priv[:, :2]] * ("aim" in extra) + [priv[:, 2:3]] * ("time" in extra)
+            + [priv[:, 3:12]] * ("start" in extra))
+
+
 def closed_loop(net: Net, extra: list[str], policy: Path, seed: int, rollouts: int) -> tuple[float, int]:
     """BoxPush driven by `net` as `sb-eval` rolls out (2.5 s, no noise, pushes or friction
     randomisation; in the mirror, as the shipped blender): (mean score, falls)."""
@@ -150,12 +160,13 @@ def closed_loop(net: Net, extra: list[str], policy: Path, seed: int, rollouts: i
                                    push_interval_s=0, friction_randomization=False), meta["mirror"])
     obs, _ = env.reset()
     cube_x, goal_x, shift = episode_start_aim(obs)  # one episode per env: its first step is now
+    first = obs[:, GOAL.start:WRISTS.stop].copy()
     running, final, fell = np.ones(rollouts, bool), np.zeros(rollouts), np.zeros(rollouts, bool)
     last, t = np.abs(obs[:, :3]).mean(1), 0
     while running.any():
         priv = np.stack([shift, cube_x + (obs[:, 0] - goal_x) - TABLE_EDGE_X,
                          np.full(rollouts, min(t, EPISODE_STEPS) / EPISODE_STEPS)], axis=1)
-        cols = [obs] + [priv[:, :2]] * ("aim" in extra) + [priv[:, 2:]] * ("time" in extra)
+        cols = [obs] + memory_columns(np.concatenate([priv, first], axis=1), extra)
         with torch.no_grad():
             out, _ = net(torch.from_numpy(np.concatenate(cols, axis=1).astype(np.float32)))
         actions = blend(out.numpy(), obs, meta["task_goal_dim"], skills, meta["num_joints"])[0]
@@ -189,8 +200,8 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=0)
     a = p.parse_args()
     extra = [f for f in a.privileged.split(",") if f]
-    if unknown := set(extra) - {"aim", "time"}:
-        raise SystemExit(f"box_push_label_fit: unknown --privileged {sorted(unknown)} (known: aim, time)")
+    if unknown := set(extra) - {"aim", "time", "start"}:
+        raise SystemExit(f"box_push_label_fit: unknown --privileged {sorted(unknown)} (known: aim, time, start)")
     if a.experts < 1 or a.epochs < 1:
         raise SystemExit("box_push_label_fit: --experts and --epochs must be ≥ 1")
     torch.manual_seed(a.seed)
@@ -206,7 +217,7 @@ def main() -> None:
     cols = [obs]
     priv = privileged(obs, a.num_envs) if extra or a.gate else None
     if extra:
-        cols += [priv[:, :2]] * ("aim" in extra) + [priv[:, 2:]] * ("time" in extra)
+        cols += memory_columns(priv, extra)
     modes = torch.from_numpy(push_modes(obs, priv, weights[:, 1].mean(1))) if a.gate else None
     X = torch.from_numpy(np.concatenate(cols, axis=1).astype(np.float32))
     W, G = torch.from_numpy(weights), torch.from_numpy(subgoals)
