@@ -148,6 +148,7 @@ def closed_loop(net: Net, extra: list[str], policy: Path, seed: int, rollouts: i
     """BoxPush driven by `net` as `sb-eval` rolls out (2.5 s, no noise, pushes or friction
     randomisation; in the mirror, as the shipped blender): (mean score, falls)."""
     import skillblender as sb
+    from box_push_outputs import FirstEpisodes
     from skillblender.blend import Skill, blend
     from skillblender.export import load_policy
     from skillblender.mirror import MirroredEpisodes
@@ -161,9 +162,8 @@ def closed_loop(net: Net, extra: list[str], policy: Path, seed: int, rollouts: i
     obs, _ = env.reset()
     cube_x, goal_x, shift = episode_start_aim(obs)  # one episode per env: its first step is now
     first = obs[:, GOAL.start:WRISTS.stop].copy()
-    running, final, fell = np.ones(rollouts, bool), np.zeros(rollouts), np.zeros(rollouts, bool)
-    last, t = np.abs(obs[:, :3]).mean(1), 0
-    while running.any():
+    score, t = FirstEpisodes(obs), 0
+    while score.running.any():
         priv = np.stack([shift, cube_x + (obs[:, 0] - goal_x) - TABLE_EDGE_X,
                          np.full(rollouts, min(t, EPISODE_STEPS) / EPISODE_STEPS)], axis=1)
         cols = [obs] + memory_columns(np.concatenate([priv, first], axis=1), extra)
@@ -172,12 +172,8 @@ def closed_loop(net: Net, extra: list[str], policy: Path, seed: int, rollouts: i
         actions = blend(out.numpy(), obs, meta["task_goal_dim"], skills, meta["num_joints"])[0]
         obs, _, _, dones, info = env.step(np.ascontiguousarray(actions, np.float32))
         t += 1
-        ended = running & dones.astype(bool)
-        final[ended] = last[ended]
-        fell[ended] = ~info["time_outs"].astype(bool)[ended]
-        running &= ~dones.astype(bool)
-        last = np.where(running, np.abs(obs[:, :3]).mean(1), last)
-    return float(final.mean()), int(fell.sum())
+        score.step(obs, dones, info["time_outs"])
+    return float(score.final.mean()), int(score.fell.sum())
 
 
 def main() -> None:

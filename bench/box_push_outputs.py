@@ -30,6 +30,26 @@ from skillblender.export import load_policy
 from skillblender.feedback import BlenderFeedback
 from skillblender.mirror import MirroredEpisodes, script_labels
 
+
+class FirstEpisodes:
+    """sb-eval's BoxPush score of each row's first episode: the mean per-axis |cube − goal| after
+    the last step before it ended (a reset has replaced the observation by then), and whether it
+    ended early (a fall)."""
+
+    def __init__(self, obs: np.ndarray):
+        n = len(obs)
+        self.running, self.final, self.fell = np.ones(n, bool), np.zeros(n), np.zeros(n, bool)
+        self.last = np.abs(obs[:, :3]).mean(1)
+
+    def step(self, obs: np.ndarray, dones: np.ndarray, time_outs: np.ndarray) -> None:
+        dones = dones.astype(bool)
+        ended = self.running & dones
+        self.final[ended] = self.last[ended]
+        self.fell[ended] = ~time_outs.astype(bool)[ended]
+        self.running &= ~dones
+        self.last = np.where(self.running, np.abs(obs[:, :3]).mean(1), self.last)
+
+
 MODES = ("script_rust", "script", "learned", "learned_weights", "learned_subgoals", "learned_reach")
 
 
@@ -51,10 +71,8 @@ def run(policy: Path, mode: str, seed: int, n: int) -> tuple[float, int]:
     script = _native.ScriptedBlender("box_push", str(policy / "skills"))
     obs, _ = env.reset()
     od = script.obs_dim
-    running = np.ones(n, bool)
-    last = np.abs(obs[:, :3]).mean(1)
-    final, fell = np.zeros(n), np.zeros(n, bool)
-    while running.any():
+    score = FirstEpisodes(obs)
+    while score.running.any():
         task = np.ascontiguousarray(obs[:, :od])
         a_script, w_script, g_script = script_labels(script, env)
         _, w_net, g_net = blend(net(obs), task, blend_meta["task_goal_dim"], skills, j)
@@ -67,12 +85,8 @@ def run(policy: Path, mode: str, seed: int, n: int) -> tuple[float, int]:
         if blend_meta.get("feedback"):
             env.remember(w_net, g_net)
         obs, _, _, dones, info = env.step(np.ascontiguousarray(actions, np.float32))
-        ended = running & dones.astype(bool)
-        final[ended] = last[ended]
-        fell[ended] = ~info["time_outs"].astype(bool)[ended]
-        running &= ~dones.astype(bool)
-        last = np.where(running, np.abs(obs[:, :3]).mean(1), last)
-    return float(final.mean()), int(fell.sum())
+        score.step(obs, dones, info["time_outs"])
+    return float(score.final.mean()), int(score.fell.sum())
 
 
 def main() -> None:
