@@ -49,7 +49,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from box_push_compose import ALIGNED, APPROACH, BEHIND, EDGE_GAIN, EDGE_MARGIN, EDGE_SHIFT, REST_WRIST_X, TABLE_EDGE_X  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
-GOAL, WRISTS, CLOCK = slice(0, 3), slice(3, 9), slice(9, 11)  # the task observation's blocks
+GOAL, WRISTS, CLOCK = slice(0, 3), slice(3, 9), 9  # the task observation's blocks (the clock: sin, cos)
 N_GOAL, N_JOINTS, N_SKILLS = 9, 19, 2  # walking (3) + reaching (6) subgoals, per-joint logits
 EPISODE_STEPS = 125  # BoxPush's evaluation: 2.5 s
 MODES = 7  # the push's modes: hand (left, right) × (behind, over, approach), then no push
@@ -89,7 +89,7 @@ def privileged(obs: np.ndarray, num_envs: int) -> np.ndarray:
     start = np.zeros((steps, num_envs), bool)
     start[0] = True
     jump = np.abs(np.diff(o[:, :, GOAL], axis=0)).max(-1) > 0.05
-    clock_zero = (np.abs(o[1:, :, 9]) < 1e-3) & (np.abs(np.abs(o[1:, :, 10]) - 1.0) < 1e-3)
+    clock_zero = (np.abs(o[1:, :, CLOCK]) < 1e-3) & (np.abs(np.abs(o[1:, :, CLOCK + 1]) - 1.0) < 1e-3)
     start[1:] = jump & clock_zero  # a reset: the goal block jumps and the clock reads its start
     out = np.zeros((steps, num_envs, 12), np.float32)
     for e in range(num_envs):
