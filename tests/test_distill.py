@@ -96,7 +96,7 @@ def test_ppo_with_teacher_labels_each_state_with_the_script_and_pulls_the_blende
 
     def loss():
         with torch.no_grad():
-            ce, mse = imitation_loss(alg.actor, stored["policy"], w_s, g_s)
+            ce, mse, _ = imitation_loss(alg.actor, stored["policy"], w_s, g_s)
         return float(ce + mse)
 
     losses = alg.update()

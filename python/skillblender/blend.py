@@ -45,6 +45,36 @@ def subgoal_slice(skills: Sequence[tuple[str, int]], skill: str) -> slice:
     raise ValueError(f"the blender blends {', '.join(n for n, _ in skills)}, not {skill}")
 
 
+def gate_dim(skills: Sequence[tuple[str, int]], gate: dict | None) -> int:
+    """Network outputs a gate adds past the blender's, for its skills' (name, goal_dim) in order:
+    `modes` candidates of the gated skill's subgoal width, then `modes` logits (0 without a gate)."""
+    if not gate:
+        return 0
+    at = subgoal_slice(skills, gate["skill"])
+    if gate["modes"] < 2:
+        raise ValueError(f"a gate needs at least 2 modes, got {gate['modes']}")
+    return gate["modes"] * (at.stop - at.start + 1)
+
+
+def apply_gate(net_out, skills: Sequence[tuple[str, int]], gate: dict | None, num_joints: int,
+               per_joint: bool = True):
+    """The blender output from a gated network's (torch): the gated skill's subgoal is its plain
+    block plus Σₘ softmax(ℓ)ₘ cₘ, the network's output being [blender output | c₀ … c_{M−1} | ℓ]
+    (`blend.gate` in policy.json; Rust: crates/sb-blend/src/gate.rs). Returns (blender output,
+    the gate's logits, or None without a gate)."""
+    import torch
+
+    if not gate:
+        return net_out, None
+    n = sum(g for _, g in skills) + len(skills) * (num_joints if per_joint else 1)
+    at = subgoal_slice(skills, gate["skill"])
+    m, g = gate["modes"], at.stop - at.start
+    candidates = net_out[:, n:n + m * g].reshape(-1, m, g)
+    logits = net_out[:, n + m * g:n + m * (g + 1)]
+    mixed = net_out[:, at] + (torch.softmax(logits, dim=1)[:, :, None] * candidates).sum(1)
+    return torch.cat([net_out[:, :at.start], mixed, net_out[:, at.stop:n]], dim=1), logits
+
+
 def blend_torch(out, task_obs, task_goal_dim: int, skills: Sequence[Skill], num_joints: int,
                 per_joint: bool = True):
     """Torch tensors in and out (gradients flow through the frozen skills into `out`).

@@ -91,6 +91,10 @@ BLENDER = {
 GOAL_PASSTHROUGH = {"far_reach": {"skill": "h1_reaching", "goal": [0, 6]},
                     "box_push": {"skill": "h1_reaching", "goal": [3, 9]}}
 
+# A gated subgoal per task whose script reports its mode (`ScriptedBlender.push_modes`): which
+# skill's subgoal the gate switches (skillblender.blend.apply_gate; `distill --gate`).
+GATED_SKILL = {"box_push": "h1_reaching"}
+
 # Per-task differences from BLENDER. Every task env of the binding trains with BLENDER, so a new
 # task needs no entry here.
 # - BoxPush's blender runs pushes to the left as the mirror image of pushes to the right (as its

@@ -16,7 +16,11 @@ subgoals (squared error, both clamped to the skills' subgoal ranges). The networ
 memory, so it has to read the script's phase (walking, standing, reaching) from the observation;
 with `--feedback` it also reads its own previous weights and subgoals (skillblender/feedback.py),
 which tell it the phase it was in. An env driven by the script then feeds back the script's
-output, one driven by the network its own.
+output, one driven by the network its own. With `--memory` it reads the task goal as it was at
+the episode's first step and the time into the episode (skillblender/memory.py). With `--gate`
+(BoxPush) its reaching subgoal is a gated mix of one candidate per mode of the script's push,
+the gate learning the script's mode (`ScriptedBlender.push_modes`) by cross-entropy
+(skillblender.blend.apply_gate). What each is worth for BoxPush: assets/policies/box_push/results.md.
 
 `--polish-epochs N` ends with N passes over all the data at a falling learning rate;
 `--save-data` keeps the labelled states and `--from-data` fits a fresh network to them without
@@ -61,12 +65,24 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--feedback", action="store_true",
                    help="the network also reads its own previous weights and subgoals (skillblender/feedback.py; "
                         "tasks with a gait clock: box_push)")
+    p.add_argument("--memory", action="store_true",
+                   help="the network also reads the task goal at the episode's first step and the time into the "
+                        "episode (skillblender/memory.py; tasks with a gait clock)")
+    p.add_argument("--memory-horizon", type=float, default=None, metavar="S",
+                   help="with --memory: the time input saturates at 1 after S seconds (default 2.5, BoxPush's "
+                        "evaluation episode)")
+    p.add_argument("--gate", action="store_true",
+                   help="one skill's subgoal is a gated mix of one candidate per mode of the script, the gate fitted "
+                        "to the script's mode (configs.GATED_SKILL: box_push's reaching)")
+    p.add_argument("--gate-weight", type=float, default=1.0,
+                   help="weight of the gate's cross-entropy against the script's modes (default 1)")
     p.add_argument("--threads", type=int, default=None, help="simulator threads (default: all cores)")
     p.add_argument("--torch-threads", type=int, default=None,
                    help="threads of the network's fitting (default: torch's, all cores; give 1 to each of two runs "
                         "that share two cores)")
     p.add_argument("--save-data", action="store_true",
-                   help="also write every labelled state to OUT/data.npz (obs, weights, subgoals): a later fit "
+                   help="also write every labelled state to OUT/data.npz (obs, weights, subgoals, and the "
+                        "script's modes with --gate): a later fit "
                         "without the simulator (--from-data)")
     p.add_argument("--from-data", metavar="NPZ",
                    help="no DAgger rounds: fit a fresh network to the labelled states of an earlier --save-data run "
@@ -129,6 +145,10 @@ def main(argv=None) -> int:
         raise SystemExit(f"distill: --polish-epochs must be ≥ 0, got {a.polish_epochs}")
     if a.torch_threads is not None and a.torch_threads < 1:
         raise SystemExit(f"distill: --torch-threads must be ≥ 1, got {a.torch_threads}")
+    if not a.gate_weight >= 0:
+        raise SystemExit(f"distill: --gate-weight must be ≥ 0, got {a.gate_weight}")
+    if a.memory_horizon is not None and not a.memory:
+        raise SystemExit("distill: --memory-horizon sets --memory's horizon: give --memory too")
     if a.from_data and not a.polish_epochs:
         raise SystemExit("distill: --from-data fits for --polish-epochs passes: give it more than 0")
     if a.task not in TASKS:
@@ -141,6 +161,17 @@ def main(argv=None) -> int:
         cfg["mirror"] = a.mirror
     if a.feedback:
         cfg["feedback"] = True
+    if a.memory:
+        from .memory import DEFAULT_HORIZON_S
+
+        cfg["memory"] = {"horizon_s": a.memory_horizon if a.memory_horizon is not None else DEFAULT_HORIZON_S}
+    if a.gate:
+        from .configs import GATED_SKILL
+
+        if a.task not in GATED_SKILL:
+            raise SystemExit(f"distill: no gated subgoal is set for {a.task} (configs.GATED_SKILL: "
+                             f"{', '.join(GATED_SKILL)})")
+        cfg["actor"]["gate"] = {"skill": GATED_SKILL[a.task], "modes": int(_native.ScriptedBlender.push_mode_count)}
     if a.hidden_dims:
         try:
             cfg["actor"]["hidden_dims"] = [int(h) for h in a.hidden_dims.split(",")]
@@ -153,9 +184,11 @@ def main(argv=None) -> int:
     if a.from_data:
         try:
             with np.load(a.from_data) as f:
-                data = {k: f[k] for k in ("obs", "weights", "subgoals")}
+                data = {k: f[k] for k in ("obs", "weights", "subgoals") + ("modes",) * a.gate}
         except (OSError, KeyError, ValueError) as e:
-            raise SystemExit(f"distill: cannot read the labelled states in {a.from_data}: {e}") from None
+            raise SystemExit(f"distill: cannot read the labelled states in {a.from_data}: {e}"
+                         + (" (--gate needs the script's modes: gather with --gate --save-data)" if a.gate else "")) \
+            from None
     passthrough = None
     if a.goal_passthrough:
         from .configs import GOAL_PASSTHROUGH
@@ -173,20 +206,22 @@ def main(argv=None) -> int:
         env, _, runner = _build(a.task, cfg, a.seed, a.threads, skills_dir, run_dir=out)
     except CliError as e:
         raise SystemExit(f"distill: {e}") from None
-    od = getattr(env, "task_obs_dim", env.num_obs)  # the task observation; a feedback block after it
+    od = getattr(env, "task_obs_dim", env.num_obs)  # the task observation; feedback and memory blocks after it
     actor = runner.alg.get_policy()
     teacher = _native.ScriptedBlender(a.task, str(skills_dir))
     if teacher.skill_names != [f.name for f in actor.frozen]:
         raise SystemExit(f"distill: the script blends {teacher.skill_names}, the blender {[f.name for f in actor.frozen]}")
     from .blend import blend_torch
+    from .hierarchical import blender_output
     from .mirror import script_labels
     from .teacher import imitation_loss, subgoal_bounds
 
     low, high = subgoal_bounds(actor.blend_skills)
     opt = torch.optim.Adam(actor.mlp.parameters(), lr=a.lr)
 
-    def fit_epoch(X, W, G, schedule=None) -> list[tuple[float, float]]:
-        """One pass over the data in random batches; `schedule(i)` sets the learning rate of batch i."""
+    def fit_epoch(X, W, G, M, schedule=None) -> list[tuple[float, float, float]]:
+        """One pass over the data in random batches (M: the script's modes, or None); `schedule(i)`
+        sets the learning rate of batch i."""
         out = []
         perm = torch.randperm(len(X))
         for n, i in enumerate(range(0, len(X), a.batch)):
@@ -194,11 +229,11 @@ def main(argv=None) -> int:
                 for group in opt.param_groups:
                     group["lr"] = schedule(n)
             idx = perm[i:i + a.batch]
-            ce, mse = imitation_loss(actor, X[idx], W[idx], G[idx])
+            ce, mse, gate = imitation_loss(actor, X[idx], W[idx], G[idx], None if M is None else M[idx])
             opt.zero_grad()
-            (ce + a.subgoal_weight * mse).backward()
+            (ce + a.subgoal_weight * mse + a.gate_weight * gate).backward()
             opt.step()
-            out.append((ce.item(), mse.item()))
+            out.append((ce.item(), mse.item(), gate.item()))
         return out
 
     def start_network() -> None:
@@ -207,23 +242,24 @@ def main(argv=None) -> int:
         if a.feedback:
             # The feedback block is bounded (weights in [0, 1], clamped subgoals) and round 0's
             # statistics of it describe nothing the blender will see later: left unscaled.
-            norm = actor.obs_normalizer
+            norm, block = actor.obs_normalizer, env.obs_layout["feedback"]
             for stat, value in (("_mean", 0.0), ("_var", 1.0), ("_std", 1.0)):
-                getattr(norm, stat)[..., od:] = value
+                getattr(norm, stat)[..., block] = value
         if passthrough:
             from .hierarchical import init_goal_passthrough
 
             init_goal_passthrough(actor, passthrough["skill"], tuple(passthrough["goal"]))
 
     rng = np.random.default_rng(a.seed)
-    data_obs, data_w, data_g = [], [], []
+    data_obs, data_w, data_g, data_m = [], [], [], []
     log, t0, env_steps = [], time.time(), 0
     if data is not None:
         if data["obs"].shape[1] != env.num_obs or data["subgoals"].shape[1] != len(low):
             raise SystemExit(f"distill: {a.from_data} holds {data['obs'].shape[1]} observation and "
                              f"{data['subgoals'].shape[1]} subgoal columns, this blender takes {env.num_obs} and "
-                             f"{len(low)}: gathered with other flags (--feedback?) or skills")
+                             f"{len(low)}: gathered with other flags (--feedback, --memory?) or skills")
         X, W, G = (torch.from_numpy(data[k]) for k in ("obs", "weights", "subgoals"))
+        M = torch.from_numpy(data["modes"]) if a.gate else None
         env_steps = len(X)  # the data's cost (a state per env step): this fit steps no env
         actor.obs_normalizer.train()
         actor.obs_normalizer.update(X)
@@ -239,11 +275,13 @@ def main(argv=None) -> int:
         for _ in range(a.steps):
             x = torch.from_numpy(obs)
             expert_actions, w_star, g_star = script_labels(teacher, env)
+            if a.gate:  # the script's mode per row, in the frame the labels are in
+                data_m.append(teacher.push_modes())
             if r == 0:
                 actor.obs_normalizer.train()
                 actor.obs_normalizer.update(x)
             with torch.no_grad():
-                out_net = actor.mlp(actor.obs_normalizer(x))
+                out_net, _ = blender_output(actor, actor.mlp(actor.obs_normalizer(x)))
                 student, w_net, g_net = blend_torch(out_net, x[:, :od], actor.task_goal_dim, actor.blend_skills,
                                                     actor.num_joints, actor.per_joint)
             act = np.where(scripted_env[:, None], expert_actions, student.numpy())
@@ -262,16 +300,20 @@ def main(argv=None) -> int:
         X = torch.from_numpy(np.concatenate(data_obs))
         W = torch.from_numpy(np.concatenate(data_w))
         G = torch.from_numpy(np.concatenate(data_g))
+        M = torch.from_numpy(np.concatenate(data_m)) if a.gate else None
         losses = []
         for _ in range(a.epochs):
-            losses += fit_epoch(X, W, G)
-        ce, mse = np.mean(losses[-20:], axis=0)
+            losses += fit_epoch(X, W, G, M)
+        ce, mse, gate = np.mean(losses[-20:], axis=0)
         log.append({"round": r, "script_share": round(beta, 3), "falls": fell, "samples": len(X),
                     "weight_ce": round(float(ce), 5), "subgoal_mse": round(float(mse), 5),
+                    **({"gate_ce": round(float(gate), 5)} if a.gate else {}),
                     "env_steps": env_steps, "wall_s": round(time.time() - t0, 1)})
-        bar.set_postfix(script=f"{beta:.2f}", falls=fell, ce=f"{ce:.4f}", mse=f"{mse:.4f}")
+        bar.set_postfix(script=f"{beta:.2f}", falls=fell, ce=f"{ce:.4f}", mse=f"{mse:.4f}",
+                        **({"gate": f"{gate:.3f}"} if a.gate else {}))
     if a.save_data:
-        np.savez(out / "data.npz", obs=X.numpy(), weights=W.numpy(), subgoals=G.numpy())
+        np.savez(out / "data.npz", obs=X.numpy(), weights=W.numpy(), subgoals=G.numpy(),
+                 **({"modes": M.numpy()} if a.gate else {}))
     extra = {"seed": a.seed, "distilled_from": f"scripted {a.task} over {skills_dir}"}
     if a.from_data:
         extra["fitted_to"] = str(a.from_data)
@@ -285,11 +327,12 @@ def main(argv=None) -> int:
         per_epoch = -(-len(X) // a.batch)
         total = a.polish_epochs * per_epoch
         for e in tqdm(range(a.polish_epochs), desc="polish", unit="epoch"):
-            losses = fit_epoch(X, W, G, lambda n, e=e: 0.5 * a.lr * (1 + np.cos(np.pi * (e * per_epoch + n) / total)))
-            ce, mse = np.mean(losses, axis=0)
+            losses = fit_epoch(X, W, G, M,
+                               lambda n, e=e: 0.5 * a.lr * (1 + np.cos(np.pi * (e * per_epoch + n) / total)))
+            ce, mse, gate = np.mean(losses, axis=0)
             log.append({"polish_epoch": e, "samples": len(X), "weight_ce": round(float(ce), 5),
-                        "subgoal_mse": round(float(mse), 5), "env_steps": env_steps,
-                        "wall_s": round(time.time() - t0, 1)})
+                        "subgoal_mse": round(float(mse), 5), **({"gate_ce": round(float(gate), 5)} if a.gate else {}),
+                        "env_steps": env_steps, "wall_s": round(time.time() - t0, 1)})
     export_actor(actor, out / "policy", env=env, iterations=0 if data is not None else a.rounds, env_steps=env_steps,
                  extra={**extra, "wall_s": round(time.time() - t0, 1), "polish_epochs": a.polish_epochs})
     (out / "distill.json").write_text(json.dumps({"args": vars(a), "rounds": log}, indent=1) + "\n")

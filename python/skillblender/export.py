@@ -81,6 +81,10 @@ def export_actor(actor, out_dir, *, env, iterations: int, env_steps: int, extra:
             sidecar["blend"]["mirror"] = env.mirror_rule
         if getattr(env, "feedback_dim", 0):  # it reads its own previous output (skillblender/feedback.py)
             sidecar["blend"]["feedback"] = True
+        if getattr(env, "memory_dim", 0):  # it remembers its episode (skillblender/memory.py)
+            sidecar["blend"]["memory"] = {"horizon_s": env.horizon_s}
+        if getattr(actor, "gate", None):  # one subgoal from gated candidates (skillblender.blend.apply_gate)
+            sidecar["blend"]["gate"] = dict(actor.gate)
     if extra:
         sidecar.update(extra)
     (out / "policy.json").write_text(json.dumps(sidecar, indent=2) + "\n")

@@ -21,7 +21,7 @@ from rsl_rl.models import MLPModel
 from rsl_rl.modules import MLP
 
 from . import _native
-from .blend import Skill, blend_torch, output_dim, subgoal_slice
+from .blend import Skill, apply_gate, blend_torch, gate_dim, output_dim, subgoal_slice
 from .export import load_policy
 
 
@@ -60,13 +60,22 @@ def frozen_skills(skills: list[str]) -> list[FrozenSkill]:
     return frozen
 
 
-def _carry_skills(model, skills, num_joints: int, task_goal_dim: int, per_joint: bool) -> None:
+def _carry_skills(model, skills, num_joints: int, task_goal_dim: int, per_joint: bool, gate: dict | None = None) -> None:
     """Gives a blender actor its frozen skills, as a plain attribute and not a submodule (frozen
-    weights stay out of state_dict and optimizer), their blend specs and the blend's shape."""
+    weights stay out of state_dict and optimizer), their blend specs and the blend's shape, and
+    its gate (`skillblender.blend.apply_gate`), if any."""
     frozen = frozen_skills(skills)
     object.__setattr__(model, "frozen", frozen)
     model.blend_skills = [f.as_blend_skill() for f in frozen]
+    model.skill_goal_dims = [(f.name, f.goal_dim) for f in frozen]
     model.num_joints, model.task_goal_dim, model.per_joint = num_joints, task_goal_dim, per_joint
+    model.gate = dict(gate) if gate else None
+    model.gate_dim = gate_dim(model.skill_goal_dims, model.gate)
+
+
+def blender_output(actor, net_out):
+    """(blender output, gate logits or None) of a blender actor's raw network output."""
+    return apply_gate(net_out, actor.skill_goal_dims, actor.gate, actor.num_joints, actor.per_joint)
 
 
 class BlendedModel(MLPModel):
@@ -74,17 +83,17 @@ class BlendedModel(MLPModel):
 
     def __init__(self, obs, obs_groups, obs_set, output_dim_: int, hidden_dims=(512, 256, 128), activation="elu",
                  obs_normalization=True, distribution_cfg=None, skills: list[str] = (), task_goal_dim: int = 0,
-                 per_joint: bool = True):
+                 per_joint: bool = True, gate: dict | None = None):
         super().__init__(obs, obs_groups, obs_set, output_dim_, hidden_dims, activation, obs_normalization,
                          distribution_cfg)
-        _carry_skills(self, skills, output_dim_, task_goal_dim, per_joint)
-        self.mlp = MLP(self._get_latent_dim(), output_dim(self.blend_skills, output_dim_, per_joint), hidden_dims,
-                       activation)
+        _carry_skills(self, skills, output_dim_, task_goal_dim, per_joint, gate)
+        self.mlp = MLP(self._get_latent_dim(), output_dim(self.blend_skills, output_dim_, per_joint) + self.gate_dim,
+                       hidden_dims, activation)
         self.last_weights = self.last_subgoals = None
 
     def forward(self, obs, masks=None, hidden_state=None, stochastic_output=False):
         raw = torch.cat([obs[g] for g in self.obs_groups], dim=-1)
-        out = self.mlp(self.obs_normalizer(raw))
+        out, _ = blender_output(self, self.mlp(self.obs_normalizer(raw)))
         mean, w, g = blend_torch(out, raw, self.task_goal_dim, self.blend_skills, self.num_joints, self.per_joint)
         self.last_weights, self.last_subgoals = w.detach(), g.detach()
         if self.distribution is not None and stochastic_output:

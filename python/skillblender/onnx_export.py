@@ -98,6 +98,9 @@ def export_onnx(policy_dir, out_path=None) -> Path:
     if blend.get("feedback"):
         raise ValueError(f"{policy_dir} reads its own previous output (feedback): ONNX export covers "
                          "blenders without it (crates/sb-blend/src/feedback.rs)")
+    if blend.get("memory") or blend.get("gate"):
+        raise ValueError(f"{policy_dir} remembers its episode or gates a subgoal (blend.memory, blend.gate): ONNX "
+                         "export covers blenders without them (crates/sb-blend/src/memory.rs, gate.rs)")
     module, outputs = policy_module(policy_dir)
     module.eval()
     obs_dim = load_policy(policy_dir).obs_dim

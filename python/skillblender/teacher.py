@@ -27,17 +27,23 @@ CLASS_NAME = "skillblender.teacher:PPOWithTeacher"
 LABELS = "teacher"
 
 
-def imitation_loss(actor, raw_obs: torch.Tensor, weights: torch.Tensor, subgoals: torch.Tensor):
+def imitation_loss(actor, raw_obs: torch.Tensor, weights: torch.Tensor, subgoals: torch.Tensor,
+                   modes: torch.Tensor | None = None):
     """(cross entropy of the blender's per-joint softmax against the script's weights, squared error
-    of its subgoals against the script's, clamped to the skills' subgoal ranges)."""
+    of its subgoals against the script's, clamped to the skills' subgoal ranges, cross entropy of
+    its gate against the script's modes: zero without a gate or modes)."""
+    from .hierarchical import blender_output
+
     skills = actor.blend_skills
     n_goal = sum(s.goal_dim for s in skills)
     low, high = subgoal_bounds(skills)
-    out = actor.mlp(actor.obs_normalizer(raw_obs))
+    out, gate_logits = blender_output(actor, actor.mlp(actor.obs_normalizer(raw_obs)))
     logp = torch.log_softmax(out[:, n_goal:].reshape(-1, len(skills), weights.shape[-1]), dim=1)
     ce = -(weights * logp).sum(1).mean()
     mse = ((out[:, :n_goal] - subgoals.clamp(low, high)) ** 2).mean()
-    return ce, mse
+    gate = torch.zeros(()) if gate_logits is None or modes is None else \
+        nn.functional.cross_entropy(gate_logits, modes.long())
+    return ce, mse, gate
 
 
 def subgoal_bounds(skills) -> tuple[torch.Tensor, torch.Tensor]:
@@ -92,7 +98,7 @@ class PPOWithTeacher(PPO):
         sums = [0.0, 0.0]
         for i in range(self.num_mini_batches):
             idx = perm[i * size:(i + 1) * size]
-            ce, mse = imitation_loss(self.actor, raw[idx], weights[idx], subgoals[idx])
+            ce, mse, _ = imitation_loss(self.actor, raw[idx], weights[idx], subgoals[idx])
             self.optimizer.zero_grad()
             (self.teacher_coef * (ce + mse)).backward()
             nn.utils.clip_grad_norm_(self.actor.parameters(), self.max_grad_norm)

@@ -182,6 +182,15 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
                                   len(env.task_skills), env.num_actions)
         except (AttributeError, ValueError) as e:  # a skill env, or a task without a gait clock
             raise CliError(f"feedback: {e}") from None
+    if cfg.get("memory"):  # the blender remembers its episode (skillblender/memory.py)
+        if workers:
+            raise CliError("a blender with memory keeps it in this process: it does not run with --workers")
+        from .memory import EpisodeMemory
+
+        try:
+            env = EpisodeMemory(env, **cfg["memory"])
+        except (AttributeError, TypeError, ValueError) as e:  # a skill env, a task without a gait clock, bad keys
+            raise CliError(f"memory: {e}") from None
     if is_task(name) and "skills" not in cfg["actor"]:
         # A new blender run copies its frozen skills into the run: resuming or exporting it later
         # uses exactly these, whatever happens to assets/policies meanwhile.
@@ -536,12 +545,13 @@ def _check_args(args) -> None:
         raise CliError("--init-from starts a new run from a policy; it cannot be combined with --resume")
     sidecar = Path(args.init_from or "") / "policy.json"
     try:
-        feedback = args.init_from and sidecar.is_file() and json.loads(sidecar.read_text()).get("blend", {}).get("feedback")
+        blend = json.loads(sidecar.read_text()).get("blend", {}) if args.init_from and sidecar.is_file() else {}
+        stateful = [k for k in ("feedback", "memory", "gate") if blend.get(k)]
     except (ValueError, AttributeError) as e:  # not JSON, or not an object
         raise CliError(f"--init-from {args.init_from}: {sidecar} is not a policy sidecar ({e})") from None
-    if feedback:
-        raise CliError(f"--init-from {args.init_from} reads its own previous output (blend.feedback): PPO does not "
-                       "train such blenders")
+    if stateful:
+        raise CliError(f"--init-from {args.init_from} has blend.{stateful[0]} (its own previous output, episode "
+                       "memory or a gated subgoal): PPO does not train such blenders")
     if args.resume and getattr(args, "skills_dir", None):
         raise CliError("--skills-dir applies to a new run; a resumed run keeps the skills it started with")
     if args.workers is not None and args.workers < 1:
@@ -605,6 +615,9 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
     if cfg.get("feedback"):
         raise CliError("PPO does not train blenders that read their own previous output (feedback); distil one: "
                        "python -m skillblender.distill <task> --feedback")
+    if cfg.get("memory") or cfg["actor"].get("gate"):
+        raise CliError("PPO does not train blenders with episode memory or a gated subgoal; distil one: "
+                       "python -m skillblender.distill <task> --memory --gate")
     import torch  # after the checks: a bad flag is answered without loading torch
     from tqdm import tqdm
 

@@ -9,6 +9,8 @@ use std::path::Path;
 use sb_sim::envs::{obs_layout, EnvKind};
 
 use crate::feedback::Feedback;
+use crate::gate::Gate;
+use crate::memory::Memory;
 use crate::mirror::{EpisodeMirror, MirrorRule};
 use crate::policy::{Policy, PolicyError};
 
@@ -22,8 +24,10 @@ thread_local! {
     static SKILL_IO: Cell<(Vec<f32>, Vec<f32>)> = const { Cell::new((Vec::new(), Vec::new())) };
     /// What a blender with a mirror sees (its mirrored rows mirrored).
     static SEEN: Cell<Vec<f32>> = const { Cell::new(Vec::new()) };
-    /// The network input of a blender with feedback.
+    /// The network input of a blender with feedback or memory.
     static NET_IN: Cell<Vec<f32>> = const { Cell::new(Vec::new()) };
+    /// The network output of a blender with a gate (the gate's values after the blender's).
+    static GATED: Cell<Vec<f32>> = const { Cell::new(Vec::new()) };
 }
 
 /// `buf` resized to `n` values (contents unspecified; callers overwrite them).
@@ -149,7 +153,11 @@ pub struct BlendedPolicy {
     pub mirror: Option<EpisodeMirror>,
     /// Its own previous output, read by its network (`blend.feedback`), if it does.
     pub feedback: Option<Feedback>,
-    /// Width of the task observation (the network reads the feedback after it).
+    /// What it remembers of the episode, read by its network after any feedback (`blend.memory`).
+    pub memory: Option<Memory>,
+    /// The gate over one skill's subgoal candidates (`blend.gate`), if it has one.
+    pub gate: Option<Gate>,
+    /// Width of the task observation (the network reads any feedback and memory after it).
     obs_dim: usize,
 }
 
@@ -176,23 +184,32 @@ impl BlendedPolicy {
             skills.push(BlendSkill { policy, goal_dim: s.goal_dim, low: s.low, high: s.high });
         }
         let blender = Blender { skills, task_goal_dim: meta.task_goal_dim, weighting, num_joints: meta.num_joints };
-        if blender.output_dim() != net.meta.action_dim {
+        let gate = meta.gate.as_ref().map(|g| Gate::new(g, &meta.skills)).transpose().map_err(sidecar)?;
+        let gate_dim = gate.as_ref().map_or(0, Gate::extra_dim);
+        if blender.output_dim() + gate_dim != net.meta.action_dim {
             return Err(sidecar(format!(
                 "the network gives {} values, the blend needs {}",
                 net.meta.action_dim,
-                blender.output_dim()
+                blender.output_dim() + gate_dim
             )));
         }
         let task = || match EnvKind::from_name(&net.meta.env) {
             Some(EnvKind::Task(task)) => Ok(task),
-            _ => Err(sidecar(format!("a mirror or feedback needs a task blender, not {}", net.meta.env))),
+            _ => Err(sidecar(format!("a mirror, feedback or memory needs a task blender, not {}", net.meta.env))),
         };
         let feedback = match meta.feedback {
             false => None,
             true => Some(Feedback::new(task()?, &blender).map_err(sidecar)?),
         };
-        let obs_dim = net.meta.obs_dim.checked_sub(feedback.as_ref().map_or(0, Feedback::dim)).ok_or_else(|| {
-            sidecar(format!("the network reads {} values, fewer than its feedback", net.meta.obs_dim))
+        let memory = match &meta.memory {
+            None => None,
+            Some(m) => {
+                Some(Memory::new(task()?, meta.task_goal_dim, m.horizon_s, net.meta.policy_dt).map_err(sidecar)?)
+            }
+        };
+        let extra = feedback.as_ref().map_or(0, Feedback::dim) + memory.as_ref().map_or(0, Memory::dim);
+        let obs_dim = net.meta.obs_dim.checked_sub(extra).ok_or_else(|| {
+            sidecar(format!("the network reads {} values, fewer than its feedback and memory", net.meta.obs_dim))
         })?;
         if obs_dim < meta.task_goal_dim {
             return Err(sidecar(format!("the network reads {obs_dim} task observations, fewer than the task goal")));
@@ -210,17 +227,17 @@ impl BlendedPolicy {
                 Some(EpisodeMirror::new(rule, task()?).map_err(sidecar)?)
             }
         };
-        if mirror.is_some() || feedback.is_some() {
+        if mirror.is_some() || extra > 0 {
             let task_obs_dim = obs_layout(EnvKind::Task(task()?)).last().map_or(0, |(_, r)| r.end);
             if task_obs_dim != obs_dim {
                 return Err(sidecar(format!(
-                    "{} observes {task_obs_dim} values, the network reads {obs_dim} besides any feedback",
+                    "{} observes {task_obs_dim} values, the network reads {obs_dim} besides any feedback and memory",
                     net.meta.env
                 )));
             }
         }
         let skill_names = meta.skills.iter().map(|s| s.name.clone()).collect();
-        Ok(Self { net, blender, skill_names, mirror, feedback, obs_dim })
+        Ok(Self { net, blender, skill_names, mirror, feedback, memory, gate, obs_dim })
     }
 
     /// Width of the task observation it acts on.
@@ -232,7 +249,7 @@ impl BlendedPolicy {
     /// a mirror, one row per rollout, the same rollout in the same row at every call: the
     /// mirrored episodes' rows are mirrored on the way in, their actions and trace on the way out.
     pub fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: BlendTrace) {
-        let (mut out, mut seen, mut input) = (NET_OUT.take(), SEEN.take(), NET_IN.take());
+        let (mut out, mut seen, mut input, mut gated) = (NET_OUT.take(), SEEN.take(), NET_IN.take(), GATED.take());
         let out_rows = sized(&mut out, batch * self.blender.output_dim());
         let seen_rows: &[f32] = match &self.mirror {
             None => obs,
@@ -242,15 +259,33 @@ impl BlendedPolicy {
                 rows
             }
         };
-        let net_in: &[f32] = match &self.feedback {
-            None => seen_rows,
-            Some(feedback) => {
-                let rows = sized(&mut input, batch * (self.obs_dim + feedback.dim()));
-                feedback.input(obs, seen_rows, batch, rows);
-                rows
+        let (d, f) = (self.obs_dim, self.feedback.as_ref().map_or(0, Feedback::dim));
+        let width = d + f + self.memory.as_ref().map_or(0, Memory::dim);
+        let net_in: &[f32] = if width == d {
+            seen_rows
+        } else {
+            // [seen row | feedback | memory]
+            let rows = sized(&mut input, batch * width);
+            for r in 0..batch {
+                rows[r * width..r * width + d].copy_from_slice(&seen_rows[r * d..(r + 1) * d]);
             }
+            if let Some(feedback) = &self.feedback {
+                feedback.fill(obs, batch, rows, width, d);
+            }
+            if let Some(memory) = &self.memory {
+                memory.fill(obs, seen_rows, batch, rows, width, d + f);
+            }
+            rows
         };
-        self.net.act(net_in, batch, out_rows);
+        match &self.gate {
+            None => self.net.act(net_in, batch, out_rows),
+            Some(gate) => {
+                let od = self.blender.output_dim();
+                let raw = sized(&mut gated, batch * (od + gate.extra_dim()));
+                self.net.act(net_in, batch, raw);
+                gate.apply(raw, batch, od, out_rows);
+            }
+        }
         let BlendTrace { weights, subgoals } = trace;
         let trace = BlendTrace { weights: &mut *weights, subgoals: &mut *subgoals };
         self.blender.compose(out_rows, seen_rows, batch, actions, trace);
@@ -263,5 +298,6 @@ impl BlendedPolicy {
         NET_OUT.set(out);
         SEEN.set(seen);
         NET_IN.set(input);
+        GATED.set(gated);
     }
 }

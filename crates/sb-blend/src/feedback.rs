@@ -49,20 +49,19 @@ impl Feedback {
         self.subgoal_dim + self.weight_dim
     }
 
-    /// The network's input rows [seen row | feedback] for `batch` rows. `obs` (as the env gave
-    /// it) tells the episodes' first steps, whose feedback is zero.
-    pub fn input(&self, obs: &[f32], seen: &[f32], batch: usize, input: &mut [f32]) {
+    /// Writes each row's feedback block at column `at` of `input` (rows `width` wide). `obs` (as
+    /// the env gave it) tells the episodes' first steps, whose feedback is zero.
+    pub fn fill(&self, obs: &[f32], batch: usize, input: &mut [f32], width: usize, at: usize) {
         let (d, f) = (obs.len() / batch, self.dim());
-        assert_eq!((seen.len(), input.len()), (batch * d, batch * (d + f)), "feedback buffer size");
+        assert_eq!(input.len(), batch * width, "feedback buffer size");
+        assert!(at + f <= width, "feedback block outside the row");
         let mut prev = self.prev.lock().unwrap_or_else(|e| e.into_inner());
         prev.resize(batch * f, 0.0);
         for r in 0..batch {
-            let row = &mut input[r * (d + f)..(r + 1) * (d + f)];
-            row[..d].copy_from_slice(&seen[r * d..(r + 1) * d]);
             if first_step(&obs[r * d..(r + 1) * d], self.clock_at) {
                 prev[r * f..(r + 1) * f].fill(0.0);
             }
-            row[d..].copy_from_slice(&prev[r * f..(r + 1) * f]);
+            input[r * width + at..r * width + at + f].copy_from_slice(&prev[r * f..(r + 1) * f]);
         }
     }
 
@@ -90,15 +89,14 @@ mod tests {
         let clock = f.clock_at;
         let mut obs = vec![0.5; 2 * d];
         let mut input = vec![f32::NAN; 2 * (d + 5)];
-        f.input(&obs, &obs, 2, &mut input);
+        f.fill(&obs, 2, &mut input, d + 5, d);
         assert!(input[d..d + 5].iter().all(|&v| v == 0.0), "nothing before the first output");
         f.remember(&[0.1, 0.2, 0.3, 0.4, 0.5, 0.6], &[1.0, 2.0, 3.0, 4.0], 2);
         // Row 1 starts a new episode (its gait clock reads (0, 1)); row 0 goes on.
         obs[d + clock..d + clock + 2].copy_from_slice(&[0.0, 1.0]);
-        let seen: Vec<f32> = obs.iter().map(|v| -v).collect();
-        f.input(&obs, &seen, 2, &mut input);
-        assert_eq!(&input[..d], &seen[..d], "the row the network sees comes first");
+        f.fill(&obs, 2, &mut input, d + 5, d);
         assert_eq!(&input[d..d + 5], &[1.0, 2.0, 0.1, 0.2, 0.3], "subgoals, then weights");
         assert!(input[2 * d + 5..].iter().all(|&v| v == 0.0), "a new episode starts from nothing");
+        assert!(input[..d].iter().all(|v| v.is_nan()), "columns outside the block untouched");
     }
 }

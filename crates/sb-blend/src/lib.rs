@@ -9,6 +9,8 @@
 //! - [`blend`]: the blender composition over frozen skills, and a task's exported blender;
 //! - [`mirror`]: episodes run as their mirror image (BoxPush pushes to the left);
 //! - [`feedback`]: a blender that reads its own previous output;
+//! - [`memory`]: a blender that remembers its episode's start and time;
+//! - [`gate`]: a subgoal switched between per-mode candidates by a learnt gate;
 //! - [`scripted`]: a hand-written blender per task over the shipped skills (the skills' ceiling
 //!   check);
 //! - [`eval`]: rollouts under the evaluation protocol with the paper's metrics;
@@ -17,7 +19,9 @@
 pub mod blend;
 pub mod eval;
 pub mod feedback;
+pub mod gate;
 pub mod mcap_log;
+pub mod memory;
 pub mod mirror;
 pub mod mlp;
 pub mod packed;

@@ -55,6 +55,28 @@ pub struct BlendMeta {
     /// (crate::feedback); false if absent.
     #[serde(default)]
     pub feedback: bool,
+    /// Its network also reads what it remembers of the episode (crate::memory); none if absent.
+    #[serde(default)]
+    pub memory: Option<MemoryMeta>,
+    /// One skill's subgoal is a gated mix of per-mode candidates (crate::gate); none if absent.
+    #[serde(default)]
+    pub gate: Option<GateMeta>,
+}
+
+/// `blend.memory`: the network reads [the task goal block at the episode's first step | the
+/// time into the episode / `horizon_s`, at most 1] after the task observation and any feedback.
+#[derive(Clone, Debug, Deserialize)]
+pub struct MemoryMeta {
+    pub horizon_s: f32,
+}
+
+/// `blend.gate`: the network's output ends with `modes` candidate offsets to `skill`'s subgoal
+/// (mode-major) and `modes` gate logits; the subgoal is its plain block plus the softmax-weighted
+/// candidates.
+#[derive(Clone, Debug, Deserialize)]
+pub struct GateMeta {
+    pub skill: String,
+    pub modes: usize,
 }
 
 /// The sidecar (docs/policy-format.md).
