@@ -13,10 +13,10 @@
 
 use std::sync::Mutex;
 
-use sb_sim::envs::{obs_layout, EnvKind, Task};
+use sb_sim::envs::Task;
 
 use crate::blend::Blender;
-use crate::mirror::first_step;
+use crate::mirror::{clock_column, first_step};
 
 pub struct Feedback {
     clock_at: usize,
@@ -34,13 +34,7 @@ impl Feedback {
     }
 
     fn with_dims(task: Task, subgoal_dim: usize, weight_dim: usize) -> Result<Self, String> {
-        let clock_at = obs_layout(EnvKind::Task(task)).iter().find(|(n, _)| *n == "clock").map(|(_, r)| r.start);
-        let clock_at = clock_at.ok_or_else(|| {
-            format!(
-                "{} observes no gait clock: a blender with feedback cannot tell its episodes' first steps",
-                task.name()
-            )
-        })?;
+        let clock_at = clock_column(task, "a blender with feedback")?;
         Ok(Self { clock_at, subgoal_dim, weight_dim, prev: Mutex::new(vec![]) })
     }
 
@@ -81,6 +75,7 @@ impl Feedback {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use sb_sim::envs::{obs_layout, EnvKind};
 
     #[test]
     fn the_network_reads_the_last_output_of_its_row_and_zero_at_an_episode_start() {

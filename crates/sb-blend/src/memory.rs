@@ -16,9 +16,9 @@
 
 use std::sync::Mutex;
 
-use sb_sim::envs::{obs_layout, EnvKind, Task};
+use sb_sim::envs::Task;
 
-use crate::mirror::first_step;
+use crate::mirror::{clock_column, first_step};
 
 pub struct Memory {
     clock_at: usize,
@@ -34,13 +34,7 @@ impl Memory {
     /// the time in steps of `policy_dt` against `horizon_s`. An error if the task observes no
     /// gait clock or the horizon is not a positive time.
     pub fn new(task: Task, goal_dim: usize, horizon_s: f32, policy_dt: f32) -> Result<Self, String> {
-        let clock_at = obs_layout(EnvKind::Task(task)).iter().find(|(n, _)| *n == "clock").map(|(_, r)| r.start);
-        let clock_at = clock_at.ok_or_else(|| {
-            format!(
-                "{} observes no gait clock: a blender with memory cannot tell its episodes' first steps",
-                task.name()
-            )
-        })?;
+        let clock_at = clock_column(task, "a blender with memory")?;
         if !(horizon_s.is_finite() && horizon_s > 0.0 && policy_dt > 0.0) {
             return Err(format!("memory horizon_s must be a positive time, got {horizon_s}"));
         }
@@ -83,6 +77,7 @@ impl Memory {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use sb_sim::envs::{obs_layout, EnvKind};
 
     #[test]
     fn each_row_keeps_its_episodes_first_goal_and_counts_time_up_to_the_horizon() {

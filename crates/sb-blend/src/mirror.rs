@@ -56,6 +56,17 @@ pub fn first_step(row: &[f32], clock_at: usize) -> bool {
     row[clock_at] == 0.0 && row[clock_at + 1] == 1.0
 }
 
+/// Where `task`'s observation holds the gait clock, which [`first_step`] reads; an error (for
+/// `what`: "a blender with feedback", ...) if it has none.
+pub fn clock_column(task: Task, what: &str) -> Result<usize, String> {
+    let layout = obs_layout(EnvKind::Task(task));
+    layout
+        .iter()
+        .find(|(n, _)| *n == "clock")
+        .map(|(_, r)| r.start)
+        .ok_or_else(|| format!("{} observes no gait clock: {what} cannot tell its episodes' first steps", task.name()))
+}
+
 /// One task's mirror and every rollout's decision.
 pub struct EpisodeMirror {
     pub rule: MirrorRule,
@@ -75,9 +86,7 @@ impl EpisodeMirror {
             return Err(format!("the mirror `{}` applies to {}, not {}", rule.name(), rule.task().name(), task.name()));
         }
         let layout = obs_layout(EnvKind::Task(task));
-        let clock_at = layout.iter().find(|(n, _)| *n == "clock").map(|(_, r)| r.start).ok_or_else(|| {
-            format!("{} observes no gait clock: its episodes' first steps cannot be told", task.name())
-        })?;
+        let clock_at = clock_column(task, "a mirror")?;
         let obs_dim = layout.last().map_or(0, |(_, r)| r.end);
         let skills = task
             .skills()
