@@ -99,8 +99,12 @@ def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_
         s_behind = inside(-along - BEHIND) * inside(aligned - across) * inside(ALIGNED - abs(rel[2]))
         s_over = inside(along + BEHIND) * inside(APPROACH - across)
         pushing = box_to_goal - u * (CONTACT - boost) + np.array([x_bias, 0.0, 0.0])
-        approach = -u * APPROACH + np.array([approach_x_bias + shift, 0.0, LIFT * s_over])
+        over = -u * APPROACH + np.array([0.0, 0.0, LIFT])
+        plain = -u * APPROACH + np.array([approach_x_bias, 0.0, 0.0])  # the switched script's approach
+        approach = s_over * over + (1.0 - s_over) * (plain + np.array([shift, 0.0, 0.0]))
         target = s_behind * pushing + (1.0 - s_behind) * approach
+        # the shortfall in the share of the plain approach, the one place the script reports it
+        shortfall = (1.0 - s_behind) * (1.0 - s_over) * float(plain[0] - rel[0])
         behind = s_behind > 0.5
     elif behind:
         target = box_to_goal - u * (CONTACT - boost) + np.array([x_bias, 0.0, 0.0])
@@ -159,8 +163,8 @@ def main() -> None:
                    help="blend the push's targets over this width around the script's behind / over-the-cube "
                         "tests instead of switching (m; 0: switch, as the script)")
     p.add_argument("--band-centre", type=float, default=0.5,
-                   help="where the script's threshold sits in the blend (0.5: its middle; 1: the blend lies wholly "
-                        "outside the script's region, which the hand is then fully inside)")
+                   help="where the script's threshold sits within the ramp (0.5: its middle; 1: its inner end, so "
+                        "the whole ramp lies outside the script's region; 0: its outer end, the ramp wholly inside)")
     p.add_argument("--keep-away", type=float, default=KEEP_AWAY, help="the other hand keeps this far from the cube (m)")
     p.add_argument("--gain", type=float, default=1.5, help="walking command per metre to go (1/s)")
     p.add_argument("--min-step", type=float, default=0.2, help="walkup: shorter side-steps are skipped (m)")
