@@ -7,7 +7,7 @@ weights and/or subgoals and the script's for the rest.
 Rollouts as `sb-eval --task box_push` (2.5 s, no observation noise, pushes or friction
 randomisation), in Python; the score is the mean per-axis |cube − goal| after the last step before
 the episode ended, a fall an episode that ended early. The blender runs with its mirror (and its
-feedback, if it has them); the script (`_native.ScriptedBlender` over the blender's own skills)
+feedback, memory and gate, if it has them); the script (`_native.ScriptedBlender` over the blender's own skills)
 labels every state through `skillblender.mirror.script_labels`, in the frame the blender acts in.
 
 Modes: `script_rust` drives with the script's own actions (composed in Rust); `script` composes
@@ -24,10 +24,12 @@ from pathlib import Path
 
 import numpy as np
 import skillblender as sb
+import torch
 from skillblender import _native
-from skillblender.blend import Skill, blend
+from skillblender.blend import Skill, apply_gate, blend
 from skillblender.export import load_policy
 from skillblender.feedback import BlenderFeedback
+from skillblender.memory import EpisodeMemory
 from skillblender.mirror import MirroredEpisodes, script_labels
 
 
@@ -68,6 +70,9 @@ def run(policy: Path, mode: str, seed: int, n: int) -> tuple[float, int]:
         env = MirroredEpisodes(env, blend_meta["mirror"])
     if blend_meta.get("feedback"):
         env = BlenderFeedback(env, ng, k, j)
+    if blend_meta.get("memory"):
+        env = EpisodeMemory(env, **blend_meta["memory"])
+    goal_dims = [(s["name"], s["goal_dim"]) for s in blend_meta["skills"]]
     script = _native.ScriptedBlender("box_push", str(policy / "skills"))
     obs, _ = env.reset()
     od = script.obs_dim
@@ -75,7 +80,8 @@ def run(policy: Path, mode: str, seed: int, n: int) -> tuple[float, int]:
     while score.running.any():
         task = np.ascontiguousarray(obs[:, :od])
         a_script, w_script, g_script = script_labels(script, env)
-        _, w_net, g_net = blend(net(obs), task, blend_meta["task_goal_dim"], skills, j)
+        y, _ = apply_gate(torch.from_numpy(net(obs)), goal_dims, blend_meta.get("gate"), j)
+        _, w_net, g_net = blend(y.numpy(), task, blend_meta["task_goal_dim"], skills, j)
         w = w_net if mode in ("learned", "learned_weights") else w_script
         g = g_net if mode in ("learned", "learned_subgoals") else g_script.copy()
         if mode == "learned_reach":

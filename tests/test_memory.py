@@ -90,7 +90,7 @@ def test_rust_inference_reads_the_same_memory_and_gates_as_training(tmp_path):
     assert resets >= 6 and env.env.mirrored.any() and not env.env.mirrored.all()
 
 
-def test_a_gated_blender_needs_its_scripts_modes_and_ppo_and_onnx_refuse_it(tmp_path, capsys):
+def test_a_gated_blender_needs_its_scripts_modes_ppo_starts_from_it_as_exported_and_onnx_refuses_it(tmp_path, capsys):
     from skillblender.onnx_export import export_onnx
     from skillblender.train import main as train_main
 
@@ -106,13 +106,31 @@ def test_a_gated_blender_needs_its_scripts_modes_and_ppo_and_onnx_refuse_it(tmp_
         distill_main(["box_push", "--out", str(tmp_path / "fr"), "--memory-horizon", "1", "--threads", "1"])
     gated = tmp_path / "gated"
     assert distill_main(["box_push", "--out", str(gated), "--rounds", "1", "--steps", "5", "--num-envs", "2",
-                         "--threads", "1", "--epochs", "1", "--gate", "--memory", "--mirror", "none"]) == 0
+                         "--threads", "1", "--epochs", "1", "--gate", "--memory", "--hidden-dims", "32,32",
+                         "--mirror", "none"]) == 0  # without the mirror, which ONNX refuses first
+    # PPO from it: the run rebuilds the memory and the gate from policy.json; with the actor frozen
+    # for the whole run (critic warm-up) and its normaliser kept (--teacher), its export acts
+    # exactly as the blender it started from.
+    ppo = tmp_path / "ppo"
+    train_main(["task", "box_push", "--out", str(ppo), "--iterations", "2", "--num-envs", "2", "--threads", "1",
+                "--init-from", str(gated / "policy"), "--critic-warmup", "2", "--teacher", "1",
+                "--set", "actor.hidden_dims=[32,32]", "--set", "mirror=none"])
+    meta = json.loads((ppo / "policy" / "policy.json").read_text())["blend"]
+    assert meta["memory"] == {"horizon_s": 2.5} and meta["gate"]["skill"] == "h1_reaching"
+    env = sb.make("box_push", 3, seed=4, threads=1)
+    obs, _ = env.reset()
+    before, after = (_native.BlendedPolicy(str(d / "policy")) for d in (gated, ppo))
+    for _ in range(3):
+        a = before.act(np.ascontiguousarray(env.obs))[0]
+        np.testing.assert_array_equal(a, after.act(np.ascontiguousarray(env.obs))[0])
+        env.step(a)
     capsys.readouterr()
-    with pytest.raises(SystemExit) as e:
-        train_main(["task", "box_push", "--out", str(tmp_path / "ppo"), "--iterations", "1", "--num-envs", "2",
-                    "--threads", "1", "--init-from", str(gated / "policy")])
-    assert e.value.code != 0 and "blend.memory" in capsys.readouterr().err
-    assert not (tmp_path / "ppo" / "checkpoint.pt").exists()
+    with pytest.raises(SystemExit) as e:  # its env blends the outputs without the gate
+        train_main(["task", "box_push", "--out", str(tmp_path / "ppo2"), "--iterations", "1", "--num-envs", "2",
+                    "--threads", "1", "--init-from", str(gated / "policy"), "--set", "actor.hidden_dims=[32,32]",
+                    "--set", "mirror=none",
+                    "--set", "actor.class_name=skillblender.hierarchical:BlenderOutputModel"])
+    assert e.value.code != 0 and "BlendedModel" in capsys.readouterr().err
     with pytest.raises(ValueError, match="memory"):
         export_onnx(gated / "policy", tmp_path / "b.onnx")
     broken = json.loads((gated / "policy" / "policy.json").read_text())  # a gate over a skill it does not blend

@@ -93,9 +93,9 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def plot_rounds(rounds: list[dict], png: Path, title: str) -> None:
-    """The distillation curve: the weight cross-entropy and subgoal error on all data gathered so
-    far, and the falls of each round's rollouts, against env steps; the polish epochs' end (if any)
-    as stars."""
+    """The distillation curve: the weight cross-entropy and subgoal error (and the gate's
+    cross-entropy, for a gated blender) on all data gathered so far, and the falls of each round's
+    rollouts, against env steps; the polish epochs' end (if any) as stars."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -106,13 +106,19 @@ def plot_rounds(rounds: list[dict], png: Path, title: str) -> None:
     if not rounds:  # a fit to earlier data (--from-data): the losses per epoch
         ax.plot([r["weight_ce"] for r in polish], "o-", label="weight cross-entropy")
         ax.plot([r["subgoal_mse"] for r in polish], "s-", label="subgoal squared error")
+        if "gate_ce" in polish[0]:
+            ax.plot([r["gate_ce"] for r in polish], "^-", label="gate cross-entropy")
         ax.set_xlabel("epoch over the data")
     else:
         steps = np.array([r["env_steps"] for r in rounds]) / 1e6
         ax.plot(steps, [r["weight_ce"] for r in rounds], "o-", label="weight cross-entropy")
         ax.plot(steps, [r["subgoal_mse"] for r in rounds], "s-", label="subgoal squared error")
+        losses = ["weight_ce", "subgoal_mse"]
+        if "gate_ce" in rounds[0]:
+            ax.plot(steps, [r["gate_ce"] for r in rounds], "^-", label="gate cross-entropy")
+            losses.append("gate_ce")
         if polish:  # no new env steps: the polished losses stand at the last round's
-            ax.plot([steps[-1]] * 2, [polish[-1]["weight_ce"], polish[-1]["subgoal_mse"]], "k*", markersize=10,
+            ax.plot([steps[-1]] * len(losses), [polish[-1][k] for k in losses], "k*", markersize=10,
                     label=f"after {len(polish)} polish epochs")
         ax.set_xlabel("env steps (millions)")
         ax2 = ax.twinx()
@@ -336,9 +342,11 @@ def main(argv=None) -> int:
     export_actor(actor, out / "policy", env=env, iterations=0 if data is not None else a.rounds, env_steps=env_steps,
                  extra={**extra, "wall_s": round(time.time() - t0, 1), "polish_epochs": a.polish_epochs})
     (out / "distill.json").write_text(json.dumps({"args": vars(a), "rounds": log}, indent=1) + "\n")
+    extras = [n for n, on in (("feedback", a.feedback), ("memory", a.memory), ("gate", a.gate)) if on]
+    with_ = f" with {', '.join(extras)}" if extras else ""
     plot_rounds(log, out / "policy" / "training_curve.png",
                 f"{a.task}: blender fitted to {Path(a.from_data).parent.name}'s labelled states" if data is not None
-                else f"{a.task}: blender distilled from its script ({a.rounds} DAgger rounds)")
+                else f"{a.task}: blender{with_} distilled from its script ({a.rounds} DAgger rounds)")
     print(f"distilled blender written to {out / 'policy'} ({env_steps:,} env steps, {time.time() - t0:.0f} s)")
     return 0
 

@@ -545,13 +545,12 @@ def _check_args(args) -> None:
         raise CliError("--init-from starts a new run from a policy; it cannot be combined with --resume")
     sidecar = Path(args.init_from or "") / "policy.json"
     try:
-        blend = json.loads(sidecar.read_text()).get("blend", {}) if args.init_from and sidecar.is_file() else {}
-        stateful = [k for k in ("feedback", "memory", "gate") if blend.get(k)]
+        feedback = args.init_from and sidecar.is_file() and json.loads(sidecar.read_text()).get("blend", {}).get("feedback")
     except (ValueError, AttributeError) as e:  # not JSON, or not an object
         raise CliError(f"--init-from {args.init_from}: {sidecar} is not a policy sidecar ({e})") from None
-    if stateful:
-        raise CliError(f"--init-from {args.init_from} has blend.{stateful[0]} (its own previous output, episode "
-                       "memory or a gated subgoal): PPO does not train such blenders")
+    if feedback:
+        raise CliError(f"--init-from {args.init_from} reads its own previous output (blend.feedback): PPO does not "
+                       "train such blenders")
     if args.resume and getattr(args, "skills_dir", None):
         raise CliError("--skills-dir applies to a new run; a resumed run keeps the skills it started with")
     if args.workers is not None and args.workers < 1:
@@ -581,6 +580,15 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
     if resume is None:
         _check_new_out(out, args.force)
         cfg = _requested_config(train_config(args.skill), args)
+        if args.init_from and not _is_residual(cfg):
+            # A blender with episode memory or a gate trains as it was exported: the env gives the
+            # memory, the actor's network the gate's outputs (policy.json's blend section).
+            sidecar = Path(args.init_from) / "policy.json"
+            blend = json.loads(sidecar.read_text()).get("blend", {}) if sidecar.is_file() else {}
+            if blend.get("memory"):
+                cfg["memory"] = blend["memory"]
+            if blend.get("gate"):
+                cfg["actor"]["gate"] = blend["gate"]
         seed = cfg["seed"] if args.seed is None else args.seed
         iterations = cfg["max_iterations"] if args.iterations is None else args.iterations
         meta = {"skill": args.skill, "seed": seed, "train": cfg, "sessions": []}
@@ -615,9 +623,9 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
     if cfg.get("feedback"):
         raise CliError("PPO does not train blenders that read their own previous output (feedback); distil one: "
                        "python -m skillblender.distill <task> --feedback")
-    if cfg.get("memory") or cfg["actor"].get("gate"):
-        raise CliError("PPO does not train blenders with episode memory or a gated subgoal; distil one: "
-                       "python -m skillblender.distill <task> --memory --gate")
+    if cfg["actor"].get("gate") and not cfg["actor"]["class_name"].endswith(":BlendedModel"):
+        raise CliError(f"a gated subgoal trains with the actor skillblender.hierarchical:BlendedModel, not "
+                       f"{cfg['actor']['class_name']} (its env blends the outputs without the gate)")
     import torch  # after the checks: a bad flag is answered without loading torch
     from tqdm import tqdm
 

@@ -47,9 +47,11 @@ fn shipped_policies_load_and_run() {
             // A task blender: its network feeds the frozen skills it carries.
             let b = sb_blend::BlendedPolicy::load(entry.path()).unwrap();
             let (k, ng) = (b.blender.skills.len(), b.blender.subgoal_dim());
-            assert_eq!(p.meta.action_dim, ng + k * 19);
+            let gated = b.gate.as_ref().map_or(0, |g| g.extra_dim());
+            assert_eq!(p.meta.action_dim, ng + k * 19 + gated);
             let (mut w, mut g) = (vec![0.0; k * 19], vec![0.0; ng]);
-            b.act(&vec![0.0; p.meta.obs_dim], 1, &mut out, sb_blend::BlendTrace { weights: &mut w, subgoals: &mut g });
+            // It acts on the task observation; any feedback or memory it reads it keeps itself.
+            b.act(&vec![0.0; b.obs_dim()], 1, &mut out, sb_blend::BlendTrace { weights: &mut w, subgoals: &mut g });
             assert!(w.iter().all(|x| (0.0..=1.0).contains(x)));
         } else {
             assert_eq!(p.meta.action_dim, 19);
