@@ -24,7 +24,7 @@ the gate learning the script's mode (`ScriptedBlender.push_modes`) by cross-entr
 
 `--polish-epochs N` ends with N passes over all the data at a falling learning rate;
 `--save-data` keeps the labelled states and `--from-data` fits a fresh network to them without
-the simulator (how the shipped BoxPush blender was made: assets/policies/box_push/results.md).
+the simulator (how session 25's BoxPush blender was made: assets/policies/box_push/results.md).
 """
 from __future__ import annotations
 
