@@ -138,3 +138,32 @@ def test_a_gated_blender_needs_its_scripts_modes_ppo_starts_from_it_as_exported_
     (gated / "policy" / "policy.json").write_text(json.dumps(broken))
     with pytest.raises(Exception, match="not blended"):
         _native.BlendedPolicy(str(gated / "policy"))
+
+
+def test_ppos_actor_over_a_blender_with_memory_and_a_gate_acts_as_its_export(tmp_path):
+    """The torch actor PPO trains (`BlendedModel`, warm-started from the export) gives the actions
+    sb-eval's Rust blender gives: its skills read the task observation's tails, not the memory
+    after it (they read the memory, and the robot fell within 12 steps, before this was fixed)."""
+    import torch
+    from skillblender.configs import train_config
+    from skillblender.train import _build, warm_start
+
+    gated = tmp_path / "gated"
+    assert distill_main(["box_push", "--out", str(gated), "--rounds", "1", "--steps", "5", "--num-envs", "2",
+                         "--threads", "1", "--epochs", "1", "--gate", "--memory", "--hidden-dims", "32,32",
+                         "--mirror", "none"]) == 0
+    cfg = train_config("box_push")
+    cfg.update(num_envs=3, memory={"horizon_s": 2.5})
+    cfg.pop("mirror", None)
+    cfg["actor"].update(hidden_dims=[32, 32], gate=dict(json.loads((gated / "policy" / "policy.json").read_text())
+                                                        ["blend"]["gate"]))
+    env, rsl_env, runner = _build("box_push", cfg, 0, 1, gated / "policy" / "skills", run_dir=tmp_path / "run")
+    warm_start(runner.alg.actor, gated / "policy", env)
+    rust = _native.BlendedPolicy(str(gated / "policy"))
+    obs = rsl_env.get_observations()
+    for _ in range(5):
+        with torch.no_grad():
+            ours = runner.alg.actor(obs)
+        theirs = rust.act(np.ascontiguousarray(env.env.obs))[0]
+        np.testing.assert_allclose(ours.numpy(), theirs, atol=2e-4)
+        obs, *_ = rsl_env.step(ours)

@@ -30,6 +30,7 @@ def test_the_fold_into_one_mlp_outputs_the_base_plus_the_residual_on_the_skills_
     model = _model(obs_dim)
     x = torch.from_numpy(np.random.default_rng(0).normal(size=(32, obs_dim)).astype(np.float32))
     assert torch.equal(model.mlp(model.get_latent(TensorDict({"policy": x}, batch_size=[32]))), torch.zeros(32, 6))
+    torch.manual_seed(0)  # the same residual whatever ran before (outputs grow to ~500 for some draws)
     with torch.no_grad():  # a trained residual: anything but zero
         for p in model.mlp.parameters():
             p.copy_(torch.randn_like(p) * 0.3)
@@ -42,7 +43,7 @@ def test_the_fold_into_one_mlp_outputs_the_base_plus_the_residual_on_the_skills_
         got = layer(got)
         if i < len(view.mlp) - 1:
             got = torch.nn.functional.elu(got)
-    np.testing.assert_allclose(got.detach().numpy(), want.numpy(), atol=1e-4)
+    np.testing.assert_allclose(got.detach().numpy(), want.numpy(), atol=1e-4, rtol=1e-5)  # float32 rounding
     assert [f.name for f in view.frozen] == ["h1_walking", "h1_reaching"]
 
 

@@ -83,10 +83,13 @@ class BlendedModel(MLPModel):
 
     def __init__(self, obs, obs_groups, obs_set, output_dim_: int, hidden_dims=(512, 256, 128), activation="elu",
                  obs_normalization=True, distribution_cfg=None, skills: list[str] = (), task_goal_dim: int = 0,
-                 per_joint: bool = True, gate: dict | None = None):
+                 per_joint: bool = True, gate: dict | None = None, task_obs_dim: int | None = None):
         super().__init__(obs, obs_groups, obs_set, output_dim_, hidden_dims, activation, obs_normalization,
                          distribution_cfg)
         _carry_skills(self, skills, output_dim_, task_goal_dim, per_joint, gate)
+        # The observation's first task_obs_dim values are the task's, whose tails the skills read;
+        # any episode memory follows them (None: all of it is the task's).
+        self.task_obs_dim = task_obs_dim
         self.mlp = MLP(self._get_latent_dim(), output_dim(self.blend_skills, output_dim_, per_joint) + self.gate_dim,
                        hidden_dims, activation)
         self.last_weights = self.last_subgoals = None
@@ -94,7 +97,7 @@ class BlendedModel(MLPModel):
     def forward(self, obs, masks=None, hidden_state=None, stochastic_output=False):
         raw = torch.cat([obs[g] for g in self.obs_groups], dim=-1)
         out, _ = blender_output(self, self.mlp(self.obs_normalizer(raw)))
-        mean, w, g = blend_torch(out, raw, self.task_goal_dim, self.blend_skills, self.num_joints, self.per_joint)
+        mean, w, g = blend_torch(out, raw[:, :self.task_obs_dim], self.task_goal_dim, self.blend_skills, self.num_joints, self.per_joint)
         self.last_weights, self.last_subgoals = w.detach(), g.detach()
         if self.distribution is not None and stochastic_output:
             self.distribution.update(mean)

@@ -208,6 +208,8 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
             paths.append(str(dst.resolve()))
         cfg["actor"]["skills"] = paths
         cfg["actor"]["task_goal_dim"] = env.obs_layout["goal"].stop
+    if cfg.get("memory"):  # the skills read the task observation, not the memory after it
+        cfg["actor"]["task_obs_dim"] = env.task_obs_dim
     legs = cfg.get("legs_on_walking")
     if legs and run_dir:
         # Like a blender's skills: the run keeps its own copy of the walking that drives the legs,
@@ -623,9 +625,10 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
     if cfg.get("feedback"):
         raise CliError("PPO does not train blenders that read their own previous output (feedback); distil one: "
                        "python -m skillblender.distill <task> --feedback")
-    if cfg["actor"].get("gate") and not cfg["actor"]["class_name"].endswith(":BlendedModel"):
-        raise CliError(f"a gated subgoal trains with the actor skillblender.hierarchical:BlendedModel, not "
-                       f"{cfg['actor']['class_name']} (its env blends the outputs without the gate)")
+    if (cfg["actor"].get("gate") or cfg.get("memory")) and not cfg["actor"]["class_name"].endswith(":BlendedModel"):
+        raise CliError(f"a blender with memory or a gated subgoal trains with the actor "
+                       f"skillblender.hierarchical:BlendedModel, not {cfg['actor']['class_name']} (its env blends "
+                       "the outputs of the task observation alone, without the gate)")
     import torch  # after the checks: a bad flag is answered without loading torch
     from tqdm import tqdm
 
