@@ -80,7 +80,7 @@ def run(policy: Path, mode: str, seed: int, n: int) -> tuple[float, int]:
     while score.running.any():
         task = np.ascontiguousarray(obs[:, :od])
         a_script, w_script, g_script = script_labels(script, env)
-        y, _ = apply_gate(torch.from_numpy(net(obs)), goal_dims, blend_meta.get("gate"), j)
+        y, _ = apply_gate(torch.from_numpy(net(obs)), goal_dims, blend_meta.get("gate"))
         _, w_net, g_net = blend(y.numpy(), task, blend_meta["task_goal_dim"], skills, j)
         w = w_net if mode in ("learned", "learned_weights") else w_script
         g = g_net if mode in ("learned", "learned_subgoals") else g_script.copy()

@@ -45,7 +45,7 @@ def test_the_gate_adds_the_softmax_mix_of_candidates_to_its_skills_subgoal_only(
     assert gate_dim(skills, gate) == 6 and gate_dim(skills, None) == 0
     # [walk | reach (2) | 2 logits (scalar weighting)], then 2 candidates of 2, then the gate's logits
     net = torch.tensor([[0.5, 1.0, 2.0, 7.0, 8.0, 10.0, 20.0, 30.0, 40.0, float(np.log(3.0)), 0.0]])
-    out, logits = apply_gate(net, skills, gate, num_joints=19, per_joint=False)
+    out, logits = apply_gate(net, skills, gate)
     torch.testing.assert_close(out, torch.tensor([[0.5, 1.0 + 7.5 + 7.5, 2.0 + 15.0 + 10.0, 7.0, 8.0]]))
     torch.testing.assert_close(logits, net[:, -2:])
     with pytest.raises(ValueError, match="not run"):
@@ -80,7 +80,7 @@ def test_rust_inference_reads_the_same_memory_and_gates_as_training(tmp_path):
     for t in range(80):
         if t in (30, 55):  # half the envs time out at the next step: new episodes, mirrored or not
             env.episode_lengths = np.where(np.arange(6) % 2 == t % 2, 10**6, env.episode_lengths)
-        y, logits = apply_gate(torch.from_numpy(net(obs)), goal_dims, blend_meta["gate"], 19)
+        y, logits = apply_gate(torch.from_numpy(net(obs)), goal_dims, blend_meta["gate"])
         gates.append(logits.argmax(1).numpy())
         ours, _, _ = blend(y.numpy(), obs[:, :env.task_obs_dim], 9, skills, 19)
         theirs, *_ = rust.act(np.ascontiguousarray(world.obs))

@@ -56,8 +56,7 @@ def gate_dim(skills: Sequence[tuple[str, int]], gate: dict | None) -> int:
     return gate["modes"] * (at.stop - at.start + 1)
 
 
-def apply_gate(net_out, skills: Sequence[tuple[str, int]], gate: dict | None, num_joints: int,
-               per_joint: bool = True):
+def apply_gate(net_out, skills: Sequence[tuple[str, int]], gate: dict | None):
     """The blender output from a gated network's (torch): the gated skill's subgoal is its plain
     block plus Σₘ softmax(ℓ)ₘ cₘ, the network's output being [blender output | c₀ … c_{M−1} | ℓ]
     (`blend.gate` in policy.json; Rust: crates/sb-blend/src/gate.rs). Returns (blender output,
@@ -66,7 +65,7 @@ def apply_gate(net_out, skills: Sequence[tuple[str, int]], gate: dict | None, nu
 
     if not gate:
         return net_out, None
-    n = sum(g for _, g in skills) + len(skills) * (num_joints if per_joint else 1)
+    n = net_out.shape[1] - gate_dim(skills, gate)  # the blender output's width
     at = subgoal_slice(skills, gate["skill"])
     m, g = gate["modes"], at.stop - at.start
     candidates = net_out[:, n:n + m * g].reshape(-1, m, g)

@@ -75,7 +75,7 @@ def _carry_skills(model, skills, num_joints: int, task_goal_dim: int, per_joint:
 
 def blender_output(actor, net_out):
     """(blender output, gate logits or None) of a blender actor's raw network output."""
-    return apply_gate(net_out, actor.skill_goal_dims, actor.gate, actor.num_joints, actor.per_joint)
+    return apply_gate(net_out, actor.skill_goal_dims, actor.gate)
 
 
 class BlendedModel(MLPModel):
