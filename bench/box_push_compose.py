@@ -74,7 +74,7 @@ def smoothstep(x: float) -> float:
 
 def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_bias: float = 0.0,
          boost: float = 0.0, shift: float = 0.0, goal_shift: float = 0.0, aligned: float = ALIGNED,
-         band: float = 0.0, band_centre: float = 0.5):
+         band: float = 0.0, band_centre: float = 0.5, was_behind: bool = False, hysteresis: float = 0.0):
     """The script's push: (pushing hand 0 left / 1 right or None, reaching subgoal (6), behind?,
     the approach's forward shortfall (m, > 0: the wrist is behind its approach point in x))."""
     box_to_goal = -o[0:3] + np.array([goal_shift, 0.0, 0.0])
@@ -87,7 +87,11 @@ def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_
     rel = o[3 + 3 * hand:6 + 3 * hand]  # wrist − cube, world frame
     along = rel[0] * u[0] + rel[1] * u[1]
     across = np.linalg.norm(np.array([rel[0], rel[1], 0.0]) - u * along)
-    behind = along < -BEHIND and across < aligned and abs(rel[2]) < ALIGNED
+    # `hysteresis`: a hand that was behind the cube last step stays so until it is this much further
+    # outside each test (session 28: the switched tests chatter, and every approach step pulls the
+    # pushing hand back off the cube).
+    slack = hysteresis if was_behind else 0.0
+    behind = along < -BEHIND + slack and across < aligned + slack and abs(rel[2]) < ALIGNED + slack
     shortfall = 0.0
     if band > 0.0:
         # The script's three targets blended by how far the hand is inside each test (smoothstep
@@ -159,6 +163,19 @@ def main() -> None:
     p.add_argument("--x-bias-scale", type=float, default=X_BIAS_FADE,
                    help="the x bias is scaled by (goal − cube).x / this, clipped to [--x-bias-low, 1] (m; 0: off)")
     p.add_argument("--x-bias-low", type=float, default=-1.0, help="see --x-bias-scale")
+    p.add_argument("--settle-steps", type=int, default=SETTLE_STEPS,
+                   help="walkup: policy steps walking stands still between the side-step and the push")
+    p.add_argument("--stand-x", type=float, default=0.0,
+                   help="walkup: the side-step also walks forward or back until the cube's goal lies this far "
+                        "ahead of the pelvis (m; 0: sideways only, the Rust script)")
+    p.add_argument("--min-step-x", type=float, default=0.05,
+                   help="walkup with --stand-x: a step is taken when the goal is this much off in x (m)")
+    p.add_argument("--hysteresis", type=float, default=0.0,
+                   help="a hand behind the cube stays behind until it is this much further outside each of the "
+                        "behind tests (m; 0: the Rust script's switched tests)")
+    p.add_argument("--hold-within", type=float, default=0.0,
+                   help="once the cube comes this close to its (shifted) goal, in the plane, the hands hold still "
+                        "(both reaching subgoals zero) for the rest of the episode (m; 0: never)")
     p.add_argument("--behind-band", type=float, default=0.0,
                    help="blend the push's targets over this width around the script's behind / over-the-cube "
                         "tests instead of switching (m; 0: switch, as the script)")
@@ -208,6 +225,7 @@ def main() -> None:
     start = env.obs[:, 0:3].copy()
     cube_start = env.state()["object_pos"][:, cube].copy()  # world; the table's near edge is at x 0.55
     boost, last_cube = np.zeros(n), env.obs[:, 0:2].copy()
+    was_behind, holding = np.zeros(n, bool), np.zeros(n, bool)
     shift = np.zeros(n)  # the approach point's forward shift (`--approach-gain`)
     # `--mirror`: the Rust script's mirror (crates/sb-blend/src/mirror.rs), decided once per
     # rollout from the push's direction at the start.
@@ -232,7 +250,12 @@ def main() -> None:
             dyn_shift = a.edge_gain * max(0.0, a.edge_margin - (cube_x_now - TABLE_EDGE_X))
             hand, reach, behind, shortfall = push(o, yaw, x_bias, a.keep_away, a.approach_x_bias, boost[i], shift[i],
                                                   goal_shift[i] + dyn_shift, a.aligned, a.behind_band,
-                                                  a.band_centre)
+                                                  a.band_centre, bool(was_behind[i]), a.hysteresis)
+            was_behind[i] = behind
+            to_goal = o[0:2] - np.array([goal_shift[i] + dyn_shift, 0.0])
+            holding[i] |= phase[i] == 2 and bool(np.linalg.norm(to_goal) < a.hold_within)
+            if holding[i]:
+                reach = np.zeros(6)
             # A hand that stops short of its approach point in x gets one further forward, like a
             # controller's integral term; only during the push phase (walkup's phase 2).
             if phase[i] == 2 or a.mode != "walkup":
@@ -252,11 +275,14 @@ def main() -> None:
                 # The pelvis's sideways place relative to the cube, from the observation alone:
                 # the wrists' midpoint (the arms are on walking, near-symmetric, until the push).
                 left = -0.5 * o[1] - 0.5 * (o[4] + o[7])
+                # `--stand-x`: how far the goal lies ahead of where it should (the goal's x ahead of
+                # the pelvis, seen from the wrists like the cube's place: REST_WRIST_X).
+                fwd = (REST_WRIST_X - 0.5 * (o[3] + o[6]) - o[0] - a.stand_x) if a.stand_x > 0 else 0.0
                 if t == 0:
-                    phase[i] = 0 if abs(left) > a.min_step else 2
-                if phase[i] == 0 and (abs(left) < a.stop_tol or phase_steps[i] >= STEP_MAX):
+                    phase[i] = 0 if abs(left) > a.min_step or abs(fwd) > a.min_step_x else 2
+                if phase[i] == 0 and (np.hypot(left, fwd) < a.stop_tol or phase_steps[i] >= STEP_MAX):
                     phase[i], phase_steps[i] = 1, 0
-                elif phase[i] == 1 and phase_steps[i] >= SETTLE_STEPS:
+                elif phase[i] == 1 and phase_steps[i] >= a.settle_steps:
                     phase[i] = 2
                 phase_steps[i] += 1
                 if phase[i] < 2:
@@ -266,7 +292,9 @@ def main() -> None:
                     if phase[i] == 0 and left > 0 and t * env.dt < a.left_step_delay:
                         phase_steps[i] -= 1  # standing until the gait clock lets the left foot lead
                     elif phase[i] == 0:
-                        v = rot_z(np.array([0.0, walk_speed(a.gain * left), 0.0]), -yaw)
+                        dist = np.hypot(left, fwd)
+                        speed = walk_speed(a.gain * dist) / max(dist, 1e-9)
+                        v = rot_z(np.array([speed * fwd, speed * left, 0.0]), -yaw)
                         command = np.array([v[0], v[1], np.clip(-1.5 * yaw, -1.0, 1.0)])
             elif a.mode == "memoryless":
                 # No per-rollout state: the phase is a function of this step's observation (and
