@@ -165,6 +165,9 @@ def main() -> None:
     p.add_argument("--x-bias-low", type=float, default=-1.0, help="see --x-bias-scale")
     p.add_argument("--settle-steps", type=int, default=SETTLE_STEPS,
                    help="walkup: policy steps walking stands still between the side-step and the push")
+    p.add_argument("--step-shift", type=float, default=0.0,
+                   help="walkup: the side-step aims this much past the push's midpoint, towards the goal (m; 0: the "
+                        "midpoint, the Rust script), so the pushing hand crosses less far past the pelvis's midline")
     p.add_argument("--stand-x", type=float, default=0.0,
                    help="walkup: the side-step also walks forward or back until the cube's goal lies this far "
                         "ahead of the pelvis (m; 0: sideways only, the Rust script)")
@@ -274,7 +277,7 @@ def main() -> None:
             if a.mode == "walkup":
                 # The pelvis's sideways place relative to the cube, from the observation alone:
                 # the wrists' midpoint (the arms are on walking, near-symmetric, until the push).
-                left = -0.5 * o[1] - 0.5 * (o[4] + o[7])
+                left = -0.5 * o[1] - 0.5 * (o[4] + o[7]) - a.step_shift * np.sign(o[1])
                 # `--stand-x`: how far the goal lies ahead of where it should (the goal's x ahead of
                 # the pelvis, seen from the wrists like the cube's place: REST_WRIST_X).
                 fwd = (REST_WRIST_X - 0.5 * (o[3] + o[6]) - o[0] - a.stand_x) if a.stand_x > 0 else 0.0

@@ -132,17 +132,6 @@ def test_reach_table_prob_draws_targets_beside_the_boxpush_cube():
         sb.make("h1_reaching", num_envs=2, seed=0, reach_table_prob=1.5)
 
 
-def test_the_cube_band_reaches_boxpush_goals_at_the_table_s_far_end():
-    # BoxPush's goals lie up to 0.75 m ahead of the pelvis (cube spawn 0.55-0.65 m, goal up to
-    # 0.1 m further), and its pushes stalled with the hand 5-7 cm short at 0.65 m: the band's
-    # shoulder lean (`REACH_TABLE_LEAN`) takes a real share of its targets past 0.65 m ahead
-    # (+0.35 m from the rest wrist, 0.297 m ahead), where it put 2.7 % with the plain lean.
-    _, d = _offsets(n=3000, seed=6, reach_table_prob=1.0)
-    assert np.all((d[:, 2] > -0.13) & (d[:, 2] < 0.06))  # REACH_TABLE_Z, measured from the reset's wrists
-    assert (d[:, 0] > 0.35).mean() > 0.15 and d[:, 0].max() > 0.44, ((d[:, 0] > 0.35).mean(), d[:, 0].max())
-    assert d[:, 0].max() <= 0.47
-
-
 def test_reach_scene_prob_puts_boxpush_table_and_cube_in_front_of_the_robot():
     # A share of the episodes has BoxPush's table 1 m ahead in the spawn heading and its cube at
     # the table's near edge; the others park both far away. Episodes with the table draw half of

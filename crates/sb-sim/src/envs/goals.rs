@@ -129,26 +129,19 @@ pub const REACH_Z: (f32, f32) = (-0.25, 0.75);
 pub const REACH_MAX_FROM_SHOULDER: f32 = 0.58;
 pub const REACH_LEAN: f32 = 0.20;
 /// BoxPush's cube band, as offsets from the rest wrist (x forward, z up): beside the cube on the
-/// table, 0.45–0.77 m ahead of the pelvis at 1.0–1.1 m. The whole target space puts 1.6 % of a
+/// table, 0.55–0.65 m ahead of the pelvis at 1.0–1.1 m. The whole target space puts 1.6 % of a
 /// hand's targets there (x > +0.25, −0.09 < z < +0.03), and at the cube's far end (0.65 m ahead,
 /// z 1.07 m) reaching 12,899 held the wrist 6–9 cm short (docs/deviations.md). Same filters as
-/// every target (the arm's reach, the chest), but the shoulder may lean `REACH_TABLE_LEAN`
-/// forward: with `REACH_LEAN` the band ended 0.69 m ahead of the pelvis (2.7 % of its targets
-/// past 0.65 m), where BoxPush's goals lie up to 0.75 m ahead and its pushes stall with the hand
-/// 5–7 cm short of the cube's centre (session 28).
-pub const REACH_TABLE_X: (f32, f32) = (0.15, 0.47);
+/// every target (the arm's reach, the chest).
+pub const REACH_TABLE_X: (f32, f32) = (0.15, 0.40);
 pub const REACH_TABLE_Z: (f32, f32) = (-0.10, 0.05);
-pub const REACH_TABLE_LEAN: f32 = 0.30;
 /// Targets inside this box in front of the chest (robot frame: x below, |y| below) would drive
 /// the hand through the torso, and are drawn again.
 const CHEST: (f32, f32) = (0.15, 0.20);
 
 fn wide_wrist_target(rng: &mut Rng, wrist: Vector, shoulder: Vector, side: f32, table_prob: f32) -> Vector {
-    let (x, z, lean) = if table_prob > 0.0 && rng.unit() < table_prob {
-        (REACH_TABLE_X, REACH_TABLE_Z, REACH_TABLE_LEAN)
-    } else {
-        (REACH_X, REACH_Z, REACH_LEAN)
-    };
+    let (x, z) =
+        if table_prob > 0.0 && rng.unit() < table_prob { (REACH_TABLE_X, REACH_TABLE_Z) } else { (REACH_X, REACH_Z) };
     loop {
         let d = Vector::new(
             rng.uniform(x.0, x.1),
@@ -157,7 +150,7 @@ fn wide_wrist_target(rng: &mut Rng, wrist: Vector, shoulder: Vector, side: f32, 
         );
         let p = wrist + d;
         let in_chest = p.x < CHEST.0 && p.y.abs() < CHEST.1;
-        let leaned = shoulder + Vector::X * (p.x - shoulder.x).clamp(0.0, lean);
+        let leaned = shoulder + Vector::X * (p.x - shoulder.x).clamp(0.0, REACH_LEAN);
         if (p - leaned).length() <= REACH_MAX_FROM_SHOULDER && !in_chest {
             return p;
         }
