@@ -16,8 +16,9 @@ script does it since, `--no-mirror` turns it off) and `--edge-margin` / `--edge-
 near the table's edge is pushed towards a goal further forward, more so while it is near the edge:
 `--edge-gain`), `--x-bias-scale` / `--x-bias-low` (the x bias fades as the cube reaches its goal's
 x, and turns the other way past it) and `--aligned`; session 26's `--behind-band` / `--band-centre` (the push's targets blended across
-its tests' thresholds instead of switched, as a smooth network fitted to the script does); the
-defaults are the Rust script's.
+its tests' thresholds instead of switched, as a smooth network fitted to the script does); session 28's
+`--hysteresis`, `--hold-within`, `--settle-steps`, `--step-shift` and `--stand-x` (none better than the script:
+docs/scripted-blenders.md); the defaults are the Rust script's.
 The summary splits the score by pushing hand and push length: a reaching skill that pushes worse
 with one hand shows there.
 
