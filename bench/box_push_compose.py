@@ -178,7 +178,7 @@ def main() -> None:
                    help="a hand behind the cube stays behind until it is this much further outside each of the "
                         "behind tests (m; 0: the Rust script's switched tests)")
     p.add_argument("--hold-within", type=float, default=0.0,
-                   help="once the cube comes this close to its (shifted) goal, in the plane, the hands hold still "
+                   help="walkup: once the cube comes this close to its (shifted) goal, in the plane, the hands hold still "
                         "(both reaching subgoals zero) for the rest of the episode (m; 0: never)")
     p.add_argument("--behind-band", type=float, default=0.0,
                    help="blend the push's targets over this width around the script's behind / over-the-cube "
