@@ -17,10 +17,12 @@ near the table's edge is pushed towards a goal further forward, more so while it
 `--edge-gain`), `--x-bias-scale` / `--x-bias-low` (the x bias fades as the cube reaches its goal's
 x, and turns the other way past it) and `--aligned`; session 26's `--behind-band` / `--band-centre` (the push's targets blended across
 its tests' thresholds instead of switched, as a smooth network fitted to the script does); session 28's
-`--hysteresis`, `--hold-within`, `--settle-steps`, `--step-shift` and `--stand-x` (none better than the script:
-docs/scripted-blenders.md); the defaults are the Rust script's.
-The summary splits the score by pushing hand and push length: a reaching skill that pushes worse
-with one hand shows there.
+`--hysteresis`, `--hold-within`, `--settle-steps`, `--step-shift` and `--stand-x`; session 29's `--lane`,
+`--push-step`, `--hold-other` and `--turn-gain` (none better than the script: docs/scripted-blenders.md);
+the defaults are the Rust script's.
+The summary splits the score by pushing hand and push length (a reaching skill that pushes worse
+with one hand shows there), and says where the pushes end: stalled short of the goal, knocked
+forward past it, or off the table, by the push's length.
 
 - `walkup`: the Rust script (`box_push`), re-written here so its knobs can be varied: every joint
   on walking for a side-step that puts the pelvis in line with the push's midpoint (skipped for
@@ -75,7 +77,8 @@ def smoothstep(x: float) -> float:
 
 def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_bias: float = 0.0,
          boost: float = 0.0, shift: float = 0.0, goal_shift: float = 0.0, aligned: float = ALIGNED,
-         band: float = 0.0, band_centre: float = 0.5, was_behind: bool = False, hysteresis: float = 0.0):
+         band: float = 0.0, band_centre: float = 0.5, was_behind: bool = False, hysteresis: float = 0.0,
+         lane: float = 0.0, lane_x: float = 0.08, push_step: float = MAX_STEP):
     """The script's push: (pushing hand 0 left / 1 right or None, reaching subgoal (6), behind?,
     the approach's forward shortfall (m, > 0: the wrist is behind its approach point in x))."""
     box_to_goal = -o[0:3] + np.array([goal_shift, 0.0, 0.0])
@@ -119,9 +122,17 @@ def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_
         target = -u * APPROACH + np.array([approach_x_bias, 0.0, 0.0])
         shortfall = float(target[0] - rel[0])
         target = target + np.array([shift, 0.0, 0.0])
+        # `lane`: a hand still short of the cube in x (by more than `lane_x`) and not yet `lane`
+        # out on its side moves sideways first, at its own x (session 29: a hand that comes
+        # straight at its approach point from the robot clips the cube's near corner and knocks
+        # the cube forward, out of reach).
+        if lane > 0.0 and rel[0] < -lane_x and -along < lane:
+            target = -u * lane
+            target[0] = rel[0]
     step = rel - target
-    if np.linalg.norm(step) > MAX_STEP:
-        step = step / np.linalg.norm(step) * MAX_STEP
+    max_step = push_step if behind else MAX_STEP
+    if np.linalg.norm(step) > max_step:
+        step = step / np.linalg.norm(step) * max_step
     reach[3 * hand:3 * hand + 3] = rot_z(step, -yaw)
     other = o[6 - 3 * hand:9 - 3 * hand]  # the other wrist − cube
     d = np.array([other[0], other[1], 0.0])
@@ -186,6 +197,17 @@ def main() -> None:
     p.add_argument("--band-centre", type=float, default=0.5,
                    help="where the script's threshold sits within the ramp (0.5: its middle; 1: its inner end, so "
                         "the whole ramp lies outside the script's region; 0: its outer end, the ramp wholly inside)")
+    p.add_argument("--turn-gain", type=float, default=0.0,
+                   help="walkup: while pushing, the legs on walking turn at this × the cube's y to go (rad/s per m; 0: off)")
+    p.add_argument("--turn-max", type=float, default=1.0, help="see --turn-gain: at most this fast (rad/s)")
+    p.add_argument("--turn-until", type=float, default=0.03, help="see --turn-gain: stop turning this close in y (m)")
+    p.add_argument("--lane", type=float, default=0.0,
+                   help="a hand short of the cube in x first moves this far out on its side (m; 0: off, the script)")
+    p.add_argument("--lane-x", type=float, default=0.08, help="see --lane: short by more than this in x (m)")
+    p.add_argument("--push-step", type=float, default=MAX_STEP,
+                   help="largest hand displacement asked for while pushing (m; the script: every mode's 0.25)")
+    p.add_argument("--hold-other", action="store_true",
+                   help="the other hand holds where it was when the push began (the script: a zero subgoal)")
     p.add_argument("--keep-away", type=float, default=KEEP_AWAY, help="the other hand keeps this far from the cube (m)")
     p.add_argument("--gain", type=float, default=1.5, help="walking command per metre to go (1/s)")
     p.add_argument("--min-step", type=float, default=0.2, help="walkup: shorter side-steps are skipped (m)")
@@ -231,6 +253,7 @@ def main() -> None:
     boost, last_cube = np.zeros(n), env.obs[:, 0:2].copy()
     was_behind, holding = np.zeros(n, bool), np.zeros(n, bool)
     shift = np.zeros(n)  # the approach point's forward shift (`--approach-gain`)
+    hold_at = np.full((n, 3), np.nan)  # `--hold-other`: the other wrist − goal when the push began
     # `--mirror`: the Rust script's mirror (crates/sb-blend/src/mirror.rs), decided once per
     # rollout from the push's direction at the start.
     mirror = sb._native.EpisodeMirror("box_push", "left_pushes") if a.mirror else None
@@ -254,12 +277,23 @@ def main() -> None:
             dyn_shift = a.edge_gain * max(0.0, a.edge_margin - (cube_x_now - TABLE_EDGE_X))
             hand, reach, behind, shortfall = push(o, yaw, x_bias, a.keep_away, a.approach_x_bias, boost[i], shift[i],
                                                   goal_shift[i] + dyn_shift, a.aligned, a.behind_band,
-                                                  a.band_centre, bool(was_behind[i]), a.hysteresis)
+                                                  a.band_centre, bool(was_behind[i]), a.hysteresis, a.lane, a.lane_x,
+                                                  a.push_step)
             was_behind[i] = behind
             to_goal = o[0:2] - np.array([goal_shift[i] + dyn_shift, 0.0])
             holding[i] |= phase[i] == 2 and bool(np.linalg.norm(to_goal) < a.hold_within)
             if holding[i]:
                 reach = np.zeros(6)
+            if a.hold_other and hand is not None and phase[i] == 2:
+                # `--hold-other`: the other hand holds where it was when the push began (tracked
+                # in the world through the cube's displacement, which cube − goal gives), unless
+                # keeping away from the cube (session 29: with a zero subgoal it drifts in).
+                other = 1 - hand
+                if np.isnan(hold_at[i, 0]):
+                    hold_at[i] = o[3 + 3 * other:6 + 3 * other] + o[0:3]
+                rel_other = o[3 + 3 * other:6 + 3 * other]
+                if np.linalg.norm(rel_other[:2]) >= a.keep_away:
+                    reach[3 * other:3 * other + 3] = rot_z(rel_other - (hold_at[i] - o[0:3]), -yaw)
             # A hand that stops short of its approach point in x gets one further forward, like a
             # controller's integral term; only during the push phase (walkup's phase 2).
             if phase[i] == 2 or a.mode != "walkup":
@@ -300,6 +334,13 @@ def main() -> None:
                         speed = walk_speed(a.gain * dist) / max(dist, 1e-9)
                         v = rot_z(np.array([speed * fwd, speed * left, 0.0]), -yaw)
                         command = np.array([v[0], v[1], np.clip(-1.5 * yaw, -1.0, 1.0)])
+                if phase[i] == 2 and a.turn_gain > 0 and hand is not None:
+                    # `--turn-gain`: the legs on walking turn the body towards the push's goal while
+                    # the arms push (session 29: long pushes stall 0.1-0.15 m past the pelvis's
+                    # midline, where the pushing hand no longer reaches the cube's x).
+                    on_reaching[list(LEGS)] = False
+                    wz = float(np.clip(-a.turn_gain * o[1], -a.turn_max, a.turn_max))
+                    command = np.array([0.0, 0.0, wz if abs(o[1]) > a.turn_until else 0.0])
             elif a.mode == "memoryless":
                 # No per-rollout state: the phase is a function of this step's observation (and
                 # the true pelvis, an upper bound). The push's midpoint: between the cube *now*
@@ -364,6 +405,21 @@ def main() -> None:
                  for f in (False, True) if (h & (far == f)).any()]
         print(f"  {name} hand: {score[h].mean():.4f} m (n {h.sum()}), never behind the cube in "
               f"{(h & ~behind_ever).sum()}; " + ", ".join(parts))
+    # Where the pushes end, by the push's sideways length (session 29): how far short of the goal
+    # the cube stopped along y, the share stopped more than 5 cm short, the share knocked more
+    # than 5 cm past the goal in x (away from the robot), and each one's share of the error.
+    length = np.abs(start[:, 1])
+    remaining = final[:, 1] * np.sign(start[:, 1])  # > 0: short of the goal
+    on_table = final[:, 2] > -0.2
+    short, knocked = (remaining > 0.05) & on_table, (final[:, 0] > 0.05) & on_table
+    print(f"  stalled > 5 cm short in y: {short.sum()} / {n} ({score[short].sum() / score.sum():.0%} of the error); "
+          f"knocked > 5 cm past the goal in x: {knocked.sum()} ({score[knocked].sum() / score.sum():.0%}); "
+          f"off the table {(~on_table).sum()} ({score[~on_table].sum() / score.sum():.0%})")
+    for lo in (0.0, 0.1, 0.2, 0.3, 0.4):
+        m = (length >= lo) & (length < lo + 0.1)
+        if m.any():
+            print(f"    push {lo:.1f}-{lo + 0.1:.1f} m: n {m.sum():3d}, {score[m].mean():.4f} m, short in y by "
+                  f"{remaining[m].mean():+.3f} on average, stalled {short[m].mean():.0%}, knocked {knocked[m].mean():.0%}")
     off = final[:, 2] < -0.2
     print(f"  cube x seen at the start − true: {np.abs(cube_x_seen - cube_start[:, 0]).max():.3f} m at most")
     print(f"  cubes off the table: {off.sum()} / {n}; by the cube's start x (world, the table edge at 0.55): " + ", ".join(

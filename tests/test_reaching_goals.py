@@ -132,6 +132,23 @@ def test_reach_table_prob_draws_targets_beside_the_boxpush_cube():
         sb.make("h1_reaching", num_envs=2, seed=0, reach_table_prob=1.5)
 
 
+def test_reach_table_x_max_and_lean_take_the_cube_band_to_the_table_s_far_end():
+    # BoxPush's goals lie up to 0.75 m ahead of the pelvis (cube spawn 0.55-0.65 m, goal up to
+    # 0.1 m further), where its pushes stall with the hand 5-8 cm short. The default band ends at
+    # +0.40 m from the rest wrist (0.297 m ahead) with the plain lean, 2.7 % of its targets past
+    # 0.65 m ahead (+0.35); the opt-in keys move its end and the shoulder's lean, so that the
+    # committed runs resume on the band they trained on.
+    _, plain = _offsets(n=3000, seed=6, reach_table_prob=1.0)
+    _, far = _offsets(n=3000, seed=6, reach_table_prob=1.0, reach_table_x_max=0.47, reach_table_lean=0.30)
+    assert plain[:, 0].max() <= 0.40 + 0.03 and (plain[:, 0] > 0.35).mean() < 0.05  # + the reset's joint noise
+    assert (far[:, 0] > 0.35).mean() > 0.15 and far[:, 0].max() > 0.44, ((far[:, 0] > 0.35).mean(), far[:, 0].max())
+    assert far[:, 0].max() <= 0.47 + 0.03
+    assert np.all((far[:, 2] > -0.13) & (far[:, 2] < 0.06))  # REACH_TABLE_Z, measured from the reset's wrists
+    for bad in ({"reach_table_x_max": 0.9}, {"reach_table_lean": -0.1}):
+        with np.testing.assert_raises(ValueError):
+            sb.make("h1_reaching", num_envs=2, seed=0, **bad)
+
+
 def test_reach_scene_prob_puts_boxpush_table_and_cube_in_front_of_the_robot():
     # A share of the episodes has BoxPush's table 1 m ahead in the spawn heading and its cube at
     # the table's near edge; the others park both far away. Episodes with the table draw half of

@@ -4,7 +4,7 @@
 use crate::config::SimConfig;
 use crate::error::{Result, SimError};
 
-use super::goals::CommandRanges;
+use super::goals::{self, CommandRanges};
 use super::kind::EnvKind;
 use super::skills::Skill;
 
@@ -122,6 +122,8 @@ impl Default for EnvConfig {
                 stand_prob: 0.15,
                 edge_prob: 0.0,
                 reach_table_prob: 0.0,
+                reach_table_x_max: goals::REACH_TABLE_X.1,
+                reach_table_lean: goals::REACH_LEAN,
             },
             goal_period_s: None,
             reward_scales: Vec::new(),
@@ -140,7 +142,7 @@ impl EnvConfig {
     }
 
     /// Names accepted by [`EnvConfig::set`].
-    pub const KEYS: [&'static str; 26] = [
+    pub const KEYS: [&'static str; 28] = [
         "episode_s",
         "only_positive_rewards",
         "obs_noise",
@@ -163,6 +165,8 @@ impl EnvConfig {
         "stand_prob",
         "edge_prob",
         "reach_table_prob",
+        "reach_table_x_max",
+        "reach_table_lean",
         "reach_scene_prob",
         "goal_period_s",
         "goal_period_max_s",
@@ -216,6 +220,8 @@ impl EnvConfig {
             "stand_prob" if (0.0..=1.0).contains(&v) => self.commands.stand_prob = v,
             "edge_prob" if (0.0..=1.0).contains(&v) => self.commands.edge_prob = v,
             "reach_table_prob" if (0.0..=1.0).contains(&v) => self.commands.reach_table_prob = v,
+            "reach_table_x_max" if (goals::REACH_TABLE_X.0..=0.6).contains(&v) => self.commands.reach_table_x_max = v,
+            "reach_table_lean" if (0.0..=0.4).contains(&v) => self.commands.reach_table_lean = v,
             "reach_scene_prob" if (0.0..=1.0).contains(&v) => self.reach_scene_prob = v,
             "goal_period_s" if v > 0.0 => {
                 let hi = self.goal_period_s.map_or(v, |(_, hi)| hi.max(v));

@@ -53,6 +53,11 @@ pub struct CommandRanges {
     /// Reaching: share of each hand's targets drawn from `REACH_TABLE_X` × `REACH_TABLE_Z`
     /// (BoxPush's cube band) instead of the whole target space.
     pub reach_table_prob: f32,
+    /// Reaching: the cube band's forward end (m past the rest wrist; `REACH_TABLE_X.1` by default)
+    /// and how far the shoulder may lean for its targets (`REACH_LEAN` by default). Opt-in, so
+    /// that the committed runs resume on the band they trained on.
+    pub reach_table_x_max: f32,
+    pub reach_table_lean: f32,
 }
 
 /// Where the robot's wrists and feet are when it stands in the default pose; goals are offsets.
@@ -139,9 +144,12 @@ pub const REACH_TABLE_Z: (f32, f32) = (-0.10, 0.05);
 /// the hand through the torso, and are drawn again.
 const CHEST: (f32, f32) = (0.15, 0.20);
 
-fn wide_wrist_target(rng: &mut Rng, wrist: Vector, shoulder: Vector, side: f32, table_prob: f32) -> Vector {
-    let (x, z) =
-        if table_prob > 0.0 && rng.unit() < table_prob { (REACH_TABLE_X, REACH_TABLE_Z) } else { (REACH_X, REACH_Z) };
+fn wide_wrist_target(rng: &mut Rng, wrist: Vector, shoulder: Vector, side: f32, r: &CommandRanges) -> Vector {
+    let (x, z, lean) = if r.reach_table_prob > 0.0 && rng.unit() < r.reach_table_prob {
+        ((REACH_TABLE_X.0, r.reach_table_x_max), REACH_TABLE_Z, r.reach_table_lean)
+    } else {
+        (REACH_X, REACH_Z, REACH_LEAN)
+    };
     loop {
         let d = Vector::new(
             rng.uniform(x.0, x.1),
@@ -150,7 +158,7 @@ fn wide_wrist_target(rng: &mut Rng, wrist: Vector, shoulder: Vector, side: f32, 
         );
         let p = wrist + d;
         let in_chest = p.x < CHEST.0 && p.y.abs() < CHEST.1;
-        let leaned = shoulder + Vector::X * (p.x - shoulder.x).clamp(0.0, REACH_LEAN);
+        let leaned = shoulder + Vector::X * (p.x - shoulder.x).clamp(0.0, lean);
         if (p - leaned).length() <= REACH_MAX_FROM_SHOULDER && !in_chest {
             return p;
         }
@@ -165,10 +173,10 @@ fn wide_wrist_target(rng: &mut Rng, wrist: Vector, shoulder: Vector, side: f32, 
 /// of the pairs were closer and 3 % crossed.
 pub const HANDS_APART: f32 = 0.10;
 
-pub fn sample_wrists(rng: &mut Rng, a: &Anchors, table_prob: f32) -> Goal {
+pub fn sample_wrists(rng: &mut Rng, a: &Anchors, r: &CommandRanges) -> Goal {
     loop {
-        let left = wide_wrist_target(rng, a.wrists[0], a.shoulders[0], 1.0, table_prob);
-        let right = wide_wrist_target(rng, a.wrists[1], a.shoulders[1], -1.0, table_prob);
+        let left = wide_wrist_target(rng, a.wrists[0], a.shoulders[0], 1.0, r);
+        let right = wide_wrist_target(rng, a.wrists[1], a.shoulders[1], -1.0, r);
         if left.y - right.y >= HANDS_APART {
             return Goal::Wrists { target: [left, right] };
         }

@@ -34,7 +34,7 @@ pub const SPEC: SkillSpec = SkillSpec {
         gait: false,
         clock_dim: 0,
         scene: SceneSpec::empty,
-        sample_goal: |rng, anchors, r| goals::sample_wrists(rng, anchors, r.reach_table_prob),
+        sample_goal: |rng, anchors, r| goals::sample_wrists(rng, anchors, r),
         eval: EvalProtocol {
             episode_s: 8.0,
             goal_period_s: Some((1.0, 1.0)),
