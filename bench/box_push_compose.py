@@ -201,6 +201,10 @@ def main() -> None:
                    help="walkup: while pushing, the legs on walking turn at this × the cube's y to go (rad/s per m; 0: off)")
     p.add_argument("--turn-max", type=float, default=1.0, help="see --turn-gain: at most this fast (rad/s)")
     p.add_argument("--turn-until", type=float, default=0.03, help="see --turn-gain: stop turning this close in y (m)")
+    p.add_argument("--cube-x", type=float, default=0.0,
+                   help="walkup: also walk forward until the cube is this far ahead of the pelvis (the simulator's; m; 0: off)")
+    p.add_argument("--lift-arms", type=float, default=0.0,
+                   help="walkup: while stepping, both arms on reaching hold the wrists this far above the cube (m; 0: off)")
     p.add_argument("--lane", type=float, default=0.0,
                    help="a hand short of the cube in x first moves this far out on its side (m; 0: off, the script)")
     p.add_argument("--lane-x", type=float, default=0.08, help="see --lane: short by more than this in x (m)")
@@ -316,6 +320,8 @@ def main() -> None:
                 # `--stand-x`: how far the goal lies ahead of where it should (the goal's x ahead of
                 # the pelvis, seen from the wrists like the cube's place: REST_WRIST_X).
                 fwd = (REST_WRIST_X - 0.5 * (o[3] + o[6]) - o[0] - a.stand_x) if a.stand_x > 0 else 0.0
+                if a.cube_x > 0:  # `--cube-x`: the simulator's pelvis, an upper bound (session 29)
+                    fwd = float(state["object_pos"][i, cube][0] - pelvis[0] - a.cube_x)
                 if t == 0:
                     phase[i] = 0 if abs(left) > a.min_step or abs(fwd) > a.min_step_x else 2
                 if phase[i] == 0 and (np.hypot(left, fwd) < a.stop_tol or phase_steps[i] >= STEP_MAX):
@@ -327,6 +333,13 @@ def main() -> None:
                     on_reaching[:] = False
                     if a.reach_while_stepping and hand is not None:  # the pushing arm goes ahead
                         on_reaching[list(LEFT_ARM if hand == 0 else RIGHT_ARM)] = True
+                    if a.lift_arms > 0:
+                        # `--lift-arms`: both arms on reaching hold the wrists this far above the
+                        # cube's centre while walking up to the table (session 29: the forearms,
+                        # held forward at the cube's height, knock it off when the robot comes closer).
+                        on_reaching[list(LEFT_ARM) + list(RIGHT_ARM)] = True
+                        reach = np.zeros(6)
+                        reach[2], reach[5] = o[5] - a.lift_arms, o[8] - a.lift_arms
                     if phase[i] == 0 and left > 0 and t * env.dt < a.left_step_delay:
                         phase_steps[i] -= 1  # standing until the gait clock lets the left foot lead
                     elif phase[i] == 0:

@@ -132,7 +132,7 @@ def test_reach_table_prob_draws_targets_beside_the_boxpush_cube():
         sb.make("h1_reaching", num_envs=2, seed=0, reach_table_prob=1.5)
 
 
-def test_reach_table_x_max_and_lean_take_the_cube_band_to_the_table_s_far_end():
+def test_reach_table_keys_take_the_cube_band_to_the_table_s_far_end_and_across():
     # BoxPush's goals lie up to 0.75 m ahead of the pelvis (cube spawn 0.55-0.65 m, goal up to
     # 0.1 m further), where its pushes stall with the hand 5-8 cm short. The default band ends at
     # +0.40 m from the rest wrist (0.297 m ahead) with the plain lean, 2.7 % of its targets past
@@ -144,7 +144,14 @@ def test_reach_table_x_max_and_lean_take_the_cube_band_to_the_table_s_far_end():
     assert (far[:, 0] > 0.35).mean() > 0.15 and far[:, 0].max() > 0.44, ((far[:, 0] > 0.35).mean(), far[:, 0].max())
     assert far[:, 0].max() <= 0.47 + 0.03
     assert np.all((far[:, 2] > -0.13) & (far[:, 2] < 0.06))  # REACH_TABLE_Z, measured from the reset's wrists
-    for bad in ({"reach_table_x_max": 0.9}, {"reach_table_lean": -0.1}):
+    # Across the midline: BoxPush's long pushes end the pushing hand up to 0.2 m past it (the cube
+    # 0.25 m past the pelvis, the hand 0.06 m behind it); the default band stops at 0.09 m.
+    env, _ = _offsets(n=3000, seed=6, reach_table_prob=1.0)
+    across = _offsets(n=3000, seed=6, reach_table_prob=1.0, reach_table_x_max=0.47, reach_table_lean=0.30,
+                      reach_table_y_across=0.45)[0]
+    left_y, across_y = env.goals().reshape(-1, 2, 3)[:, 0, 1], across.goals().reshape(-1, 2, 3)[:, 0, 1]
+    assert left_y.min() > -0.10 and across_y.min() < -0.18 and (across_y < -0.1).mean() > 0.02
+    for bad in ({"reach_table_x_max": 0.9}, {"reach_table_lean": -0.1}, {"reach_table_y_across": 0.7}):
         with np.testing.assert_raises(ValueError):
             sb.make("h1_reaching", num_envs=2, seed=0, **bad)
 

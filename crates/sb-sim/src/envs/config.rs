@@ -124,6 +124,7 @@ impl Default for EnvConfig {
                 reach_table_prob: 0.0,
                 reach_table_x_max: goals::REACH_TABLE_X.1,
                 reach_table_lean: goals::REACH_LEAN,
+                reach_table_y_across: -goals::REACH_Y_OUTWARD.0,
             },
             goal_period_s: None,
             reward_scales: Vec::new(),
@@ -142,7 +143,7 @@ impl EnvConfig {
     }
 
     /// Names accepted by [`EnvConfig::set`].
-    pub const KEYS: [&'static str; 28] = [
+    pub const KEYS: [&'static str; 29] = [
         "episode_s",
         "only_positive_rewards",
         "obs_noise",
@@ -167,6 +168,7 @@ impl EnvConfig {
         "reach_table_prob",
         "reach_table_x_max",
         "reach_table_lean",
+        "reach_table_y_across",
         "reach_scene_prob",
         "goal_period_s",
         "goal_period_max_s",
@@ -222,6 +224,7 @@ impl EnvConfig {
             "reach_table_prob" if (0.0..=1.0).contains(&v) => self.commands.reach_table_prob = v,
             "reach_table_x_max" if (goals::REACH_TABLE_X.0..=0.6).contains(&v) => self.commands.reach_table_x_max = v,
             "reach_table_lean" if (0.0..=0.4).contains(&v) => self.commands.reach_table_lean = v,
+            "reach_table_y_across" if (0.0..=0.6).contains(&v) => self.commands.reach_table_y_across = v,
             "reach_scene_prob" if (0.0..=1.0).contains(&v) => self.reach_scene_prob = v,
             "goal_period_s" if v > 0.0 => {
                 let hi = self.goal_period_s.map_or(v, |(_, hi)| hi.max(v));

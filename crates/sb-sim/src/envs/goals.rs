@@ -55,9 +55,13 @@ pub struct CommandRanges {
     pub reach_table_prob: f32,
     /// Reaching: the cube band's forward end (m past the rest wrist; `REACH_TABLE_X.1` by default)
     /// and how far the shoulder may lean for its targets (`REACH_LEAN` by default). Opt-in, so
-    /// that the committed runs resume on the band they trained on.
+    /// that the committed runs resume on the band they trained on. And how far across its rest
+    /// place (towards the midline, m) a band target may lie (−`REACH_Y_OUTWARD.0` by default):
+    /// BoxPush's long pushes end the pushing hand up to 0.4 m across, where the default band
+    /// never goes past 0.09 m beyond the midline (session 29).
     pub reach_table_x_max: f32,
     pub reach_table_lean: f32,
+    pub reach_table_y_across: f32,
 }
 
 /// Where the robot's wrists and feet are when it stands in the default pose; goals are offsets.
@@ -145,15 +149,16 @@ pub const REACH_TABLE_Z: (f32, f32) = (-0.10, 0.05);
 const CHEST: (f32, f32) = (0.15, 0.20);
 
 fn wide_wrist_target(rng: &mut Rng, wrist: Vector, shoulder: Vector, side: f32, r: &CommandRanges) -> Vector {
-    let (x, z, lean) = if r.reach_table_prob > 0.0 && rng.unit() < r.reach_table_prob {
-        ((REACH_TABLE_X.0, r.reach_table_x_max), REACH_TABLE_Z, r.reach_table_lean)
+    let (x, y, z, lean) = if r.reach_table_prob > 0.0 && rng.unit() < r.reach_table_prob {
+        let y = (-r.reach_table_y_across, REACH_Y_OUTWARD.1);
+        ((REACH_TABLE_X.0, r.reach_table_x_max), y, REACH_TABLE_Z, r.reach_table_lean)
     } else {
-        (REACH_X, REACH_Z, REACH_LEAN)
+        (REACH_X, REACH_Y_OUTWARD, REACH_Z, REACH_LEAN)
     };
     loop {
         let d = Vector::new(
             rng.uniform(x.0, x.1),
-            side * rng.uniform(REACH_Y_OUTWARD.0, REACH_Y_OUTWARD.1),
+            side * rng.uniform(y.0, y.1),
             rng.uniform(z.0, z.1),
         );
         let p = wrist + d;
