@@ -156,11 +156,7 @@ fn wide_wrist_target(rng: &mut Rng, wrist: Vector, shoulder: Vector, side: f32, 
         (REACH_X, REACH_Y_OUTWARD, REACH_Z, REACH_LEAN)
     };
     loop {
-        let d = Vector::new(
-            rng.uniform(x.0, x.1),
-            side * rng.uniform(y.0, y.1),
-            rng.uniform(z.0, z.1),
-        );
+        let d = Vector::new(rng.uniform(x.0, x.1), side * rng.uniform(y.0, y.1), rng.uniform(z.0, z.1));
         let p = wrist + d;
         let in_chest = p.x < CHEST.0 && p.y.abs() < CHEST.1;
         let leaned = shoulder + Vector::X * (p.x - shoulder.x).clamp(0.0, lean);
