@@ -143,10 +143,16 @@ def test_critic_warmup_leaves_the_actor_alone(run_dir, tmp_path):
               "--torch-threads", "1", "--init-from", str(run_dir / "policy"), "--critic-warmup", "2",
               "--set", "save_interval=1", "--keep-checkpoints"])
     obs = np.random.default_rng(3).normal(size=(16, 69)).astype(np.float32)
-    # Weights frozen; only the observation normaliser keeps refining its (long) statistics.
-    np.testing.assert_allclose(load_policy(out / "policy")(obs), load_policy(run_dir / "policy")(obs), atol=1e-4)
+    # Weights and the observation normaliser frozen: the actor acts exactly as the one it copied.
+    np.testing.assert_array_equal(load_policy(out / "policy")(obs), load_policy(run_dir / "policy")(obs))
     assert sorted(p.name for p in (out / "checkpoints").iterdir()) == ["model_1.pt", "model_2.pt"]
     assert json.loads((out / "config.json").read_text())["train"]["save_interval"] == 1
+    # After the warm-up the normaliser refines its statistics again.
+    after = tmp_path / "after"
+    sb_train(["skill", "h1_reaching", "--out", str(after), "--iterations", "2", "--num-envs", "8", "--threads", "1",
+              "--torch-threads", "1", "--init-from", str(run_dir / "policy"), "--critic-warmup", "1"])
+    start, end = load_policy(run_dir / "policy"), load_policy(after / "policy")
+    assert not np.array_equal(start.mean, end.mean)
 
 
 def test_set_refuses_unknown_keys(tmp_path):

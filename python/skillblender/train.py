@@ -736,6 +736,13 @@ class _IterationHook:
         self.warmup = getattr(args, "critic_warmup", 0) or 0
         self.warmup_end = start_it + self.warmup
         runner.alg.actor.requires_grad_(start_it >= self.warmup_end)
+        # Its observation normaliser too: refined by the warm-up's rollouts, it moved a warm-started
+        # reaching policy's statistics by up to 0.08 in 100 iterations, and what a frozen actor
+        # does with them (session 29: the BoxPush script over it, 0.0474 → 0.0559 m on seed 1).
+        self.actor_norm = getattr(runner.alg.actor, "obs_normalizer", None)
+        self.norm_until = getattr(self.actor_norm, "until", None)
+        if start_it < self.warmup_end and hasattr(self.actor_norm, "until"):
+            self.actor_norm.until = 0
         self.save_interval = cfg["save_interval"]
         self.progress = open(out / PROGRESS, "a", newline="")
         self.writer = csv.writer(self.progress)
@@ -765,6 +772,8 @@ class _IterationHook:
             _save(self.runner, self.out, self.env_steps, self.wall, keep=getattr(self.args, "keep_checkpoints", False))
         if it + 1 == self.warmup_end:
             self.runner.alg.actor.requires_grad_(True)
+            if hasattr(self.actor_norm, "until"):
+                self.actor_norm.until = self.norm_until
             self.bar.write(f"critic warm-up done after {self.warmup} iterations; training the actor too",
                            file=self.console)
         if self.stop.signum:
@@ -986,7 +995,7 @@ def _run_args(s, what: str) -> None:
                    help="training config override by dotted key, e.g. --set algorithm.desired_kl=0.005 or "
                         "--set actor.distribution_cfg.init_std=0.5 (repeatable; kept in config.json)")
     s.add_argument("--critic-warmup", type=int, default=0, metavar="N",
-                   help="train only the critic for the first N iterations (actor frozen): for --init-from, "
+                   help="train only the critic for the first N iterations (actor frozen, its observation normaliser too): for --init-from, "
                         "whose fresh critic would otherwise steer the copied actor with noise")
     s.add_argument("--keep-checkpoints", action="store_true",
                    help="also keep every saved checkpoint as checkpoints/model_<iteration>.pt")
