@@ -18,7 +18,8 @@ near the table's edge is pushed towards a goal further forward, more so while it
 x, and turns the other way past it) and `--aligned`; session 26's `--behind-band` / `--band-centre` (the push's targets blended across
 its tests' thresholds instead of switched, as a smooth network fitted to the script does); session 28's
 `--hysteresis`, `--hold-within`, `--settle-steps`, `--step-shift` and `--stand-x`; session 29's `--lane`,
-`--push-step`, `--hold-other` and `--turn-gain` (none better than the script: docs/scripted-blenders.md);
+`--push-step`, `--hold-other`, `--turn-gain`, `--restep`, `--other-pull`, `--cube-x` and `--lift-arms` (none
+better than the script: docs/scripted-blenders.md);
 the defaults are the Rust script's.
 The summary splits the score by pushing hand and push length (a reaching skill that pushes worse
 with one hand shows there), and says where the pushes end: stalled short of the goal, knocked
@@ -201,6 +202,12 @@ def main() -> None:
                    help="walkup: while pushing, the legs on walking turn at this × the cube's y to go (rad/s per m; 0: off)")
     p.add_argument("--turn-max", type=float, default=1.0, help="see --turn-gain: at most this fast (rad/s)")
     p.add_argument("--turn-until", type=float, default=0.03, help="see --turn-gain: stop turning this close in y (m)")
+    p.add_argument("--other-pull", type=float, nargs=2, metavar=("DX", "DY"),
+                   help="walkup: while pushing, the other hand is asked DX forward and DY further to its side (m)")
+    p.add_argument("--restep", type=float, default=0.0,
+                   help="walkup: a push whose cube is this far past the pelvis's midline side-steps again (m; 0: off)")
+    p.add_argument("--restep-min", type=float, default=0.08, help="see --restep: only while this far from the goal (m)")
+    p.add_argument("--restep-count", type=int, default=1, help="see --restep: at most this many times")
     p.add_argument("--cube-x", type=float, default=0.0,
                    help="walkup: also walk forward until the cube is this far ahead of the pelvis (the simulator's; m; 0: off)")
     p.add_argument("--lift-arms", type=float, default=0.0,
@@ -257,6 +264,8 @@ def main() -> None:
     boost, last_cube = np.zeros(n), env.obs[:, 0:2].copy()
     was_behind, holding = np.zeros(n, bool), np.zeros(n, bool)
     shift = np.zeros(n)  # the approach point's forward shift (`--approach-gain`)
+    cube_end, pelvis_end = np.zeros((n, 2)), np.zeros((n, 2))
+    restepped, restepping = np.zeros(n, int), np.zeros(n, bool)  # `--restep`
     hold_at = np.full((n, 3), np.nan)  # `--hold-other`: the other wrist − goal when the push began
     # `--mirror`: the Rust script's mirror (crates/sb-blend/src/mirror.rs), decided once per
     # rollout from the push's direction at the start.
@@ -288,6 +297,15 @@ def main() -> None:
             holding[i] |= phase[i] == 2 and bool(np.linalg.norm(to_goal) < a.hold_within)
             if holding[i]:
                 reach = np.zeros(6)
+            if a.other_pull is not None and hand is not None and phase[i] == 2:
+                # `--other-pull DX DY`: the other hand keeps being asked DX forward and DY towards
+                # the push's goal side... of its own place, so that the torso turns the pushing
+                # shoulder towards the goal (session 29); in the push's frame (DY > 0: away from
+                # the pushing hand's side).
+                other = 1 - hand
+                side = 1.0 if hand == 0 else -1.0  # the left hand pushes towards −y
+                if np.linalg.norm(o[3 + 3 * other:5 + 3 * other]) >= a.keep_away:
+                    reach[3 * other:3 * other + 3] = -np.array([a.other_pull[0], -side * a.other_pull[1], 0.0])
             if a.hold_other and hand is not None and phase[i] == 2:
                 # `--hold-other`: the other hand holds where it was when the push began (tracked
                 # in the world through the cube's displacement, which cube − goal gives), unless
@@ -322,6 +340,20 @@ def main() -> None:
                 fwd = (REST_WRIST_X - 0.5 * (o[3] + o[6]) - o[0] - a.stand_x) if a.stand_x > 0 else 0.0
                 if a.cube_x > 0:  # `--cube-x`: the simulator's pelvis, an upper bound (session 29)
                     fwd = float(state["object_pos"][i, cube][0] - pelvis[0] - a.cube_x)
+                if a.restep > 0:
+                    # `--restep`: a push whose cube has gone `--restep` past the pelvis's midline
+                    # (the simulator's pelvis, an upper bound; session 29) while still more than
+                    # `--restep-min` from its goal stops, side-steps to the midpoint of what is
+                    # left, and pushes again: the hand stalls 0.03-0.09 m past the midline.
+                    flip = 1.0 if np.sign(o[1]) == np.sign(real_obs[i, 1]) else -1.0  # the mirror flips y
+                    cube_rel = flip * float(state["object_pos"][i, cube][1] - pelvis[1])  # obs frame
+                    if phase[i] == 2 and restepped[i] < a.restep_count and abs(o[1]) > a.restep_min \
+                            and cube_rel * -np.sign(o[1]) > a.restep:
+                        phase[i], phase_steps[i], restepped[i], restepping[i] = 0, 0, restepped[i] + 1, True
+                    if restepping[i]:
+                        left = cube_rel - 0.5 * o[1]
+                        if phase[i] == 2:
+                            restepping[i] = False
                 if t == 0:
                     phase[i] = 0 if abs(left) > a.min_step or abs(fwd) > a.min_step_x else 2
                 if phase[i] == 0 and (np.hypot(left, fwd) < a.stop_tol or phase_steps[i] >= STEP_MAX):
@@ -391,6 +423,9 @@ def main() -> None:
             if mirror:
                 actions = torch.from_numpy(mirror.restore(actions.numpy()))
         obs = real_obs
+        live_now = ~ended
+        cube_end[live_now] = state["object_pos"][live_now, cube, :2]  # the last step each rollout lived
+        pelvis_end[live_now] = state["base_pos"][live_now, :2]
         error_before = np.abs(obs[:, 0:3]).mean(axis=1)
         _, _, _, dones, info = env.step(actions.numpy())
         dones = dones.astype(bool)
@@ -428,11 +463,15 @@ def main() -> None:
     print(f"  stalled > 5 cm short in y: {short.sum()} / {n} ({score[short].sum() / score.sum():.0%} of the error); "
           f"knocked > 5 cm past the goal in x: {knocked.sum()} ({score[knocked].sum() / score.sum():.0%}); "
           f"off the table {(~on_table).sum()} ({score[~on_table].sum() / score.sum():.0%})")
+    # How far past the pelvis's midline (sideways, in the push's direction) the cube ended.
+    past = (cube_end[:, 1] - pelvis_end[:, 1]) * -np.sign(start[:, 1])
     for lo in (0.0, 0.1, 0.2, 0.3, 0.4):
         m = (length >= lo) & (length < lo + 0.1)
         if m.any():
             print(f"    push {lo:.1f}-{lo + 0.1:.1f} m: n {m.sum():3d}, {score[m].mean():.4f} m, short in y by "
-                  f"{remaining[m].mean():+.3f} on average, stalled {short[m].mean():.0%}, knocked {knocked[m].mean():.0%}")
+                  f"{remaining[m].mean():+.3f} on average, stalled {short[m].mean():.0%}, knocked {knocked[m].mean():.0%}; "
+                  f"the stalled ones ended {np.median(past[m & short]) if (m & short).any() else float('nan'):+.2f} m "
+                  f"past the pelvis's midline (median)")
     off = final[:, 2] < -0.2
     print(f"  cube x seen at the start − true: {np.abs(cube_x_seen - cube_start[:, 0]).max():.3f} m at most")
     print(f"  cubes off the table: {off.sum()} / {n}; by the cube's start x (world, the table edge at 0.55): " + ", ".join(
