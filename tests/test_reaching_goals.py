@@ -222,3 +222,32 @@ def test_forearms_may_touch_the_table_and_cube_as_in_boxpush():
         fell |= dones & ~ended & ~info["time_outs"].astype(bool)
         ended |= dones
     assert fell.sum() <= 4, fell.sum()
+
+
+def test_wrist_load_pushes_each_wrist_away_from_its_target():
+    # `wrist_load_prob`: a constant force on each wrist's link against the way to its target. Same
+    # seed, same first targets (drawn before the loads): holding the default pose (zero actions),
+    # the loaded wrists end up displaced away from their targets, the unloaded ones do not move so.
+    def run(**load):
+        env = sb.make("h1_reaching", num_envs=4, seed=3, threads=1, init_q_noise=0, init_yaw_max=0,
+                      obs_noise=False, **load)
+        names = list(env.state()["link_names"])
+        idx = [names.index(f"{side}_wrist_link") for side in ("left", "right")]
+        start = env.state()["link_pos"][:, idx].copy()
+        targets = env.goals().reshape(-1, 2, 3).copy()
+        for _ in range(10):
+            env.step(np.zeros((4, 19), np.float32))
+        return start, targets, env.state()["link_pos"][:, idx]
+
+    start, targets, free = run()
+    start_l, targets_l, loaded = run(wrist_load_prob=1.0, wrist_load_n=40.0)
+    np.testing.assert_array_equal(targets, targets_l)
+    np.testing.assert_array_equal(start, start_l)
+    away = (start - targets) / np.linalg.norm(start - targets, axis=-1, keepdims=True)
+    shift = ((loaded - free) * away).sum(-1)  # along the load's direction, per env and hand
+    assert shift.min() > 0.003, shift  # 0-40 N on a PD-held arm: millimetres to centimetres
+    for bad, message in (({"wrist_load_prob": 1.5}, "out of range"), ({"wrist_load_n": 100.0}, "out of range")):
+        with np.testing.assert_raises_regex(ValueError, message):
+            sb.make("h1_reaching", num_envs=1, seed=0, **bad)
+    with np.testing.assert_raises_regex(ValueError, "h1_reaching only"):
+        sb.make("h1_walking", num_envs=1, seed=0, wrist_load_prob=0.5)

@@ -283,6 +283,14 @@ impl World {
         }
     }
 
+    /// A constant external force (world frame, N) on the link that carries `frame`, at the link's
+    /// centre of mass, in place of any set before; it lasts until replaced.
+    pub fn set_link_force(&mut self, frame: Frame, force: Vector) {
+        let body = &mut self.physics.bodies[self.robot.bodies[frame.body].1];
+        body.reset_forces(false);
+        body.add_force(force, true);
+    }
+
     /// Adds `delta` kg to the pelvis (base-mass randomisation).
     pub fn set_base_added_mass(&mut self, delta: f32) {
         self.physics.bodies[self.robot.root].set_additional_mass(delta, true);

@@ -72,6 +72,13 @@ pub struct EnvConfig {
     /// keep its forearms off the table and to hold a target against a cube it pushes.
     /// **Deviation** (docs/deviations.md); 0 elsewhere, where the table and cube are not built.
     pub reach_scene_prob: f32,
+    /// Reaching: share of each hand's targets that come with a load, a constant force on the
+    /// wrist's link against the way to the target (from where the wrist is when the target
+    /// changes), of U[0, `wrist_load_n`] newtons. A hand that pushes a cube meets such a force;
+    /// a reaching trained on free air only pushed worse the more it trained (session 29,
+    /// docs/scripted-blenders.md). 0 by default.
+    pub wrist_load_prob: f32,
+    pub wrist_load_n: f32,
     /// Privileged (critic) frames stacked.
     pub critic_frames: usize,
     pub commands: CommandRanges,
@@ -110,6 +117,8 @@ impl Default for EnvConfig {
             init_walking_prob: 0.0,
             arm_motion_prob: 0.0,
             reach_scene_prob: 0.0,
+            wrist_load_prob: 0.0,
+            wrist_load_n: 10.0,
             critic_frames: 3,
             // Official: vx [−1, 2] shrunk to [−1, 1] by its curriculum (quirk 6), vy [−1, 1],
             // heading ±π. Ours: the range the tasks command, in yaw-rate mode (the blender and any
@@ -143,7 +152,7 @@ impl EnvConfig {
     }
 
     /// Names accepted by [`EnvConfig::set`].
-    pub const KEYS: [&'static str; 29] = [
+    pub const KEYS: [&'static str; 31] = [
         "episode_s",
         "only_positive_rewards",
         "obs_noise",
@@ -170,6 +179,8 @@ impl EnvConfig {
         "reach_table_lean",
         "reach_table_y_across",
         "reach_scene_prob",
+        "wrist_load_prob",
+        "wrist_load_n",
         "goal_period_s",
         "goal_period_max_s",
         "implicit_coriolis",
@@ -226,6 +237,8 @@ impl EnvConfig {
             "reach_table_lean" if (0.0..=0.4).contains(&v) => self.commands.reach_table_lean = v,
             "reach_table_y_across" if (0.0..=0.6).contains(&v) => self.commands.reach_table_y_across = v,
             "reach_scene_prob" if (0.0..=1.0).contains(&v) => self.reach_scene_prob = v,
+            "wrist_load_prob" if (0.0..=1.0).contains(&v) => self.wrist_load_prob = v,
+            "wrist_load_n" if (0.0..=50.0).contains(&v) => self.wrist_load_n = v,
             "goal_period_s" if v > 0.0 => {
                 let hi = self.goal_period_s.map_or(v, |(_, hi)| hi.max(v));
                 self.goal_period_s = Some((v, hi))

@@ -227,6 +227,8 @@ pub struct Env {
     arm_motion: Option<ArmMotion>,
     /// Reaching with `reach_scene_prob`: whether this episode has the table in front.
     table_episode: bool,
+    /// Reaching with `wrist_load_prob`: the force on each wrist's link for the current target.
+    wrist_load: [Vector; 2],
 }
 
 /// What ended an episode early: a contact on one of the spec's `terminate_on` links, or a
@@ -274,6 +276,9 @@ impl Env {
         let with_table = cfg.reach_scene_prob > 0.0;
         if with_table && kind != EnvKind::Skill(Skill::Reaching) {
             return Err(SimError::Config(format!("reach_scene_prob applies to h1_reaching only, not {}", kind.name())));
+        }
+        if cfg.wrist_load_prob > 0.0 && kind != EnvKind::Skill(Skill::Reaching) {
+            return Err(SimError::Config(format!("wrist_load_prob applies to h1_reaching only, not {}", kind.name())));
         }
         let scene = if with_table { box_push::table_scene() } else { kind.scene() };
         let mut world = World::new(model, &cfg.sim, &scene)?;
@@ -358,6 +363,7 @@ impl Env {
             last_termination: None,
             arm_motion: None,
             table_episode: false,
+            wrist_load: [Vector::ZERO; 2],
         };
         env.reset();
         let (markers, points) = (env.bodies.markers.len(), env.goal.marker_points().len());
@@ -529,6 +535,25 @@ impl Env {
         self.goal_steps = if hi > lo { lo + (self.rng.unit() * (hi - lo + 1) as f32) as u32 } else { lo }.clamp(lo, hi);
         self.goal_age = 0;
         self.move_markers();
+        self.draw_wrist_loads();
+    }
+
+    /// `wrist_load_prob`: a load per hand for the new wrist targets (drawn only where asked for,
+    /// so the other envs keep their random streams).
+    fn draw_wrist_loads(&mut self) {
+        let Goal::Wrists { target } = self.goal else { return };
+        if self.cfg.wrist_load_prob <= 0.0 {
+            return;
+        }
+        for h in 0..2 {
+            let wrist = self.world.frame_pose(self.bodies.wrists[h]).translation;
+            self.wrist_load[h] = if self.rng.unit() < self.cfg.wrist_load_prob {
+                (wrist - target[h]).normalize_or_zero() * self.rng.uniform(0.0, self.cfg.wrist_load_n)
+            } else {
+                Vector::ZERO
+            };
+            self.world.set_link_force(self.bodies.wrists[h], self.wrist_load[h]);
+        }
     }
 
     fn move_markers(&mut self) {
