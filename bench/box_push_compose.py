@@ -298,10 +298,9 @@ def main() -> None:
             if holding[i]:
                 reach = np.zeros(6)
             if a.other_pull is not None and hand is not None and phase[i] == 2:
-                # `--other-pull DX DY`: the other hand keeps being asked DX forward and DY towards
-                # the push's goal side... of its own place, so that the torso turns the pushing
-                # shoulder towards the goal (session 29); in the push's frame (DY > 0: away from
-                # the pushing hand's side).
+                # `--other-pull DX DY`: the other hand is asked, every step, DX forward and DY
+                # further out on its own side of where it is (the goal's side), so that the torso
+                # turns the pushing shoulder towards the goal (session 29).
                 other = 1 - hand
                 side = 1.0 if hand == 0 else -1.0  # the left hand pushes towards −y
                 if np.linalg.norm(o[3 + 3 * other:5 + 3 * other]) >= a.keep_away:

@@ -138,7 +138,7 @@ def test_reach_table_keys_take_the_cube_band_to_the_table_s_far_end_and_across()
     # +0.40 m from the rest wrist (0.297 m ahead) with the plain lean, 2.7 % of its targets past
     # 0.65 m ahead (+0.35); the opt-in keys move its end and the shoulder's lean, so that the
     # committed runs resume on the band they trained on.
-    _, plain = _offsets(n=3000, seed=6, reach_table_prob=1.0)
+    env, plain = _offsets(n=3000, seed=6, reach_table_prob=1.0)
     _, far = _offsets(n=3000, seed=6, reach_table_prob=1.0, reach_table_x_max=0.47, reach_table_lean=0.30)
     assert plain[:, 0].max() <= 0.40 + 0.03 and (plain[:, 0] > 0.35).mean() < 0.05  # + the reset's joint noise
     assert (far[:, 0] > 0.35).mean() > 0.15 and far[:, 0].max() > 0.44, ((far[:, 0] > 0.35).mean(), far[:, 0].max())
@@ -146,7 +146,6 @@ def test_reach_table_keys_take_the_cube_band_to_the_table_s_far_end_and_across()
     assert np.all((far[:, 2] > -0.13) & (far[:, 2] < 0.06))  # REACH_TABLE_Z, measured from the reset's wrists
     # Across the midline: BoxPush's long pushes end the pushing hand up to 0.2 m past it (the cube
     # 0.25 m past the pelvis, the hand 0.06 m behind it); the default band stops at 0.09 m.
-    env, _ = _offsets(n=3000, seed=6, reach_table_prob=1.0)
     across = _offsets(n=3000, seed=6, reach_table_prob=1.0, reach_table_x_max=0.47, reach_table_lean=0.30,
                       reach_table_y_across=0.45)[0]
     left_y, across_y = env.goals().reshape(-1, 2, 3)[:, 0, 1], across.goals().reshape(-1, 2, 3)[:, 0, 1]

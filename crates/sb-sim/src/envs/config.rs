@@ -74,9 +74,9 @@ pub struct EnvConfig {
     pub reach_scene_prob: f32,
     /// Reaching: share of each hand's targets that come with a load, a constant force on the
     /// wrist's link against the way to the target (from where the wrist is when the target
-    /// changes), of U[0, `wrist_load_n`] newtons. A hand that pushes a cube meets such a force;
-    /// a reaching trained on free air only pushed worse the more it trained (session 29,
-    /// docs/scripted-blenders.md). 0 by default.
+    /// changes), of U[0, `wrist_load_n`] newtons. A hand that pushes a cube meets such a force,
+    /// and a reaching trained on free air pushed worse the more it trained; the fork trained with
+    /// a load (session 29) pushed no better (docs/scripted-blenders.md). 0 by default.
     pub wrist_load_prob: f32,
     pub wrist_load_n: f32,
     /// Privileged (critic) frames stacked.

@@ -227,8 +227,6 @@ pub struct Env {
     arm_motion: Option<ArmMotion>,
     /// Reaching with `reach_scene_prob`: whether this episode has the table in front.
     table_episode: bool,
-    /// Reaching with `wrist_load_prob`: the force on each wrist's link for the current target.
-    wrist_load: [Vector; 2],
 }
 
 /// What ended an episode early: a contact on one of the spec's `terminate_on` links, or a
@@ -363,7 +361,6 @@ impl Env {
             last_termination: None,
             arm_motion: None,
             table_episode: false,
-            wrist_load: [Vector::ZERO; 2],
         };
         env.reset();
         let (markers, points) = (env.bodies.markers.len(), env.goal.marker_points().len());
@@ -545,14 +542,14 @@ impl Env {
         if self.cfg.wrist_load_prob <= 0.0 {
             return;
         }
-        for h in 0..2 {
-            let wrist = self.world.frame_pose(self.bodies.wrists[h]).translation;
-            self.wrist_load[h] = if self.rng.unit() < self.cfg.wrist_load_prob {
-                (wrist - target[h]).normalize_or_zero() * self.rng.uniform(0.0, self.cfg.wrist_load_n)
+        for (&frame, target) in self.bodies.wrists.iter().zip(target) {
+            let load = if self.rng.unit() < self.cfg.wrist_load_prob {
+                let wrist = self.world.frame_pose(frame).translation;
+                (wrist - target).normalize_or_zero() * self.rng.uniform(0.0, self.cfg.wrist_load_n)
             } else {
                 Vector::ZERO
             };
-            self.world.set_link_force(self.bodies.wrists[h], self.wrist_load[h]);
+            self.world.set_link_force(frame, load);
         }
     }
 
