@@ -18,8 +18,8 @@ near the table's edge is pushed towards a goal further forward, more so while it
 x, and turns the other way past it) and `--aligned`; session 26's `--behind-band` / `--band-centre` (the push's targets blended across
 its tests' thresholds instead of switched, as a smooth network fitted to the script does); session 28's
 `--hysteresis`, `--hold-within`, `--settle-steps`, `--step-shift` and `--stand-x`; session 29's `--lane`,
-`--push-step`, `--hold-other`, `--turn-gain`, `--restep`, `--other-pull`, `--cube-x` and `--lift-arms` (none
-better than the script: docs/scripted-blenders.md);
+`--push-step`, `--hold-other`, `--turn-gain`, `--restep`, `--other-pull`, `--cube-x` and `--lift-arms`, session 30's
+`--handover` (none better than the script: docs/scripted-blenders.md);
 the defaults are the Rust script's.
 The summary splits the score by pushing hand and push length (a reaching skill that pushes worse
 with one hand shows there), and says where the pushes end: stalled short of the goal, knocked
@@ -79,7 +79,7 @@ def smoothstep(x: float) -> float:
 def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_bias: float = 0.0,
          boost: float = 0.0, shift: float = 0.0, goal_shift: float = 0.0, aligned: float = ALIGNED,
          band: float = 0.0, band_centre: float = 0.5, was_behind: bool = False, hysteresis: float = 0.0,
-         lane: float = 0.0, lane_x: float = 0.08, push_step: float = MAX_STEP):
+         lane: float = 0.0, lane_x: float = 0.08, push_step: float = MAX_STEP, swap: bool = False):
     """The script's push: (pushing hand 0 left / 1 right or None, reaching subgoal (6), behind?,
     the approach's forward shortfall (m, > 0: the wrist is behind its approach point in x))."""
     box_to_goal = -o[0:3] + np.array([goal_shift, 0.0, 0.0])
@@ -89,6 +89,8 @@ def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_
         return None, reach, False, 0.0
     u = planar / np.linalg.norm(planar)
     hand = 1 if u[1] >= 0 else 0
+    if swap:  # `--handover`: the other hand takes the push over, pushing outwards
+        hand = 1 - hand
     rel = o[3 + 3 * hand:6 + 3 * hand]  # wrist − cube, world frame
     along = rel[0] * u[0] + rel[1] * u[1]
     across = np.linalg.norm(np.array([rel[0], rel[1], 0.0]) - u * along)
@@ -212,6 +214,13 @@ def main() -> None:
                    help="walkup: also walk forward until the cube is this far ahead of the pelvis (the simulator's; m; 0: off)")
     p.add_argument("--lift-arms", type=float, default=0.0,
                    help="walkup: while stepping, both arms on reaching hold the wrists this far above the cube (m; 0: off)")
+    p.add_argument("--handover", type=float, default=0.0,
+                   help="walkup: once a push of at least --handover-min has covered this share of its length, the "
+                        "other hand takes it over, pushing outwards on its own side (0: off)")
+    p.add_argument("--handover-min", type=float, default=0.25, help="see --handover (m)")
+    p.add_argument("--handover-pelvis", action="store_true",
+                   help="see --handover: switch once the cube is --handover-at past the simulator's pelvis instead")
+    p.add_argument("--handover-at", type=float, default=0.0, help="see --handover-pelvis (m)")
     p.add_argument("--lane", type=float, default=0.0,
                    help="a hand short of the cube in x first moves this far out on its side (m; 0: off, the script)")
     p.add_argument("--lane-x", type=float, default=0.08, help="see --lane: short by more than this in x (m)")
@@ -266,6 +275,7 @@ def main() -> None:
     shift = np.zeros(n)  # the approach point's forward shift (`--approach-gain`)
     cube_end, pelvis_end = np.zeros((n, 2)), np.zeros((n, 2))
     restepped, restepping = np.zeros(n, int), np.zeros(n, bool)  # `--restep`
+    swapped = np.zeros(n, bool)  # `--handover`
     hold_at = np.full((n, 3), np.nan)  # `--hold-other`: the other wrist − goal when the push began
     # `--mirror`: the Rust script's mirror (crates/sb-blend/src/mirror.rs), decided once per
     # rollout from the push's direction at the start.
@@ -291,8 +301,15 @@ def main() -> None:
             hand, reach, behind, shortfall = push(o, yaw, x_bias, a.keep_away, a.approach_x_bias, boost[i], shift[i],
                                                   goal_shift[i] + dyn_shift, a.aligned, a.behind_band,
                                                   a.band_centre, bool(was_behind[i]), a.hysteresis, a.lane, a.lane_x,
-                                                  a.push_step)
+                                                  a.push_step, bool(swapped[i]))
             was_behind[i] = behind
+            if a.handover > 0 and phase[i] == 2 and not swapped[i] and abs(start[i, 1]) >= a.handover_min:
+                if a.handover_pelvis:  # the simulator's pelvis: the cube past its midline by handover_at
+                    flip = 1.0 if np.sign(o[1]) == np.sign(real_obs[i, 1]) else -1.0
+                    cube_rel = flip * float(state["object_pos"][i, cube][1] - state["base_pos"][i][1])
+                    swapped[i] = cube_rel * -np.sign(o[1]) > a.handover_at
+                else:  # from the observation: the cube has covered `--handover` of its push
+                    swapped[i] = abs(o[1]) < (1.0 - a.handover) * abs(start[i, 1])
             to_goal = o[0:2] - np.array([goal_shift[i] + dyn_shift, 0.0])
             holding[i] |= phase[i] == 2 and bool(np.linalg.norm(to_goal) < a.hold_within)
             if holding[i]:

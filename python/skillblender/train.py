@@ -143,6 +143,8 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
     runner_class = _runner_class()
     torch.manual_seed(seed)
     np.random.seed(seed)
+    if cfg.get("in_task"):
+        return _build_in_task(name, cfg, seed, threads, run_dir, workers, runner_class)
     env = _make_env(name, cfg, seed, threads, 1 if workers else cfg["num_envs"])
     if _is_residual(cfg) and run_dir and not Path(cfg["actor"]["base"]).is_relative_to(run_dir.resolve()):
         # Like the skills: the run blends its own copy of the base (and the base's own skills).
@@ -242,6 +244,33 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
     else:
         rsl_env = _rsl_env(name, env, cfg, run_dir)
     return env, rsl_env, _new_runner(runner_class, rsl_env, cfg)
+
+
+def _build_in_task(name: str, cfg: dict, seed: int, threads: int | None, run_dir: Path | None, workers: int,
+                   runner_class):
+    """`_build` for `--in-task` (in_task.py): the env is the task's, PPO's actions the skill's inside
+    the task's script; the returned env is a one-world skill env, for warm starts and exports."""
+    from .in_task import SkillInTaskEnv, task_env_for_script
+
+    if workers:
+        raise CliError("--in-task runs the task's script in this process: it does not run with --workers")
+    spec = cfg["in_task"]
+    # Like --legs-on-walking: the run keeps its own copy of the skills, named relative to the run.
+    own = Path("task_skills")
+    src = Path(spec["skills"]) if Path(spec["skills"]).is_absolute() or run_dir is None else run_dir / spec["skills"]
+    if run_dir is not None and src.resolve() != (run_dir / own).resolve():
+        for skill in sorted(p.parent.name for p in src.glob("*/policy.json")):
+            (run_dir / own / skill).mkdir(parents=True, exist_ok=True)
+            for f in ("policy.json", "policy.safetensors"):
+                shutil.copy(src / skill / f, run_dir / own / skill / f)
+        spec["skills"], src = str(own), run_dir / own
+    task_env = task_env_for_script(_make_env(spec["task"], cfg, seed, threads, cfg["num_envs"]))
+    try:
+        rsl_env = SkillInTaskEnv(task_env, name, src)
+    except (OSError, KeyError, ValueError) as e:
+        raise CliError(f"--in-task {spec['task']}: {e}") from None
+    skill_env = _make_env(name, {}, seed, 1, 1)
+    return skill_env, rsl_env, _new_runner(runner_class, rsl_env, cfg)
 
 
 def _exported(runner):
@@ -398,6 +427,28 @@ def _requested_config(base: dict, args) -> dict:
         if "legs_on_walking" not in cfg:
             raise CliError("--legs-share needs --legs-on-walking")
         cfg["legs_on_walking"] = {**cfg["legs_on_walking"], "share": args.legs_share}
+    task = getattr(args, "in_task", None)
+    if task is not None:  # like --legs-on-walking: a resumed run keeps what it had without the flag
+        if "in_task" in cfg:
+            raise CliError("--in-task: this run already trains inside "
+                           f"{cfg['in_task']['task']}; a resumed run keeps its task")
+        if not getattr(args, "task_skills", None):
+            raise CliError("--in-task needs --task-skills DIR: the skills the task's script blends")
+        if task not in TASKS:
+            raise CliError(f"--in-task {task}: not a task (known: {', '.join(TASKS)})")
+        if "legs_on_walking" in cfg:
+            raise CliError("--in-task and --legs-on-walking both drive the legs: pick one")
+        from . import _native
+
+        try:
+            names = list(_native.ScriptedBlender(task, str(args.task_skills)).skill_names)
+        except (KeyError, ValueError) as e:
+            raise CliError(f"--in-task {task} --task-skills {args.task_skills}: {e}") from None
+        if args.skill not in names:
+            raise CliError(f"--in-task {task}: its script blends {', '.join(names)}, not {args.skill}")
+        cfg["in_task"] = {"task": task, "skills": str(Path(args.task_skills).resolve())}
+    elif getattr(args, "task_skills", None):
+        raise CliError("--task-skills needs --in-task")
     coef = getattr(args, "teacher", None)
     if coef is not None:  # like --symmetry: a resumed run keeps what it had without the flag
         from .teacher import CLASS_NAME
@@ -912,7 +963,7 @@ def export_checkpoint(run: Path, checkpoint: Path | None = None, dest: Path | No
     cfg = meta["train"]
     cfg["num_envs"] = 2
     cfg.pop("legs_on_walking", None)  # a training-time driver of the legs; the actor is all an export needs
-    env, _, runner = _build(meta["skill"], cfg, meta["seed"], 1)
+    env, _, runner = _build(meta["skill"], cfg, meta["seed"], 1, run_dir=run if cfg.get("in_task") else None)
     try:
         each = [torch.load(p, weights_only=False, map_location="cpu") for p in paths]
         loaded = average_actors(each) if len(each) > 1 else each[0]
@@ -1023,6 +1074,13 @@ def _run_args(s, what: str) -> None:
                             "config.json; a resumed run keeps it without the flag")
         s.add_argument("--legs-share", type=float, metavar="P",
                        help="with --legs-on-walking: the share of such episodes (default 0.5)")
+        s.add_argument("--in-task", metavar="TASK",
+                       help="train the skill inside TASK's scripted blend (`sb-eval --policy scripted`): the script "
+                            "gives the weights and subgoals, the other skills are the frozen ones in --task-skills, "
+                            "the reward is the task's (skillblender/in_task.py; pair it with --init-from the skill in "
+                            "--task-skills and --critic-warmup). Copied into the run and kept in config.json")
+        s.add_argument("--task-skills", metavar="DIR",
+                       help="with --in-task: the folder of the skills the script blends (one subfolder per skill)")
     else:
         s.add_argument("--teacher", type=float, metavar="COEF",
                        help="anchor PPO to the task's scripted blender: every rollout state is labelled with the "

@@ -1,0 +1,107 @@
+"""Training a skill inside a task, driven by the task's scripted blender.
+
+`sb-train skill h1_reaching --in-task box_push --skills-dir D --init-from D/h1_reaching`: every
+episode is a BoxPush episode, and the task's script (`sb-eval --policy scripted`, the Rust
+`ScriptedBlender`) decides as it always does: per joint, how much of each skill acts, and each
+skill's subgoal. The other skills are the frozen policies in D; the trained one is PPO's actor,
+fed the observation the script's subgoal gives it (the same one it reads in the blend), and its
+joint actions enter the blend where the frozen copy's would. The reward is the task's.
+
+Why: every reaching trained past BoxPush's reaching (21,800), on reaching's own reward, pushed
+worse under the script, with or without a load on the wrists (docs/scripted-blenders.md, session
+29): nothing in that reward sees a push. Here the skill is trained on what the push asks of it,
+with the hand on the cube, the script's subgoals and the legs the script gives it.
+
+For a task whose script runs some episodes in the mirror (BoxPush: `left_pushes`), the env is the
+mirrored one (skillblender/mirror.py): the skills see, and act in, the frame the script saw. The
+critic reads the skill's observation, the task's privileged observation (the world's) and the
+script's weights on the skill. Episodes are not started at random lengths: the script tells an
+episode's start by its first step.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+from tensordict import TensorDict
+
+from . import _native
+from .hierarchical import frozen_skills
+from .mirror import MirroredEpisodes, script_labels
+from .rsl import RslRlEnv
+
+# The mirror each task's script runs (crates/sb-blend/src/scripted.rs), for the env it drives.
+SCRIPT_MIRROR = {"box_push": "left_pushes"}
+
+
+def task_env_for_script(env):
+    """`env` (a task env) seen as its script sees it: mirrored where the script mirrors."""
+    rule = SCRIPT_MIRROR.get(env.name)
+    return MirroredEpisodes(env, rule) if rule else env
+
+
+class SkillInTaskEnv(RslRlEnv):
+    """A task env in which PPO's actions are one skill's joint actions inside the task's scripted
+    blend (the script's weights and subgoals, the other skills frozen)."""
+
+    def __init__(self, env, skill: str, skills_dir: str | Path):
+        skills_dir = Path(skills_dir)
+        self.script = _native.ScriptedBlender(env.name, str(skills_dir))
+        names = list(self.script.skill_names)
+        if skill not in names:
+            raise ValueError(f"the {env.name} script blends {', '.join(names)}, not {skill}")
+        self.skills = [f.as_blend_skill() for f in frozen_skills([str(skills_dir / n) for n in names])]
+        self.k = names.index(skill)
+        self.task_goal_dim = env.obs_layout["goal"].stop
+        shared = env.num_obs - self.task_goal_dim
+        for n, s in zip(names, self.skills):
+            if s.obs_dim - s.goal_dim > shared:
+                raise ValueError(f"{n} reads {s.obs_dim - s.goal_dim} shared observations, {env.name} has {shared}")
+        super().__init__(env)  # resets the env
+        self._script()
+
+    # The script tells an episode's start by its first step: no random initial lengths.
+    @property
+    def episode_length_buf(self) -> torch.Tensor:
+        return torch.from_numpy(self.env.episode_lengths.astype(np.int64))
+
+    @episode_length_buf.setter
+    def episode_length_buf(self, value: torch.Tensor) -> None:
+        pass
+
+    def _script(self) -> None:
+        """The script's weights and subgoals for the current state (called once per state, in
+        order: it keeps each env's phase), and every skill's observation from them."""
+        _, w, g = script_labels(self.script, self.env)
+        self.weights = torch.from_numpy(np.ascontiguousarray(w))
+        obs = torch.from_numpy(self.env.obs.copy())
+        self.skill_obs, at = [], 0
+        for s in self.skills:
+            goal = torch.from_numpy(g[:, at:at + s.goal_dim]).clamp(s.low, s.high)
+            at += s.goal_dim
+            self.skill_obs.append(torch.cat([goal, obs[:, obs.shape[1] - (s.obs_dim - s.goal_dim):]], dim=1))
+
+    def _obs(self) -> TensorDict:
+        policy = self.skill_obs[self.k].clone()
+        critic = torch.cat([policy, torch.from_numpy(self.env.privileged_obs.copy()), self.weights[:, self.k]], dim=1)
+        return TensorDict({"policy": policy, "critic": critic}, batch_size=[self.num_envs])
+
+    def blend(self, actions: torch.Tensor) -> torch.Tensor:
+        """The joint actions: the script's per-joint mix of the frozen skills, `actions` in place
+        of the trained skill's."""
+        with torch.no_grad():
+            out = torch.zeros_like(actions)
+            for i, s in enumerate(self.skills):
+                a = actions if i == self.k else s.policy(self.skill_obs[i])
+                out += self.weights[:, i] * a
+        return out
+
+    def step(self, actions: torch.Tensor):
+        _, _, rewards, dones, info = self.env.step(np.ascontiguousarray(self.blend(actions.detach()).numpy()))
+        self._script()
+        extras = {
+            "time_outs": torch.from_numpy(info["time_outs"].copy()),
+            "log": {f"reward/{k}": v for k, v in info["rewards"].items()},
+        }
+        return self._obs(), torch.from_numpy(rewards.copy()), torch.from_numpy(dones.copy()), extras
