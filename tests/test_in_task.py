@@ -80,4 +80,8 @@ def test_an_in_task_run_starts_from_its_skill_resumes_and_exports_a_skill(tmp_pa
     shutil.rmtree(run)  # the run carries its skills
     sb_train(["skill", "h1_reaching", "--out", str(moved), "--resume", str(moved), "--iterations", "1", *common[:4]])
     sb_train(["export", str(moved), "--to", str(tmp_path / "export")])
-    assert not np.array_equal(load_policy(tmp_path / "export")(obs), start(obs))  # the actor trained
+    trained = load_policy(tmp_path / "export")
+    assert not np.array_equal(trained(obs), start(obs))  # the actor trained
+    # with the skill's own observation statistics: the task's do not replace them
+    np.testing.assert_array_equal(trained.mean, start.mean)
+    np.testing.assert_array_equal(trained.std, start.std)

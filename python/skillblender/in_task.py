@@ -14,8 +14,9 @@ with the hand on the cube, the script's subgoals and the legs the script gives i
 
 For a task whose script runs some episodes in the mirror (BoxPush: `left_pushes`), the env is the
 mirrored one (skillblender/mirror.py): the skills see, and act in, the frame the script saw. The
-critic reads the skill's observation, the task's privileged observation (the world's) and the
-script's weights on the skill. Episodes are not started at random lengths: the script tells an
+critic reads the skill's observation, the task's privileged observation (the world's), the
+script's weights on the skill and the time into the episode. The skill's observation normaliser
+is frozen (`sb-train` sets it so): it keeps the statistics the skill was trained with. Episodes are not started at random lengths: the script tells an
 episode's start by its first step.
 """
 from __future__ import annotations
@@ -84,7 +85,11 @@ class SkillInTaskEnv(RslRlEnv):
 
     def _obs(self) -> TensorDict:
         policy = self.skill_obs[self.k].clone()
-        critic = torch.cat([policy, torch.from_numpy(self.env.privileged_obs.copy()), self.weights[:, self.k]], dim=1)
+        # The time into the episode too: a task's episodes are short (BoxPush 2.5 s) and what reward
+        # is left in one depends on it, which nothing else in the observation tells.
+        time = torch.from_numpy(self.env.episode_lengths.astype(np.float32) / self.env.max_episode_length)
+        critic = torch.cat([policy, torch.from_numpy(self.env.privileged_obs.copy()), self.weights[:, self.k],
+                            time[:, None]], dim=1)
         return TensorDict({"policy": policy, "critic": critic}, batch_size=[self.num_envs])
 
     def blend(self, actions: torch.Tensor) -> torch.Tensor:

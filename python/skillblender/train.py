@@ -270,7 +270,14 @@ def _build_in_task(name: str, cfg: dict, seed: int, threads: int | None, run_dir
     except (OSError, KeyError, ValueError) as e:
         raise CliError(f"--in-task {spec['task']}: {e}") from None
     skill_env = _make_env(name, {}, seed, 1, 1)
-    return skill_env, rsl_env, _new_runner(runner_class, rsl_env, cfg)
+    runner = _new_runner(runner_class, rsl_env, cfg)
+    # The skill's observation normaliser stays as the skill was trained: the task shows it other
+    # statistics (the script's subgoals in a push), and refining them moves every action the
+    # skill takes, whatever PPO learns (BoxPush's script over reaching: session 29, and 30 here).
+    norm = runner.alg.get_policy().obs_normalizer
+    if hasattr(norm, "until"):
+        norm.until = 0
+    return skill_env, rsl_env, runner
 
 
 def _exported(runner):
