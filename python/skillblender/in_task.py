@@ -1,6 +1,6 @@
 """Training a skill inside a task, driven by the task's scripted blender.
 
-`sb-train skill h1_reaching --in-task box_push --skills-dir D --init-from D/h1_reaching`: every
+`sb-train skill h1_reaching --in-task box_push --task-skills D --init-from D/h1_reaching`: every
 episode is a BoxPush episode, and the task's script (`sb-eval --policy scripted`, the Rust
 `ScriptedBlender`) decides as it always does: per joint, how much of each skill acts, and each
 skill's subgoal. The other skills are the frozen policies in D; the trained one is PPO's actor,
@@ -16,8 +16,8 @@ For a task whose script runs some episodes in the mirror (BoxPush: `left_pushes`
 mirrored one (skillblender/mirror.py): the skills see, and act in, the frame the script saw. The
 critic reads the skill's observation, the task's privileged observation (the world's), the
 script's weights on the skill and the time into the episode. The skill's observation normaliser
-is frozen (`sb-train` sets it so): it keeps the statistics the skill was trained with. Episodes are not started at random lengths: the script tells an
-episode's start by its first step.
+is frozen (`sb-train` sets it so): it keeps the statistics the skill was trained with.
+Episodes are not started at random lengths: the script tells an episode's start by its first step.
 """
 from __future__ import annotations
 
