@@ -63,6 +63,13 @@ def _write_atomic(path: Path, text: str) -> None:
     os.replace(tmp, path)
 
 
+def copy_policy(src: Path, dst: Path) -> None:
+    """Copies an exported policy's two files (policy.json, policy.safetensors) into `dst`."""
+    dst.mkdir(parents=True, exist_ok=True)
+    for f in ("policy.json", "policy.safetensors"):
+        shutil.copy(src / f, dst / f)
+
+
 def _make_env(name: str, cfg: dict, seed: int, threads: int | None, num_envs: int):
     from . import make
 
@@ -204,9 +211,7 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
                 raise CliError(f"skill policy {src} not found (train it, or pass --skills-dir)")
             dst = (run_dir / "skills" / s) if run_dir else src
             if run_dir:
-                dst.mkdir(parents=True, exist_ok=True)
-                for f in ("policy.json", "policy.safetensors"):
-                    shutil.copy(src / f, dst / f)
+                copy_policy(src, dst)
             paths.append(str(dst.resolve()))
         cfg["actor"]["skills"] = paths
         cfg["actor"]["task_goal_dim"] = env.obs_layout["goal"].stop
@@ -219,9 +224,7 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
         own = Path("legs") / "h1_walking"
         src = Path(legs["policy"]) if Path(legs["policy"]).is_absolute() else run_dir / legs["policy"]
         if src.resolve() != (run_dir / own).resolve():
-            (run_dir / own).mkdir(parents=True, exist_ok=True)
-            for f in ("policy.json", "policy.safetensors"):
-                shutil.copy(src / f, run_dir / own / f)
+            copy_policy(src, run_dir / own)
         legs["policy"] = str(own)
     if workers:
         from . import ray_rollouts
@@ -260,9 +263,7 @@ def _build_in_task(name: str, cfg: dict, seed: int, threads: int | None, run_dir
     src = Path(spec["skills"]) if Path(spec["skills"]).is_absolute() or run_dir is None else run_dir / spec["skills"]
     if run_dir is not None and src.resolve() != (run_dir / own).resolve():
         for skill in sorted(p.parent.name for p in src.glob("*/policy.json")):
-            (run_dir / own / skill).mkdir(parents=True, exist_ok=True)
-            for f in ("policy.json", "policy.safetensors"):
-                shutil.copy(src / skill / f, run_dir / own / skill / f)
+            copy_policy(src / skill, run_dir / own / skill)
         spec["skills"], src = str(own), run_dir / own
     task_env = task_env_for_script(_make_env(spec["task"], cfg, seed, threads, cfg["num_envs"]))
     try:
@@ -1008,9 +1009,7 @@ def export(args) -> None:
         if not (run / "policy" / "policy.json").is_file():
             raise CliError(f"{run} has no exported policy (train it first, or pass --from-checkpoint)")
         _read_progress(run)  # checked before anything is copied
-        to.mkdir(parents=True, exist_ok=True)
-        for f in ("policy.json", "policy.safetensors"):
-            shutil.copy(run / "policy" / f, to / f)
+        copy_policy(run / "policy", to)
         if (run / "policy" / "skills").is_dir():  # a blender carries its frozen skills
             shutil.rmtree(to / "skills", ignore_errors=True)
             shutil.copytree(run / "policy" / "skills", to / "skills")
