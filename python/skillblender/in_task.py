@@ -1,4 +1,4 @@
-"""Training a skill inside a task, driven by the task's scripted blender.
+"""Training a skill inside a task, driven by the task's scripted blender or a learned one.
 
 `sb-train skill h1_reaching --in-task box_push --task-skills D --init-from D/h1_reaching`: every
 episode is a BoxPush episode, and the task's script (`sb-eval --policy scripted`, the Rust
@@ -18,9 +18,15 @@ critic reads the skill's observation, the task's privileged observation (the wor
 script's weights on the skill and the time into the episode. The skill's observation normaliser
 is frozen (`sb-train` sets it so): it keeps the statistics the skill was trained with.
 Episodes are not started at random lengths: the script tells an episode's start by its first step.
+
+`--task-driver P` puts an exported blender in the script's place (its per-joint weights and
+subgoals through sb-eval's Rust inference, in the mirror it runs): the skill is then trained for
+the blender that will use it, not for the script the blender imitates (docs/scripted-blenders.md,
+session 32).
 """
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -42,14 +48,49 @@ def task_env_for_script(env):
     return MirroredEpisodes(env, rule) if rule else env
 
 
-class SkillInTaskEnv(RslRlEnv):
-    """A task env in which PPO's actions are one skill's joint actions inside the task's scripted
-    blend (the script's weights and subgoals, the other skills frozen)."""
+def driver_skills(task: str, policy_dir: str | Path) -> list[str]:
+    """The skills an exported blender of `task` blends, in order, once it is checked to be one that
+    can drive `task`'s in-task training: that task's, in the mirror the env runs (`SCRIPT_MIRROR`)."""
+    path = Path(policy_dir) / "policy.json"
+    try:
+        meta = json.loads(path.read_text())
+    except (OSError, ValueError) as e:
+        raise ValueError(f"cannot read the blender at {path}: {e}") from None
+    blend = meta.get("blend")
+    if not blend:
+        raise ValueError(f"{policy_dir} is not a blender (no blend section in policy.json)")
+    if meta.get("env") != task:
+        raise ValueError(f"{policy_dir} blends for {meta.get('env')}, not {task}")
+    if blend.get("mirror") != SCRIPT_MIRROR.get(task):
+        raise ValueError(f"{policy_dir} runs the mirror {blend.get('mirror')}, {task}'s in-task env "
+                         f"{SCRIPT_MIRROR.get(task)}")
+    return [s["name"] for s in blend["skills"]]
 
-    def __init__(self, env, skill: str, skills_dir: str | Path):
+
+def copy_driver(src: Path, dst: Path) -> None:
+    """Copies an exported blender and the skills it carries (what `_native.BlendedPolicy` loads)."""
+    from .train import copy_policy
+
+    copy_policy(src, dst)
+    for s in json.loads((src / "policy.json").read_text())["blend"]["skills"]:
+        copy_policy(src / s["dir"], dst / s["dir"])
+
+
+class SkillInTaskEnv(RslRlEnv):
+    """A task env in which PPO's actions are one skill's joint actions inside the task's blend (the
+    weights and subgoals of its script, or of the blender `driver`; the other skills frozen)."""
+
+    def __init__(self, env, skill: str, skills_dir: str | Path, driver: str | Path | None = None):
         skills_dir = Path(skills_dir)
-        self.script = _native.ScriptedBlender(env.name, str(skills_dir))
-        names = list(self.script.skill_names)
+        script_names = list(_native.ScriptedBlender(env.name, str(skills_dir)).skill_names)
+        if driver is None:
+            self.driver = _native.ScriptedBlender(env.name, str(skills_dir))
+            names = script_names
+        else:
+            names = driver_skills(env.name, driver)
+            if names != script_names:  # the frozen skills are looked up by the script's names
+                raise ValueError(f"{driver} blends {', '.join(names)}, the {env.name} script {', '.join(script_names)}")
+            self.driver = _native.BlendedPolicy(str(driver))
         if skill not in names:
             raise ValueError(f"the {env.name} script blends {', '.join(names)}, not {skill}")
         self.skills = [f.as_blend_skill() for f in frozen_skills([str(skills_dir / n) for n in names])]
@@ -60,7 +101,7 @@ class SkillInTaskEnv(RslRlEnv):
             if s.obs_dim - s.goal_dim > shared:
                 raise ValueError(f"{n} reads {s.obs_dim - s.goal_dim} shared observations, {env.name} has {shared}")
         super().__init__(env)  # resets the env
-        self._script()
+        self._drive()
 
     # The script tells an episode's start by its first step: no random initial lengths.
     @property
@@ -71,10 +112,10 @@ class SkillInTaskEnv(RslRlEnv):
     def episode_length_buf(self, value: torch.Tensor) -> None:
         pass
 
-    def _script(self) -> None:
-        """The script's weights and subgoals for the current state (called once per state, in
-        order: it keeps each env's phase), and every skill's observation from them."""
-        _, w, g = script_labels(self.script, self.env)
+    def _drive(self) -> None:
+        """The driver's weights and subgoals for the current state (called once per state, in
+        order: it keeps each env's phase and memory), and every skill's observation from them."""
+        _, w, g = script_labels(self.driver, self.env)
         self.weights = torch.from_numpy(np.ascontiguousarray(w))
         obs = torch.from_numpy(self.env.obs.copy())
         self.skill_obs, at = [], 0
@@ -93,7 +134,7 @@ class SkillInTaskEnv(RslRlEnv):
         return TensorDict({"policy": policy, "critic": critic}, batch_size=[self.num_envs])
 
     def blend(self, actions: torch.Tensor) -> torch.Tensor:
-        """The joint actions: the script's per-joint mix of the frozen skills, `actions` in place
+        """The joint actions: the driver's per-joint mix of the frozen skills, `actions` in place
         of the trained skill's."""
         with torch.no_grad():
             out = torch.zeros_like(actions)
@@ -104,7 +145,7 @@ class SkillInTaskEnv(RslRlEnv):
 
     def step(self, actions: torch.Tensor):
         _, _, rewards, dones, info = self.env.step(np.ascontiguousarray(self.blend(actions.detach()).numpy()))
-        self._script()
+        self._drive()
         extras = {
             "time_outs": torch.from_numpy(info["time_outs"].copy()),
             "log": {f"reward/{k}": v for k, v in info["rewards"].items()},

@@ -63,6 +63,7 @@ class MirroredEpisodes(EnvWrapper):
 def script_labels(script, env):
     """A task script's (actions, weights, subgoals) for `env`'s current state, in the frame a
     blender trained on `env` acts in: the mirrored frame for an episode `env` runs in the mirror.
+    An exported blender with the same mirror (`_native.BlendedPolicy`) is called the same way.
 
     The script (`_native.ScriptedBlender`) keeps per-episode state and tells an episode's first
     step by the gait clock reading (0, 1); a mirrored observation's clock reads half a cycle on

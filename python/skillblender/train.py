@@ -253,7 +253,7 @@ def _build_in_task(name: str, cfg: dict, seed: int, threads: int | None, run_dir
                    runner_class):
     """`_build` for `--in-task` (in_task.py): the env is the task's, PPO's actions the skill's inside
     the task's script; the returned env is a one-world skill env, for warm starts and exports."""
-    from .in_task import SkillInTaskEnv, task_env_for_script
+    from .in_task import SkillInTaskEnv, copy_driver, task_env_for_script
 
     if workers:
         raise CliError("--in-task runs the task's script in this process: it does not run with --workers")
@@ -265,9 +265,15 @@ def _build_in_task(name: str, cfg: dict, seed: int, threads: int | None, run_dir
         for skill in sorted(p.parent.name for p in src.glob("*/policy.json")):
             copy_policy(src / skill, run_dir / own / skill)
         spec["skills"], src = str(own), run_dir / own
+    driver = spec.get("driver")
+    if driver is not None:  # the same: the run keeps its own copy of the blender that drives it
+        driver = Path(driver) if Path(driver).is_absolute() or run_dir is None else run_dir / driver
+        if run_dir is not None and driver.resolve() != (run_dir / "task_driver").resolve():
+            copy_driver(driver, run_dir / "task_driver")
+            spec["driver"], driver = "task_driver", run_dir / "task_driver"
     task_env = task_env_for_script(_make_env(spec["task"], cfg, seed, threads, cfg["num_envs"]))
     try:
-        rsl_env = SkillInTaskEnv(task_env, name, src)
+        rsl_env = SkillInTaskEnv(task_env, name, src, driver)
     except (OSError, KeyError, ValueError) as e:
         raise CliError(f"--in-task {spec['task']}: {e}") from None
     skill_env = _make_env(name, {}, seed, 1, 1)
@@ -457,6 +463,24 @@ def _requested_config(base: dict, args) -> dict:
         cfg["in_task"] = {"task": task, "skills": str(Path(args.task_skills).resolve())}
     elif getattr(args, "task_skills", None):
         raise CliError("--task-skills needs --in-task")
+    driver = getattr(args, "task_driver", None)
+    if driver is not None:  # a resumed in-task run may switch to a blender (from the script it started with)
+        if "in_task" not in cfg:
+            raise CliError("--task-driver needs --in-task (or a resumed in-task run)")
+        from . import _native
+        from .in_task import driver_skills
+
+        spec = cfg["in_task"]
+        task = spec["task"]
+        try:
+            driven = driver_skills(task, driver)
+        except ValueError as e:
+            raise CliError(f"--task-driver: {e}") from None
+        skills = spec["skills"] if Path(spec["skills"]).is_absolute() else Path(args.resume) / spec["skills"]
+        names = list(_native.ScriptedBlender(task, str(skills)).skill_names)
+        if driven != names:
+            raise CliError(f"--task-driver {driver} blends {', '.join(driven)}, the {task} script {', '.join(names)}")
+        spec["driver"] = str(Path(driver).resolve())
     coef = getattr(args, "teacher", None)
     if coef is not None:  # like --symmetry: a resumed run keeps what it had without the flag
         from .teacher import CLASS_NAME
@@ -1087,6 +1111,12 @@ def _run_args(s, what: str) -> None:
                             "--task-skills and --critic-warmup). Copied into the run and kept in config.json")
         s.add_argument("--task-skills", metavar="DIR",
                        help="with --in-task: the folder of the skills the script blends (one subfolder per skill)")
+        s.add_argument("--task-driver", metavar="POLICY",
+                       help="with --in-task: an exported blender of the task gives the weights and subgoals instead "
+                            "of its script (sb-eval's Rust inference, in its mirror), so the skill is trained for the "
+                            "blender that will use it; the other skills are still those in --task-skills. Copied "
+                            "into the run and kept in config.json; given on a --resume with --change, it switches the run's "
+                            "driver (from the script, say)")
     else:
         s.add_argument("--teacher", type=float, metavar="COEF",
                        help="anchor PPO to the task's scripted blender: every rollout state is labelled with the "

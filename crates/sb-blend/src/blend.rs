@@ -249,6 +249,17 @@ impl BlendedPolicy {
     /// a mirror, one row per rollout, the same rollout in the same row at every call: the
     /// mirrored episodes' rows are mirrored on the way in, their actions and trace on the way out.
     pub fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: BlendTrace) {
+        let BlendTrace { weights, subgoals } = trace;
+        self.act_as_seen(obs, batch, actions, BlendTrace { weights: &mut *weights, subgoals: &mut *subgoals });
+        if let Some(mirror) = &self.mirror {
+            mirror.restore(actions, batch, Some(BlendTrace { weights, subgoals }));
+        }
+    }
+
+    /// As [`Self::act`], the actions, weights and subgoals left in the frame the blender saw (a
+    /// mirrored episode's stay mirrored): for a skill trained inside the blend, in the mirror the
+    /// blender runs (skillblender/in_task.py).
+    pub fn act_as_seen(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: BlendTrace) {
         let (mut out, mut seen, mut input, mut gated) = (NET_OUT.take(), SEEN.take(), NET_IN.take(), GATED.take());
         let out_rows = sized(&mut out, batch * self.blender.output_dim());
         let seen_rows: &[f32] = match &self.mirror {
@@ -291,9 +302,6 @@ impl BlendedPolicy {
         self.blender.compose(out_rows, seen_rows, batch, actions, trace);
         if let Some(feedback) = &self.feedback {
             feedback.remember(weights, subgoals, batch);
-        }
-        if let Some(mirror) = &self.mirror {
-            mirror.restore(actions, batch, Some(BlendTrace { weights, subgoals }));
         }
         NET_OUT.set(out);
         SEEN.set(seen);

@@ -471,11 +471,7 @@ impl ScriptedBlender {
     /// same mirror.
     #[pyo3(signature = (obs, frame="world"))]
     fn act<'py>(&self, py: Python<'py>, obs: PyReadonlyArray2<'py, f32>, frame: &str) -> PyResult<BlendOutput<'py>> {
-        match frame {
-            "world" => blend_act(py, obs, &self.inner),
-            "seen" => blend_act(py, obs, &AsSeen(&self.inner)),
-            _ => Err(PyValueError::new_err(format!("frame must be \"world\" or \"seen\", got {frame:?}"))),
-        }
+        blend_act_in(py, obs, &self.inner, frame)
     }
 
     /// BoxPush: each row's push mode at the last `act` (uint8, one per row; `push_mode_count`
@@ -492,20 +488,9 @@ impl ScriptedBlender {
     }
 }
 
-/// The script with its outputs in the frame it saw (`ScriptedBlender::act_as_seen`).
-struct AsSeen<'a>(&'a sb_blend::ScriptedBlender);
-
-impl Blends for AsSeen<'_> {
-    fn obs_dim(&self) -> usize {
-        self.0.obs_dim()
-    }
-    fn blender(&self) -> &sb_blend::Blender {
-        &self.0.blender
-    }
-    fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: sb_blend::BlendTrace) {
-        self.0.act_as_seen(obs, batch, actions, trace)
-    }
-}
+/// A blender with its outputs in the frame it saw (its `act_as_seen`: a mirrored episode's stay
+/// mirrored).
+struct AsSeen<'a, B>(&'a B);
 
 /// A blender's (actions, weights, subgoals) as numpy arrays.
 type BlendOutput<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, numpy::PyArray3<f32>>, Bound<'py, PyArray2<f32>>);
@@ -531,9 +516,37 @@ macro_rules! impl_blends {
                 self.act(obs, batch, actions, trace)
             }
         }
+        impl Blends for AsSeen<'_, $t> {
+            fn obs_dim(&self) -> usize {
+                self.0.obs_dim()
+            }
+            fn blender(&self) -> &sb_blend::Blender {
+                &self.0.blender
+            }
+            fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: sb_blend::BlendTrace) {
+                self.0.act_as_seen(obs, batch, actions, trace)
+            }
+        }
     )*};
 }
 impl_blends!(sb_blend::ScriptedBlender, sb_blend::BlendedPolicy);
+
+/// `blend_act` with the outputs in `frame`: "world", or "seen" (`AsSeen`).
+fn blend_act_in<'py, B: Blends>(
+    py: Python<'py>,
+    obs: PyReadonlyArray2<'py, f32>,
+    b: &B,
+    frame: &str,
+) -> PyResult<BlendOutput<'py>>
+where
+    for<'a> AsSeen<'a, B>: Blends,
+{
+    match frame {
+        "world" => blend_act(py, obs, b),
+        "seen" => blend_act(py, obs, &AsSeen(b)),
+        _ => Err(PyValueError::new_err(format!("frame must be \"world\" or \"seen\", got {frame:?}"))),
+    }
+}
 
 /// One call of a Rust blender on a checked batch of task observations, the GIL released.
 fn blend_act<'py>(py: Python<'py>, obs: PyReadonlyArray2<'py, f32>, b: &impl Blends) -> PyResult<BlendOutput<'py>> {
@@ -583,9 +596,12 @@ impl BlendedPolicy {
     }
 
     /// For task observations (batch × obs_dim): the blended actions (batch × 19), the per-joint
-    /// weights (batch × skills × 19) and the subgoals (batch × Σ goal widths), in the world's frame.
-    fn act<'py>(&self, py: Python<'py>, obs: PyReadonlyArray2<'py, f32>) -> PyResult<BlendOutput<'py>> {
-        blend_act(py, obs, &self.inner)
+    /// weights (batch × skills × 19) and the subgoals (batch × Σ goal widths), in the world's frame;
+    /// `frame="seen"` leaves them in the frame the blender saw (mirrored for an episode it runs in
+    /// its mirror): the weights and subgoals a skill trained inside this blend reads.
+    #[pyo3(signature = (obs, frame="world"))]
+    fn act<'py>(&self, py: Python<'py>, obs: PyReadonlyArray2<'py, f32>, frame: &str) -> PyResult<BlendOutput<'py>> {
+        blend_act_in(py, obs, &self.inner, frame)
     }
 }
 
