@@ -67,6 +67,14 @@ def driver_skills(task: str, policy_dir: str | Path) -> list[str]:
     return [s["name"] for s in blend["skills"]]
 
 
+def check_driver(task: str, policy_dir: str | Path, script_skills: list[str]) -> None:
+    """`driver_skills`, and the same skills in the same order as the task's script (`script_skills`):
+    the frozen skills of the blend are looked up by the script's names."""
+    names = driver_skills(task, policy_dir)
+    if names != script_skills:
+        raise ValueError(f"{policy_dir} blends {', '.join(names)}, the {task} script {', '.join(script_skills)}")
+
+
 def copy_driver(src: Path, dst: Path) -> None:
     """Copies an exported blender and the skills it carries (what `_native.BlendedPolicy` loads)."""
     from .train import copy_policy
@@ -82,14 +90,10 @@ class SkillInTaskEnv(RslRlEnv):
 
     def __init__(self, env, skill: str, skills_dir: str | Path, driver: str | Path | None = None):
         skills_dir = Path(skills_dir)
-        script_names = list(_native.ScriptedBlender(env.name, str(skills_dir)).skill_names)
-        if driver is None:
-            self.driver = _native.ScriptedBlender(env.name, str(skills_dir))
-            names = script_names
-        else:
-            names = driver_skills(env.name, driver)
-            if names != script_names:  # the frozen skills are looked up by the script's names
-                raise ValueError(f"{driver} blends {', '.join(names)}, the {env.name} script {', '.join(script_names)}")
+        self.driver = _native.ScriptedBlender(env.name, str(skills_dir))
+        names = list(self.driver.skill_names)
+        if driver is not None:
+            check_driver(env.name, driver, names)
             self.driver = _native.BlendedPolicy(str(driver))
         if skill not in names:
             raise ValueError(f"the {env.name} script blends {', '.join(names)}, not {skill}")

@@ -468,18 +468,14 @@ def _requested_config(base: dict, args) -> dict:
         if "in_task" not in cfg:
             raise CliError("--task-driver needs --in-task (or a resumed in-task run)")
         from . import _native
-        from .in_task import driver_skills
+        from .in_task import check_driver
 
         spec = cfg["in_task"]
-        task = spec["task"]
+        skills = spec["skills"] if Path(spec["skills"]).is_absolute() else Path(args.resume) / spec["skills"]
         try:
-            driven = driver_skills(task, driver)
+            check_driver(spec["task"], driver, list(_native.ScriptedBlender(spec["task"], str(skills)).skill_names))
         except ValueError as e:
             raise CliError(f"--task-driver: {e}") from None
-        skills = spec["skills"] if Path(spec["skills"]).is_absolute() else Path(args.resume) / spec["skills"]
-        names = list(_native.ScriptedBlender(task, str(skills)).skill_names)
-        if driven != names:
-            raise CliError(f"--task-driver {driver} blends {', '.join(driven)}, the {task} script {', '.join(names)}")
         spec["driver"] = str(Path(driver).resolve())
     coef = getattr(args, "teacher", None)
     if coef is not None:  # like --symmetry: a resumed run keeps what it had without the flag
