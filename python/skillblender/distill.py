@@ -87,6 +87,9 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--from-data", metavar="NPZ",
                    help="no DAgger rounds: fit a fresh network to the labelled states of an earlier --save-data run "
                         "for --polish-epochs passes (the same task, skills and flags it was gathered with)")
+    p.add_argument("--teacher-correction", metavar="JSON",
+                   help="add a hindsight correction to the script's reaching subgoal (python -m "
+                        "skillblender.hindsight): the network learns the script plus it, from its observation")
     p.add_argument("--hidden-dims", metavar="N,N,N",
                    help="the blender network's hidden layers (default: the task's training config)")
     return p
@@ -186,6 +189,17 @@ def main(argv=None) -> int:
                 from None
         if not all(h > 0 for h in cfg["actor"]["hidden_dims"]):
             raise SystemExit(f"distill: --hidden-dims must be positive, got {a.hidden_dims!r}")
+    correction = None
+    if a.teacher_correction:
+        from .hindsight import SubgoalCorrection, target_features
+
+        try:
+            correction = SubgoalCorrection.load(a.teacher_correction)
+        except ValueError as e:
+            raise SystemExit(f"distill: {e}") from None
+        if correction.task != a.task or cfg.get("mirror"):
+            raise SystemExit(f"distill: {a.teacher_correction} corrects {correction.task}'s script, unmirrored; "
+                             f"this is {a.task}" + (" in the mirror" if correction.task == a.task else ""))
     data = None
     if a.from_data:
         try:
@@ -221,6 +235,23 @@ def main(argv=None) -> int:
     from .hierarchical import blender_output
     from .mirror import script_labels
     from .teacher import imitation_loss, subgoal_bounds
+
+    if a.teacher_correction:
+        start = sum(s.goal_dim for s in actor.blend_skills[:teacher.skill_names.index(correction.skill)])
+        corrected = slice(start, start + 6)  # both wrists' subgoal
+
+    def corrected_labels():
+        """The script's (actions, weights, subgoals), its reaching subgoal shifted by the
+        correction and its actions blended from that."""
+        expert_actions, w_star, g_star = script_labels(teacher, env)
+        if not a.teacher_correction:
+            return expert_actions, w_star, g_star
+        g_star[:, corrected] += correction(target_features(env))
+        out = np.concatenate([g_star, np.log(np.clip(w_star, 1e-12, 1.0)).reshape(len(w_star), -1)], axis=1)
+        with torch.no_grad():
+            act, _, _ = blend_torch(torch.from_numpy(out.astype(np.float32)), torch.from_numpy(env.obs[:, :od]),
+                                    actor.task_goal_dim, actor.blend_skills, actor.num_joints, actor.per_joint)
+        return act.numpy(), w_star, g_star
 
     low, high = subgoal_bounds(actor.blend_skills)
     opt = torch.optim.Adam(actor.mlp.parameters(), lr=a.lr)
@@ -280,7 +311,7 @@ def main(argv=None) -> int:
         fell = 0
         for _ in range(a.steps):
             x = torch.from_numpy(obs)
-            expert_actions, w_star, g_star = script_labels(teacher, env)
+            expert_actions, w_star, g_star = corrected_labels()
             if a.gate:  # the script's mode per row, in the frame the labels are in
                 data_m.append(teacher.push_modes())
             if r == 0:
@@ -320,7 +351,8 @@ def main(argv=None) -> int:
     if a.save_data:
         np.savez(out / "data.npz", obs=X.numpy(), weights=W.numpy(), subgoals=G.numpy(),
                  **({"modes": M.numpy()} if a.gate else {}))
-    extra = {"seed": a.seed, "distilled_from": f"scripted {a.task} over {skills_dir}"}
+    extra = {"seed": a.seed, "distilled_from": f"scripted {a.task} over {skills_dir}"
+             + (f", its reaching subgoal corrected by {a.teacher_correction}" if a.teacher_correction else "")}
     if a.from_data:
         extra["fitted_to"] = str(a.from_data)
     elif a.polish_epochs:
