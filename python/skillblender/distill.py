@@ -378,7 +378,8 @@ def main(argv=None) -> int:
     with_ = f" with {', '.join(extras)}" if extras else ""
     plot_rounds(log, out / "policy" / "training_curve.png",
                 f"{a.task}: blender fitted to {Path(a.from_data).parent.name}'s labelled states" if data is not None
-                else f"{a.task}: blender{with_} distilled from its script ({a.rounds} DAgger rounds)")
+                else f"{a.task}: blender{with_} distilled from its script"
+                     f"{' + hindsight subgoal correction' if a.teacher_correction else ''} ({a.rounds} DAgger rounds)")
     print(f"distilled blender written to {out / 'policy'} ({env_steps:,} env steps, {time.time() - t0:.0f} s)")
     return 0
 

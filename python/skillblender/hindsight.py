@@ -20,6 +20,7 @@ distils the script plus it, and the network has to infer the correction from its
 """
 import argparse
 import json
+import os
 from pathlib import Path
 
 import numpy as np
@@ -184,19 +185,24 @@ def main(argv=None) -> int:
         settled = t >= SETTLED_S
         entry = {"round": r, "check_seed": a.check_seed, "switches": len(e),
                  "error_m": round(float(np.abs(e).mean()), 5),
+                 "settled_switches": int(settled.sum()),
                  "settled_error_m": round(float(np.abs(e[settled]).mean()), 5),
-                 "settled_signed_mean_m": [round(float(v), 4) for v in e[settled].mean(0)]}
+                 "settled_signed_mean_m": [round(float(v), 4) for v in e[settled].mean(0)],
+                 # what no correction of the end point removes: switches reaching had not settled at
+                 "unsettled_share_of_error": round(float(np.abs(e[~settled]).sum() / np.abs(e).sum()), 3)}
         report.append(entry)
         print(f"round {r} ({'script' if correction is None else 'script + correction'}), seed {a.check_seed}: "
-              f"mean per-axis |error| {entry['error_m']:.4f} m over {len(e)} switches, settled "
-              f"{entry['settled_error_m']:.4f} m")
+              f"mean per-axis |error| {entry['error_m']:.4f} m over {len(e)} switches; settled "
+              f"{entry['settled_error_m']:.4f} m over {entry['settled_switches']}; the unsettled "
+              f"{len(e) - entry['settled_switches']} hold {entry['unsettled_share_of_error']:.0%} of the error")
         if r == a.rounds:
             break
         data = [gather(a.task, skills_dir, s, a.envs, correction) for s in a.seeds]
         e, f, t = (np.concatenate(c) for c in zip(*data))
         settled = t >= SETTLED_S
         correction = fit(e[settled], f[settled], a.task, correction, a.ridge, a.max_correction)
-    correction.fit = {"skills_dir": skills_dir, "seeds": a.seeds, "envs": a.envs, "ridge": a.ridge,
+    rel = os.path.relpath(skills_dir)  # the repository's own skills named as in its docs
+    correction.fit = {"skills_dir": skills_dir if rel.startswith("..") else rel, "seeds": a.seeds, "envs": a.envs, "ridge": a.ridge,
                       "settled_s": SETTLED_S, "rounds": report}
     correction.save(Path(a.out))
     print(f"correction written to {a.out}")
