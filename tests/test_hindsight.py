@@ -112,5 +112,10 @@ def test_a_correction_for_another_task_or_an_unfit_task_is_refused(tmp_path):
                       "--threads", "1", "--teacher-correction", str(tmp_path / "junk.json")])
     with pytest.raises(SystemExit, match="no goal block"):
         hindsight_main(["box_push", "--out", str(tmp_path / "x.json")])
+    with pytest.raises(SystemExit, match="hindsight: missing policy file"):
+        hindsight_main(["far_reach", "--out", str(tmp_path / "x.json"), "--skills-dir", str(tmp_path / "none")])
+    (tmp_path / "file").write_text("")
+    with pytest.raises(SystemExit, match="hindsight: "):
+        hindsight_main(["far_reach", "--out", str(tmp_path / "file" / "x.json")])
     with pytest.raises(SystemExit, match="must be ≥ 1"):
         hindsight_main(["far_reach", "--out", str(tmp_path / "x.json"), "--rounds", "0"])

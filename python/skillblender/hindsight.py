@@ -170,6 +170,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    from . import _native
     from .paths import policies_dir
 
     a = _parser().parse_args(argv)
@@ -179,6 +180,11 @@ def main(argv=None) -> int:
     if a.rounds < 1 or a.envs < 1 or not a.ridge >= 0 or not a.max_correction > 0:
         raise SystemExit("hindsight: --rounds and --envs must be ≥ 1, --ridge ≥ 0, --max-correction > 0")
     skills_dir = a.skills_dir or str(policies_dir() / a.task / "skills")
+    try:  # the skills, and somewhere to write, before minutes of rollouts
+        _native.ScriptedBlender(a.task, skills_dir)
+        Path(a.out).parent.mkdir(parents=True, exist_ok=True)
+    except (ValueError, OSError) as e:
+        raise SystemExit(f"hindsight: {e}") from None
     correction, report = None, []
     for r in range(a.rounds + 1):
         e, f, t = gather(a.task, skills_dir, a.check_seed, a.envs, correction)
@@ -204,7 +210,10 @@ def main(argv=None) -> int:
     rel = os.path.relpath(skills_dir)  # the repository's own skills named as in its docs
     correction.fit = {"skills_dir": skills_dir if rel.startswith("..") else rel, "seeds": a.seeds, "envs": a.envs, "ridge": a.ridge,
                       "settled_s": SETTLED_S, "rounds": report}
-    correction.save(Path(a.out))
+    try:
+        correction.save(Path(a.out))
+    except OSError as e:
+        raise SystemExit(f"hindsight: cannot write {a.out}: {e}") from None
     print(f"correction written to {a.out}")
     return 0
 
