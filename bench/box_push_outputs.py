@@ -26,7 +26,7 @@ import numpy as np
 import skillblender as sb
 import torch
 from skillblender import _native
-from skillblender.blend import Skill, apply_gate, blend
+from skillblender.blend import Skill, apply_gate, blend, output_from
 from skillblender.export import load_policy
 from skillblender.feedback import BlenderFeedback
 from skillblender.memory import EpisodeMemory
@@ -86,7 +86,7 @@ def run(policy: Path, mode: str, seed: int, n: int) -> tuple[float, int]:
         g = g_net if mode in ("learned", "learned_subgoals") else g_script.copy()
         if mode == "learned_reach":
             g[:, 3:] = g_net[:, 3:]
-        out = np.concatenate([g, np.log(np.clip(w, 1e-12, 1.0)).reshape(n, -1)], axis=1).astype(np.float32)
+        out = output_from(g, w)
         actions = a_script if mode == "script_rust" else blend(out, task, blend_meta["task_goal_dim"], unclamped, j)[0]
         if blend_meta.get("feedback"):
             env.remember(w_net, g_net)

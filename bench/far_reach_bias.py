@@ -21,7 +21,7 @@ import numpy as np
 import skillblender as sb
 import torch
 from skillblender import _native
-from skillblender.blend import blend_torch
+from skillblender.blend import blend_torch, output_from
 from skillblender.export import load_policy
 from skillblender.hierarchical import frozen_skills
 from skillblender.paths import policies_dir
@@ -57,7 +57,7 @@ def main() -> None:
     for _ in range(int(round(25.0 / env.dt))):
         if a.policy == "scripted":
             _, w, g = script.act(obs)
-            out = np.concatenate([g, np.log(np.clip(w, 1e-12, 1.0)).reshape(len(w), -1)], axis=1)
+            out = output_from(g, w)
         else:
             out = blender(obs)
         out = out.astype(np.float32)

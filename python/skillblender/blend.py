@@ -35,6 +35,13 @@ def output_dim(skills: Sequence[Skill], num_joints: int, per_joint: bool = True)
     return sum(s.goal_dim for s in skills) + len(skills) * (num_joints if per_joint else 1)
 
 
+def output_from(subgoals: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """The blender output ([subgoals | logits], float32) whose softmax gives back `weights` (B × K × J):
+    a script's subgoals and weights as a network's, to blend or to change before blending."""
+    logits = np.log(np.clip(weights, 1e-12, 1.0)).reshape(len(weights), -1)
+    return np.concatenate([subgoals, logits], axis=1).astype(np.float32)
+
+
 def subgoal_slice(skills: Sequence[tuple[str, int]], skill: str) -> slice:
     """Where `skill`'s subgoal sits in a blender's output, from its skills' (name, goal_dim) in order."""
     at = 0

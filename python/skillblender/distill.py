@@ -236,20 +236,20 @@ def main(argv=None) -> int:
     from .mirror import script_labels
     from .teacher import imitation_loss, subgoal_bounds
 
-    if a.teacher_correction:
-        start = sum(s.goal_dim for s in actor.blend_skills[:teacher.skill_names.index(correction.skill)])
-        corrected = slice(start, start + 6)  # both wrists' subgoal
+    if correction is not None:
+        from .blend import output_from, subgoal_slice
+
+        corrected = subgoal_slice([(f.name, f.goal_dim) for f in actor.frozen], correction.skill)
 
     def corrected_labels():
         """The script's (actions, weights, subgoals), its reaching subgoal shifted by the
         correction and its actions blended from that."""
         expert_actions, w_star, g_star = script_labels(teacher, env)
-        if not a.teacher_correction:
+        if correction is None:
             return expert_actions, w_star, g_star
         g_star[:, corrected] += correction(target_features(env))
-        out = np.concatenate([g_star, np.log(np.clip(w_star, 1e-12, 1.0)).reshape(len(w_star), -1)], axis=1)
         with torch.no_grad():
-            act, _, _ = blend_torch(torch.from_numpy(out.astype(np.float32)), torch.from_numpy(env.obs[:, :od]),
+            act, _, _ = blend_torch(torch.from_numpy(output_from(g_star, w_star)), torch.from_numpy(env.obs[:, :od]),
                                     actor.task_goal_dim, actor.blend_skills, actor.num_joints, actor.per_joint)
         return act.numpy(), w_star, g_star
 

@@ -37,8 +37,7 @@ TASKS = ("far_reach",)
 
 def target_features(env) -> np.ndarray:
     """Both wrist targets relative to the pelvis, in the heading frame (x forward, y left, z up):
-    (num_envs, 6), left then right. FarReach's and ButtonPress's `goals()` hold the targets in the
-    world frame."""
+    (num_envs, 6), left then right, from the targets of `goals()` (world frame)."""
     state, goals = env.state(), env.goals()
     yaw = state["rpy"][:, 2]
     c, s = np.cos(yaw), np.sin(yaw)
@@ -120,7 +119,7 @@ def gather(task: str, skills_dir: str, seed: int, num_envs: int, correction: Sub
     from tqdm import tqdm
 
     from . import _native, make
-    from .blend import blend_torch
+    from .blend import blend_torch, output_from, subgoal_slice
     from .hierarchical import frozen_skills
 
     env = make(task, num_envs, seed=seed, threads=threads, obs_noise=False, push_interval_s=0,
@@ -128,19 +127,19 @@ def gather(task: str, skills_dir: str, seed: int, num_envs: int, correction: Sub
     script = _native.ScriptedBlender(task, skills_dir)
     skills = [f.as_blend_skill() for f in frozen_skills([f"{skills_dir}/{s}" for s in script.skill_names])]
     goal_dim = env.obs_layout["goal"].stop
-    reach = script.skill_names.index(GOAL_PASSTHROUGH[task]["skill"])
-    at = sum(s.goal_dim for s in skills[:reach])
+    skill = GOAL_PASSTHROUGH[task]["skill"]
+    reach = script.skill_names.index(skill)
+    corrected = subgoal_slice([(n, s.goal_dim) for n, s in zip(script.skill_names, skills)], skill)
     obs, _ = env.reset()
     last, feats, reaching_steps = obs[:, :6].copy(), target_features(env), np.zeros(num_envs)
     rows = []
     for _ in tqdm(range(int(round(seconds / env.dt))), desc=f"{task} seed {seed}", unit="step", disable=not progress):
         _, w, g = script.act(obs)
         if correction is not None:
-            g[:, at:at + 6] += correction(feats)
-        out = np.concatenate([g, np.log(np.clip(w, 1e-12, 1.0)).reshape(len(w), -1)], axis=1).astype(np.float32)
+            g[:, corrected] += correction(feats)
         with torch.no_grad():
-            act, weights, _ = blend_torch(torch.from_numpy(out), torch.from_numpy(obs), goal_dim, skills,
-                                          env.num_actions)
+            act, weights, _ = blend_torch(torch.from_numpy(output_from(g, w)), torch.from_numpy(obs), goal_dim,
+                                          skills, env.num_actions)
         reaching_steps = np.where(weights[:, reach].mean(dim=1).numpy() > 0.9, reaching_steps + 1, 0)
         obs, _, _, done, _ = env.step(np.ascontiguousarray(act.numpy()))
         done = done.astype(bool)
