@@ -5,9 +5,8 @@
 # runs/eval/. Ends with the 10-s standing demo of the simulator.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bash scripts/setup.sh
+bash scripts/setup.sh  # builds target/release/sb-eval with scripts/env.sh's flags, as the extension
 mkdir -p runs/eval
-cargo build --release -q -p sb-blend --bin sb-eval
 for dir in assets/policies/h1_*/; do
     [ -f "$dir/policy.json" ] || continue
     skill=$(basename "$dir")

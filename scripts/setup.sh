@@ -15,4 +15,7 @@ fi
 .venv/bin/python -m pip install -q maturin
 # `pip install .` builds the pyo3 extension with maturin (release) and installs the package.
 .venv/bin/python -m pip install -q -e ".[train,test,render,ray]"
+# sb-eval with the extension's flags (env.sh), on PATH once the venv is active.
+cargo build --release -q -p sb-blend --bin sb-eval
+ln -sf "$PWD/target/release/sb-eval" .venv/bin/sb-eval
 echo "setup done: activate with 'source .venv/bin/activate'"

@@ -1,6 +1,7 @@
 """sb-eval writes an MCAP log that the `mcap` package reads back with the Foxglove topics, schema
 names, monotonic times from t = 0 and message counts expected; Foxglove's messages decode with the
 standard protobuf decoder from the descriptors in the file, ours as JSON."""
+import functools
 import json
 import subprocess
 from pathlib import Path
@@ -33,13 +34,13 @@ def read_log(path):
     return out
 
 
+@functools.cache
 def sb_eval_binary() -> Path:
-    for profile in ("release", "debug"):
-        p = REPO / "target" / profile / "sb-eval"
-        if p.is_file():
-            return p
-    subprocess.run(["cargo", "build", "-q", "-p", "sb-blend", "--bin", "sb-eval"], cwd=REPO, check=True)
-    return REPO / "target" / "debug" / "sb-eval"
+    """target/release/sb-eval, (re)built with scripts/env.sh's flags, as the extension: a binary
+    built otherwise computes slightly different numbers (a no-op after scripts/setup.sh)."""
+    subprocess.run(["bash", "-c", "source scripts/env.sh && cargo build --release -q -p sb-blend --bin sb-eval"],
+                   cwd=REPO, check=True)
+    return REPO / "target" / "release" / "sb-eval"
 
 
 def random_policy(d: Path, env="h1_reaching", obs_dim=69):

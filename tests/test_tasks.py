@@ -137,7 +137,9 @@ def test_blender_with_noise_on_its_outputs_trains_exports_and_applies_the_blend(
     wrapped = BlendingEnv(env, cfg["skills"], cfg["task_goal_dim"])
     assert wrapped.num_actions == 47
     net = load_policy(out / "policy")
-    skills = wrapped.blend_skills
+    from skillblender.hierarchical import frozen_skills
+
+    skills = [f.as_blend_skill() for f in frozen_skills(cfg["skills"])]
     obs = env.obs.copy()
     outputs = net(obs)
     want, _, _ = compose(outputs, obs, 6, [s.__class__(lambda x, p=s.policy: p(torch.from_numpy(x)).numpy(),

@@ -52,6 +52,9 @@ BASE = {
         "schedule": "adaptive",
         "desired_kl": 0.01,
     },
+    # The learning curve (train.LearningCurve): sb-eval's accuracy on evaluation seed 1 (a
+    # selection seed: report on others) every `interval` iterations; interval 0 turns it off.
+    "eval": {"interval": 100, "rollouts": 16, "seed": 1},
 }
 
 # rsl-rl's symmetry extension (`sb-train skill h1_walking|h1_reaching --symmetry`): a mirror loss,
@@ -73,15 +76,24 @@ SKILLS: dict[str, dict] = {
 }
 
 
-# High-level tasks (docs/reference.md §3, §4): the actor is the blender over frozen skills, the critic a plain
-# MLP. Skills and the task goal width are filled in from the env when the run is built.
+# High-level tasks (docs/reference.md §3, §4): the blender over frozen skills, trained by PPO from the
+# task env's reward alone, the same recipe for every task (docs/rl-blender.md has what each setting
+# buys). Skills and the task goal width are filled in from the env when the run is built.
+# - Exploration noise on the blender's outputs (subgoals, weight logits), which the env blends in
+#   Rust (`BlenderOutputModel` + `rsl.BlendingEnv`): per-step noise on the 19 blended joints, the
+#   official way (`BlendedModel`, `--set actor.class_name=skillblender.hierarchical:BlendedModel`),
+#   is largely cancelled by the closed-loop skills underneath, and needs torch skills in every step.
+# - The high level acts every `hold` control steps (0.1 s), a semi-MDP: γ and λ per decision are
+#   set so that GAE credits seconds (γ = 0.994⁵ ≈ 0.97 keeps the official horizon).
 BLENDER = {
     "actor": {
-        "class_name": "skillblender.hierarchical:BlendedModel",
+        "class_name": "skillblender.hierarchical:BlenderOutputModel",
         "per_joint": True,
-        # Direct std on the 19 blended joint actions, initialised at 1.0 (docs/reference.md §4.2).
-        "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 1.0, "std_type": "scalar"},
+        "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 0.5, "std_type": "scalar"},
     },
+    "hold": 5,
+    "algorithm": {"gamma": 0.97, "lam": 0.95},
+    "eval": {"interval": 50},
 }
 # Where a task's script takes a skill's subgoal straight from the task goal (or from it plus an
 # offset): `python -m skillblender.distill --goal-passthrough` starts the network carrying those

@@ -165,6 +165,10 @@ def main(argv=None) -> int:
     skills_dir = Path(a.skills_dir) if a.skills_dir else policies_dir()
     out = Path(a.out)
     cfg = train_config(a.task)
+    # A student differentiates through its skills (torch), one output per control step.
+    cfg["actor"]["class_name"] = "skillblender.hierarchical:BlendedModel"
+    cfg["actor"]["distribution_cfg"]["init_std"] = 1.0
+    cfg.pop("hold", None)
     cfg["num_envs"] = a.num_envs
     if a.mirror is not None:
         cfg["mirror"] = a.mirror

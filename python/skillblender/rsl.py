@@ -67,23 +67,50 @@ class RslRlEnv(RslVecEnv):
 
 class BlendingEnv(RslRlEnv):
     """A task env whose actions are a blender's outputs ([subgoals | weight logits]): each step
-    blends the frozen skills' actions (no gradients) and steps the task env with them. For
-    `BlenderOutputModel`, which puts PPO's exploration noise on the blender's outputs."""
+    blends the frozen skills' actions in Rust (`_native.SkillBlend`, no gradients needed: PPO's
+    noise is on the blender's outputs) and steps the task env with them. For `BlenderOutputModel`.
 
-    def __init__(self, env: VecEnv, skills: list[str], task_goal_dim: int, per_joint: bool = True, teacher=None):
-        from .blend import output_dim
-        from .hierarchical import frozen_skills
+    `hold` > 1 makes the high level act every `hold` control steps (a semi-MDP): its output is
+    held while the skills run closed-loop on fresh observations, and PPO sees one transition with
+    the rewards summed over the held steps (an env whose episode ends inside them stops adding
+    rewards then; its next observation is the new episode's). Why: one decision per 0.1-0.2 s
+    lets GAE credit the seconds a reach takes, and per-step noise on the outputs is otherwise
+    low-passed away by the closed-loop skills underneath."""
 
+    def __init__(self, env: VecEnv, skills: list[str], task_goal_dim: int, per_joint: bool = True, teacher=None,
+                 hold: int = 1):
+        from . import _native
+
+        if hold < 1:
+            raise ValueError(f"hold must be ≥ 1 control step, got {hold}")
         super().__init__(env, teacher)
-        self.blend_skills = [f.as_blend_skill() for f in frozen_skills(skills)]
+        self.blend = _native.SkillBlend([str(s) for s in skills], task_goal_dim,
+                                        "per_joint" if per_joint else "scalar")
         self.task_goal_dim, self.per_joint, self.num_joints = task_goal_dim, per_joint, env.num_actions
-        self.num_actions = output_dim(self.blend_skills, env.num_actions, per_joint)
+        self.num_actions = self.blend.output_dim
+        self.hold = hold
+
+    def blended(self, outputs: np.ndarray) -> np.ndarray:
+        """Joint actions for blender outputs, on the env's current observations."""
+        return self.blend.compose(outputs, self.env.obs)
 
     def step(self, actions: torch.Tensor):
-        from .blend import blend_torch
-
-        with torch.no_grad():
-            obs = torch.from_numpy(self.env.obs)  # read before the step overwrites it
-            joints, _, _ = blend_torch(actions.detach(), obs, self.task_goal_dim, self.blend_skills,
-                                       self.num_joints, self.per_joint)
-        return super().step(joints)
+        out = np.ascontiguousarray(actions.detach().cpu().numpy(), dtype=np.float32)
+        if self.hold == 1:
+            return RslRlEnv.step(self, torch.from_numpy(self.blended(out)))
+        total = np.zeros(self.num_envs, np.float32)
+        done = np.zeros(self.num_envs, bool)
+        time_out = np.zeros(self.num_envs, bool)
+        terms: dict[str, float] = {}
+        for _ in range(self.hold):
+            _, _, rewards, dones, info = self.env.step(self.blended(out))
+            live = ~done
+            total[live] += rewards[live]
+            time_out |= live & (info["time_outs"] > 0)
+            done |= dones > 0
+            for k, v in info["rewards"].items():
+                terms[k] = terms.get(k, 0.0) + v / self.hold
+        self._label()
+        extras = {"time_outs": torch.from_numpy(time_out.astype(np.float32)),
+                  "log": {f"reward/{k}": v for k, v in terms.items()}}
+        return self._obs(), torch.from_numpy(total), torch.from_numpy(done.astype(np.float32)), extras

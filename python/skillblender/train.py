@@ -37,7 +37,8 @@ PROGRESS = "progress.csv"
 CONFIG = "config.json"
 PROGRESS_COLUMNS = ["iteration", "env_steps", "wall_s", "mean_reward", "mean_episode_length", "steps_per_s"]
 # What sb-train writes into a run folder (what --force replaces).
-RUN_FILES = (CONFIG, PROGRESS, CHECKPOINT, "checkpoints", "policy", "tensorboard", "skills")
+RUN_FILES = (CONFIG, PROGRESS, CHECKPOINT, "checkpoints", "policy", "tensorboard", "skills", "eval.csv",
+             "eval_curve.png")
 
 
 class CliError(Exception):
@@ -120,7 +121,8 @@ def _rsl_env(name: str, env, cfg: dict, run_dir: Path | None = None):
     if _blends_in_env(name, cfg):
         a = cfg["actor"]
         a["num_joints"] = env.num_actions
-        return BlendingEnv(env, a["skills"], a["task_goal_dim"], a.get("per_joint", True), teacher)
+        return BlendingEnv(env, a["skills"], a["task_goal_dim"], a.get("per_joint", True), teacher,
+                           hold=cfg.get("hold", 1))
     if "legs_on_walking" in cfg:
         from .compose import LegsOnWalkingEnv
 
@@ -507,7 +509,45 @@ def _requested_config(base: dict, args) -> dict:
                         "base": str(Path(args.init_from).resolve()), "residual_skill": residual}
     if args.num_envs is not None:
         cfg["num_envs"] = args.num_envs
+    _check_values(cfg)
     return cfg
+
+
+# Settings that must be a positive integer, or a finite number in a range, for PPO to run at all.
+POSITIVE_INTS = ("num_envs", "num_steps_per_env", "max_iterations", "save_interval", "hold",
+                 "algorithm.num_learning_epochs", "algorithm.num_mini_batches", "eval.rollouts")
+NUMBER_RANGES = {"algorithm.learning_rate": (0.0, None), "algorithm.gamma": (0.0, 1.0), "algorithm.lam": (0.0, 1.0),
+                 "algorithm.clip_param": (0.0, None), "algorithm.desired_kl": (0.0, None),
+                 "algorithm.max_grad_norm": (0.0, None), "algorithm.entropy_coef": (None, None),
+                 "algorithm.value_loss_coef": (None, None), "actor.distribution_cfg.init_std": (0.0, None)}
+
+
+def _check_values(cfg: dict) -> None:
+    """The whole config after every override (so the order of flags never matters): counts are
+    positive integers, rates finite and in range; a bad one is refused before anything is written."""
+    def get(key):
+        node = cfg
+        for k in key.split("."):
+            if not isinstance(node, dict) or k not in node:
+                return None
+            node = node[k]
+        return node
+
+    for key in POSITIVE_INTS:
+        v = get(key)
+        if v is not None and (isinstance(v, bool) or not isinstance(v, int) or v < 1):
+            raise CliError(f"{key} must be a positive integer, got {json.dumps(v)}")
+    for key, (lo, hi) in NUMBER_RANGES.items():
+        v = get(key)
+        if v is None:
+            continue
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) \
+                or (lo is not None and v <= lo) or (hi is not None and v > hi):
+            bounds = " and ".join(b for b in (lo is not None and f"> {lo:g}", hi is not None and f"≤ {hi:g}") if b)
+            raise CliError(f"{key} must be a finite number{' ' + bounds if bounds else ''}, got {v}")
+    interval = get("eval.interval")
+    if interval is not None and (isinstance(interval, bool) or not isinstance(interval, int) or interval < 0):
+        raise CliError(f"eval.interval must be an integer ≥ 0 (0: no learning curve), got {json.dumps(interval)}")
 
 
 def _changes(old, new, prefix="") -> dict:
@@ -608,6 +648,18 @@ def _restore_progress(resume: Path, out: Path, last_it: int) -> None:
     w.writerow(PROGRESS_COLUMNS)
     w.writerows(rows)
     _write_atomic(out / PROGRESS, buf.getvalue())
+
+
+def _restore_eval_curve(resume: Path, out: Path, last_it: int) -> None:
+    """eval.csv as of the restored checkpoint, as `_restore_progress` does for progress.csv."""
+    if not (resume / EVAL_CURVE).is_file():
+        return
+    rows = [r for r in read_eval_curve(resume / EVAL_CURVE) if int(r["iteration"]) <= last_it]
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, EVAL_COLUMNS, extrasaction="ignore")
+    w.writeheader()
+    w.writerows(rows)
+    _write_atomic(out / EVAL_CURVE, buf.getvalue())
 
 
 def _check_args(args) -> None:
@@ -752,6 +804,7 @@ def _train_with(args, out, resume, meta, session, cfg, seed, iterations, env, rs
         print(f"resuming {resume} after iteration {start_it - 1}: {iterations} more iteration"
               f"{'s' if iterations != 1 else ''}, up to {start_it + iterations}")
         _restore_progress(resume, out, start_it - 1)
+        _restore_eval_curve(resume, out, start_it - 1)
     else:
         _write_atomic(out / PROGRESS, ",".join(PROGRESS_COLUMNS) + "\n")
     session.update(start_iteration=start_it, until_iteration=start_it + iterations)
@@ -796,6 +849,73 @@ class _StopTraining(Exception):
         self.reason = reason
 
 
+EVAL_CURVE = "eval.csv"
+EVAL_COLUMNS = ["iteration", "env_steps", "wall_s", "accuracy", "accuracy_std", "falls", "rollouts", "seed"]
+
+
+class LearningCurve:
+    """sb-eval's accuracy of the current actor every `interval` iterations, on one fixed evaluation
+    seed (the config's `eval` section), into <run>/eval.csv and eval_curve.png: accuracy against
+    env steps, read rather than reconstructed. The seed is one checkpoints are selected on; report
+    on others (docs/results.md)."""
+
+    def __init__(self, out: Path, env, spec: dict, threads: int | None):
+        self.out, self.env, self.threads = out, env, threads or 1
+        self.interval, self.rollouts, self.seed = int(spec["interval"]), int(spec["rollouts"]), int(spec["seed"])
+        if not (out / EVAL_CURVE).is_file():
+            _write_atomic(out / EVAL_CURVE, ",".join(EVAL_COLUMNS) + "\n")
+
+    def measure(self, runner, it: int, env_steps: int, wall: float) -> dict:
+        import tempfile
+
+        from .evaluation import evaluate
+        from .export import export_actor
+
+        with tempfile.TemporaryDirectory(prefix="sb-curve-") as tmp:
+            export_actor(_exported(runner), Path(tmp) / "policy", env=self.env, iterations=it + 1, env_steps=env_steps)
+            m = evaluate(self.env.name, Path(tmp) / "policy", rollouts=self.rollouts, seed=self.seed,
+                         threads=self.threads)
+        row = {"iteration": it, "env_steps": env_steps, "wall_s": f"{wall:.1f}", "accuracy": m["accuracy"],
+               "accuracy_std": m["accuracy_std"], "falls": m["falls"], "rollouts": m["rollouts"], "seed": self.seed}
+        with open(self.out / EVAL_CURVE, "a", newline="") as f:
+            csv.DictWriter(f, EVAL_COLUMNS).writerow(row)
+        plot_eval_curve(self.out / EVAL_CURVE, self.out / "eval_curve.png", f"{self.env.name}: sb-eval accuracy")
+        return row
+
+
+def read_eval_curve(path: Path) -> list[dict]:
+    with open(path, newline="") as f:
+        return [r for r in csv.DictReader(f) if r.get("iteration", "").isdigit()]
+
+
+def plot_eval_curve(csv_path: Path, png: Path, title: str, until: int | None = None) -> None:
+    """Accuracy (log scale) and falls against env steps, from an eval.csv."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = [r for r in read_eval_curve(csv_path) if until is None or int(r["iteration"]) <= until]
+    if not rows:
+        return
+    steps = np.array([float(r["env_steps"]) for r in rows]) / 1e6
+    acc = np.array([float(r["accuracy"]) for r in rows])
+    falls = np.array([100 * float(r["falls"]) / max(1, float(r["rollouts"])) for r in rows])
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    ax.plot(steps, acc, "o-", color="tab:blue", markersize=3)
+    ax.set_yscale("log")
+    ax.set_xlabel("env steps (millions)")
+    ax.set_ylabel(f"accuracy (seed {rows[0]['seed']}, {rows[0]['rollouts']} rollouts)", color="tab:blue")
+    ax.grid(True, which="both", alpha=0.3)
+    ax2 = ax.twinx()
+    ax2.plot(steps, falls, color="tab:red", alpha=0.5)
+    ax2.set_ylabel("falls per 100 rollouts", color="tab:red")
+    ax2.set_ylim(bottom=0)
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+
+
 class _IterationHook:
     """SkillBlender's bookkeeping after every iteration of rsl-rl's `OnPolicyRunner.learn()`,
     hooked onto its logger call: the progress row and bar, checkpoints in the run folder, the
@@ -806,7 +926,8 @@ class _IterationHook:
         self.args, self.runner, self.out, self.stop = args, runner, out, stop
         self.end_it, self.env_steps, self.wall0 = start_it + iterations, env_steps, wall0
         self.last_it = start_it - 1
-        self.steps_per_iter = cfg["num_steps_per_env"] * runner.env.num_envs  # all workers' envs
+        # Control steps: all workers' envs, each PPO step `hold` of them (rsl.BlendingEnv).
+        self.steps_per_iter = cfg["num_steps_per_env"] * runner.env.num_envs * cfg.get("hold", 1)
         self.deadline = time.time() + args.max_hours * 3600 if args.max_hours else None
         self.t_start = time.time()
         # Critic warm-up: a warm-started actor meets a fresh critic whose first value estimates are
@@ -823,6 +944,7 @@ class _IterationHook:
         if start_it < self.warmup_end and hasattr(self.actor_norm, "until"):
             self.actor_norm.until = 0
         self.save_interval = cfg["save_interval"]
+        self.curve = LearningCurve(out, env, cfg["eval"], args.threads) if cfg.get("eval", {}).get("interval") else None
         self.progress = open(out / PROGRESS, "a", newline="")
         self.writer = csv.writer(self.progress)
         self.console = sys.stdout  # learn() runs with stdout captured (rsl-rl's own printout)
@@ -849,6 +971,10 @@ class _IterationHook:
                              collect=f"{collect_time:.2f}s", learn=f"{learn_time:.2f}s")
         if (it + 1) % self.save_interval == 0:
             _save(self.runner, self.out, self.env_steps, self.wall, keep=getattr(self.args, "keep_checkpoints", False))
+        if self.curve is not None and (it + 1) % self.curve.interval == 0:
+            row = self.curve.measure(self.runner, it, self.env_steps, self.wall)
+            self.bar.write(f"iteration {it}: sb-eval accuracy {row['accuracy']:.4f} on seed {self.curve.seed}, "
+                           f"{row['falls']} of {row['rollouts']} fell", file=self.console)
         if it + 1 == self.warmup_end:
             self.runner.alg.actor.requires_grad_(True)
             if hasattr(self.actor_norm, "until"):
@@ -1035,6 +1161,14 @@ def export(args) -> None:
             shutil.copytree(run / "policy" / "skills", to / "skills")
     meta = json.loads((to / "policy.json").read_text())
     plot_curve(run, to / "training_curve.png", f"{meta['env']}: PPO on CPU", meta["training"].get("stages"), until)
+    if (run / EVAL_CURVE).is_file():  # the learning curve: sb-eval accuracy against env steps
+        rows = [r for r in read_eval_curve(run / EVAL_CURVE) if until is None or int(r["iteration"]) <= until]
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, EVAL_COLUMNS, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+        _write_atomic(to / EVAL_CURVE, buf.getvalue())
+        plot_eval_curve(to / EVAL_CURVE, to / "eval_curve.png", f"{meta['env']}: sb-eval accuracy")
     if args.onnx:
         from .onnx_export import export_onnx
 

@@ -678,12 +678,98 @@ impl EpisodeMirror {
     }
 }
 
+/// The frozen skills of a blend, composed in Rust (crates/sb-blend/src/blend.rs): what a
+/// training env needs when PPO's actions are the blender's outputs (`rsl.BlendingEnv`), where no
+/// gradient flows through the skills. Same arithmetic as `skillblender.blend.blend_torch`
+/// (parity: tests/test_blend_in_rust.py).
+#[pyclass(module = "skillblender._native")]
+struct SkillBlend {
+    inner: sb_blend::Blender,
+}
+
+#[pymethods]
+impl SkillBlend {
+    /// `skills`: exported skill policy folders, in blend order; each folder's `env` names the skill
+    /// (its goal width and subgoal clamp come from the skill's spec). `weighting`: "per_joint" or
+    /// "scalar".
+    #[new]
+    #[pyo3(signature = (skills, task_goal_dim, weighting="per_joint"))]
+    fn new(skills: Vec<PathBuf>, task_goal_dim: usize, weighting: &str) -> PyResult<Self> {
+        let weighting = match weighting {
+            "per_joint" => sb_blend::Weighting::PerJoint,
+            "scalar" => sb_blend::Weighting::Scalar,
+            w => return Err(PyValueError::new_err(format!("weighting must be per_joint or scalar, got {w:?}"))),
+        };
+        if skills.is_empty() {
+            return Err(PyValueError::new_err("a blend needs at least one skill"));
+        }
+        let mut out = vec![];
+        for dir in &skills {
+            let policy = sb_blend::Policy::load(dir).map_err(|e| PyValueError::new_err(e.to_string()))?;
+            let Some(EnvKind::Skill(skill)) = EnvKind::from_name(&policy.meta.env) else {
+                return Err(PyValueError::new_err(format!("{}: not a skill policy (env {})", dir.display(), policy.meta.env)));
+            };
+            if policy.meta.action_dim != h1::NUM_JOINTS || policy.meta.obs_dim < skill.goal_dim() {
+                return Err(PyValueError::new_err(format!("{}: does not fit a blend", dir.display())));
+            }
+            let (low, high) = skill.subgoal_clamp();
+            out.push(sb_blend::BlendSkill { policy, goal_dim: skill.goal_dim(), low, high });
+        }
+        Ok(Self { inner: sb_blend::Blender { skills: out, task_goal_dim, weighting, num_joints: h1::NUM_JOINTS } })
+    }
+
+    /// Width of the blender output it composes ([subgoals | logits]).
+    #[getter]
+    fn output_dim(&self) -> usize {
+        self.inner.output_dim()
+    }
+
+    /// Blender outputs (batch × output_dim) and task observations (batch × obs_dim) → blended
+    /// joint actions (batch × 19), the GIL released. Non-finite outputs are refused.
+    fn compose<'py>(
+        &self,
+        py: Python<'py>,
+        out: PyReadonlyArray2<'py, f32>,
+        task_obs: PyReadonlyArray2<'py, f32>,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let (batch, od) = (out.shape()[0], out.shape()[1]);
+        if od != self.inner.output_dim() || task_obs.shape()[0] != batch {
+            return Err(PyValueError::new_err(format!(
+                "outputs must be batch × {}, with one task observation per row; got {batch} × {od} and {} rows",
+                self.inner.output_dim(),
+                task_obs.shape()[0]
+            )));
+        }
+        let need = self.inner.task_goal_dim
+            + self.inner.skills.iter().map(|s| s.policy.meta.obs_dim - s.goal_dim).max().unwrap_or(0);
+        if task_obs.shape()[1] < need {
+            return Err(PyValueError::new_err(format!("task observations need at least {need} columns")));
+        }
+        let o = out.as_slice().map_err(|_| PyValueError::new_err("outputs must be C-contiguous"))?;
+        if o.iter().any(|v| !v.is_finite()) {
+            return Err(PyValueError::new_err("blender outputs are not finite"));
+        }
+        let x = task_obs.as_slice().map_err(|_| PyValueError::new_err("task observations must be C-contiguous"))?;
+        let (k, j, ng) = (self.inner.skills.len(), self.inner.num_joints, self.inner.subgoal_dim());
+        let mut actions = vec![0.0; batch * j];
+        let (mut weights, mut subgoals) = (vec![0.0; batch * k * j], vec![0.0; batch * ng]);
+        let blender = &self.inner;
+        py.detach(|| {
+            blender.compose(o, x, batch, &mut actions, sb_blend::BlendTrace { weights: &mut weights, subgoals: &mut subgoals })
+        });
+        Array2::from_shape_vec((batch, j), actions)
+            .map_err(|e| PyValueError::new_err(e.to_string()))
+            .map(|a| a.into_pyarray(py))
+    }
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<VecEnv>()?;
     m.add_class::<ScriptedBlender>()?;
     m.add_class::<BlendedPolicy>()?;
     m.add_class::<EpisodeMirror>()?;
+    m.add_class::<SkillBlend>()?;
     m.add_function(wrap_pyfunction!(list_envs, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(env_spec, m)?)?;

@@ -266,12 +266,35 @@ pub fn wrist_pos_fine(c: &Ctx) -> f32 {
     wrist_error(c).map_or(0.0, |e| (-20.0 * e).exp())
 }
 
+/// The length scales (m) of the task rewards' multi-scale terms: the approach (25 cm), the
+/// reach (5 cm) and the metric's own range (1 cm).
+pub const MULTISCALE_M: [f32; 3] = [0.25, 0.05, 0.01];
+
+/// **Addition (not in the official set):** the mean of exp(−e/σ) over `MULTISCALE_M`, for an error
+/// `e` in metres. Why: exp(−4·e) changes ≈ 4 % per cm, so a policy within 5 cm of a target sees
+/// almost nothing of the last centimetres the metric counts; this term keeps a slope at every
+/// distance from 1 m down to millimetres (docs/deviations.md).
+pub fn multiscale(e: f32) -> f32 {
+    MULTISCALE_M.iter().map(|s| (-e / s).exp()).sum::<f32>() / MULTISCALE_M.len() as f32
+}
+
+/// FarReach: `multiscale` of the mean per-axis error of both wrists.
+pub fn wrist_pos_multiscale(c: &Ctx) -> f32 {
+    wrist_error(c).map_or(0.0, multiscale)
+}
+
 // ------------------------------------------------------------------ tasks
 
 /// BoxPush: the cube to its goal, exp(−4·mean₃|p_box − p_goal|).
 pub fn box_pos(c: &Ctx) -> f32 {
     let Goal::Box { target, .. } = c.goal else { return 0.0 };
     (-4.0 * mean_abs((c.object - *target).to_array().into_iter())).exp()
+}
+
+/// BoxPush: `multiscale` of the cube's mean per-axis error.
+pub fn box_pos_multiscale(c: &Ctx) -> f32 {
+    let Goal::Box { target, .. } = c.goal else { return 0.0 };
+    multiscale(mean_abs((c.object - *target).to_array().into_iter()))
 }
 
 /// BoxPush: both wrists to the cube centre, exp(−4·mean₆|p_wrist − p_box|).

@@ -9,8 +9,11 @@ use super::super::rewards::{self as r, RewardTerm};
 use super::super::rng::Rng;
 use super::super::spec::{term, EnvSpec, EvalProtocol, TaskSpec};
 
-const REWARDS: &[RewardTerm] =
-    &[term("box_pos", 5.0, r::box_pos), term("wrist_box_distance", 5.0, r::wrist_box_distance)];
+const REWARDS: &[RewardTerm] = &[
+    term("box_pos", 5.0, r::box_pos),
+    term("wrist_box_distance", 5.0, r::wrist_box_distance),
+    term("box_pos_multiscale", 0.0, r::box_pos_multiscale),
+];
 
 /// The cube starts at the near edge of the table, centred ±0.3 m; its goal up to 0.1 m further
 /// and ±0.5 m sideways.

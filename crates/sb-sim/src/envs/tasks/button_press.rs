@@ -9,7 +9,7 @@ use crate::{Pose, Result, Vector, World};
 use super::super::context::Ctx;
 use super::super::goals::{Anchors, CommandRanges, Goal};
 use super::super::metrics::{self, Metric};
-use super::super::rewards::{mean_abs, RewardTerm};
+use super::super::rewards::{mean_abs, multiscale, RewardTerm};
 use super::super::rng::Rng;
 use super::super::spec::{term, EnvSpec, EvalProtocol, TaskSpec};
 
@@ -58,6 +58,12 @@ fn wrist_button_distance(c: &Ctx) -> f32 {
     (-4.0 * mean_abs((c.wrists[*hand] - *target).to_array().into_iter())).exp()
 }
 
+/// The hand to the button, `multiscale` of the same error.
+fn wrist_button_multiscale(c: &Ctx) -> f32 {
+    let Goal::Wrist { hand, target } = c.goal else { return 0.0 };
+    multiscale(mean_abs((c.wrists[*hand] - *target).to_array().into_iter()))
+}
+
 /// The other arm at its default pose, exp(−4·mean|q − q₀|) over its four joints.
 fn right_arm_default(c: &Ctx) -> f32 {
     (-4.0 * mean_abs(RIGHT_ARM.map(|k| c.dq(k)))).exp()
@@ -69,8 +75,11 @@ fn button_error(w: &World, goal: &[f32]) -> Result<f64> {
     Ok(metrics::mean_abs(&[p.y, p.z], &goal[1..3]))
 }
 
-const REWARDS: &[RewardTerm] =
-    &[term("wrist_button_distance", 5.0, wrist_button_distance), term("right_arm_default", 0.5, right_arm_default)];
+const REWARDS: &[RewardTerm] = &[
+    term("wrist_button_distance", 5.0, wrist_button_distance),
+    term("right_arm_default", 0.5, right_arm_default),
+    term("wrist_button_multiscale", 0.0, wrist_button_multiscale),
+];
 
 pub const SPEC: TaskSpec = TaskSpec {
     env: EnvSpec {

@@ -12,7 +12,11 @@ use super::super::spec::{term, EnvSpec, EvalProtocol, TaskSpec};
 // sharp exp(−20·e)) is off by default, so the reward is the official one; fine-tuning a blender
 // that already matches its script turns it on (`--env reward_scale.wrist_pos_fine=5`): under
 // exp(−4·e) alone a centimetre is lost in the return's noise (docs/scripted-blenders.md).
-const REWARDS: &[RewardTerm] = &[term("wrist_pos", 5.0, r::wrist_pos), term("wrist_pos_fine", 0.0, r::wrist_pos_fine)];
+const REWARDS: &[RewardTerm] = &[
+    term("wrist_pos", 5.0, r::wrist_pos),
+    term("wrist_pos_fine", 0.0, r::wrist_pos_fine),
+    term("wrist_pos_multiscale", 0.0, r::wrist_pos_multiscale),
+];
 
 /// Open floor and a marker for each wrist target (drawn only).
 fn scene() -> SceneSpec {
