@@ -6,20 +6,20 @@ BoxPush's goals lie up to 0.8 m to the side, where a standing hand does not reac
 (docs/scripted-blenders.md), so the robot has to step. Every mode pushes like the Rust script
 (`crates/sb-blend/src/scripted.rs`, `push_reach`): the hand on the far side of the cube from its
 goal goes behind the cube (over it if needed), then drives it to the goal, aiming `--x-bias`
-beyond the push line, while the other hand keeps `--keep-away` from the cube. Session 18's
-variants of the push: `--approach-x-bias` (the approach aims further forward) and `--boost-rate`
-(a stalled push aims further and further beyond the goal); session 19's `--approach-gain` (the
-approach point moves forward while the wrist falls short of it in x); session 20's
-`--left-step-delay` (a side-step to the left waits for the gait clock to let the left foot lead);
-session 22's mirror (pushes to the left run as the mirror image of pushes to the right; the Rust
-script does it since, `--no-mirror` turns it off) and `--edge-margin` / `--edge-shift` (a cube
-near the table's edge is pushed towards a goal further forward, more so while it is near the edge:
+beyond the push line, while the other hand keeps `--keep-away` from the cube. The knobs, each
+measured against the script (docs/scripted-blenders.md, "box_push"): `--approach-x-bias` (the
+approach aims further forward), `--boost-rate` (a stalled push aims further and further beyond
+the goal), `--approach-gain` (the approach point moves forward while the wrist falls short of it
+in x), `--left-step-delay` (a side-step to the left waits for the gait clock to let the left foot
+lead); the mirror (pushes to the left run as the mirror image of pushes to the right, as in the
+Rust script; `--no-mirror` turns it off), `--edge-margin` / `--edge-shift` (a cube near the
+table's edge is pushed towards a goal further forward, more so while it is near the edge:
 `--edge-gain`), `--x-bias-scale` / `--x-bias-low` (the x bias fades as the cube reaches its goal's
-x, and turns the other way past it) and `--aligned`; session 26's `--behind-band` / `--band-centre` (the push's targets blended across
-its tests' thresholds instead of switched, as a smooth network fitted to the script does); session 28's
-`--hysteresis`, `--hold-within`, `--settle-steps`, `--step-shift` and `--stand-x`; session 29's `--lane`,
-`--push-step`, `--hold-other`, `--turn-gain`, `--restep`, `--other-pull`, `--cube-x` and `--lift-arms`, session 30's
-`--handover` (none better than the script: docs/scripted-blenders.md);
+x, and turns the other way past it) and `--aligned`; `--behind-band` / `--band-centre` (the push's
+targets blended across its tests' thresholds instead of switched, as a smooth network fitted to
+the script does); `--hysteresis`, `--hold-within`, `--settle-steps`, `--step-shift`, `--stand-x`,
+`--lane`, `--push-step`, `--hold-other`, `--turn-gain`, `--restep`, `--other-pull`, `--cube-x`,
+`--lift-arms` and `--handover` (none better than the script);
 the defaults are the Rust script's.
 The summary splits the score by pushing hand and push length (a reaching skill that pushes worse
 with one hand shows there), and says where the pushes end: stalled short of the goal, knocked
@@ -32,7 +32,7 @@ forward past it, or off the table, by the push's length.
   comes from the observation alone, as in Rust: the wrists' midpoint.
 - `stand`: the push alone, every joint on reaching (the Rust script before the side-step).
 - `memoryless`: `walkup` with no per-rollout state, as a network without memory would have to
-  act (session 18): side-step while the pelvis (the simulator's) is more than `--min-step` from
+  act: side-step while the pelvis (the simulator's) is more than `--min-step` from
   the midpoint between the cube *now* and its goal, then walking stands until the legs are still
   (`--settle-speed`), then the push; `--step-until` bars side-steps after that time.
 - `compose`: per-joint weights as a learned blender would use them: the legs on walking, the
@@ -95,7 +95,7 @@ def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_
     along = rel[0] * u[0] + rel[1] * u[1]
     across = np.linalg.norm(np.array([rel[0], rel[1], 0.0]) - u * along)
     # `hysteresis`: a hand that was behind the cube last step stays so until it is this much further
-    # outside each test (session 28: the switched tests chatter, and every approach step pulls the
+    # outside each test (the switched tests chatter, and every approach step pulls the
     # pushing hand back off the cube).
     slack = hysteresis if was_behind else 0.0
     behind = along < -BEHIND + slack and across < aligned + slack and abs(rel[2]) < ALIGNED + slack
@@ -103,7 +103,7 @@ def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_
     if band > 0.0:
         # The script's three targets blended by how far the hand is inside each test (smoothstep
         # over ±band/2 around its threshold) instead of switched: what a network that cannot
-        # draw the tests' edges sharply does (docs/scripted-blenders.md, session 26).
+        # draw the tests' edges sharply does (docs/scripted-blenders.md, "Imitating the BoxPush script").
         def inside(margin: float) -> float:
             return smoothstep(margin / band + band_centre)
 
@@ -126,7 +126,7 @@ def push(o: np.ndarray, yaw: float, x_bias: float, keep_away: float, approach_x_
         shortfall = float(target[0] - rel[0])
         target = target + np.array([shift, 0.0, 0.0])
         # `lane`: a hand still short of the cube in x (by more than `lane_x`) and not yet `lane`
-        # out on its side moves sideways first, at its own x (session 29: a hand that comes
+        # out on its side moves sideways first, at its own x (a hand that comes
         # straight at its approach point from the robot clips the cube's near corner and knocks
         # the cube forward, out of reach).
         if lane > 0.0 and rel[0] < -lane_x and -along < lane:
@@ -317,7 +317,7 @@ def main() -> None:
             if a.other_pull is not None and hand is not None and phase[i] == 2:
                 # `--other-pull DX DY`: the other hand is asked, every step, DX forward and DY
                 # further out on its own side of where it is (the goal's side), so that the torso
-                # turns the pushing shoulder towards the goal (session 29).
+                # turns the pushing shoulder towards the goal.
                 other = 1 - hand
                 side = 1.0 if hand == 0 else -1.0  # the left hand pushes towards −y
                 if np.linalg.norm(o[3 + 3 * other:5 + 3 * other]) >= a.keep_away:
@@ -325,7 +325,7 @@ def main() -> None:
             if a.hold_other and hand is not None and phase[i] == 2:
                 # `--hold-other`: the other hand holds where it was when the push began (tracked
                 # in the world through the cube's displacement, which cube − goal gives), unless
-                # keeping away from the cube (session 29: with a zero subgoal it drifts in).
+                # keeping away from the cube (with a zero subgoal it drifts in).
                 other = 1 - hand
                 if np.isnan(hold_at[i, 0]):
                     hold_at[i] = o[3 + 3 * other:6 + 3 * other] + o[0:3]
@@ -354,11 +354,11 @@ def main() -> None:
                 # `--stand-x`: how far the goal lies ahead of where it should (the goal's x ahead of
                 # the pelvis, seen from the wrists like the cube's place: REST_WRIST_X).
                 fwd = (REST_WRIST_X - 0.5 * (o[3] + o[6]) - o[0] - a.stand_x) if a.stand_x > 0 else 0.0
-                if a.cube_x > 0:  # `--cube-x`: the simulator's pelvis, an upper bound (session 29)
+                if a.cube_x > 0:  # `--cube-x`: the simulator's pelvis, an upper bound
                     fwd = float(state["object_pos"][i, cube][0] - pelvis[0] - a.cube_x)
                 if a.restep > 0:
                     # `--restep`: a push whose cube has gone `--restep` past the pelvis's midline
-                    # (the simulator's pelvis, an upper bound; session 29) while still more than
+                    # (the simulator's pelvis, an upper bound) while still more than
                     # `--restep-min` from its goal stops, side-steps to the midpoint of what is
                     # left, and pushes again: the hand stalls 0.03-0.09 m past the midline.
                     flip = 1.0 if np.sign(o[1]) == np.sign(real_obs[i, 1]) else -1.0  # the mirror flips y
@@ -383,7 +383,7 @@ def main() -> None:
                         on_reaching[list(LEFT_ARM if hand == 0 else RIGHT_ARM)] = True
                     if a.lift_arms > 0:
                         # `--lift-arms`: both arms on reaching hold the wrists this far above the
-                        # cube's centre while walking up to the table (session 29: the forearms,
+                        # cube's centre while walking up to the table (the forearms,
                         # held forward at the cube's height, knock it off when the robot comes closer).
                         on_reaching[list(LEFT_ARM) + list(RIGHT_ARM)] = True
                         reach = np.zeros(6)
@@ -397,7 +397,7 @@ def main() -> None:
                         command = np.array([v[0], v[1], np.clip(-1.5 * yaw, -1.0, 1.0)])
                 if phase[i] == 2 and a.turn_gain > 0 and hand is not None:
                     # `--turn-gain`: the legs on walking turn the body towards the push's goal while
-                    # the arms push (session 29: long pushes stall 0.1-0.15 m past the pelvis's
+                    # the arms push (long pushes stall 0.1-0.15 m past the pelvis's
                     # midline, where the pushing hand no longer reaches the cube's x).
                     on_reaching[list(LEGS)] = False
                     wz = float(np.clip(-a.turn_gain * o[1], -a.turn_max, a.turn_max))
@@ -469,7 +469,7 @@ def main() -> None:
                  for f in (False, True) if (h & (far == f)).any()]
         print(f"  {name} hand: {score[h].mean():.4f} m (n {h.sum()}), never behind the cube in "
               f"{(h & ~behind_ever).sum()}; " + ", ".join(parts))
-    # Where the pushes end, by the push's sideways length (session 29): how far short of the goal
+    # Where the pushes end, by the push's sideways length: how far short of the goal
     # the cube stopped along y, the share stopped more than 5 cm short, the share knocked more
     # than 5 cm past the goal in x (away from the robot), and each one's share of the error.
     length = np.abs(start[:, 1])

@@ -31,7 +31,7 @@ as the script computes them, from the episode's first step on.
 
 It also reports where the error sits: the share of push states within 3 steps of a label jump
 of more than 3 cm (the script's "behind the cube" test flipping), and their share of the error.
-Results: docs/scripted-blenders.md, session 26.
+Results: docs/scripted-blenders.md, "Imitating the BoxPush script".
 """
 from __future__ import annotations
 

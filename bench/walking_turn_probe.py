@@ -8,7 +8,7 @@ of A, from 1 s to the end of a 6-s run; 16 more robots without the offset give t
 This is the probe behind docs/deviations.md's "walking turning" row (run then on a walking policy
 that could not turn; the differential pattern, left −A·cos and right +A·cos, is what the turning
 gait reference `TURN_HIP_YAW` now asks for). With `--joint hip_roll` it asks the same of side-stepping
-(checkpoints/README.md, session 13).
+(docs/deviations.md's "walking side-stepping" row).
 
     python bench/walking_turn_probe.py [--policy DIR] [--joint hip_yaw|hip_roll] [--amplitude 0.3]
         [--pattern differential|common] [--vy 0.5]

@@ -68,7 +68,7 @@ def test_the_script_labels_a_mirrored_episode_as_it_runs_it_from_its_first_step(
     """Distillation and PPOWithTeacher label the states of a blender that runs in the mirror with
     `script_labels`: the script is given the world's observation (whose gait clock tells the first
     step) and its outputs come back in the frame it saw. Given the mirrored observation instead,
-    as before session 24, it never saw a mirrored episode start: no side-step."""
+    it never sees a mirrored episode start: no side-step."""
     from skillblender.mirror import script_labels
     from skillblender.paths import policies_dir
 

@@ -32,8 +32,8 @@ def test_rust_matches_torch_on_shipped_policy(policy, act_exe):
         rust = np.frombuffer(out.stdout, np.float32).reshape(batch, -1)
         exact = policy_forward(policy, obs, dtype=torch.float64)
         # Both float32 passes round, by how much depends on the network: at batch 1024 torch
-        # itself strays 3.6e-6 from the float64 pass on far_reach's blender, 1.3e-5 on session 23's
-        # BoxPush blender and 2.2e-5 on session 25's, so a fixed 1e-5 between Rust and torch was
+        # itself strays 3.6e-6 from the float64 pass on far_reach's blender, 1.3e-5 and 2.2e-5 on two
+        # BoxPush blenders with goal-passthrough units, so a fixed 1e-5 between Rust and torch was
         # float32's own noise (it failed on the latter). Rust's error against float64 is held to
         # 1e-5 or 10 × torch's own, whichever is larger (Rust was 3 × at batch 13 on BoxPush: its
         # kernel sums in another order); a kernel defect (a wrong tile edge, a missed row) is off by

@@ -128,18 +128,20 @@ def test_blender_with_noise_on_its_outputs_trains_exports_and_applies_the_blend(
                 "--set", "actor.distribution_cfg.init_std=0.3"])
     meta = json.loads((out / "policy" / "policy.json").read_text())
     assert meta["action_dim"] == 3 + 6 + 2 * 19 and meta["blend"]["task_goal_dim"] == 6
+    assert meta["blend"]["hold"] == 5  # the recipe's: one decision per 0.1 s, as sb-eval then runs it
     from skillblender.blend import blend as compose
     from skillblender.export import load_policy
     from skillblender.rsl import BlendingEnv
 
     cfg = json.loads((out / "config.json").read_text())["train"]["actor"]
     env = sb.make("far_reach", num_envs=3, seed=0, threads=1, obs_noise=False, action_delay=False, action_noise=0)
-    wrapped = BlendingEnv(env, cfg["skills"], cfg["task_goal_dim"])
+    skill_dirs = [str(out / s) for s in cfg["skills"]]  # relative to the run
+    wrapped = BlendingEnv(env, skill_dirs, cfg["task_goal_dim"])
     assert wrapped.num_actions == 47
     net = load_policy(out / "policy")
     from skillblender.hierarchical import frozen_skills
 
-    skills = [f.as_blend_skill() for f in frozen_skills(cfg["skills"])]
+    skills = [f.as_blend_skill() for f in frozen_skills(skill_dirs)]
     obs = env.obs.copy()
     outputs = net(obs)
     want, _, _ = compose(outputs, obs, 6, [s.__class__(lambda x, p=s.policy: p(torch.from_numpy(x)).numpy(),
@@ -211,7 +213,7 @@ def test_the_box_push_bench_pushes_like_the_rust_script():
 
 
 def test_the_box_push_script_reports_its_push_mode_per_row():
-    # The gate of a learned blender learns these modes (docs/scripted-blenders.md, session 26).
+    # The gate of a learned blender learns these modes (docs/scripted-blenders.md, "Imitating the BoxPush script").
     script = sb._native.ScriptedBlender("box_push", str(sb.paths.policies_dir()))
     none = script.push_mode_count - 1
     assert script.push_mode_count == 7

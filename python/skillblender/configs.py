@@ -83,15 +83,15 @@ SKILLS: dict[str, dict] = {
 #   Rust (`BlenderOutputModel` + `rsl.BlendingEnv`): per-step noise on the 19 blended joints, the
 #   official way (`BlendedModel`, `--set actor.class_name=skillblender.hierarchical:BlendedModel`),
 #   is largely cancelled by the closed-loop skills underneath, and needs torch skills in every step.
-# - The high level acts every `hold` control steps (0.1 s), a semi-MDP: γ and λ per decision are
+# - The high level acts every `actor.hold` control steps (0.1 s), a semi-MDP: γ and λ per decision are
 #   set so that GAE credits seconds (γ = 0.994⁵ ≈ 0.97 keeps the official horizon).
 BLENDER = {
     "actor": {
         "class_name": "skillblender.hierarchical:BlenderOutputModel",
         "per_joint": True,
         "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 0.5, "std_type": "scalar"},
+        "hold": 5,
     },
-    "hold": 5,
     "algorithm": {"gamma": 0.97, "lam": 0.95},
     "eval": {"interval": 50},
 }

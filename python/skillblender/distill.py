@@ -20,11 +20,11 @@ output, one driven by the network its own. With `--memory` it reads the task goa
 the episode's first step and the time into the episode (skillblender/memory.py). With `--gate`
 (BoxPush) its reaching subgoal is a gated mix of one candidate per mode of the script's push,
 the gate learning the script's mode (`ScriptedBlender.push_modes`) by cross-entropy
-(skillblender.blend.apply_gate). What each is worth for BoxPush: assets/policies/box_push/results.md.
+(skillblender.blend.apply_gate). What each is worth for BoxPush: docs/scripted-blenders.md.
 
 `--polish-epochs N` ends with N passes over all the data at a falling learning rate;
 `--save-data` keeps the labelled states and `--from-data` fits a fresh network to them without
-the simulator (how session 25's BoxPush blender was made: assets/policies/box_push/results.md).
+the simulator (`bench/box_push_label_fit.py` fits such data).
 """
 from __future__ import annotations
 
@@ -168,7 +168,7 @@ def main(argv=None) -> int:
     # A student differentiates through its skills (torch), one output per control step.
     cfg["actor"]["class_name"] = "skillblender.hierarchical:BlendedModel"
     cfg["actor"]["distribution_cfg"]["init_std"] = 1.0
-    cfg.pop("hold", None)
+    cfg["actor"].pop("hold", None)
     cfg["num_envs"] = a.num_envs
     if a.mirror is not None:
         cfg["mirror"] = a.mirror
@@ -362,7 +362,7 @@ def main(argv=None) -> int:
     elif a.polish_epochs:
         # The data's last passes with a falling learning rate: the subgoals' precision, which the
         # push needs to within centimetres, is what the rounds' single pass at a fixed rate leaves
-        # short (docs/scripted-blenders.md, session 25).
+        # short (docs/scripted-blenders.md).
         export_actor(actor, out / "policy_rounds", env=env, iterations=a.rounds, env_steps=env_steps,
                      extra={**extra, "wall_s": round(time.time() - t0, 1)})
     if a.polish_epochs:

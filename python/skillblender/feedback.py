@@ -3,7 +3,7 @@ step's clamped subgoals and per-joint weights, zero at an episode's first step.
 
 Why: a blender network without memory has to read a script's phase (BoxPush: side-step, stand,
 push, and a push that latches once the hand is behind the cube) from the observation alone, and
-averages over the phases it cannot tell apart (assets/policies/box_push/results.md). Its own last
+averages over the phases it cannot tell apart (docs/scripted-blenders.md, "Imitating the BoxPush script"). Its own last
 weights and subgoals tell it which phase it was in.
 
 `BlenderFeedback` wraps a task env (after any mirror: the feedback is in the frame the network

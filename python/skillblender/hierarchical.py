@@ -112,10 +112,11 @@ class BlenderOutputModel(MLPModel):
 
     def __init__(self, obs, obs_groups, obs_set, output_dim_: int, hidden_dims=(512, 256, 128), activation="elu",
                  obs_normalization=True, distribution_cfg=None, skills: list[str] = (), task_goal_dim: int = 0,
-                 per_joint: bool = True, num_joints: int = 19):
+                 per_joint: bool = True, num_joints: int = 19, hold: int = 1):
         super().__init__(obs, obs_groups, obs_set, output_dim_, hidden_dims, activation, obs_normalization,
                          distribution_cfg)
         _carry_skills(self, skills, num_joints, task_goal_dim, per_joint)
+        self.hold = hold  # control steps per decision (rsl.BlendingEnv), exported as blend.hold
         if output_dim_ != output_dim(self.blend_skills, num_joints, per_joint):
             raise ValueError(f"the env takes {output_dim_} blender outputs, the skills need "
                              f"{output_dim(self.blend_skills, num_joints, per_joint)}")

@@ -8,8 +8,8 @@ fed the observation the script's subgoal gives it (the same one it reads in the 
 joint actions enter the blend where the frozen copy's would. The reward is the task's.
 
 Why: every reaching trained past BoxPush's reaching (21,800), on reaching's own reward, pushed
-worse under the script, with or without a load on the wrists (docs/scripted-blenders.md, session
-29): nothing in that reward sees a push. Here the skill is trained on what the push asks of it,
+worse under the script, with or without a load on the wrists (docs/scripted-blenders.md, "box_push:
+known failure modes"): nothing in that reward sees a push. Here the skill is trained on what the push asks of it,
 with the hand on the cube, the script's subgoals and the legs the script gives it.
 
 For a task whose script runs some episodes in the mirror (BoxPush: `left_pushes`), the env is the
@@ -21,8 +21,8 @@ Episodes are not started at random lengths: the script tells an episode's start 
 
 `--task-driver P` puts an exported blender in the script's place (its per-joint weights and
 subgoals through sb-eval's Rust inference, in the mirror it runs): the skill is then trained for
-the blender that will use it, not for the script the blender imitates (docs/scripted-blenders.md,
-session 32).
+the blender that will use it, not for the script the blender imitates
+(assets/policies/box_push/MODEL_CARD.md).
 """
 from __future__ import annotations
 

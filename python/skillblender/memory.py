@@ -4,7 +4,7 @@ at the episode's first step and the time into the episode, min(t, horizon) / hor
 Why: BoxPush's script aims its push once, at the episode's first step (a cube that starts near
 the table's edge is pushed to a goal shifted forward), and runs its phases on a clock (side-step,
 stand, push). A network that sees only the present cannot tell the aim once the cube has moved,
-nor the phase (docs/scripted-blenders.md, session 26).
+nor the phase (docs/scripted-blenders.md, "Imitating the BoxPush script").
 
 `EpisodeMemory` wraps a task env (after any mirror and feedback: the goal block remembered is
 the one the network sees): its `obs` is [inner observation | memory]. The export writes

@@ -68,9 +68,9 @@ def script_labels(script, env):
     The script (`_native.ScriptedBlender`) keeps per-episode state and tells an episode's first
     step by the gait clock reading (0, 1); a mirrored observation's clock reads half a cycle on
     there. So the script is given the world's observation and runs its own mirror (BoxPush's
-    rule is the env's, `left_pushes`), and hands back what it output in the frame it saw. Before
-    this (session 23), a distillation in the mirror labelled every mirrored episode with a script
-    that never saw it start: no side-step, and the push aimed as for the row's previous episode."""
+    rule is the env's, `left_pushes`), and hands back what it output in the frame it saw. Given the
+    mirrored observation instead, the script never sees a mirrored episode start, and labels it
+    with no side-step and the push aimed as for the row's previous episode."""
     if getattr(env, "mirror_rule", None) is None:
         return script.act(np.ascontiguousarray(env.obs[:, :script.obs_dim]))
     if env.mirror_rule != "left_pushes":

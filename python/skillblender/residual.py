@@ -1,11 +1,11 @@
 """Residual PPO on one skill's subgoal (`sb-train task <t> --init-from <blender> --residual-on <skill>`).
 
 A blender distilled from its script copies the script's hand-overs but not more. Fine-tuning the
-whole blender with PPO moved those hand-overs and made it fall (assets/policies/far_reach/results.md).
+whole blender with PPO moved those hand-overs and made it fall (docs/scripted-blenders.md).
 Here the blender stays frozen (the *base*) and PPO trains only a small correction added to one
 skill's subgoal, e.g. where reaching should aim so that the wrist ends on the target: FarReach's
 wrists stop 1.5–2 cm short of their targets in x. Measured there, it made the blender worse
-(docs/scripted-blenders.md, "Where the distilled FarReach blender loses to its script").
+(docs/scripted-blenders.md, "PPO on a distilled blender").
 
     blender outputs = base(obs) + [0 … 0 | residual(obs) on the skill's subgoal | 0 … 0]
 

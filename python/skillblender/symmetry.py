@@ -10,7 +10,7 @@ Why: a walking policy trained without it learned to turn left only (+0.32 rad/s 
 at −1, although the robot and the command distribution are symmetric): it found one side of the
 turning gait first and never the other. Reaching policies trained without it push BoxPush's cube
 well with one hand and badly with the other, a different hand for different runs
-(docs/scripted-blenders.md, session 20).
+(docs/scripted-blenders.md, "box_push: known failure modes").
 
 Reaching's goal block (wrist − target per hand, heading frame) mirrors as the two hands swap and
 y flips; it has no gait clock. Its critic's raw goal holds world-frame targets, mirrored as if the

@@ -3,7 +3,7 @@
 A blender distilled from its script (`python -m skillblender.distill`) matches the script but
 cannot beat it, and plain PPO from there first unlearns the script's hand-over (the weights'
 switch from walking to reaching that the script times to the robot standing still:
-assets/policies/far_reach/results.md). `PPOWithTeacher` keeps the script in the loop: the env
+docs/scripted-blenders.md, "PPO on a distilled blender"). `PPOWithTeacher` keeps the script in the loop: the env
 labels every state of the rollout with what the script would output there (its per-joint weights
 and subgoals, `RslRlEnv(teacher=...)`), and after each PPO update the blender takes supervised steps
 towards those labels with weight `teacher_coef`, the imitation loss of the distillation. PPO is

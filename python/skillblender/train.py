@@ -122,7 +122,7 @@ def _rsl_env(name: str, env, cfg: dict, run_dir: Path | None = None):
         a = cfg["actor"]
         a["num_joints"] = env.num_actions
         return BlendingEnv(env, a["skills"], a["task_goal_dim"], a.get("per_joint", True), teacher,
-                           hold=cfg.get("hold", 1))
+                           hold=a.get("hold", 1))
     if "legs_on_walking" in cfg:
         from .compose import LegsOnWalkingEnv
 
@@ -141,9 +141,11 @@ def _new_runner(runner_class, rsl_env, cfg: dict):
 
 
 def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Path | None = None,
-           run_dir: Path | None = None, workers: int = 0, ray_address: str | None = None):
+           run_dir: Path | None = None, workers: int = 0, ray_address: str | None = None, root: Path | None = None):
     """(env, rsl_env, runner). With `workers`, the rollouts run on that many Ray actors
-    (ray_rollouts.py): `env` is then a one-world env for the run's metadata, `rsl_env` their view."""
+    (ray_rollouts.py): `env` is then a one-world env for the run's metadata, `rsl_env` their view.
+    `cfg` records paths inside the run relative to it (`root`, default `run_dir`); the env and the
+    runner get them resolved."""
     import torch
 
     from .configs import is_task
@@ -205,16 +207,15 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
     if is_task(name) and "skills" not in cfg["actor"]:
         # A new blender run copies its frozen skills into the run: resuming or exporting it later
         # uses exactly these, whatever happens to assets/policies meanwhile.
-        root = Path(skills_dir) if skills_dir else policies_dir()
+        source = Path(skills_dir) if skills_dir else policies_dir()
         paths = []
         for s in env.task_skills:
-            src = root / s
+            src = source / s
             if not (src / "policy.json").is_file():
                 raise CliError(f"skill policy {src} not found (train it, or pass --skills-dir)")
-            dst = (run_dir / "skills" / s) if run_dir else src
             if run_dir:
-                copy_policy(src, dst)
-            paths.append(str(dst.resolve()))
+                copy_policy(src, run_dir / "skills" / s)
+            paths.append(str(Path("skills") / s) if run_dir else str(src.resolve()))
         cfg["actor"]["skills"] = paths
         cfg["actor"]["task_goal_dim"] = env.obs_layout["goal"].stop
     if cfg.get("memory"):  # the skills read the task observation, not the memory after it
@@ -228,6 +229,7 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
         if src.resolve() != (run_dir / own).resolve():
             copy_policy(src, run_dir / own)
         legs["policy"] = str(own)
+    cfg = _resolved(cfg, root or run_dir)
     if workers:
         from . import ray_rollouts
         from .teacher import uses_teacher
@@ -249,6 +251,25 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
     else:
         rsl_env = _rsl_env(name, env, cfg, run_dir)
     return env, rsl_env, _new_runner(runner_class, rsl_env, cfg)
+
+
+def _resolved(cfg: dict, root: Path | None) -> dict:
+    """A copy of `cfg` whose blender skill paths (relative to the run) are absolute, each checked."""
+    skills = cfg.get("actor", {}).get("skills")
+    if not skills:
+        return cfg
+    out = copy.deepcopy(cfg)
+    paths = []
+    for s in skills:
+        if not Path(s).is_absolute() and root is None:
+            raise CliError(f"the run names its skill {s} relative to its folder, which is not known here")
+        path = Path(s) if Path(s).is_absolute() else root / s
+        if not (path / "policy.json").is_file() or not (path / "policy.safetensors").is_file():
+            raise CliError(f"the run's frozen skill {path} is missing (policy.json, policy.safetensors): the run "
+                           "blends its own copy of each skill; restore it, or start a new run")
+        paths.append(str(path.resolve()))
+    out["actor"]["skills"] = paths
+    return out
 
 
 def _build_in_task(name: str, cfg: dict, seed: int, threads: int | None, run_dir: Path | None, workers: int,
@@ -282,7 +303,7 @@ def _build_in_task(name: str, cfg: dict, seed: int, threads: int | None, run_dir
     runner = _new_runner(runner_class, rsl_env, cfg)
     # The skill's observation normaliser stays as the skill was trained: the task shows it other
     # statistics (the script's subgoals in a push), and refining them moves every action the
-    # skill takes, whatever PPO learns (BoxPush's script over reaching: session 29, and 30 here).
+    # skill takes, whatever PPO learns (measured with BoxPush's script over reaching).
     norm = runner.alg.get_policy().obs_normalizer
     if hasattr(norm, "until"):
         norm.until = 0
@@ -514,7 +535,7 @@ def _requested_config(base: dict, args) -> dict:
 
 
 # Settings that must be a positive integer, or a finite number in a range, for PPO to run at all.
-POSITIVE_INTS = ("num_envs", "num_steps_per_env", "max_iterations", "save_interval", "hold",
+POSITIVE_INTS = ("num_envs", "num_steps_per_env", "max_iterations", "save_interval", "actor.hold",
                  "algorithm.num_learning_epochs", "algorithm.num_mini_batches", "eval.rollouts")
 NUMBER_RANGES = {"algorithm.learning_rate": (0.0, None), "algorithm.gamma": (0.0, 1.0), "algorithm.lam": (0.0, 1.0),
                  "algorithm.clip_param": (0.0, None), "algorithm.desired_kl": (0.0, None),
@@ -624,14 +645,48 @@ def _check_new_out(out: Path, force: bool) -> None:
                    f"{', '.join(RUN_FILES)} into it)")
 
 
-def _clear_run_files(out: Path) -> None:
-    """--force on a new run: what an earlier run left is removed, so nothing old mixes in."""
+ASIDE = ".sb-train-replaced"
+
+
+def _set_aside(out: Path) -> Path | None:
+    """--force: what an earlier run left in `out` is moved into `out/.sb-train-replaced`, so that
+    nothing old mixes in and everything can be put back if the new run is refused."""
+    if not out.is_dir():
+        return None
+    aside = out / ASIDE
+    if aside.exists():  # left by a process killed while replacing: that older run is the one to keep
+        _put_back(aside, out)
+    aside.mkdir()
     for name in RUN_FILES:
-        p = out / name
-        if p.is_dir() and not p.is_symlink():
-            shutil.rmtree(p)
-        elif p.exists() or p.is_symlink():
-            p.unlink()
+        if (out / name).exists() or (out / name).is_symlink():
+            os.replace(out / name, aside / name)
+    return aside
+
+
+def _put_back(aside: Path | None, out: Path) -> None:
+    """Undoes `_set_aside`: the earlier run's files back in place of anything the refused one wrote."""
+    if aside is None or not aside.is_dir():
+        return
+    for p in aside.iterdir():
+        dst = out / p.name
+        if dst.is_dir() and not dst.is_symlink():
+            shutil.rmtree(dst)
+        elif dst.exists() or dst.is_symlink():
+            dst.unlink()
+        os.replace(p, dst)
+    aside.rmdir()
+
+
+def _check_finite_actor(runner, checkpoint: Path) -> None:
+    """A diverged checkpoint (a NaN or infinite weight in the actor or critic) is refused."""
+    import torch
+
+    for part in ("actor", "critic"):
+        model = getattr(runner.alg, part, None)
+        for name, t in (model.state_dict().items() if model is not None else ()):
+            if torch.is_floating_point(t) and not torch.isfinite(t).all():
+                raise CliError(f"{checkpoint}: the {part}'s {name} is not finite (the run diverged); nothing was "
+                               "loaded or written. Resume or export an earlier checkpoint (--keep-checkpoints)")
 
 
 def _restore_progress(resume: Path, out: Path, last_it: int) -> None:
@@ -668,8 +723,13 @@ def _check_args(args) -> None:
     for flag, v in positive.items():
         if v is not None and v < 1:
             raise CliError(f"{flag} must be ≥ 1, got {v}")
-    if args.seed is not None and args.seed < 0:
-        raise CliError(f"--seed must be ≥ 0, got {args.seed}")
+    if args.seed is not None and not 0 <= args.seed < 2 ** 63:
+        raise CliError(f"--seed must be in [0, 2^63), got {args.seed}")
+    cores = os.cpu_count() or 1
+    if args.torch_threads is not None and args.torch_threads > cores:
+        raise CliError(f"--torch-threads {args.torch_threads}: this machine has {cores} cores")
+    if args.workers is not None and not args.ray_address and args.workers > cores:
+        raise CliError(f"--workers {args.workers}: this machine has {cores} cores (a bigger cluster: --ray-address)")
     if args.max_hours is not None and not args.max_hours > 0:
         raise CliError(f"--max-hours must be > 0, got {args.max_hours}")
     if (args.critic_warmup or 0) < 0:
@@ -725,8 +785,6 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
         seed = cfg["seed"] if args.seed is None else args.seed
         iterations = cfg["max_iterations"] if args.iterations is None else args.iterations
         meta = {"skill": args.skill, "seed": seed, "train": cfg, "sessions": []}
-        if args.force:
-            _clear_run_files(out)
     else:
         if not (resume / CHECKPOINT).is_file():
             raise CliError(f"cannot resume: {resume / CHECKPOINT} does not exist")
@@ -737,8 +795,6 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
                            f"(sb-train {kind} {meta['skill']} --resume {resume})")
         if out.resolve() != resume.resolve():
             _check_new_out(out, args.force)
-            if args.force:
-                _clear_run_files(out)
         # The saved config is the source of truth: flags may repeat it; changing it needs --change.
         cfg = _requested_config(meta["train"], args)
         changes = _changes(meta["train"], cfg)
@@ -768,27 +824,44 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
     workers = getattr(args, "workers", None) or 0
     if workers:
         session["workers"] = workers
-    env, rsl_env, runner = _build(args.skill, cfg, seed, args.threads, getattr(args, "skills_dir", None), out,
-                                  workers=workers, ray_address=getattr(args, "ray_address", None))
+    # --force replaces an earlier run only once the new one is built: until then its files are set
+    # aside in the folder and put back if anything is refused.
+    replacing = args.force and (resume is None or out.resolve() != resume.resolve())
+    aside = _set_aside(out) if replacing else None
+    try:
+        env, rsl_env, runner = _build(args.skill, cfg, seed, args.threads, getattr(args, "skills_dir", None), out,
+                                      workers=workers, ray_address=getattr(args, "ray_address", None))
+    except BaseException:
+        _put_back(aside, out)
+        raise
     try:
         return _train_with(args, out, resume, meta, session, cfg, seed, iterations, env, rsl_env, runner, stop,
-                           torch, tqdm)
+                           torch, tqdm, aside)
     finally:
         if hasattr(rsl_env, "close"):
             rsl_env.close()  # the Ray workers (and a local Ray instance that sb-train started)
 
 
-def _train_with(args, out, resume, meta, session, cfg, seed, iterations, env, rsl_env, runner, stop, torch, tqdm):
+def _train_with(args, out, resume, meta, session, cfg, seed, iterations, env, rsl_env, runner, stop, torch, tqdm,
+                aside=None):
     out.mkdir(parents=True, exist_ok=True)
     runner.logger.log_dir = str(out / "tensorboard")
     env_steps, wall0, start_it = 0, 0.0, 0
-    if args.init_from and not _is_residual(cfg):  # a residual run's --init-from is its frozen base
-        warm_start(runner.alg.actor, Path(args.init_from), env)
+    try:
+        if args.init_from and not _is_residual(cfg):  # a residual run's --init-from is its frozen base
+            warm_start(runner.alg.actor, Path(args.init_from), env)
+        if resume is not None:
+            try:
+                infos = runner.load(str(resume / CHECKPOINT))
+            except Exception as e:  # noqa: BLE001 - torch raises many kinds; the message says which
+                raise CliError(f"cannot resume from {resume / CHECKPOINT}: {str(e).splitlines()[0]}") from None
+            _check_finite_actor(runner, resume / CHECKPOINT)
+    except BaseException:
+        _put_back(aside, out)
+        raise
+    if aside is not None:  # the new run stands: what it replaces goes
+        shutil.rmtree(aside)
     if resume is not None:
-        try:
-            infos = runner.load(str(resume / CHECKPOINT))
-        except Exception as e:  # noqa: BLE001 - torch raises many kinds; the message says which
-            raise CliError(f"cannot resume from {resume / CHECKPOINT}: {str(e).splitlines()[0]}") from None
         env_steps, wall0 = int(infos["env_steps"]), float(infos["wall_s"])
         start_it = runner.current_learning_iteration + 1
         if iterations is None:
@@ -857,7 +930,7 @@ class LearningCurve:
     """sb-eval's accuracy of the current actor every `interval` iterations, on one fixed evaluation
     seed (the config's `eval` section), into <run>/eval.csv and eval_curve.png: accuracy against
     env steps, read rather than reconstructed. The seed is one checkpoints are selected on; report
-    on others (docs/results.md)."""
+    on others."""
 
     def __init__(self, out: Path, env, spec: dict, threads: int | None):
         self.out, self.env, self.threads = out, env, threads or 1
@@ -927,7 +1000,7 @@ class _IterationHook:
         self.end_it, self.env_steps, self.wall0 = start_it + iterations, env_steps, wall0
         self.last_it = start_it - 1
         # Control steps: all workers' envs, each PPO step `hold` of them (rsl.BlendingEnv).
-        self.steps_per_iter = cfg["num_steps_per_env"] * runner.env.num_envs * cfg.get("hold", 1)
+        self.steps_per_iter = cfg["num_steps_per_env"] * runner.env.num_envs * cfg["actor"].get("hold", 1)
         self.deadline = time.time() + args.max_hours * 3600 if args.max_hours else None
         self.t_start = time.time()
         # Critic warm-up: a warm-started actor meets a fresh critic whose first value estimates are
@@ -938,7 +1011,7 @@ class _IterationHook:
         runner.alg.actor.requires_grad_(start_it >= self.warmup_end)
         # Its observation normaliser too: refined by the warm-up's rollouts, it moved a warm-started
         # reaching policy's statistics by up to 0.08 in 100 iterations, and what a frozen actor
-        # does with them (session 29: the BoxPush script over it, 0.0474 → 0.0559 m on seed 1).
+        # does with them (the BoxPush script over it: 0.0474 → 0.0559 m on seed 1).
         self.actor_norm = getattr(runner.alg.actor, "obs_normalizer", None)
         self.norm_until = getattr(self.actor_norm, "until", None)
         if start_it < self.warmup_end and hasattr(self.actor_norm, "until"):
@@ -1086,7 +1159,7 @@ def average_actors(loaded: list[dict]) -> dict:
     """The last checkpoint with its actor's floating-point tensors (weights, observation
     normaliser) replaced by their mean over all of them. PPO's late checkpoints swing between
     neighbouring compromises (one tracks vx better, the next vy); the mean of a few is a smoother
-    policy than any one of them (measured: checkpoints/README.md, session 15)."""
+    policy than any one of them (measured on walking's command grid)."""
     import torch
 
     actors = [c["actor_state_dict"] for c in loaded]
@@ -1117,11 +1190,12 @@ def export_checkpoint(run: Path, checkpoint: Path | None = None, dest: Path | No
     cfg = meta["train"]
     cfg["num_envs"] = 2
     cfg.pop("legs_on_walking", None)  # a training-time driver of the legs; the actor is all an export needs
-    env, _, runner = _build(meta["skill"], cfg, meta["seed"], 1, run_dir=run if cfg.get("in_task") else None)
+    env, _, runner = _build(meta["skill"], cfg, meta["seed"], 1, run_dir=run if cfg.get("in_task") else None, root=run)
     try:
         each = [torch.load(p, weights_only=False, map_location="cpu") for p in paths]
         loaded = average_actors(each) if len(each) > 1 else each[0]
         runner.alg.load(loaded, None, True)
+        _check_finite_actor(runner, checkpoint)
     except CliError:
         raise
     except Exception as e:  # noqa: BLE001 - torch raises many kinds; the message says which

@@ -10,6 +10,7 @@ use sb_sim::envs::{obs_layout, EnvKind};
 
 use crate::feedback::Feedback;
 use crate::gate::Gate;
+use crate::hold::Hold;
 use crate::memory::Memory;
 use crate::mirror::{EpisodeMirror, MirrorRule};
 use crate::policy::{Policy, PolicyError};
@@ -157,6 +158,8 @@ pub struct BlendedPolicy {
     pub memory: Option<Memory>,
     /// The gate over one skill's subgoal candidates (`blend.gate`), if it has one.
     pub gate: Option<Gate>,
+    /// Decisions every k control steps (`blend.hold` > 1), if so trained.
+    pub hold: Option<Hold>,
     /// Width of the task observation (the network reads any feedback and memory after it).
     obs_dim: usize,
 }
@@ -236,8 +239,12 @@ impl BlendedPolicy {
                 )));
             }
         }
+        let hold = match meta.hold {
+            1 => None,
+            k => Some(Hold::new(task()?, k).map_err(sidecar)?),
+        };
         let skill_names = meta.skills.iter().map(|s| s.name.clone()).collect();
-        Ok(Self { net, blender, skill_names, mirror, feedback, memory, gate, obs_dim })
+        Ok(Self { net, blender, skill_names, mirror, feedback, memory, gate, hold, obs_dim })
     }
 
     /// Width of the task observation it acts on.
@@ -296,6 +303,9 @@ impl BlendedPolicy {
                 self.net.act(net_in, batch, raw);
                 gate.apply(raw, batch, od, out_rows);
             }
+        }
+        if let Some(hold) = &self.hold {
+            hold.apply(obs, batch, out_rows);
         }
         let BlendTrace { weights, subgoals } = trace;
         let trace = BlendTrace { weights: &mut *weights, subgoals: &mut *subgoals };

@@ -4,7 +4,7 @@
 //!
 //! Why: a network without memory must read a script's phase from the observation alone. BoxPush's
 //! script side-steps, stands, then pushes, and its push latches once the hand is behind the cube;
-//! a memoryless network averages over the phases (assets/policies/box_push/results.md). Its own
+//! a memoryless network averages over the phases (docs/scripted-blenders.md, "Imitating the BoxPush script"). Its own
 //! last weights and subgoals tell it which phase it was in.
 //!
 //! Each rollout is a row of the batch, the same rollout in the same row at every call. An episode's

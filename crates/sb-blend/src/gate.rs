@@ -6,7 +6,8 @@
 //! Why: BoxPush's script switches its reaching target between modes (the pushing hand × behind
 //! the cube / over it / approaching, or no push). A network fitted to it draws a ramp across each
 //! switch, and a ramp costs what the blender loses against its script; a gate that learns the
-//! modes can switch (docs/scripted-blenders.md, session 26). `python/skillblender/blend.py`
+//! modes can switch (docs/scripted-blenders.md, "Imitating the BoxPush script").
+//! `python/skillblender/blend.py`
 //! (`apply_gate`) is the training side; tests/test_memory.py pins the two together.
 
 use crate::policy::{BlendSkillMeta, GateMeta};

@@ -20,6 +20,7 @@ pub mod blend;
 pub mod eval;
 pub mod feedback;
 pub mod gate;
+pub mod hold;
 pub mod mcap_log;
 pub mod memory;
 pub mod mirror;

@@ -6,7 +6,7 @@
 //! near the table's edge is pushed to a goal shifted forward), and runs its phases on a clock
 //! (side-step, stand, push). A network that sees only the present cannot tell the aim once the
 //! cube has moved, nor the phase; the script's push mode was found in 83 % of states without
-//! the memory and 86 % with it (docs/scripted-blenders.md, session 26).
+//! the memory and 86 % with it (docs/scripted-blenders.md, "Imitating the BoxPush script").
 //!
 //! Each rollout is a row of the batch, the same rollout in the same row at every call. An
 //! episode's first step is told by the gait clock (`crate::mirror::first_step`), as the mirror and

@@ -2,8 +2,8 @@
 //! some episodes, the mirror image of its world, and whose actions are mirrored back.
 //!
 //! Why: the robot and BoxPush's scene are left–right symmetric, the reaching skill is not: it
-//! pushes with its left hand far better than with its right (docs/scripted-blenders.md, session
-//! 22). A push to the left (+y) seen in the mirror is a push to the right, which the left hand
+//! pushes with its left hand far better than with its right (docs/scripted-blenders.md, "box_push:
+//! known failure modes"). A push to the left (+y) seen in the mirror is a push to the right, which the left hand
 //! makes. The mirror is the reflection about the world's x–z plane: y flips, the hands swap, the
 //! gait clock moves half a cycle (the other foot leads), the joints mirror
 //! ([`sb_sim::h1::mirror_joints`]), roll and yaw change sign.

@@ -61,6 +61,14 @@ pub struct BlendMeta {
     /// One skill's subgoal is a gated mix of per-mode candidates (crate::gate); none if absent.
     #[serde(default)]
     pub gate: Option<GateMeta>,
+    /// The blender decides every `hold` control steps and its output is held in between
+    /// (crate::hold; trained so by `sb-train task`); 1 if absent.
+    #[serde(default = "one_step")]
+    pub hold: usize,
+}
+
+fn one_step() -> usize {
+    1
 }
 
 /// `blend.memory`: the network reads [the task goal block at the episode's first step | the

@@ -64,7 +64,7 @@ const PUSH_MAX_STEP: f32 = 0.25;
 /// The pushing hand's target sits this far beyond the push line, away from the robot (m): a
 /// standing hand sweeps in an arc about its shoulder and drags the cube towards the robot, off the
 /// table's near edge, where the cube starts 0–0.1 m from it. The bias fades as the cube comes
-/// within `PUSH_X_BIAS_FADE` of its goal's x, and turns the other way past it (since session 22:
+/// within `PUSH_X_BIAS_FADE` of its goal's x, and turns the other way past it (with a fixed bias,
 /// cubes slid 0.1–0.3 m past their goals in x).
 const PUSH_X_BIAS: f32 = 0.04;
 const PUSH_X_BIAS_FADE: f32 = 0.05;
@@ -84,10 +84,10 @@ const PUSH_WALK_GAIN: f32 = 1.5;
 /// A push to the left (+y, the right hand's) runs as the mirror image of a push to the right: the
 /// script and both skills see the mirrored observation ([`EpisodeMirror`]), and the joints get
 /// the mirrored action. The robot and the scene are symmetric; the reaching
-/// skill is not: it pushes with its left hand far better than with its right (session 20). So
+/// skill is not: it pushes with its left hand far better than with its right. So
 /// every push is one the strong hand makes. In `bench/box_push_compose.py` (100 rollouts, seeds
 /// 1 / 2) the mirror takes the script from 0.0669 / 0.0580 to 0.0588 / 0.0543 m; with
-/// `PUSH_EDGE_MARGIN` as well, 0.0516 / 0.0493 (docs/scripted-blenders.md, session 22).
+/// `PUSH_EDGE_MARGIN` as well, 0.0516 / 0.0493 (docs/scripted-blenders.md, "box_push").
 const PUSH_MIRROR_LEFT: bool = true;
 /// A cube whose centre starts within `PUSH_EDGE_MARGIN` of the table's near edge is pushed
 /// towards a goal `PUSH_EDGE_SHIFT` further forward (m). A sideways push drags the cube towards the
@@ -136,7 +136,7 @@ struct Approach {
 
 /// BoxPush: what the script's push did at a step. The reaching subgoal jumps where the mode
 /// changes, so a learned blender that imitates the script learns the mode as well (a gate over
-/// one subgoal per mode) and can switch as sharply (docs/scripted-blenders.md, session 26).
+/// one subgoal per mode) and can switch as sharply (docs/scripted-blenders.md, "Imitating the BoxPush script").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PushMode {
     /// The pushing hand (0 left, 1 right) is behind the cube and drives it to its goal.

@@ -477,7 +477,7 @@ impl ScriptedBlender {
     /// BoxPush: each row's push mode at the last `act` (uint8, one per row; `push_mode_count`
     /// of them): 3 × hand (0 left, 1 right) + (0 behind the cube, 1 over it, 2 approaching), or
     /// `push_mode_count − 1` for no push. In the frame the script saw: a label for a learned
-    /// blender's gate (docs/scripted-blenders.md, session 26).
+    /// blender's gate (docs/scripted-blenders.md, "Imitating the BoxPush script").
     fn push_modes<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<u8>> {
         PyArray1::from_vec(py, self.inner.push_modes())
     }

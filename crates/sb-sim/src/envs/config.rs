@@ -76,7 +76,7 @@ pub struct EnvConfig {
     /// wrist's link against the way to the target (from where the wrist is when the target
     /// changes), of U[0, `wrist_load_n`] newtons. A hand that pushes a cube meets such a force,
     /// and a reaching trained on free air pushed worse the more it trained; the fork trained with
-    /// a load (session 29) pushed no better (docs/scripted-blenders.md). 0 by default.
+    /// a load pushed no better (docs/scripted-blenders.md). 0 by default.
     pub wrist_load_prob: f32,
     pub wrist_load_n: f32,
     /// Privileged (critic) frames stacked.

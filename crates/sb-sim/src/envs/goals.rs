@@ -58,7 +58,7 @@ pub struct CommandRanges {
     /// that the committed runs resume on the band they trained on. And how far across its rest
     /// place (towards the midline, m) a band target may lie (−`REACH_Y_OUTWARD.0` by default):
     /// BoxPush's long pushes end the pushing hand up to 0.4 m across, where the default band
-    /// never goes past 0.09 m beyond the midline (session 29).
+    /// never goes past 0.09 m beyond the midline.
     pub reach_table_x_max: f32,
     pub reach_table_lean: f32,
     pub reach_table_y_across: f32,

@@ -266,6 +266,14 @@ pub fn wrist_pos_fine(c: &Ctx) -> f32 {
     wrist_error(c).map_or(0.0, |e| (-20.0 * e).exp())
 }
 
+/// **Addition (not in the official set), tasks:** 1 per second alive. Why: a task reward that is
+/// small far from the target (exp(−4·1 m) ≈ 0.02) makes a fall cost almost nothing, and the
+/// blender learns to lunge at the target and fall; the official blender outgrows that with
+/// 3.7·10⁹ samples, ours must see the cost (docs/deviations.md).
+pub fn alive(_: &Ctx) -> f32 {
+    1.0
+}
+
 /// The length scales (m) of the task rewards' multi-scale terms: the approach (25 cm), the
 /// reach (5 cm) and the metric's own range (1 cm).
 pub const MULTISCALE_M: [f32; 3] = [0.25, 0.05, 0.01];

@@ -19,7 +19,7 @@ const REWARDS: &[RewardTerm] = &[
     term("tracking_lin_vel", 2.4, r::tracking_lin_vel),
     // **Addition** (since walking iteration 22,401): the gait-cycle mean against the command.
     term("tracking_lin_vel_cycle", 1.5, r::tracking_lin_vel_cycle),
-    // **Additions** (session 19): the stride's sway about that mean (off; the run `walk_sway4`
+    // **Additions** (since walking iteration 26,100): the stride's sway about that mean (off; `walk_sway4`
     // tried 4.0), and the instantaneous vy against the command, sharply.
     term("base_sway", 0.0, r::base_sway),
     term("tracking_vy_sharp", 3.0, r::tracking_vy_sharp),

@@ -13,6 +13,7 @@ const REWARDS: &[RewardTerm] = &[
     term("box_pos", 5.0, r::box_pos),
     term("wrist_box_distance", 5.0, r::wrist_box_distance),
     term("box_pos_multiscale", 0.0, r::box_pos_multiscale),
+    term("alive", 0.0, r::alive),
 ];
 
 /// The cube starts at the near edge of the table, centred ±0.3 m; its goal up to 0.1 m further

@@ -9,7 +9,7 @@ use crate::{Pose, Result, Vector, World};
 use super::super::context::Ctx;
 use super::super::goals::{Anchors, CommandRanges, Goal};
 use super::super::metrics::{self, Metric};
-use super::super::rewards::{mean_abs, multiscale, RewardTerm};
+use super::super::rewards::{alive, mean_abs, multiscale, RewardTerm};
 use super::super::rng::Rng;
 use super::super::spec::{term, EnvSpec, EvalProtocol, TaskSpec};
 
@@ -79,6 +79,7 @@ const REWARDS: &[RewardTerm] = &[
     term("wrist_button_distance", 5.0, wrist_button_distance),
     term("right_arm_default", 0.5, right_arm_default),
     term("wrist_button_multiscale", 0.0, wrist_button_multiscale),
+    term("alive", 0.0, alive),
 ];
 
 pub const SPEC: TaskSpec = TaskSpec {

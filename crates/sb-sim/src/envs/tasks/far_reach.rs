@@ -16,6 +16,7 @@ const REWARDS: &[RewardTerm] = &[
     term("wrist_pos", 5.0, r::wrist_pos),
     term("wrist_pos_fine", 0.0, r::wrist_pos_fine),
     term("wrist_pos_multiscale", 0.0, r::wrist_pos_multiscale),
+    term("alive", 0.0, r::alive),
 ];
 
 /// Open floor and a marker for each wrist target (drawn only).
