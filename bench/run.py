@@ -218,6 +218,55 @@ def ppo_section(iterations):
     return lines, {"ppo_iteration_s": statistics.median(total)}
 
 
+# The blender's config before the RL recipe (noise on the 19 blended joints, torch skills with
+# gradients, one decision per control step), measured beside the recipe.
+JOINT_NOISE = ("actor.class_name=skillblender.hierarchical:BlendedModel", "actor.hold=1",
+               "actor.distribution_cfg.init_std=1.0")
+
+
+def blender_section(iterations):
+    """A far_reach blender PPO iteration on one core, today's recipe against the joint-noise config,
+    beside sb-eval's rate on the same env and core and the h1_reaching skill iteration."""
+    import ppo_split
+
+    rows = [("h1_reaching skill (default config)", ppo_split.run("h1_reaching", iterations, 1)),
+            ("far_reach blender, joint noise (BlendedModel, torch skills)", ppo_split.run("far_reach", iterations, 1,
+                                                                                        JOINT_NOISE)),
+            ("far_reach blender, output noise, hold 1", ppo_split.run("far_reach", iterations, 1, ("actor.hold=1",))),
+            ("far_reach blender, the recipe (output noise, hold 5)", ppo_split.run("far_reach", iterations, 1))]
+    import tempfile
+
+    evals = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for _ in range(3):
+            subprocess.run([os.path.join(REPO, "target", "release", "sb-eval"), "--task", "far_reach", "--rollouts",
+                            "64", "--threads", "1", "--json", os.path.join(tmp, "m.json")], capture_output=True,
+                           check=True)
+            m = json.loads(open(os.path.join(tmp, "m.json")).read())
+            evals.append(m["env_steps"] / m["wall_s"])
+    sb_eval = statistics.median(evals)
+    lines = ["## Blender training throughput (far_reach, one core)", "",
+             "256 envs × 24 PPO steps per iteration, 1 sim thread, 1 torch thread; a PPO step is `hold` control "
+             f"steps. sb-eval: `sb-eval --task far_reach --rollouts 64 --threads 1`, {sb_eval:,.0f} env steps/s "
+             "(median of 3, Rust inference of the shipped blender).", "",
+             "| config | simulation | skills | policy forward | update | env steps/s | vs joint noise | vs sb-eval |",
+             "|---|---|---|---|---|---|---|---|"]
+    rates = {}
+    for name, r in rows:
+        total = statistics.median([a + b + c + d for a, b, c, d in
+                                   zip(r["simulation_s"], r["skills_s"], r["policy_forward_s"], r["update_s"])])
+        rates[name] = r["env_steps"] / total
+    base = rates[rows[1][0]]
+    for name, r in rows:
+        parts = " | ".join(f"{statistics.median(r[k]):.2f} s" for k in ("simulation_s", "skills_s", "policy_forward_s",
+                                                                         "update_s"))
+        lines.append(f"| {name} | {parts} | {rates[name]:,.0f} | {rates[name] / base:.2f}× | "
+                     f"{rates[name] / sb_eval:.2f}× |")
+    recipe = rates[rows[3][0]]
+    return lines, {"blender_steps_per_s": recipe, "blender_vs_joint_noise": recipe / base,
+                   "blender_vs_sb_eval": recipe / sb_eval}
+
+
 def ray_section(iterations):
     import ray_overhead
 
@@ -311,7 +360,7 @@ def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--quick", action="store_true", help="fewer repeats and shorter runs (a smoke test, noisy)")
     p.add_argument("--out", default=os.path.join(REPO, "docs", "performance.md"))
-    p.add_argument("--only", help="comma-separated sections: sim,patch,env,ppo,ray,inference,eval,growth")
+    p.add_argument("--only", help="comma-separated sections: sim,patch,env,ppo,blender,ray,inference,eval,growth")
     a = p.parse_args()
     reps, secs = (2, 0.5) if a.quick else (5, 1.5)
     only = set(a.only.split(",")) if a.only else {"sim", "patch", "env", "ppo", "ray", "inference", "eval", "growth"}
@@ -320,7 +369,8 @@ def main():
     sections, headline = [], {}
     png = os.path.join(os.path.dirname(a.out), "performance-growth.png")
     steps = [("sim", lambda: sim_section(reps, secs)), ("patch", lambda: patch_section(3 if not a.quick else 1, secs, 3 if not a.quick else 1)), ("env", lambda: env_section(5 if not a.quick else 1, 5 if not a.quick else 1)),
-             ("ppo", lambda: ppo_section(5 if not a.quick else 1)), ("ray", lambda: ray_section(5 if not a.quick else 1)),
+             ("ppo", lambda: ppo_section(5 if not a.quick else 1)),
+             ("blender", lambda: blender_section(5 if not a.quick else 1)), ("ray", lambda: ray_section(5 if not a.quick else 1)),
              ("inference", lambda: inference_section(7 if not a.quick else 2)),
              ("eval", lambda: sb_eval_section(3 if not a.quick else 1)), ("growth", lambda: growth_section(3 if not a.quick else 1, 1.0 if not a.quick else 0.3, png))]
     for name, fn in steps:

@@ -3,9 +3,8 @@ the torch blend does (`blend.blend_torch`, the differentiable one that export an
 and `hold` turns k control steps into one high-level transition."""
 import numpy as np
 import pytest
-import torch
-
 import skillblender as sb
+import torch
 from skillblender import _native
 from skillblender.blend import blend_torch
 from skillblender.hierarchical import frozen_skills

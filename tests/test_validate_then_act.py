@@ -8,9 +8,8 @@ import shutil
 
 import pytest
 import torch
-from test_reliability import FAST, assert_one_line_error, cli
-
 from skillblender.train import main as sb_train
+from test_reliability import FAST, assert_one_line_error, cli
 
 
 def files(d):

@@ -82,9 +82,8 @@ impl VecEnv {
             PyKeyError::new_err(format!("unknown env `{name}` (known: {})", envs::list_envs().join(", ")))
         })?;
         let mut cfg = EnvConfig::for_env(kind);
-        for (k, v) in overrides.unwrap_or_default() {
-            cfg.set(&k, v).map_err(to_py)?;
-        }
+        let overrides = overrides.unwrap_or_default();
+        cfg.apply(overrides.iter().map(|(k, v)| (k.as_str(), *v))).map_err(to_py)?;
         let model = RobotModel::load(&urdf).map_err(to_py)?;
         let inner = py.detach(|| envs::VecEnv::new(&model, kind, &cfg, num_envs, seed, threads)).map_err(to_py)?;
         let n = inner.num_envs();
@@ -707,7 +706,11 @@ impl SkillBlend {
         for dir in &skills {
             let policy = sb_blend::Policy::load(dir).map_err(|e| PyValueError::new_err(e.to_string()))?;
             let Some(EnvKind::Skill(skill)) = EnvKind::from_name(&policy.meta.env) else {
-                return Err(PyValueError::new_err(format!("{}: not a skill policy (env {})", dir.display(), policy.meta.env)));
+                return Err(PyValueError::new_err(format!(
+                    "{}: not a skill policy (env {})",
+                    dir.display(),
+                    policy.meta.env
+                )));
             };
             if policy.meta.action_dim != h1::NUM_JOINTS || policy.meta.obs_dim < skill.goal_dim() {
                 return Err(PyValueError::new_err(format!("{}: does not fit a blend", dir.display())));
@@ -755,7 +758,13 @@ impl SkillBlend {
         let (mut weights, mut subgoals) = (vec![0.0; batch * k * j], vec![0.0; batch * ng]);
         let blender = &self.inner;
         py.detach(|| {
-            blender.compose(o, x, batch, &mut actions, sb_blend::BlendTrace { weights: &mut weights, subgoals: &mut subgoals })
+            blender.compose(
+                o,
+                x,
+                batch,
+                &mut actions,
+                sb_blend::BlendTrace { weights: &mut weights, subgoals: &mut subgoals },
+            )
         });
         Array2::from_shape_vec((batch, j), actions)
             .map_err(|e| PyValueError::new_err(e.to_string()))

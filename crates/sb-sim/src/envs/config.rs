@@ -257,6 +257,20 @@ impl EnvConfig {
         Ok(())
     }
 
+    /// Applies a set of overrides as a whole: in the order of [`EnvConfig::KEYS`] (a range's low
+    /// end before its high end), reward scales last, whatever order they come in, then
+    /// [`EnvConfig::validate`]. So `goal_period_s=3, goal_period_max_s=2` is refused every time,
+    /// not in some orders only.
+    pub fn apply<'a>(&mut self, overrides: impl IntoIterator<Item = (&'a str, f64)>) -> Result<()> {
+        let mut all: Vec<(&str, f64)> = overrides.into_iter().collect();
+        let rank = |k: &str| Self::KEYS.iter().position(|n| *n == k).unwrap_or(Self::KEYS.len());
+        all.sort_by(|a, b| rank(a.0).cmp(&rank(b.0)).then(a.0.cmp(b.0)));
+        for (k, v) in all {
+            self.set(k, v)?;
+        }
+        self.validate()
+    }
+
     /// Checks the settings as a whole (after every override is applied, so their order does
     /// not matter).
     pub fn validate(&self) -> Result<()> {
