@@ -232,3 +232,27 @@ def test_the_box_push_script_reports_its_push_mode_per_row():
     seen = np.concatenate(seen)
     # Hands approach, then get behind their cubes and push.
     assert {0, 2} <= set(seen.tolist()) or {3, 5} <= set(seen.tolist())
+
+
+@pytest.mark.parametrize("variant, skills, outputs", [("ppo", None, 19), ("scalar", ["h1_walking", "h1_reaching"], 9 + 2),
+                                                       ("no_locomotion", ["h1_reaching"], 6 + 19),
+                                                       ("no_manipulation", ["h1_walking"], 3 + 19)])
+def test_each_tables_variant_trains_exports_and_evaluates(tmp_path, variant, skills, outputs):
+    from skillblender.evaluation import evaluate
+
+    out = tmp_path / variant
+    train_main(["task", "far_reach", "--variant", variant, "--out", str(out), "--iterations", "1", "--num-envs", "4",
+                "--threads", "1", "--torch-threads", "1", "--set", "eval.interval=0"])
+    meta = json.loads((out / "policy" / "policy.json").read_text())
+    assert json.loads((out / "config.json").read_text())["train"]["variant"] == variant
+    assert meta["action_dim"] == outputs
+    assert [s["name"] for s in meta.get("blend", {}).get("skills", [])] == (skills or [])
+    m = evaluate("far_reach", out / "policy", rollouts=1, seed=1, threads=1)
+    assert m["rollouts"] == 1
+
+
+def test_an_unknown_variant_is_one_line(tmp_path, capsys):
+    with pytest.raises(SystemExit) as e:
+        train_main(["task", "far_reach", "--variant", "exbodyy", "--out", str(tmp_path / "r")])
+    assert e.value.code == 2 and "unknown variant" in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()

@@ -91,17 +91,24 @@ BLENDER = {
         "per_joint": True,
         "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 0.5, "std_type": "scalar"},
         "hold": 5,
+        # Jump start: the network starts out carrying the task goal values that the task's spec
+        # names (`goal_passthrough`) into that skill's subgoal (train.jump_start).
+        "goal_passthrough": False,
     },
     "algorithm": {"gamma": 0.97, "lam": 0.95},
     "eval": {"interval": 50},
 }
-# Where a task's script takes a skill's subgoal straight from the task goal (or from it plus an
-# offset): `python -m skillblender.distill --goal-passthrough` starts the network carrying those
-# observation values into that subgoal (hierarchical.init_goal_passthrough). FarReach's reaching
-# subgoal is its goal block (wrist − target); BoxPush's is wrist − cube (its goal values 3:9) minus
-# the push's offset from the cube.
-GOAL_PASSTHROUGH = {"far_reach": {"skill": "h1_reaching", "goal": [0, 6]},
-                    "box_push": {"skill": "h1_reaching", "goal": [3, 9]}}
+# Where a task's goal values already are a skill's subgoal, from the task's Rust spec
+# (`goal_passthrough`): FarReach's goal block is reaching's (wrist − target), BoxPush's values 3:9
+# are wrist − cube, ButtonPress's the left wrist − button. A blender can start out carrying them into
+# that subgoal (hierarchical.init_goal_passthrough): `distill --goal-passthrough`, and the RL
+# recipe's jump start (`actor.goal_passthrough`).
+def goal_passthrough(task: str) -> dict | None:
+    p = env_spec(task).get("goal_passthrough")
+    return None if p is None else {"skill": p[0], "goal": [p[1], p[2]]}
+
+
+GOAL_PASSTHROUGH = {t: g for t in list_envs() if env_spec(t)["kind"] == "task" and (g := goal_passthrough(t))}
 
 # A gated subgoal per task whose script reports its mode (`ScriptedBlender.push_modes`): which
 # skill's subgoal the gate switches (skillblender.blend.apply_gate; `distill --gate`).
@@ -115,10 +122,19 @@ GATED_SKILL = {"box_push": "h1_reaching"}
 TASK_SETTINGS: dict[str, dict] = {"box_push": {"mirror": "left_pushes"}}
 
 
+class Replace:
+    """In a config overlay: this value replaces the base's section instead of merging into it."""
+
+    def __init__(self, value: dict):
+        self.value = value
+
+
 def _merge(base: dict, extra: dict) -> dict:
     out = copy.deepcopy(base)
     for k, v in extra.items():
-        if isinstance(v, dict) and isinstance(out.get(k), dict):
+        if isinstance(v, Replace):
+            out[k] = copy.deepcopy(v.value)
+        elif isinstance(v, dict) and isinstance(out.get(k), dict):
             out[k] = _merge(out[k], v)
         else:
             out[k] = copy.deepcopy(v)
@@ -132,13 +148,42 @@ TASKS: dict[str, dict] = {
 }
 
 
-def train_config(name: str) -> dict:
-    """The full rsl-rl runner config of a skill or a task."""
+# The rows of the paper's Tables 1 and 2 (`sb-train task <t> --variant NAME`): the task's env,
+# reward, evaluation and (where they blend) frozen skills as the recipe, one difference each.
+VARIANTS: dict[str, dict] = {
+    # A flat actor-critic: the task observation (goal, clock, proprioception) in, the 19 joint
+    # actions out, one decision per control step; the skills' PPO settings.
+    "ppo": {"actor": Replace(BASE["actor"]), "algorithm": {"gamma": BASE["algorithm"]["gamma"], "lam": 0.95}},
+    # One weight per skill, broadcast to every joint.
+    "scalar": {"actor": {"per_joint": False}},
+    # The blender over one of the two skills.
+    "no_locomotion": {"blend_skills": ["h1_reaching"]},
+    "no_manipulation": {"blend_skills": ["h1_walking"]},
+}
+
+
+def train_config(name: str, variant: str | None = None) -> dict:
+    """The full rsl-rl runner config of a skill or a task (a task's `variant`: a Tables row)."""
     if name in SKILLS:
+        if variant:
+            raise KeyError(f"variants are rows of the task tables; {name} is a skill")
         return _merge(BASE, SKILLS[name])
     if name in TASKS:
-        return _merge(BASE, TASKS[name])
+        cfg = _merge(BASE, TASKS[name])
+        if variant:
+            if variant not in VARIANTS:
+                raise KeyError(f"unknown variant {variant!r} (known: {', '.join(VARIANTS)})")
+            cfg = _merge(cfg, {**VARIANTS[variant], "variant": variant})
+        return cfg
     raise KeyError(f"no training config for {name!r} (known: {', '.join([*SKILLS, *TASKS])})")
+
+
+def blends(cfg: dict) -> bool:
+    """Whether a task config's actor is a blender over frozen skills (not the flat PPO row)."""
+    from .residual import CLASS_NAME
+
+    name = cfg["actor"]["class_name"]
+    return name.endswith((":BlendedModel", ":BlenderOutputModel")) or name == CLASS_NAME
 
 
 def is_task(name: str) -> bool:

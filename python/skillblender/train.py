@@ -148,7 +148,7 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
     runner get them resolved."""
     import torch
 
-    from .configs import is_task
+    from .configs import blends, is_task
     from .paths import policies_dir
 
     runner_class = _runner_class()
@@ -204,12 +204,15 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
             env = EpisodeMemory(env, **cfg["memory"])
         except (AttributeError, TypeError, ValueError) as e:  # a skill env, a task without a gait clock, bad keys
             raise CliError(f"memory: {e}") from None
-    if is_task(name) and "skills" not in cfg["actor"]:
+    if is_task(name) and blends(cfg) and "skills" not in cfg["actor"]:
         # A new blender run copies its frozen skills into the run: resuming or exporting it later
         # uses exactly these, whatever happens to assets/policies meanwhile.
         source = Path(skills_dir) if skills_dir else policies_dir()
+        names = cfg.get("blend_skills") or env.task_skills
+        if not set(names) <= set(env.task_skills):
+            raise CliError(f"blend_skills {', '.join(names)}: {name} blends {', '.join(env.task_skills)}")
         paths = []
-        for s in env.task_skills:
+        for s in names:
             src = source / s
             if not (src / "policy.json").is_file():
                 raise CliError(f"skill policy {src} not found (train it, or pass --skills-dir)")
@@ -229,7 +232,7 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
         if src.resolve() != (run_dir / own).resolve():
             copy_policy(src, run_dir / own)
         legs["policy"] = str(own)
-    cfg = _resolved(cfg, root or run_dir)
+    cfg = _with_passthrough(_resolved(cfg, root or run_dir), name)
     if workers:
         from . import ray_rollouts
         from .teacher import uses_teacher
@@ -270,6 +273,53 @@ def _resolved(cfg: dict, root: Path | None) -> dict:
         paths.append(str(path.resolve()))
     out["actor"]["skills"] = paths
     return out
+
+
+def _with_passthrough(cfg: dict, task: str) -> dict:
+    """The runner's config for `actor.goal_passthrough` (the recipe's jump start): each hidden
+    layer k units wider, k = the task goal values its spec passes into a skill's subgoal."""
+    if "goal_passthrough" not in cfg.get("actor", {}):
+        return cfg
+    from .configs import goal_passthrough
+
+    out = copy.deepcopy(cfg)
+    if out["actor"].pop("goal_passthrough"):
+        spec = goal_passthrough(task)
+        if spec is None:
+            raise CliError(f"actor.goal_passthrough: {task}'s spec passes no goal values into a subgoal")
+        k = spec["goal"][1] - spec["goal"][0]
+        out["actor"]["hidden_dims"] = [h + k for h in out["actor"]["hidden_dims"]]
+    return out
+
+
+def jump_start(runner, rsl_env, task: str, steps: int) -> int:
+    """`actor.goal_passthrough`: the actor's observation normaliser learns the statistics of
+    `steps` PPO steps of its initial policy, then stays frozen, and the network is set to carry the
+    task goal values into the skill's subgoal (hierarchical.init_goal_passthrough). Returns the
+    control steps it took."""
+    import torch
+
+    from .configs import goal_passthrough
+    from .hierarchical import init_goal_passthrough
+
+    actor, spec = runner.alg.actor, goal_passthrough(task)
+    norm = actor.obs_normalizer
+    obs = rsl_env.get_observations()
+    with torch.no_grad():  # not inference mode: the normaliser's buffers are trained with later
+        for _ in range(steps):
+            norm.update(obs["policy"])
+            obs, _, _, _ = rsl_env.step(actor(obs))
+    freeze_normalizer(actor)
+    init_goal_passthrough(actor, spec["skill"], tuple(spec["goal"]))
+    return steps * rsl_env.num_envs * getattr(actor, "hold", 1)
+
+
+def freeze_normalizer(actor) -> None:
+    """The actor's observation normaliser keeps its statistics from now on (a passthrough reads
+    them): `until` is not saved in a checkpoint, so a resumed run calls this again."""
+    norm = actor.obs_normalizer
+    if hasattr(norm, "until"):
+        norm.until = int(norm.count)
 
 
 def _build_in_task(name: str, cfg: dict, seed: int, threads: int | None, run_dir: Path | None, workers: int,
@@ -744,6 +794,8 @@ def _check_args(args) -> None:
     if feedback:
         raise CliError(f"--init-from {args.init_from} reads its own previous output (blend.feedback): PPO does not "
                        "train such blenders")
+    if args.resume and getattr(args, "variant", None):
+        raise CliError("--variant applies to a new run; a resumed run keeps the config it started with")
     if args.resume and getattr(args, "skills_dir", None):
         raise CliError("--skills-dir applies to a new run; a resumed run keeps the skills it started with")
     if args.workers is not None and args.workers < 1:
@@ -772,7 +824,10 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
                "command": list(argv) if argv is not None else sys.argv[1:]}
     if resume is None:
         _check_new_out(out, args.force)
-        cfg = _requested_config(train_config(args.skill), args)
+        try:
+            cfg = _requested_config(train_config(args.skill, getattr(args, "variant", None)), args)
+        except KeyError as e:
+            raise CliError(str(e).strip("'\"")) from None
         if args.init_from and not _is_residual(cfg):
             # A blender with episode memory or a gate trains as it was exported: the env gives the
             # memory, the actor's network the gate's outputs (policy.json's blend section).
@@ -861,6 +916,11 @@ def _train_with(args, out, resume, meta, session, cfg, seed, iterations, env, rs
         raise
     if aside is not None:  # the new run stands: what it replaces goes
         shutil.rmtree(aside)
+    if cfg["actor"].get("goal_passthrough"):
+        if resume is None and not args.init_from:
+            env_steps += jump_start(runner, rsl_env, args.skill, JUMP_START_STEPS)
+        else:
+            freeze_normalizer(runner.alg.actor)
     if resume is not None:
         env_steps, wall0 = int(infos["env_steps"]), float(infos["wall_s"])
         start_it = runner.current_learning_iteration + 1
@@ -926,6 +986,10 @@ EVAL_CURVE = "eval.csv"
 EVAL_COLUMNS = ["iteration", "env_steps", "wall_s", "accuracy", "accuracy_std", "falls", "rollouts", "seed"]
 
 
+# PPO steps of the initial policy whose observations set the normaliser for the jump start.
+JUMP_START_STEPS = 24
+
+
 class LearningCurve:
     """sb-eval's accuracy of the current actor every `interval` iterations, on one fixed evaluation
     seed (the config's `eval` section), into <run>/eval.csv and eval_curve.png: accuracy against
@@ -971,7 +1035,7 @@ def plot_eval_curve(csv_path: Path, png: Path, title: str, until: int | None = N
     if not rows:
         return
     steps = np.array([float(r["env_steps"]) for r in rows]) / 1e6
-    acc = np.array([float(r["accuracy"]) for r in rows])
+    acc = np.array([float(r["accuracy"] or "nan") for r in rows])  # empty: every rollout fell first
     falls = np.array([100 * float(r["falls"]) / max(1, float(r["rollouts"])) for r in rows])
     fig, ax = plt.subplots(figsize=(7, 3.5))
     ax.plot(steps, acc, "o-", color="tab:blue", markersize=3)
@@ -1367,6 +1431,10 @@ def _main(argv) -> int:
     t.add_argument("skill", metavar="task", help=f"task env: {', '.join(TASKS)}")
     _run_args(t, "task")
     t.add_argument("--skills-dir", help="folder holding the frozen skill policies (default: assets/policies)")
+    t.add_argument("--variant", metavar="NAME",
+                   help="a row of the paper's tables instead of the recipe (configs.VARIANTS): ppo (a flat actor, "
+                        "no skills), scalar (one weight per skill), no_locomotion, no_manipulation (one skill); "
+                        "kept in config.json")
     t.add_argument("--init-from", help="start the blender from an exported blender over the same skills (warm "
                                         "start), e.g. a distilled one: python -m skillblender.distill")
     t.add_argument("--residual-on", metavar="SKILL",

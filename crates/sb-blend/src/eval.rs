@@ -18,6 +18,7 @@ use crate::scripted::ScriptedBlender;
 
 /// What drives the env.
 pub enum Controller {
+    /// A policy whose outputs are the joint actions: a skill, or a flat policy on a task.
     Skill(Policy),
     Blend(Box<BlendedPolicy>),
     /// A task's hand-written blender over the frozen skills (`--policy scripted`).
@@ -43,7 +44,20 @@ impl Controller {
                 let skills = skills_dir.map_or_else(|| assets_dir().join("policies"), Path::to_path_buf);
                 Controller::Scripted(ScriptedBlender::load(t, &skills).map_err(|e| e.to_string())?)
             }
-            EnvKind::Task(_) => Controller::Blend(Box::new(BlendedPolicy::load(&dir).map_err(|e| e.to_string())?)),
+            EnvKind::Task(_) => {
+                let policy = Policy::load(&dir).map_err(|e| e.to_string())?;
+                match policy.meta.blend {
+                    Some(_) => Controller::Blend(Box::new(BlendedPolicy::load(&dir).map_err(|e| e.to_string())?)),
+                    // A flat policy on a task (the Tables' PPO row): joint actions from the task observation.
+                    None if policy.meta.action_dim == NUM_JOINTS => Controller::Skill(policy),
+                    None => {
+                        return Err(format!(
+                            "{}: a task policy gives 19 joint actions or has a `blend` section",
+                            dir.display()
+                        ))
+                    }
+                }
+            }
         };
         if controller.env_name() != name {
             return Err(format!("policy {} was trained on {}, not {name}", dir.display(), controller.env_name()));

@@ -394,6 +394,7 @@ fn env_spec<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyDict>> {
         EnvKind::Task(t) => {
             d.set_item("kind", "task")?;
             d.set_item("skills", t.skills().to_vec())?;
+            d.set_item("goal_passthrough", t.goal_passthrough())?;
         }
     }
     Ok(d)

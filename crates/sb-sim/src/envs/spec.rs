@@ -58,6 +58,10 @@ pub struct SkillSpec {
 pub struct TaskSpec {
     pub env: EnvSpec,
     pub skills: &'static [&'static str],
+    /// Task-goal values that are already a skill's subgoal (or its first values): (skill, start,
+    /// end) of the task's goal block. A blender may start out passing them through
+    /// (`sb-train task`'s jump start, python/skillblender/hierarchical.py `init_goal_passthrough`).
+    pub goal_passthrough: Option<(&'static str, usize, usize)>,
 }
 
 pub(crate) const fn term(name: &'static str, scale: f32, f: r::RewardFn) -> RewardTerm {

@@ -39,4 +39,9 @@ impl Task {
     pub fn skills(self) -> &'static [&'static str] {
         self.spec().skills
     }
+
+    /// [`TaskSpec::goal_passthrough`].
+    pub fn goal_passthrough(self) -> Option<(&'static str, usize, usize)> {
+        self.spec().goal_passthrough
+    }
 }

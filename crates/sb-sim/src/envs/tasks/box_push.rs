@@ -106,4 +106,6 @@ pub const SPEC: TaskSpec = TaskSpec {
         },
     },
     skills: &["h1_walking", "h1_reaching"],
+    // Goal values 3..9 are wrist − cube for both wrists: reaching's subgoal to touch the cube.
+    goal_passthrough: Some(("h1_reaching", 3, 9)),
 };
