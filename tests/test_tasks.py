@@ -256,3 +256,14 @@ def test_an_unknown_variant_is_one_line(tmp_path, capsys):
         train_main(["task", "far_reach", "--variant", "exbodyy", "--out", str(tmp_path / "r")])
     assert e.value.code == 2 and "unknown variant" in capsys.readouterr().err
     assert not (tmp_path / "r").exists()
+
+
+def test_a_learning_curve_where_every_rollout_fell_is_written_and_drawn(tmp_path):
+    from skillblender.train import EVAL_COLUMNS, curve_line, plot_eval_curve
+
+    row = {"iteration": 49, "env_steps": 10, "wall_s": "1.0", "accuracy": None, "accuracy_std": None, "falls": 16,
+           "rollouts": 16, "seed": 1}
+    assert "every rollout fell" in curve_line(row)
+    (tmp_path / "eval.csv").write_text(",".join(EVAL_COLUMNS) + "\n49,10,1.0,,,16,16,1\n99,20,2.0,0.5,0.1,2,16,1\n")
+    plot_eval_curve(tmp_path / "eval.csv", tmp_path / "c.png", "t")
+    assert (tmp_path / "c.png").stat().st_size > 0

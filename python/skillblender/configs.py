@@ -89,7 +89,7 @@ BLENDER = {
     "actor": {
         "class_name": "skillblender.hierarchical:BlenderOutputModel",
         "per_joint": True,
-        "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 0.5, "std_type": "scalar"},
+        "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 0.3, "std_type": "scalar"},
         "hold": 5,
         # Jump start: the network starts out carrying the task goal values that the task's spec
         # names (`goal_passthrough`) into that skill's subgoal (train.jump_start).

@@ -1013,11 +1013,19 @@ class LearningCurve:
             m = evaluate(self.env.name, Path(tmp) / "policy", rollouts=self.rollouts, seed=self.seed,
                          threads=self.threads)
         row = {"iteration": it, "env_steps": env_steps, "wall_s": f"{wall:.1f}", "accuracy": m["accuracy"],
-               "accuracy_std": m["accuracy_std"], "falls": m["falls"], "rollouts": m["rollouts"], "seed": self.seed}
+               "accuracy_std": m["accuracy_std"] if m["accuracy"] is not None else None, "falls": m["falls"], "rollouts": m["rollouts"], "seed": self.seed}
         with open(self.out / EVAL_CURVE, "a", newline="") as f:
             csv.DictWriter(f, EVAL_COLUMNS).writerow(row)
         plot_eval_curve(self.out / EVAL_CURVE, self.out / "eval_curve.png", f"{self.env.name}: sb-eval accuracy")
         return row
+
+
+def curve_line(row: dict) -> str:
+    """One learning-curve measurement in words (its accuracy is None when every rollout fell
+    before the metric's first sample)."""
+    acc = "none (every rollout fell first)" if row["accuracy"] is None else f"{row['accuracy']:.4f}"
+    return (f"iteration {row['iteration']}: sb-eval accuracy {acc} on seed {row['seed']}, "
+            f"{row['falls']} of {row['rollouts']} fell")
 
 
 def read_eval_curve(path: Path) -> list[dict]:
@@ -1110,8 +1118,7 @@ class _IterationHook:
             _save(self.runner, self.out, self.env_steps, self.wall, keep=getattr(self.args, "keep_checkpoints", False))
         if self.curve is not None and (it + 1) % self.curve.interval == 0:
             row = self.curve.measure(self.runner, it, self.env_steps, self.wall)
-            self.bar.write(f"iteration {it}: sb-eval accuracy {row['accuracy']:.4f} on seed {self.curve.seed}, "
-                           f"{row['falls']} of {row['rollouts']} fell", file=self.console)
+            self.bar.write(curve_line(row), file=self.console)
         if it + 1 == self.warmup_end:
             self.runner.alg.actor.requires_grad_(True)
             if hasattr(self.actor_norm, "until"):

@@ -9,11 +9,13 @@ use super::super::rewards::{self as r, RewardTerm};
 use super::super::rng::Rng;
 use super::super::spec::{term, EnvSpec, EvalProtocol, TaskSpec};
 
+// The official terms, plus the multi-scale term of the task error and 1 per second alive: the task
+// reward every learned row trains on (docs/rl-blender.md).
 const REWARDS: &[RewardTerm] = &[
     term("box_pos", 5.0, r::box_pos),
     term("wrist_box_distance", 5.0, r::wrist_box_distance),
-    term("box_pos_multiscale", 0.0, r::box_pos_multiscale),
-    term("alive", 0.0, r::alive),
+    term("box_pos_multiscale", 5.0, r::box_pos_multiscale),
+    term("alive", 1.0, r::alive),
 ];
 
 /// The cube starts at the near edge of the table, centred ±0.3 m; its goal up to 0.1 m further

@@ -75,11 +75,13 @@ fn button_error(w: &World, goal: &[f32]) -> Result<f64> {
     Ok(metrics::mean_abs(&[p.y, p.z], &goal[1..3]))
 }
 
+// The official terms, plus the multi-scale term of the task error and 1 per second alive: the task
+// reward every learned row trains on (docs/rl-blender.md).
 const REWARDS: &[RewardTerm] = &[
     term("wrist_button_distance", 5.0, wrist_button_distance),
     term("right_arm_default", 0.5, right_arm_default),
-    term("wrist_button_multiscale", 0.0, wrist_button_multiscale),
-    term("alive", 0.0, alive),
+    term("wrist_button_multiscale", 5.0, wrist_button_multiscale),
+    term("alive", 1.0, alive),
 ];
 
 pub const SPEC: TaskSpec = TaskSpec {

@@ -8,15 +8,16 @@ use super::super::metrics::{self, Metric};
 use super::super::rewards::{self as r, RewardTerm};
 use super::super::spec::{term, EnvSpec, EvalProtocol, TaskSpec};
 
-// Task rewards carry no regularisation terms, as the official tasks. `wrist_pos_fine` (reaching's
-// sharp exp(−20·e)) is off by default, so the reward is the official one; fine-tuning a blender
-// that already matches its script turns it on (`--env reward_scale.wrist_pos_fine=5`): under
-// exp(−4·e) alone a centimetre is lost in the return's noise (docs/scripted-blenders.md).
+// The task reward every learned row trains on (docs/rl-blender.md): the official exp(−4·e), which
+// still slopes a metre away, plus a multi-scale term that keeps a slope down to millimetres, plus 1
+// per second alive (a fall costs what the rest of the episode would have earned). Task rewards
+// carry no regularisation terms, as the official tasks. `wrist_pos_fine` (reaching's sharp
+// exp(−20·e)) is off (`--env reward_scale.wrist_pos_fine=5` turns it on).
 const REWARDS: &[RewardTerm] = &[
     term("wrist_pos", 5.0, r::wrist_pos),
     term("wrist_pos_fine", 0.0, r::wrist_pos_fine),
-    term("wrist_pos_multiscale", 0.0, r::wrist_pos_multiscale),
-    term("alive", 0.0, r::alive),
+    term("wrist_pos_multiscale", 5.0, r::wrist_pos_multiscale),
+    term("alive", 1.0, r::alive),
 ];
 
 /// Open floor and a marker for each wrist target (drawn only).
