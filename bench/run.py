@@ -221,7 +221,7 @@ def ppo_section(iterations):
 # The blender's config before the RL recipe (noise on the 19 blended joints, torch skills with
 # gradients, one decision per control step), measured beside the recipe.
 JOINT_NOISE = ("actor.class_name=skillblender.hierarchical:BlendedModel", "actor.hold=1",
-               "actor.distribution_cfg.init_std=1.0")
+               "actor.distribution_cfg.init_std=1.0")  # configs.joint_noise as --set flags
 
 
 def blender_section(iterations):

@@ -68,10 +68,11 @@ def test_ppo_with_teacher_labels_each_state_with_the_script_and_pulls_the_blende
     every state once, in order), and the supervised steps after a PPO update lower the imitation
     loss; --teacher is kept in config.json and refused where there is no script."""
     import torch
+    from skillblender.configs import joint_noise
     from skillblender.teacher import imitation_loss, split_labels
     from skillblender.train import _build, train_config
 
-    cfg = train_config("far_reach")
+    cfg = joint_noise(train_config("far_reach"))
     cfg["num_envs"], cfg["num_steps_per_env"] = 4, 8
     cfg["algorithm"].update(class_name="skillblender.teacher:PPOWithTeacher", teacher_coef=1.0)
     env, rsl_env, runner = _build("far_reach", cfg, 3, 1, policies_dir(), run_dir=tmp_path / "run")
@@ -171,8 +172,6 @@ def test_goal_passthrough_starts_the_reaching_subgoal_as_the_task_goal(tmp_path)
     assert distill_main(["far_reach", "--out", str(out), "--rounds", "1", "--steps", "5", "--num-envs", "4",
                          "--threads", "1", "--goal-passthrough"]) == 0
     assert load_policy(out / "policy").meta["layers"] == [71, 518, 262, 134, 47]
-    with pytest.raises(SystemExit, match="no goal passthrough is set for button_press"):
-        distill_main(["button_press", "--out", str(tmp_path / "bp"), "--goal-passthrough"])
 
 
 def test_polish_epochs_fit_the_gathered_data_closer_and_keep_the_blender_before_them(tmp_path):

@@ -57,3 +57,10 @@ def test_the_command_grid_plot_is_drawn_and_refused_without_a_grid(tmp_path):
 
     with pytest.raises(ValueError, match="no command grid"):
         plot_command_grid(sb.evaluate("h1_reaching", rollouts=1, threads=1), tmp_path / "y.png")
+
+
+def test_a_task_without_a_shipped_policy_says_what_to_pass():
+    r = subprocess.run([str(sb_eval_binary()), "--task", "button_press", "--rollouts", "1"], capture_output=True,
+                       text=True)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+    assert "--policy scripted" in r.stderr and "sb-train task button_press" in r.stderr

@@ -152,7 +152,9 @@ def test_ppos_actor_over_a_blender_with_memory_and_a_gate_acts_as_its_export(tmp
     assert distill_main(["box_push", "--out", str(gated), "--rounds", "1", "--steps", "5", "--num-envs", "2",
                          "--threads", "1", "--epochs", "1", "--gate", "--memory", "--hidden-dims", "32,32",
                          "--mirror", "none"]) == 0
-    cfg = train_config("box_push")
+    from skillblender.configs import joint_noise
+
+    cfg = joint_noise(train_config("box_push"))
     cfg.update(num_envs=3, memory={"horizon_s": 2.5})
     cfg.pop("mirror", None)
     cfg["actor"].update(hidden_dims=[32, 32], gate=dict(json.loads((gated / "policy" / "policy.json").read_text())

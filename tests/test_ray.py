@@ -116,7 +116,7 @@ def test_a_killed_worker_stops_the_run_with_an_intact_checkpoint(tmp_path):
 @pytest.mark.parametrize("flags, message", [
     (["--workers", "0"], "--workers must be ≥ 1"),
     (["--ray-address", "auto"], "pass --workers N too"),
-    (["--workers", "3", "--num-envs", "2"], "cannot be split over --workers 3"),
+    (["--workers", "2", "--num-envs", "1"], "cannot be split over --workers 2"),
 ])
 def test_bad_worker_flags_are_refused(tmp_path, capsys, flags, message):
     with pytest.raises(SystemExit) as e:

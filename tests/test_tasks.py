@@ -78,7 +78,7 @@ def test_button_press_goal_is_on_the_wall_and_observed_from_the_left_wrist():
         obs, *_ = env.step(zeros(env))
     np.testing.assert_allclose(env.goals(), button), "one button per episode"
     terms = env.reward_names
-    assert terms == ["wrist_button_distance", "right_arm_default"]
+    assert terms == ["wrist_button_distance", "right_arm_default", "wrist_button_multiscale", "alive"]
 
 
 def test_blender_smoke_run_exports_its_skills(tmp_path):
@@ -89,7 +89,7 @@ def test_blender_smoke_run_exports_its_skills(tmp_path):
     blend = meta["blend"]
     # The run keeps its own copies of the frozen skills, and its config points at them.
     cfg_skills = json.loads((out / "config.json").read_text())["train"]["actor"]["skills"]
-    assert [p for p in cfg_skills] == [str((out / "skills" / s).resolve()) for s in ("h1_walking", "h1_reaching")]
+    assert cfg_skills == ["skills/h1_walking", "skills/h1_reaching"]  # relative: the run folder can move
     assert [s["name"] for s in blend["skills"]] == ["h1_walking", "h1_reaching"]
     assert meta["action_dim"] == 3 + 6 + 2 * 19 and blend["task_goal_dim"] == 9
     assert blend["mirror"] == "left_pushes", "BoxPush's blender runs left pushes in the mirror (configs.py)"
@@ -107,9 +107,13 @@ def test_blender_smoke_run_exports_its_skills(tmp_path):
     obs, _ = env.reset()
     from tensordict import TensorDict
     td = TensorDict({"policy": torch.from_numpy(obs.copy())}, batch_size=[3])
-    actor_cfg = {k: v for k, v in cfg["actor"].items() if k != "class_name"}
+    # The recipe's actor (noise on the outputs) has the same network as BlendedModel, which blends in torch.
+    actor_cfg = {k: v for k, v in cfg["actor"].items() if k not in ("class_name", "hold", "goal_passthrough")}
+    actor_cfg["skills"] = [str(out / s) for s in actor_cfg["skills"]]
     model = BlendedModel(td, {"actor": ["policy"]}, "actor", 19, **actor_cfg)
-    model.load_state_dict(ckpt["actor_state_dict"])
+    # Its exploration std is over the 47 outputs, BlendedModel's over the 19 joints: the rest is the same.
+    model.load_state_dict({k: v for k, v in ckpt["actor_state_dict"].items() if not k.startswith("distribution.")},
+                          strict=False)
     with torch.no_grad():
         want = model(td).numpy()
     net = load_policy(out / "policy")

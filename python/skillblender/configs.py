@@ -98,6 +98,19 @@ BLENDER = {
     "algorithm": {"gamma": 0.97, "lam": 0.95},
     "eval": {"interval": 50},
 }
+def joint_noise(cfg: dict) -> dict:
+    """`cfg` with the official blender's training instead of the recipe's (docs/reference.md §4.2):
+    Gaussian noise (std 1.0) on the 19 blended joint actions, gradients through torch copies of the
+    skills, one decision per control step (`BlendedModel`). Distillation, PPO anchored to a script
+    (`--teacher`) and blenders with memory or a gate train this way."""
+    actor = cfg["actor"]
+    actor["class_name"] = "skillblender.hierarchical:BlendedModel"
+    actor["distribution_cfg"]["init_std"] = 1.0
+    for key in ("hold", "goal_passthrough"):
+        actor.pop(key, None)
+    return cfg
+
+
 # Where a task's goal values already are a skill's subgoal, from the task's Rust spec
 # (`goal_passthrough`): FarReach's goal block is reaching's (wrist − target), BoxPush's values 3:9
 # are wrist − cube, ButtonPress's the left wrist − button. A blender can start out carrying them into

@@ -142,7 +142,7 @@ def main(argv=None) -> int:
     from tqdm import tqdm
 
     from . import _native
-    from .configs import TASKS, train_config
+    from .configs import TASKS, joint_noise, train_config
     from .export import export_actor
     from .paths import policies_dir
     from .train import CliError, _build
@@ -164,11 +164,7 @@ def main(argv=None) -> int:
         raise SystemExit(f"distill: unknown task {a.task!r} (known: {', '.join(TASKS)})")
     skills_dir = Path(a.skills_dir) if a.skills_dir else policies_dir()
     out = Path(a.out)
-    cfg = train_config(a.task)
-    # A student differentiates through its skills (torch), one output per control step.
-    cfg["actor"]["class_name"] = "skillblender.hierarchical:BlendedModel"
-    cfg["actor"]["distribution_cfg"]["init_std"] = 1.0
-    cfg["actor"].pop("hold", None)
+    cfg = joint_noise(train_config(a.task))  # a student differentiates through its skills
     cfg["num_envs"] = a.num_envs
     if a.mirror is not None:
         cfg["mirror"] = a.mirror

@@ -83,7 +83,10 @@ class BlendedModel(MLPModel):
 
     def __init__(self, obs, obs_groups, obs_set, output_dim_: int, hidden_dims=(512, 256, 128), activation="elu",
                  obs_normalization=True, distribution_cfg=None, skills: list[str] = (), task_goal_dim: int = 0,
-                 per_joint: bool = True, gate: dict | None = None, task_obs_dim: int | None = None):
+                 per_joint: bool = True, gate: dict | None = None, task_obs_dim: int | None = None,
+                 hold: int = 1):
+        if hold != 1:
+            raise ValueError(f"BlendedModel decides every control step (its noise is on the joints), not every {hold}")
         super().__init__(obs, obs_groups, obs_set, output_dim_, hidden_dims, activation, obs_normalization,
                          distribution_cfg)
         _carry_skills(self, skills, output_dim_, task_goal_dim, per_joint, gate)

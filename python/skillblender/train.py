@@ -484,6 +484,10 @@ def _logger_config(name: str, project: str | None):
 def _requested_config(base: dict, args) -> dict:
     """`base` with the command line's --env, --set and --num-envs applied (a new dict)."""
     cfg = copy.deepcopy(base)
+    if getattr(args, "teacher", None) is not None and "teacher_coef" not in cfg["algorithm"]:
+        from .configs import joint_noise
+
+        joint_noise(cfg)  # a new run anchored to a script: it labels joint-noise rollouts (--set may change it)
     for kv in getattr(args, "env", None) or []:
         key, _, value = kv.partition("=")
         try:
@@ -825,14 +829,19 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
     if resume is None:
         _check_new_out(out, args.force)
         try:
-            cfg = _requested_config(train_config(args.skill, getattr(args, "variant", None)), args)
+            base = train_config(args.skill, getattr(args, "variant", None))
         except KeyError as e:
             raise CliError(str(e).strip("'\"")) from None
+        sidecar = Path(args.init_from or "") / "policy.json"
+        blend = json.loads(sidecar.read_text()).get("blend", {}) if args.init_from and sidecar.is_file() else {}
+        if (blend.get("memory") or blend.get("gate")) and not getattr(args, "residual_on", None):
+            from .configs import joint_noise
+
+            joint_noise(base)  # such blenders train through torch skills (--set may change it; refused below)
+        cfg = _requested_config(base, args)
         if args.init_from and not _is_residual(cfg):
             # A blender with episode memory or a gate trains as it was exported: the env gives the
             # memory, the actor's network the gate's outputs (policy.json's blend section).
-            sidecar = Path(args.init_from) / "policy.json"
-            blend = json.loads(sidecar.read_text()).get("blend", {}) if sidecar.is_file() else {}
             if blend.get("memory"):
                 cfg["memory"] = blend["memory"]
             if blend.get("gate"):

@@ -37,6 +37,15 @@ impl Controller {
             return Err("a skills directory goes with the scripted policy".into());
         }
         let dir = policy.map_or_else(|| assets_dir().join("policies").join(name), Path::to_path_buf);
+        if policy.is_none() && !dir.join("policy.json").is_file() {
+            let train = match kind {
+                EnvKind::Skill(_) => format!("sb-train skill {name} --out runs/{name}"),
+                EnvKind::Task(_) => {
+                    format!("--policy scripted for its hand-written blender, or sb-train task {name} --out runs/{name}")
+                }
+            };
+            return Err(format!("no shipped {name} policy in {}: pass --policy DIR ({train})", dir.display()));
+        }
         let controller = match kind {
             EnvKind::Skill(_) if scripted => return Err("the scripted policy applies to tasks".into()),
             EnvKind::Skill(_) => Controller::Skill(Policy::load(&dir).map_err(|e| e.to_string())?),
