@@ -60,3 +60,17 @@ def test_cli_writes_next_to_the_policy_and_refuses_a_missing_one(tmp_path, capsy
     assert onnx_main([str(tmp_path / "missing")]) == 2
     err = capsys.readouterr().err
     assert "missing policy file" in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_blender_that_holds_its_output_is_refused(tmp_path):
+    import shutil
+
+    src = tmp_path / "held"
+    shutil.copytree(policies_dir() / "far_reach", src)
+    meta = json.loads((src / "policy.json").read_text())
+    meta["blend"]["hold"] = 5
+    (src / "policy.json").write_text(json.dumps(meta))
+    with pytest.raises(ValueError, match="blend.hold"):
+        export_onnx(src, tmp_path / "x.onnx")
+    # sb-eval and the binding run it, holding each decision for 5 control steps.
+    assert sb.evaluate("far_reach", src, rollouts=1, seed=1, threads=1)["rollouts"] == 1

@@ -98,6 +98,9 @@ def export_onnx(policy_dir, out_path=None) -> Path:
     if blend.get("feedback"):
         raise ValueError(f"{policy_dir} reads its own previous output (feedback): ONNX export covers "
                          "blenders without it (crates/sb-blend/src/feedback.rs)")
+    if blend.get("hold", 1) > 1:
+        raise ValueError(f"{policy_dir} decides every {blend['hold']} control steps and holds its output in between "
+                         "(blend.hold): ONNX export covers blenders that decide every step (crates/sb-blend/src/hold.rs)")
     if blend.get("memory") or blend.get("gate"):
         raise ValueError(f"{policy_dir} remembers its episode or gates a subgoal (blend.memory, blend.gate): ONNX "
                          "export covers blenders without them (crates/sb-blend/src/memory.rs, gate.rs)")
