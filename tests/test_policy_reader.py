@@ -65,3 +65,23 @@ def test_assets_are_found_through_the_environment_variable(tmp_path):
     r = subprocess.run([str(sb_eval_binary()), "--skill", "h1_reaching", "--rollouts", "1"], capture_output=True,
                        text=True, env=env)
     assert r.returncode == 2 and str(assets) in r.stderr
+
+
+@pytest.mark.parametrize("change, needle", [({"activation": "tanh"}, "activation"), ({"layers": [69.0, 19]}, "expected usize"),
+                                            ({"normalizer_eps": 1e39}, "normalizer_eps")])
+def test_both_loaders_refuse_what_the_rust_loader_refuses(tmp_path, change, needle):
+    """One schema: the Python loader applies the Rust loader's rules (tanh would be computed as
+    ELU, a float layer width or an infinite eps would load silently otherwise)."""
+    import json
+    import shutil
+
+    from skillblender.export import PolicyError, load_policy
+    from skillblender.paths import policies_dir
+
+    d = tmp_path / "p"
+    shutil.copytree(policies_dir() / "h1_reaching", d)
+    meta = json.loads((d / "policy.json").read_text())
+    meta.update(change)
+    (d / "policy.json").write_text(json.dumps(meta))
+    with pytest.raises(PolicyError, match=needle):
+        load_policy(d)

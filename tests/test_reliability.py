@@ -228,7 +228,7 @@ def test_bad_flags_are_one_line_with_status_2(tmp_path, capsys, flags, needle):
 # 2. Non-finite weights are refused by the Python loader too (crates/sb-blend/tests/policy.rs: Rust).
 
 def test_python_loader_refuses_nan_weights_naming_the_tensor():
-    with pytest.raises(PolicyError, match=r"tensor mlp\.0\.bias holds a non-finite value \(nan at index 0\)"):
+    with pytest.raises(PolicyError, match=r"(?i)tensor mlp\.0\.bias holds a non-finite value \(nan at index 0\)"):
         load_policy(NAN_POLICY)
 
 

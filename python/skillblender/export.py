@@ -160,6 +160,12 @@ def load_policy(path) -> Policy:
     for p in (meta_path, weights_path):
         if not p.is_file():
             raise PolicyError(f"missing policy file {p}")
+    from . import _native
+
+    try:  # one schema: the Rust loader's rules (sb-eval, the binding) decide what a policy is
+        _native.check_policy(str(d))
+    except ValueError as e:
+        raise PolicyError(str(e)) from None
     try:
         meta = json.loads(meta_path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as e:

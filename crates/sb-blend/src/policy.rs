@@ -136,6 +136,9 @@ impl Policy {
         if meta.activation != "elu" {
             return Err(sidecar(format!("activation `{}` is not supported (only elu)", meta.activation)));
         }
+        if !(meta.normalizer_eps.is_finite() && meta.normalizer_eps >= 0.0) {
+            return Err(sidecar(format!("normalizer_eps must be finite and ≥ 0, got {}", meta.normalizer_eps)));
+        }
         let l = &meta.layers;
         if l.len() < 2 || l[0] != meta.obs_dim || l[l.len() - 1] != meta.action_dim || l.contains(&0) {
             return Err(sidecar(format!(

@@ -773,6 +773,18 @@ impl SkillBlend {
     }
 }
 
+/// Checks an exported policy folder by the Rust loader's rules (`sb_blend::Policy::load`, and
+/// `BlendedPolicy::load` for a blender): what `skillblender.export.load_policy` accepts, so both
+/// loaders accept the same files. Raises ValueError with the reason.
+#[pyfunction]
+fn check_policy(dir: PathBuf) -> PyResult<()> {
+    let policy = sb_blend::Policy::load(&dir).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    if policy.meta.blend.is_some() {
+        sb_blend::BlendedPolicy::load(&dir).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    }
+    Ok(())
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<VecEnv>()?;
@@ -780,6 +792,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<BlendedPolicy>()?;
     m.add_class::<EpisodeMirror>()?;
     m.add_class::<SkillBlend>()?;
+    m.add_function(wrap_pyfunction!(check_policy, m)?)?;
     m.add_function(wrap_pyfunction!(list_envs, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(env_spec, m)?)?;
