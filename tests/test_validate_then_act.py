@@ -96,3 +96,19 @@ def test_thread_and_worker_counts_are_capped_by_the_machine(tmp_path):
     r = cli("skill", "h1_reaching", "--out", tmp_path / "run", "--workers", "10000", *FAST)
     assert_one_line_error(r, "cores")
     assert not (tmp_path / "run").exists()
+
+
+def test_export_into_a_foreign_folder_is_refused_and_touches_nothing(task_run, tmp_path):
+    foreign = tmp_path / "mine"
+    (foreign / "skills").mkdir(parents=True)
+    (foreign / "skills" / "notes.txt").write_text("keep")
+    (foreign / "training_curve.png").write_text("keep")
+    before = files(foreign)
+    r = cli("export", task_run, "--to", foreign)
+    assert_one_line_error(r, "holds no policy")
+    assert files(foreign) == before
+    r = cli("export", task_run, "--to", tmp_path / "new")  # a new folder, then the same one again
+    assert r.returncode == 0, r.stderr
+    (tmp_path / "new" / "MODEL_CARD.md").write_text("card")
+    assert cli("export", task_run, "--to", tmp_path / "new").returncode == 0
+    assert (tmp_path / "new" / "MODEL_CARD.md").read_text() == "card"

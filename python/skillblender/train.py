@@ -1289,11 +1289,24 @@ def export_checkpoint(run: Path, checkpoint: Path | None = None, dest: Path | No
     return int(loaded["iter"])
 
 
+def _check_export_target(run: Path, to: Path) -> None:
+    """`--to` is a new or empty folder, or a policy folder (whose policy files it replaces; other
+    files such as a model card stay): never a foreign folder, checked before anything is written."""
+    if to.exists() and not to.is_dir():
+        raise CliError(f"--to {to} is a file, not a folder")
+    if to.is_dir() and any(to.iterdir()) and not (to / "policy.json").is_file():
+        raise CliError(f"--to {to} is not empty and holds no policy (policy.json); pick a new or empty folder, or a "
+                       "policy folder to replace")
+    if not (run / CONFIG).is_file():
+        raise CliError(f"{run} is not an sb-train run (no {CONFIG})")
+
+
 def export(args) -> None:
     import shutil
 
     run, to = Path(args.run), Path(args.to)
     until = None
+    _check_export_target(run, to)
     if args.checkpoint:
         # A numbered checkpoint (checkpoints/model_<it>.pt) straight into --to; run/policy is left alone.
         if args.from_checkpoint:
@@ -1309,10 +1322,19 @@ def export(args) -> None:
         if not (run / "policy" / "policy.json").is_file():
             raise CliError(f"{run} has no exported policy (train it first, or pass --from-checkpoint)")
         _read_progress(run)  # checked before anything is copied
+        from .export import PolicyError, load_policy
+
+        try:
+            load_policy(run / "policy")
+        except PolicyError as e:
+            raise CliError(f"{run / 'policy'}: {e}") from None
         copy_policy(run / "policy", to)
         if (run / "policy" / "skills").is_dir():  # a blender carries its frozen skills
+            staged = to / ".skills.new"  # the new copies complete before the old ones go
+            shutil.rmtree(staged, ignore_errors=True)
+            shutil.copytree(run / "policy" / "skills", staged)
             shutil.rmtree(to / "skills", ignore_errors=True)
-            shutil.copytree(run / "policy" / "skills", to / "skills")
+            os.replace(staged, to / "skills")
     meta = json.loads((to / "policy.json").read_text())
     plot_curve(run, to / "training_curve.png", f"{meta['env']}: PPO on CPU", meta["training"].get("stages"), until)
     if (run / EVAL_CURVE).is_file():  # the learning curve: sb-eval accuracy against env steps
