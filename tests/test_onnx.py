@@ -74,3 +74,9 @@ def test_a_blender_that_holds_its_output_is_refused(tmp_path):
         export_onnx(src, tmp_path / "x.onnx")
     # sb-eval and the binding run it, holding each decision for 5 control steps.
     assert sb.evaluate("far_reach", src, rollouts=1, seed=1, threads=1)["rollouts"] == 1
+
+
+def test_cli_refusal_is_one_line_with_status_2(tmp_path, capsys):
+    assert onnx_main([str(policies_dir() / "box_push"), "--out", str(tmp_path / "b.onnx")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("onnx_export: error:") and err.count("\n") == 1

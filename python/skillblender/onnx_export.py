@@ -19,7 +19,7 @@ import logging
 import sys
 from pathlib import Path
 
-from .export import PolicyError, load_policy
+from .export import load_policy
 
 
 def _mlp_module(policy):
@@ -130,10 +130,12 @@ def main(argv=None) -> int:
     a = p.parse_args(argv)
     try:
         path = export_onnx(a.policy_dir, a.out)
-    except (PolicyError, OSError) as e:
+    except (ValueError, OSError, ImportError) as e:  # PolicyError is a ValueError; so are the refusals
         print(f"onnx_export: error: {e}", file=sys.stderr)
         return 2
-    print(f"wrote {path}")
+    data = Path(str(path) + ".data")
+    print(f"wrote {path}" + (f" and its weights {data.name} (keep them side by side: the graph reads them)"
+                             if data.is_file() else ""))
     return 0
 
 
