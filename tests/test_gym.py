@@ -72,3 +72,53 @@ def test_stable_baselines3_ppo_trains_through_it():
     model.learn(total_timesteps=256)
     action, _ = model.predict(env.reset(seed=0)[0], deterministic=True)
     assert action.shape == (19,) and np.isfinite(action).all()
+
+
+def test_next_step_autoreset_shows_the_terminal_then_the_first_observation():
+    # Zero actions make the robot fall within ~2 s: every env ends an episode here.
+    envs = sbg.VectorEnv("h1_reaching", 4, seed=3, threads=1, autoreset_mode="next_step")
+    assert envs.metadata["autoreset_mode"] is gymnasium.vector.AutoresetMode.NEXT_STEP
+    envs.reset()
+    zeros = np.zeros((4, envs.single_action_space.shape[0]), np.float32)
+    for _ in range(300):
+        obs, rew, term, trunc, info = envs.step(zeros)
+        done = term | trunc
+        if done.any():
+            break
+    assert done.any() and "final_obs" not in info
+    np.testing.assert_array_equal(obs[done], envs.native.final_obs()[done])  # the terminal observation
+    first = envs.native.obs[done].copy()  # the next episode's first, not yet shown
+    obs, rew, term, trunc, _ = envs.step(zeros + 5.0)
+    np.testing.assert_array_equal(obs[done], first)  # that env was not stepped: its action is ignored
+    assert (rew[done] == 0).all() and not term[done].any() and not trunc[done].any()
+    terms = envs.step(zeros)[4]["reward_terms"]  # one value per env, not a batch mean
+    assert terms and all(v.shape == (4,) for v in terms.values())
+
+
+def test_gymnasiums_vector_wrappers_and_make_accept_it():
+    from gymnasium.wrappers.vector import NormalizeObservation, RecordEpisodeStatistics
+
+    envs = RecordEpisodeStatistics(NormalizeObservation(sbg.VectorEnv("h1_reaching", 3, threads=1,
+                                                                       autoreset_mode="next_step")))
+    envs.reset(seed=[5, 6, 7])
+    envs.step(envs.action_space.sample() * 0)
+    with pytest.raises(ValueError, match="one seed"):
+        envs.reset(seed=[5, 9, 1])
+    env = gymnasium.make("skillblender/h1_reaching-v0")
+    assert env.reset(seed=1)[0].shape == env.observation_space.shape
+    vec = gymnasium.make_vec("skillblender/far_reach-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    assert vec.reset(seed=0)[0].shape == (2, vec.single_observation_space.shape[0])
+
+
+def test_sb3_trains_on_one_rust_batch():
+    sb3 = pytest.importorskip("stable_baselines3")
+    from skillblender.sb3 import VecEnv
+    from stable_baselines3.common.env_checker import check_env  # noqa: F401  (SB3 is importable)
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    venv = VecNormalize(VecEnv("h1_reaching", 8, seed=2, threads=1))
+    model = sb3.PPO("MlpPolicy", venv, n_steps=16, batch_size=64, n_epochs=1, device="cpu")
+    model.learn(total_timesteps=256)
+    assert model.num_timesteps >= 256
+    obs = venv.reset()
+    assert obs.shape == (8, venv.observation_space.shape[0])

@@ -105,11 +105,18 @@ class VecEnv:
             a = np.ascontiguousarray(a, dtype=np.float32)  # one conversion; float32 C arrays go in as they are
         return a
 
-    def step(self, actions):
+    def step(self, actions, paused=None):
         """Apply one action per env. Returns (obs, privileged_obs, rewards, dones, info); all arrays
         are the env's own buffers (see the module docstring). `info` holds `time_outs` and the mean
-        of every dt-scaled reward term over the envs (`info["rewards"][name]`)."""
-        self._env.step(self._check_actions(actions))
+        of every dt-scaled reward term over the envs (`info["rewards"][name]`). `paused` (bool per
+        env): those envs are not stepped (observation kept; reward, done, time-out 0)."""
+        if paused is None:
+            self._env.step(self._check_actions(actions))
+        else:
+            paused = np.ascontiguousarray(paused, dtype=bool)
+            if paused.shape != (self.num_envs,):
+                raise ValueError(f"paused must have shape ({self.num_envs},), got {paused.shape}")
+            self._env.step(self._check_actions(actions), paused)
         terms = self.reward_terms.mean(axis=0)
         info = {"time_outs": self.time_outs,
                 "rewards": {n: float(v) for n, v in zip(self.reward_names, terms)}}

@@ -12,11 +12,17 @@ info)`, the same length as gymnasium's tuple but another meaning):
   termination (a fall), truncated = by its time limit;
 - the arrays returned are copies (the native env overwrites its buffers in place);
 - the critic's privileged observation is in `info["privileged_obs"]`, the dt-scaled reward terms
-  (batch means) in `info["reward_terms"]`;
-- `VectorEnv` resets finished envs in the same step (gymnasium 1.x `AutoresetMode.SAME_STEP`): the
-  returned observation of a finished env is its next episode's first, and its terminal one is in
-  `info["final_obs"]` (masked by `info["_final_obs"]`), without observation noise;
-- `reset(seed=s)` rebuilds the batch with seed `s`: same seed, same episodes.
+  (one value per env) in `info["reward_terms"]`;
+- `VectorEnv` resets finished envs in the same step by default (gymnasium 1.x
+  `AutoresetMode.SAME_STEP`): the returned observation of a finished env is its next episode's
+  first, and its terminal one is in `info["final_obs"]` (masked by `info["_final_obs"]`), without
+  observation noise. `autoreset_mode="next_step"` (`AutoresetMode.NEXT_STEP`, what gymnasium's
+  vector wrappers such as `NormalizeObservation` and CleanRL's scripts expect) returns the terminal
+  observation, and on the next step that env ignores its action and returns its next episode's
+  first observation with reward 0 (it is not stepped);
+- `reset(seed=s)` rebuilds the batch with seed `s`: same seed, same episodes. A list of seeds is
+  accepted in the form gymnasium makes of one (`[s, s + 1, …]`): the batch draws every env from
+  one seed.
 """
 from __future__ import annotations
 
@@ -44,9 +50,16 @@ class VectorEnv(gymnasium.vector.VectorEnv):
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": ["rgb_array"]}
 
     def __init__(self, name: str, num_envs: int, seed: int = 0, threads: int | None = None,
-                 render_mode: str | None = None, **overrides):
+                 render_mode: str | None = None, autoreset_mode: str | AutoresetMode = AutoresetMode.SAME_STEP,
+                 **overrides):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
+        modes = {"same_step": AutoresetMode.SAME_STEP, "next_step": AutoresetMode.NEXT_STEP}
+        mode = modes.get(autoreset_mode, autoreset_mode) if isinstance(autoreset_mode, str) else autoreset_mode
+        if mode not in modes.values():
+            raise ValueError(f"autoreset_mode must be same_step or next_step, not {autoreset_mode!r}")
+        self.metadata = {**self.metadata, "autoreset_mode": mode}
+        self._pending = np.zeros(num_envs, bool)  # next-step mode: envs that show their reset next
         self.render_mode = render_mode
         self._args = (name, num_envs, threads, overrides)
         self._env = make(name, num_envs, seed=seed, threads=threads, **overrides)
@@ -65,24 +78,38 @@ class VectorEnv(gymnasium.vector.VectorEnv):
         """One (H, W, 3) uint8 picture per env when `render_mode="rgb_array"`, else None."""
         return None if self.render_mode is None else tuple(self._env.render())
 
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
+    def reset(self, *, seed: int | list[int] | None = None, options: dict | None = None):
         if seed is not None:
+            if not isinstance(seed, (int, np.integer)):
+                seeds = [int(s) for s in seed]
+                if not seeds or seeds != list(range(seeds[0], seeds[0] + len(seeds))):
+                    raise ValueError("this batch draws every env from one seed: pass an int, or [s, s + 1, …]")
+                seed = seeds[0]
             name, n, threads, overrides = self._args
             self._env = make(name, n, seed=int(seed), threads=threads, **overrides)
             self.action_space.seed(int(seed))
         obs, priv = self._env.reset()
+        self._pending[:] = False
         return obs.copy(), {"privileged_obs": priv.copy()}
 
     def step(self, actions):
-        obs, priv, rew, dones, info = self._env.step(np.asarray(actions, dtype=np.float32))
+        next_step = self.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
+        paused = self._pending.copy() if next_step and self._pending.any() else None
+        obs, priv, rew, dones, info = self._env.step(np.asarray(actions, dtype=np.float32), paused=paused)
         done = dones > 0
         truncated = info["time_outs"] > 0
         terminated = done & ~truncated
-        infos = {"privileged_obs": priv.copy(), "reward_terms": info["rewards"]}
-        if done.any():
+        terms = self._env.reward_terms
+        infos = {"privileged_obs": priv.copy(),
+                 "reward_terms": {n: terms[:, k].copy() for k, n in enumerate(self._env.reward_names)}}
+        obs = obs.copy()
+        if done.any() and next_step:  # the terminal observation now, the next episode's first next step
+            obs[done] = self._env.final_obs()[done]
+        elif done.any():
             infos["final_obs"] = np.where(done[:, None], self._env.final_obs(), 0.0).astype(np.float32)
             infos["_final_obs"] = done.copy()
-        return obs.copy(), rew.copy(), terminated, truncated, infos
+        self._pending = done
+        return obs, rew.copy(), terminated, truncated, infos
 
     def close_extras(self, **kwargs):
         self._env = None
@@ -119,4 +146,20 @@ class Env(gymnasium.Env):
         # The batch has already started the next episode: report the one that ended.
         ob = info["final_obs"][0] if "final_obs" in info else obs[0]
         return ob, float(rew[0]), bool(terminated[0]), bool(truncated[0]), {
-            "privileged_obs": info["privileged_obs"][0], "reward_terms": info["reward_terms"]}
+            "privileged_obs": info["privileged_obs"][0],
+            "reward_terms": {n: float(v[0]) for n, v in info["reward_terms"].items()}}
+
+
+def _register() -> None:
+    """`gymnasium.make("skillblender/<env>-v0")` and `gymnasium.make_vec(...)` for every skill and
+    task, once `skillblender.gym` is imported (overrides as keyword arguments)."""
+    from .env import list_envs
+
+    for name in list_envs():
+        env_id = f"skillblender/{name}-v0"
+        if env_id not in gymnasium.registry:
+            gymnasium.register(id=env_id, entry_point="skillblender.gym:Env", kwargs={"name": name},
+                               vector_entry_point="skillblender.gym:VectorEnv")
+
+
+_register()

@@ -189,17 +189,29 @@ impl VecEnv {
 
     /// One policy step. `actions`: float32, C-contiguous, shape (num_envs, num_actions); read in
     /// place. NaN or inf raises ValueError naming the env, and nothing is stepped.
-    fn step(&mut self, py: Python<'_>, actions: PyReadonlyArray2<'_, f32>) -> PyResult<()> {
+    /// `paused` (bool per env, optional): those envs are not stepped (their observation stays;
+    /// reward, done and time-out 0), for gymnasium's next-step autoreset.
+    #[pyo3(signature = (actions, paused=None))]
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        actions: PyReadonlyArray2<'_, f32>,
+        paused: Option<PyReadonlyArray1<'_, bool>>,
+    ) -> PyResult<()> {
         let shape = actions.shape();
         let want = [self.inner.num_envs(), self.inner.num_actions()];
         if shape != want {
             return Err(PyValueError::new_err(format!("actions must have shape {want:?}, got {shape:?}")));
         }
         let a = actions.as_slice().map_err(|_| PyValueError::new_err("actions must be C-contiguous"))?;
+        let paused = match &paused {
+            Some(p) => p.as_slice().map_err(|_| PyValueError::new_err("paused must be C-contiguous"))?.to_vec(),
+            None => vec![false; want[0]],
+        };
         let (inner, mut b) = self.split();
         let (r, seconds) = py.detach(|| {
             let t = std::time::Instant::now();
-            (inner.step(a, &mut b), t.elapsed().as_secs_f64())
+            (inner.step_except(a, &mut b, &paused), t.elapsed().as_secs_f64())
         });
         self.step_seconds += seconds;
         r.map_err(to_py)

@@ -62,8 +62,11 @@ impl OwnedBuffers {
 /// One env's slots in a step: (((((env, action), obs), privileged obs), (reward terms, final obs)),
 /// (reward, (done, time-out))).
 type Row<'a> = (
-    ((((&'a mut Env, &'a [f32]), &'a mut [f32]), &'a mut [f32]), (&'a mut [f32], &'a mut [f32])),
-    (&'a mut f32, (&'a mut f32, &'a mut f32)),
+    (
+        ((((&'a mut Env, &'a [f32]), &'a mut [f32]), &'a mut [f32]), (&'a mut [f32], &'a mut [f32])),
+        (&'a mut f32, (&'a mut f32, &'a mut f32)),
+    ),
+    &'a bool,
 );
 
 pub struct VecEnv {
@@ -183,7 +186,18 @@ impl VecEnv {
     /// One policy step of every env. Actions are checked first: NaN/inf names the env and
     /// nothing is stepped.
     pub fn step(&mut self, actions: &[f32], b: &mut Buffers) -> Result<()> {
+        let none = vec![false; self.num_envs()];
+        self.step_except(actions, b, &none)
+    }
+
+    /// [`VecEnv::step`] with the envs where `paused` is true left as they are: their observations
+    /// stay, their reward, done and time-out are 0 (gymnasium's next-step autoreset: a finished
+    /// env shows its next episode's first observation for one step before it moves).
+    pub fn step_except(&mut self, actions: &[f32], b: &mut Buffers, paused: &[bool]) -> Result<()> {
         self.check(b)?;
+        if paused.len() != self.num_envs() {
+            return Err(SimError::Length { what: "paused", expected: self.num_envs(), got: paused.len() });
+        }
         let expected = self.num_envs() * NUM_JOINTS;
         if actions.len() != expected {
             return Err(SimError::Length { what: "actions", expected, got: actions.len() });
@@ -197,7 +211,12 @@ impl VecEnv {
             });
         }
         let (no, np, nt) = (self.num_obs(), self.num_privileged_obs(), self.kind.rewards().len());
-        let step_one = |(((((e, a), o), p), (t, f)), (r, (d, to))): Row<'_>| {
+        let step_one = |((((((e, a), o), p), (t, f)), (r, (d, to))), paused): Row<'_>| {
+            if *paused {
+                (*r, *d, *to) = (0.0, 0.0, 0.0);
+                t.fill(0.0);
+                return;
+            }
             let StepResult { reward, done, time_out } = e.step(a, o, p, t, f);
             *r = reward;
             *d = done as u8 as f32;
@@ -213,6 +232,7 @@ impl VecEnv {
                     .zip(b.privileged.par_chunks_mut(np))
                     .zip(b.terms.par_chunks_mut(nt).zip(self.final_obs.par_chunks_mut(no)))
                     .zip(b.rewards.par_iter_mut().zip(b.dones.par_iter_mut().zip(b.time_outs.par_iter_mut())))
+                    .zip(paused.par_iter())
                     .for_each(step_one)
             }),
             None => self
@@ -223,6 +243,7 @@ impl VecEnv {
                 .zip(b.privileged.chunks_mut(np))
                 .zip(b.terms.chunks_mut(nt).zip(self.final_obs.chunks_mut(no)))
                 .zip(b.rewards.iter_mut().zip(b.dones.iter_mut().zip(b.time_outs.iter_mut())))
+                .zip(paused.iter())
                 .for_each(step_one),
         }
         Ok(())
