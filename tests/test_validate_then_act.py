@@ -112,3 +112,14 @@ def test_export_into_a_foreign_folder_is_refused_and_touches_nothing(task_run, t
     (tmp_path / "new" / "MODEL_CARD.md").write_text("card")
     assert cli("export", task_run, "--to", tmp_path / "new").returncode == 0
     assert (tmp_path / "new" / "MODEL_CARD.md").read_text() == "card"
+
+
+@pytest.mark.parametrize("out, extra, needle", [("/sys/sb-train-x", [], "cannot create the run folder"),
+                                                 ("{tmp}/file/sub", [], "cannot create the run folder"),
+                                                 ("{tmp}/run", ["--num-envs", "99999999999999999999999"],
+                                                  "out of range")])
+def test_unusable_out_or_huge_counts_are_one_line(tmp_path, out, extra, needle):
+    (tmp_path / "file").write_text("x")
+    r = cli("skill", "h1_reaching", "--out", out.format(tmp=tmp_path), *extra, "--iterations", "1", *FAST)
+    assert_one_line_error(r, needle)
+    assert not (tmp_path / "run").exists()

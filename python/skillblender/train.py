@@ -76,6 +76,8 @@ def _make_env(name: str, cfg: dict, seed: int, threads: int | None, num_envs: in
 
     try:
         return make(name, num_envs, seed=seed, threads=threads, **cfg.get("env_overrides", {}))
+    except OverflowError:
+        raise CliError(f"--num-envs {num_envs}, --threads {threads} or --seed {seed}: out of range") from None
     except (ValueError, TypeError, MemoryError) as e:  # bad --env, --num-envs, --threads, --seed
         raise CliError(str(e)) from None
 
@@ -891,12 +893,19 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
     # --force replaces an earlier run only once the new one is built: until then its files are set
     # aside in the folder and put back if anything is refused.
     replacing = args.force and (resume is None or out.resolve() != resume.resolve())
+    created = not out.exists()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise CliError(f"--out {out}: cannot create the run folder ({e.strerror or e})") from None
     aside = _set_aside(out) if replacing else None
     try:
         env, rsl_env, runner = _build(args.skill, cfg, seed, args.threads, getattr(args, "skills_dir", None), out,
                                       workers=workers, ray_address=getattr(args, "ray_address", None))
     except BaseException:
         _put_back(aside, out)
+        if created:  # a refused new run leaves nothing behind
+            shutil.rmtree(out, ignore_errors=True)
         raise
     try:
         return _train_with(args, out, resume, meta, session, cfg, seed, iterations, env, rsl_env, runner, stop,
