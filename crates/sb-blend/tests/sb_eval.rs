@@ -105,7 +105,7 @@ fn errors_are_one_line_with_status_2() {
         (vec!["--task", "cabinet_close"], "unknown task"),
         (vec!["--task", "h1_walking"], "unknown task"),
         (vec!["--skill", "h1_reaching", "--task", "far_reach"], "not both"),
-        (vec!["--task", "far_reach", "--policy", p], "not a blender policy"),
+        (vec!["--task", "far_reach", "--policy", p], "trained on h1_reaching, not far_reach"),
         (vec!["--skill", "h1_flying"], "unknown skill"),
         (vec!["--skill", "h1_reaching", "--policy", "/nonexistent"], "missing policy file"),
         (vec!["--skill", "h1_reaching", "--policy", broken.to_str().unwrap()], "corrupted sidecar"),

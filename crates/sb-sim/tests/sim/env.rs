@@ -164,7 +164,7 @@ fn button_press_rewards_the_left_hand_at_the_button_and_the_right_arm_at_rest() 
     let kind = EnvKind::from_name("button_press").unwrap();
     let cfg = EnvConfig::evaluation(); // no observation noise: the goal block is exact
     let mut env = vec_env(kind, &cfg, 3, 5, 1);
-    assert_eq!(env.reward_names(), ["wrist_button_distance", "right_arm_default"]);
+    assert_eq!(env.reward_names(), ["wrist_button_distance", "right_arm_default", "wrist_button_multiscale", "alive"]);
     let mut b = OwnedBuffers::for_env(&env);
     env.reset(&mut b.view()).unwrap();
     let mut a = vec![0.0; 3 * NUM_JOINTS];
@@ -175,12 +175,16 @@ fn button_press_rewards_the_left_hand_at_the_button_and_the_right_arm_at_rest() 
     for _ in 0..10 {
         env.step(&a, &mut b.view()).unwrap();
     }
-    let (no, dt) = (env.num_obs(), 0.02);
+    let (no, dt, nt) = (env.num_obs(), 0.02, env.reward_names().len());
     for k in 0..3 {
-        let (obs, terms) = (&b.obs[k * no..k * no + 3], &b.terms[2 * k..2 * k + 2]);
+        let (obs, terms) = (&b.obs[k * no..k * no + 3], &b.terms[nt * k..nt * (k + 1)]);
         let mean = obs.iter().map(|d| d.abs()).sum::<f32>() / 3.0;
         let expected = 5.0 * dt * (-4.0 * mean).exp();
         assert!((terms[0] - expected).abs() < 1e-5, "env {k}: wrist term {} vs {expected}", terms[0]);
+        // The multi-scale term: the mean of exp(−e/σ) over σ = 0.25, 0.05, 0.01 m; alive: 1 per second.
+        let multiscale = [0.25f32, 0.05, 0.01].iter().map(|s| (-mean / s).exp()).sum::<f32>() / 3.0;
+        assert!((terms[2] - 5.0 * dt * multiscale).abs() < 1e-5, "env {k}: multi-scale term {}", terms[2]);
+        assert!((terms[3] - dt).abs() < 1e-7, "env {k}: alive term {}", terms[3]);
         let arm = terms[1] / (0.5 * dt);
         if k == 0 {
             assert!(arm > 0.9, "right arm at rest scores {arm}"); // PD sag under gravity: ~0.02 rad
