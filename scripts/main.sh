@@ -17,12 +17,14 @@ for dir in assets/policies/h1_*/; do
         --json "runs/eval/$skill.json" --mcap "runs/eval/$skill.mcap"
 done
 for dir in assets/policies/*/; do
-    task=$(basename "$dir")
-    case "$task" in h1_*) continue ;; esac
-    [ -f "assets/policies/$task/policy.json" ] || continue
-    echo "== sb-eval: shipped $task blender over its frozen skills, 20 rollouts"
-    ./target/release/sb-eval --task "$task" --rollouts 20 --seed 0 \
-        --json "runs/eval/$task.json" --mcap "runs/eval/$task.mcap"
+    name=$(basename "$dir")
+    case "$name" in h1_*) continue ;; esac
+    [ -f "$dir/policy.json" ] || continue
+    # <task>/ is the shipped (distilled) blender, <task>-rl/ the one trained by PPO from the reward.
+    task=$(.venv/bin/python -c 'import json, sys; print(json.load(open(sys.argv[1]))["env"])' "$dir/policy.json")
+    echo "== sb-eval: shipped $name blender over its frozen skills, 20 rollouts"
+    ./target/release/sb-eval --task "$task" --policy "$dir" --rollouts 20 --seed 0 \
+        --json "runs/eval/$name.json" --mcap "runs/eval/$name.mcap"
 done
 echo "== standing demo (stiff gains, no policy)"
 cargo run --release -q -p sb-sim --bin sb-stand

@@ -123,3 +123,11 @@ def test_unusable_out_or_huge_counts_are_one_line(tmp_path, out, extra, needle):
     r = cli("skill", "h1_reaching", "--out", out.format(tmp=tmp_path), *extra, "--iterations", "1", *FAST)
     assert_one_line_error(r, needle)
     assert not (tmp_path / "run").exists()
+
+
+def test_a_task_run_resumes_into_another_folder_with_its_skills(task_run, tmp_path):
+    src = tmp_path / "src"
+    shutil.copytree(task_run, src)
+    sb_train(["task", "far_reach", "--out", str(tmp_path / "next"), "--resume", str(src), "--iterations", "1", *FAST])
+    assert (tmp_path / "next" / "skills" / "h1_walking" / "policy.json").is_file()
+    assert (tmp_path / "next" / "policy" / "policy.json").is_file()

@@ -900,6 +900,9 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
         raise CliError(f"--out {out}: cannot create the run folder ({e.strerror or e})") from None
     aside = _set_aside(out) if replacing else None
     try:
+        if resume is not None and out.resolve() != resume.resolve() and (resume / "skills").is_dir():
+            # Resumed into another folder: the run's own skill copies (named relative to it) go along.
+            shutil.copytree(resume / "skills", out / "skills", dirs_exist_ok=True)
         env, rsl_env, runner = _build(args.skill, cfg, seed, args.threads, getattr(args, "skills_dir", None), out,
                                       workers=workers, ray_address=getattr(args, "ray_address", None))
     except BaseException:
