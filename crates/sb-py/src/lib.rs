@@ -205,13 +205,17 @@ impl VecEnv {
         }
         let a = actions.as_slice().map_err(|_| PyValueError::new_err("actions must be C-contiguous"))?;
         let paused = match &paused {
-            Some(p) => p.as_slice().map_err(|_| PyValueError::new_err("paused must be C-contiguous"))?.to_vec(),
-            None => vec![false; want[0]],
+            Some(p) => Some(p.as_slice().map_err(|_| PyValueError::new_err("paused must be C-contiguous"))?),
+            None => None,
         };
         let (inner, mut b) = self.split();
         let (r, seconds) = py.detach(|| {
             let t = std::time::Instant::now();
-            (inner.step_except(a, &mut b, &paused), t.elapsed().as_secs_f64())
+            let r = match paused {
+                Some(p) => inner.step_except(a, &mut b, p),
+                None => inner.step(a, &mut b),
+            };
+            (r, t.elapsed().as_secs_f64())
         });
         self.step_seconds += seconds;
         r.map_err(to_py)

@@ -75,6 +75,8 @@ pub struct VecEnv {
     workers: Workers,
     /// Per env, the actor observation that ended its last episode (see [`VecEnv::final_obs`]).
     final_obs: Vec<f32>,
+    /// `false` per env: what [`VecEnv::step`] passes as `paused`.
+    no_pause: Vec<bool>,
 }
 
 impl VecEnv {
@@ -95,7 +97,8 @@ impl VecEnv {
         let workers = Workers::new(threads, num_envs)?;
         let envs = workers.build(num_envs, |i| Env::new(model, kind, cfg, seed, i as u64))?;
         let final_obs = vec![0.0; num_envs * envs[0].num_obs()];
-        Ok(Self { kind, envs, workers, final_obs })
+        let no_pause = vec![false; envs.len()];
+        Ok(Self { kind, envs, workers, final_obs, no_pause })
     }
 
     pub fn kind(&self) -> EnvKind {
@@ -186,8 +189,11 @@ impl VecEnv {
     /// One policy step of every env. Actions are checked first: NaN/inf names the env and
     /// nothing is stepped.
     pub fn step(&mut self, actions: &[f32], b: &mut Buffers) -> Result<()> {
-        let none = vec![false; self.num_envs()];
-        self.step_except(actions, b, &none)
+        // All false, kept between calls: no allocation per step.
+        let none = std::mem::take(&mut self.no_pause);
+        let r = self.step_except(actions, b, &none);
+        self.no_pause = none;
+        r
     }
 
     /// [`VecEnv::step`] with the envs where `paused` is true left as they are: their observations
