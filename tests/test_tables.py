@@ -2,7 +2,10 @@
 command that trains each missing row, and refuses bad arguments in one line."""
 import json
 
-from skillblender.tables import main as tables_main
+import pytest
+
+from skillblender.paths import policies_dir
+from skillblender.tables import aggregate, main as tables_main, rows_for
 
 
 def test_tables_list_every_row_and_evaluate_the_reference_rows(tmp_path, capsys):
@@ -16,10 +19,36 @@ def test_tables_list_every_row_and_evaluate_the_reference_rows(tmp_path, capsys)
     md = (tmp_path / "results.md").read_text()
     assert "| PPO | not trained" in md or "| PPO | 0." in md
     assert max(len(line) for line in md.splitlines() if not line.startswith("|")) <= 120
+    assert (tmp_path / "results" / "box_push_blend_weights.png").stat().st_size > 10_000
+    assert "### Table 1" in md and "### Table 2" in md
+
+
+def test_a_row_gathers_its_training_seeds(tmp_path):
+    shipped = policies_dir() / "far_reach-rl"
+    for name in ("far_reach-rl", "far_reach-rl-seed7", "far_reach-scalar-seed2", "far_reach-rl-seed8"):
+        (tmp_path / name).symlink_to(shipped)
+    rows = {r["row"]: r for r in rows_for("far_reach", tmp_path)}
+    assert [d.name for d in rows["SkillBlender-RL"]["dirs"]] == ["far_reach-rl", "far_reach-rl-seed7",
+                                                                  "far_reach-rl-seed8"]
+    assert [d.name for d in rows["Scalar weights"]["dirs"]] == ["far_reach-scalar-seed2"]
+    assert rows["PPO"]["dirs"] == []
+
+
+def test_a_cell_is_the_mean_over_training_seeds_with_its_spread():
+    def cell(acc, falls):
+        return {"accuracy": acc, "falls_per_100": falls, "base_roll": 0.1, "base_pitch": 0.2, "root_height": 0.9,
+                "dof_torque": 10.0, "dof_energy": 20.0, "rollouts": 400, "seeds": [3, 4]}
+
+    m = aggregate([cell(0.1, 2.0), cell(0.3, 4.0)])
+    assert m["accuracy"] == pytest.approx(0.2) and m["falls_per_100"] == pytest.approx(3.0)
+    assert m["accuracy_sd"] == pytest.approx(0.1414, abs=1e-4)
+    assert (m["accuracy_min"], m["accuracy_max"], m["training_seeds"]) == (0.1, 0.3, 2)
+    assert aggregate([cell(0.1, 0.0)])["accuracy_sd"] is None
 
 
 def test_bad_arguments_are_one_line(tmp_path, capsys):
     assert tables_main(["--seeds", "x", "--out", str(tmp_path)]) == 2
     assert tables_main(["--out", str(tmp_path / "missing")]) == 2
+    assert tables_main(["--tasks", "button_press", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 2 and err.startswith("tables: error:")
+    assert err.count("\n") == 3 and err.startswith("tables: error:")
