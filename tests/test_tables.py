@@ -3,9 +3,9 @@ command that trains each missing row, and refuses bad arguments in one line."""
 import json
 
 import pytest
-
 from skillblender.paths import policies_dir
-from skillblender.tables import aggregate, main as tables_main, rows_for
+from skillblender.tables import aggregate, rows_for
+from skillblender.tables import main as tables_main
 
 
 def test_tables_list_every_row_and_evaluate_the_reference_rows(tmp_path, capsys):
