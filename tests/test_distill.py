@@ -63,70 +63,6 @@ def test_distillation_exports_a_blender_that_learned_the_scripts_weights(tmp_pat
     assert e.value.code != 0 and not (other / "checkpoint.pt").exists()
 
 
-def test_ppo_with_teacher_labels_each_state_with_the_script_and_pulls_the_blender_towards_it(tmp_path):
-    """The rollout's "teacher" group is the script's output for that very state (the script sees
-    every state once, in order), and the supervised steps after a PPO update lower the imitation
-    loss; --teacher is kept in config.json and refused where there is no script."""
-    import torch
-    from skillblender.configs import joint_noise
-    from skillblender.teacher import imitation_loss, split_labels
-    from skillblender.train import _build, train_config
-
-    cfg = joint_noise(train_config("far_reach"))
-    cfg["num_envs"], cfg["num_steps_per_env"] = 4, 8
-    cfg["algorithm"].update(class_name="skillblender.teacher:PPOWithTeacher", teacher_coef=1.0)
-    env, rsl_env, runner = _build("far_reach", cfg, 3, 1, policies_dir(), run_dir=tmp_path / "run")
-    script = _native.ScriptedBlender("far_reach", str(tmp_path / "run" / "skills"))
-    obs = rsl_env.get_observations()
-    for _ in range(5):
-        _, w, g = script.act(obs["policy"].numpy())
-        w_t, g_t = split_labels(obs["teacher"], 2, 19)
-        np.testing.assert_array_equal(w_t.numpy(), w)
-        np.testing.assert_array_equal(g_t.numpy(), g)
-        obs, *_ = rsl_env.step(torch.zeros(4, env.num_actions))
-
-    alg = runner.alg
-    with torch.inference_mode():
-        for _ in range(cfg["num_steps_per_env"]):
-            actions = alg.act(obs)
-            obs, rewards, dones, extras = rsl_env.step(actions)
-            alg.process_env_step(obs, rewards, dones, extras)
-        alg.compute_returns(obs)
-    stored = alg.storage.observations.flatten(0, 1)
-    w_s, g_s = split_labels(stored["teacher"], 2, 19)
-
-    def loss():
-        with torch.no_grad():
-            ce, mse, _ = imitation_loss(alg.actor, stored["policy"], w_s, g_s)
-        return float(ce + mse)
-
-    losses = alg.update()
-    assert {"teacher_ce", "teacher_mse"} <= set(losses)
-    before = loss()
-    for _ in range(3):
-        alg._imitate()
-    assert loss() < before
-
-    # The actor's observation statistics stay those it had at the first update after it had any.
-    mean = alg.actor.obs_normalizer._mean.clone()
-    with torch.inference_mode():
-        for _ in range(cfg["num_steps_per_env"]):
-            obs, rewards, dones, extras = rsl_env.step(alg.act(obs))
-            alg.process_env_step(obs, rewards, dones, extras)
-        alg.compute_returns(obs)
-    alg.update()
-    torch.testing.assert_close(alg.actor.obs_normalizer._mean, mean)
-
-    run = tmp_path / "cli"
-    assert train_main(["task", "far_reach", "--out", str(run), "--iterations", "1", "--num-envs", "4",
-                       "--teacher", "0.5", "--threads", "1", "--torch-threads", "1"]) is None
-    algo = json.loads((run / "config.json").read_text())["train"]["algorithm"]
-    assert algo["class_name"] == "skillblender.teacher:PPOWithTeacher" and algo["teacher_coef"] == 0.5
-    with pytest.raises(SystemExit):
-        train_main(["task", "far_reach", "--out", str(tmp_path / "neg"), "--teacher", "-1", "--iterations", "1"])
-    assert not (tmp_path / "neg").exists()
-
-
 def test_subgoal_weight_trades_the_weights_fit_for_the_subgoals(tmp_path):
     """The same script data (one round, all script-driven), fitted with the subgoal error weighted
     1 and 100: the heavier weight fits the subgoals closer."""
@@ -204,9 +140,9 @@ def test_polish_epochs_fit_the_gathered_data_closer_and_keep_the_blender_before_
     assert meta["layers"] == [71, 256, 128, 47] and meta["training"]["env_steps"] == 160
     assert subgoal_mse(refit / "policy") < 0.5 * subgoal_mse(out / "policy_rounds")
     assert (refit / "policy" / "training_curve.png").stat().st_size > 5000
-    with pytest.raises(SystemExit, match="71 observation and 9 subgoal columns, this blender takes 118"):
-        distill_main(["far_reach", "--out", str(tmp_path / "fb"), "--from-data", str(out / "data.npz"),
-                      "--polish-epochs", "1", "--feedback", "--threads", "1"])
+    with pytest.raises(SystemExit, match="71 observation and 9 subgoal columns, this blender takes 78"):
+        distill_main(["far_reach", "--out", str(tmp_path / "mem"), "--from-data", str(out / "data.npz"),
+                      "--polish-epochs", "1", "--memory", "--threads", "1"])
     with pytest.raises(SystemExit, match="give it more than 0"):
         distill_main(["far_reach", "--out", str(tmp_path / "none"), "--from-data", str(out / "data.npz")])
     with pytest.raises(SystemExit, match="comma-separated"):

@@ -109,11 +109,11 @@ def test_a_gated_blender_needs_its_scripts_modes_ppo_starts_from_it_as_exported_
                          "--threads", "1", "--epochs", "1", "--gate", "--memory", "--hidden-dims", "32,32",
                          "--mirror", "none"]) == 0  # without the mirror, which ONNX refuses first
     # PPO from it: the run rebuilds the memory and the gate from policy.json; with the actor frozen
-    # for the whole run (critic warm-up) and its normaliser kept (--teacher), its export acts
-    # exactly as the blender it started from.
+    # for the whole run (critic warm-up, its normaliser too), its export acts exactly as the
+    # blender it started from.
     ppo = tmp_path / "ppo"
     train_main(["task", "box_push", "--out", str(ppo), "--iterations", "2", "--num-envs", "2", "--threads", "1",
-                "--init-from", str(gated / "policy"), "--critic-warmup", "2", "--teacher", "1",
+                "--init-from", str(gated / "policy"), "--critic-warmup", "2",
                 "--set", "actor.hidden_dims=[32,32]", "--set", "mirror=none"])
     meta = json.loads((ppo / "policy" / "policy.json").read_text())["blend"]
     assert meta["memory"] == {"horizon_s": 2.5} and meta["gate"]["skill"] == "h1_reaching"

@@ -65,7 +65,7 @@ def test_a_blender_continues_only_in_the_world_it_was_trained_in(tmp_path, capsy
 
 
 def test_the_script_labels_a_mirrored_episode_as_it_runs_it_from_its_first_step():
-    """Distillation and PPOWithTeacher label the states of a blender that runs in the mirror with
+    """Distillation and in-task training label the states of a blender that runs in the mirror with
     `script_labels`: the script is given the world's observation (whose gait clock tells the first
     step) and its outputs come back in the frame it saw. Given the mirrored observation instead,
     it never sees a mirrored episode start: no side-step."""

@@ -1,7 +1,6 @@
 """Task envs (FarReach, BoxPush, ButtonPress) and the blender: scene facts, goal observations, a blender
 training smoke run whose export carries its frozen skills and reproduces its actions."""
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -193,27 +192,6 @@ def test_sb_eval_on_a_blender_logs_weights_subgoals_and_objects(tmp_path):
     assert {"object/table", "object/box", "object/goal"} <= entities
     # The first message is the state at t = 0 (no step yet); every step then has its task error.
     assert "task_error" not in metrics_msgs[0] and all("task_error" in m for m in metrics_msgs[1:])
-
-
-def test_the_box_push_bench_pushes_like_the_rust_script():
-    # bench/box_push_compose.py re-writes the script's push to vary its knobs: pin it to the Rust one.
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("bpc", Path(__file__).resolve().parents[1] / "bench" / "box_push_compose.py")
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
-    script = sb._native.ScriptedBlender("box_push", str(sb.paths.policies_dir()))
-    env = sb.make("box_push", 16, seed=4, threads=1)
-    env.reset()
-    for _ in range(20):  # arms moved about, the clock past an episode's first step
-        env.step(np.random.default_rng(0).normal(0, 0.3, (16, 19)).astype(np.float32))
-    obs = env.obs.copy()
-    _, weights, subgoals = script.act(obs)  # fresh rows mid-episode: the push phase
-    yaw = obs[:, env.obs_layout["base_euler"].stop - 1]
-    want = np.stack([bench.push(o, float(y), bench.X_BIAS, bench.KEEP_AWAY)[1] for o, y in zip(obs, yaw)])
-    assert (np.abs(want) > 1e-3).sum() > 16  # the pushing hands move
-    np.testing.assert_allclose(subgoals[:, 3:9], want, atol=1e-5)
-    np.testing.assert_allclose(weights[:, 1], 1.0, atol=1e-6)
 
 
 def test_the_box_push_script_reports_its_push_mode_per_row():

@@ -174,7 +174,7 @@ def test_the_gait_reference_swings_the_hip_yaws_with_the_turn_command():
 
 def test_the_gait_reference_rolls_the_hips_with_the_side_step_command():
     # The hip rolls' reference is ±0.2·vy·cos(φ + π/4) (left, right) around the default pose, zero
-    # without a lateral command (the probe behind it: bench/walking_turn_probe.py --joint hip_roll).
+    # without a lateral command (the probe behind it: research/bench/walking_turn_probe.py --joint hip_roll).
     swings = []
     for phase, q, q_minus_ref in _gait_reference_run([[0.0, 0.5, 0.0], [0.5, 0.0, 0.0]]):
         default = q[1] - q_minus_ref[1]  # no lateral command: the reference is the default pose there

@@ -101,8 +101,8 @@ BLENDER = {
 def joint_noise(cfg: dict) -> dict:
     """`cfg` with the official blender's training instead of the recipe's (docs/reference.md §4.2):
     Gaussian noise (std 1.0) on the 19 blended joint actions, gradients through torch copies of the
-    skills, one decision per control step (`BlendedModel`). Distillation, PPO anchored to a script
-    (`--teacher`) and blenders with memory or a gate train this way."""
+    skills, one decision per control step (`BlendedModel`). Distillation and blenders with memory or
+    a gate train this way."""
     actor = cfg["actor"]
     actor["class_name"] = "skillblender.hierarchical:BlendedModel"
     actor["distribution_cfg"]["init_std"] = 1.0
@@ -193,10 +193,7 @@ def train_config(name: str, variant: str | None = None) -> dict:
 
 def blends(cfg: dict) -> bool:
     """Whether a task config's actor is a blender over frozen skills (not the flat PPO row)."""
-    from .residual import CLASS_NAME
-
-    name = cfg["actor"]["class_name"]
-    return name.endswith((":BlendedModel", ":BlenderOutputModel")) or name == CLASS_NAME
+    return cfg["actor"]["class_name"].endswith((":BlendedModel", ":BlenderOutputModel"))
 
 
 def is_task(name: str) -> bool:

@@ -14,17 +14,15 @@ softmax weights) to output what the script outputs, on the states the network it
 Targets: the script's per-joint weights (cross-entropy against the network's softmax) and its
 subgoals (squared error, both clamped to the skills' subgoal ranges). The network carries no
 memory, so it has to read the script's phase (walking, standing, reaching) from the observation;
-with `--feedback` it also reads its own previous weights and subgoals (skillblender/feedback.py),
-which tell it the phase it was in. An env driven by the script then feeds back the script's
-output, one driven by the network its own. With `--memory` it reads the task goal as it was at
-the episode's first step and the time into the episode (skillblender/memory.py). With `--gate`
+with `--memory` it also reads the task goal as it was at the episode's first step and the time
+into the episode (skillblender/memory.py). With `--gate`
 (BoxPush) its reaching subgoal is a gated mix of one candidate per mode of the script's push,
 the gate learning the script's mode (`ScriptedBlender.push_modes`) by cross-entropy
 (skillblender.blend.apply_gate). What each is worth for BoxPush: docs/scripted-blenders.md.
 
 `--polish-epochs N` ends with N passes over all the data at a falling learning rate;
 `--save-data` keeps the labelled states and `--from-data` fits a fresh network to them without
-the simulator (`bench/box_push_label_fit.py` fits such data).
+the simulator (`research/bench/box_push_label_fit.py` fits such data).
 """
 from __future__ import annotations
 
@@ -62,9 +60,6 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--mirror", metavar="RULE",
                    help="run these episodes in the mirror (skillblender/mirror.py): left_pushes, or none; default: "
                         "the task's config (BoxPush: left_pushes, as its script)")
-    p.add_argument("--feedback", action="store_true",
-                   help="the network also reads its own previous weights and subgoals (skillblender/feedback.py; "
-                        "tasks with a gait clock: box_push)")
     p.add_argument("--memory", action="store_true",
                    help="the network also reads the task goal at the episode's first step and the time into the "
                         "episode (skillblender/memory.py; tasks with a gait clock)")
@@ -93,6 +88,34 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--hidden-dims", metavar="N,N,N",
                    help="the blender network's hidden layers (default: the task's training config)")
     return p
+
+
+def subgoal_bounds(skills):
+    """The skills' subgoal clamps, one value per subgoal entry: (low, high)."""
+    import torch
+
+    return (torch.cat([torch.full((s.goal_dim,), s.low) for s in skills]),
+            torch.cat([torch.full((s.goal_dim,), s.high) for s in skills]))
+
+
+def imitation_loss(actor, raw_obs, weights, subgoals, modes=None):
+    """(cross entropy of the blender's per-joint softmax against the script's weights, squared error
+    of its subgoals against the script's, clamped to the skills' subgoal ranges, cross entropy of
+    its gate against the script's modes: zero without a gate or modes), as torch scalars."""
+    import torch
+
+    from .hierarchical import blender_output
+
+    skills = actor.blend_skills
+    n_goal = sum(s.goal_dim for s in skills)
+    low, high = subgoal_bounds(skills)
+    out, gate_logits = blender_output(actor, actor.mlp(actor.obs_normalizer(raw_obs)))
+    logp = torch.log_softmax(out[:, n_goal:].reshape(-1, len(skills), weights.shape[-1]), dim=1)
+    ce = -(weights * logp).sum(1).mean()
+    mse = ((out[:, :n_goal] - subgoals.clamp(low, high)) ** 2).mean()
+    gate = torch.zeros(()) if gate_logits is None or modes is None else \
+        torch.nn.functional.cross_entropy(gate_logits, modes.long())
+    return ce, mse, gate
 
 
 def plot_rounds(rounds: list[dict], png: Path, title: str) -> None:
@@ -168,8 +191,6 @@ def main(argv=None) -> int:
     cfg["num_envs"] = a.num_envs
     if a.mirror is not None:
         cfg["mirror"] = a.mirror
-    if a.feedback:
-        cfg["feedback"] = True
     if a.memory:
         from .memory import DEFAULT_HORIZON_S
 
@@ -226,7 +247,7 @@ def main(argv=None) -> int:
         env, _, runner = _build(a.task, cfg, a.seed, a.threads, skills_dir, run_dir=out)
     except CliError as e:
         raise SystemExit(f"distill: {e}") from None
-    od = getattr(env, "task_obs_dim", env.num_obs)  # the task observation; feedback and memory blocks after it
+    od = getattr(env, "task_obs_dim", env.num_obs)  # the task observation; any memory block after it
     actor = runner.alg.get_policy()
     teacher = _native.ScriptedBlender(a.task, str(skills_dir))
     if teacher.skill_names != [f.name for f in actor.frozen]:
@@ -234,7 +255,6 @@ def main(argv=None) -> int:
     from .blend import blend_torch
     from .hierarchical import blender_output
     from .mirror import script_labels
-    from .teacher import imitation_loss, subgoal_bounds
 
     if correction is not None:
         from .blend import output_from, subgoal_slice
@@ -253,7 +273,7 @@ def main(argv=None) -> int:
                                     actor.task_goal_dim, actor.blend_skills, actor.num_joints, actor.per_joint)
         return act.numpy(), w_star, g_star
 
-    low, high = subgoal_bounds(actor.blend_skills)
+    n_goal = sum(s.goal_dim for s in actor.blend_skills)
     opt = torch.optim.Adam(actor.mlp.parameters(), lr=a.lr)
 
     def fit_epoch(X, W, G, M, schedule=None) -> list[tuple[float, float, float]]:
@@ -276,12 +296,6 @@ def main(argv=None) -> int:
     def start_network() -> None:
         """What the network needs once its observation normaliser holds its statistics."""
         actor.obs_normalizer.eval()
-        if a.feedback:
-            # The feedback block is bounded (weights in [0, 1], clamped subgoals) and round 0's
-            # statistics of it describe nothing the blender will see later: left unscaled.
-            norm, block = actor.obs_normalizer, env.obs_layout["feedback"]
-            for stat, value in (("_mean", 0.0), ("_var", 1.0), ("_std", 1.0)):
-                getattr(norm, stat)[..., block] = value
         if passthrough:
             from .hierarchical import init_goal_passthrough
 
@@ -291,10 +305,10 @@ def main(argv=None) -> int:
     data_obs, data_w, data_g, data_m = [], [], [], []
     log, t0, env_steps = [], time.time(), 0
     if data is not None:
-        if data["obs"].shape[1] != env.num_obs or data["subgoals"].shape[1] != len(low):
+        if data["obs"].shape[1] != env.num_obs or data["subgoals"].shape[1] != n_goal:
             raise SystemExit(f"distill: {a.from_data} holds {data['obs'].shape[1]} observation and "
                              f"{data['subgoals'].shape[1]} subgoal columns, this blender takes {env.num_obs} and "
-                             f"{len(low)}: gathered with other flags (--feedback, --memory?) or skills")
+                             f"{n_goal}: gathered with other flags (--memory?) or skills")
         X, W, G = (torch.from_numpy(data[k]) for k in ("obs", "weights", "subgoals"))
         M = torch.from_numpy(data["modes"]) if a.gate else None
         env_steps = len(X)  # the data's cost (a state per env step): this fit steps no env
@@ -319,13 +333,9 @@ def main(argv=None) -> int:
                 actor.obs_normalizer.update(x)
             with torch.no_grad():
                 out_net, _ = blender_output(actor, actor.mlp(actor.obs_normalizer(x)))
-                student, w_net, g_net = blend_torch(out_net, x[:, :od], actor.task_goal_dim, actor.blend_skills,
+                student, _, _ = blend_torch(out_net, x[:, :od], actor.task_goal_dim, actor.blend_skills,
                                                     actor.num_joints, actor.per_joint)
             act = np.where(scripted_env[:, None], expert_actions, student.numpy())
-            if a.feedback:  # what each env's driver output, as the blender will read it next step
-                g_script = torch.from_numpy(g_star).clamp(low, high).numpy()
-                env.remember(np.where(scripted_env[:, None, None], w_star, w_net.numpy()),
-                             np.where(scripted_env[:, None], g_script, g_net.numpy()))
             data_obs.append(obs.copy())
             data_w.append(w_star)
             data_g.append(g_star)
@@ -374,7 +384,7 @@ def main(argv=None) -> int:
     export_actor(actor, out / "policy", env=env, iterations=0 if data is not None else a.rounds, env_steps=env_steps,
                  extra={**extra, "wall_s": round(time.time() - t0, 1), "polish_epochs": a.polish_epochs})
     (out / "distill.json").write_text(json.dumps({"args": vars(a), "rounds": log}, indent=1) + "\n")
-    extras = [n for n, on in (("feedback", a.feedback), ("memory", a.memory), ("gate", a.gate)) if on]
+    extras = [n for n, on in (("memory", a.memory), ("gate", a.gate)) if on]
     with_ = f" with {', '.join(extras)}" if extras else ""
     plot_rounds(log, out / "policy" / "training_curve.png",
                 f"{a.task}: blender fitted to {Path(a.from_data).parent.name}'s labelled states" if data is not None

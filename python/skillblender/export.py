@@ -79,8 +79,6 @@ def export_actor(actor, out_dir, *, env, iterations: int, env_steps: int, extra:
                             "task_goal_dim": actor.task_goal_dim, "num_joints": actor.num_joints}
         if getattr(env, "mirror_rule", None):  # it ran in a mirrored env (skillblender/mirror.py)
             sidecar["blend"]["mirror"] = env.mirror_rule
-        if getattr(env, "feedback_dim", 0):  # it reads its own previous output (skillblender/feedback.py)
-            sidecar["blend"]["feedback"] = True
         if getattr(env, "memory_dim", 0):  # it remembers its episode (skillblender/memory.py)
             sidecar["blend"]["memory"] = {"horizon_s": env.horizon_s}
         if getattr(actor, "gate", None):  # one subgoal from gated candidates (skillblender.blend.apply_gate)

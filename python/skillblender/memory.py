@@ -6,7 +6,7 @@ the table's edge is pushed to a goal shifted forward), and runs its phases on a 
 stand, push). A network that sees only the present cannot tell the aim once the cube has moved,
 nor the phase (docs/scripted-blenders.md, "Imitating the BoxPush script").
 
-`EpisodeMemory` wraps a task env (after any mirror and feedback: the goal block remembered is
+`EpisodeMemory` wraps a task env (after any mirror: the goal block remembered is
 the one the network sees): its `obs` is [inner observation | memory]. The export writes
 `blend.memory: {"horizon_s": ...}` into policy.json; `sb-eval`'s Rust inference
 (crates/sb-blend/src/memory.rs) keeps the same state per rollout, telling an episode's first

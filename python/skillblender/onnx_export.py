@@ -90,14 +90,10 @@ def export_onnx(policy_dir, out_path=None) -> Path:
     policy_dir = Path(policy_dir)
     out = Path(out_path) if out_path else policy_dir / "policy.onnx"
     blend = load_policy(policy_dir).meta.get("blend", {})
-    # A mirror or feedback keeps per-rollout state (each episode's decision, the last output),
-    # which one ONNX graph does not.
+    # A mirror keeps per-rollout state (each episode's decision), which one ONNX graph does not.
     if blend.get("mirror"):
         raise ValueError(f"{policy_dir} runs episodes in the mirror ({blend['mirror']}): ONNX export covers "
                          "blenders without one (crates/sb-blend/src/mirror.rs)")
-    if blend.get("feedback"):
-        raise ValueError(f"{policy_dir} reads its own previous output (feedback): ONNX export covers "
-                         "blenders without it (crates/sb-blend/src/feedback.rs)")
     if blend.get("hold", 1) > 1:
         raise ValueError(f"{policy_dir} decides every {blend['hold']} control steps and holds its output in between "
                          "(blend.hold): ONNX export covers blenders that decide every step (crates/sb-blend/src/hold.rs)")

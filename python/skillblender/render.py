@@ -211,7 +211,7 @@ def replay(states: Path, out: Path, size) -> int:
 def torch_policy(directory):
     """numpy obs → actions of the exported policy in `directory`; a blender with its frozen skills
     (and its mirror, if it runs some episodes in the mirror: one rollout per row, every call). A
-    blender that reads its own previous output or remembers its episode (or has a gate) runs on
+    blender that remembers its episode (or has a gate) runs on
     sb-eval's Rust inference, which keeps that state."""
     import torch
 
@@ -220,7 +220,7 @@ def torch_policy(directory):
     from .onnx_export import policy_module
 
     blend = load_policy(directory).meta.get("blend", {})
-    if blend.get("feedback") or blend.get("memory") or blend.get("gate"):
+    if blend.get("memory") or blend.get("gate"):
         rust = _native.BlendedPolicy(str(directory))
         return lambda obs: rust.act(np.ascontiguousarray(obs, np.float32))[0]
     module, _ = policy_module(directory)

@@ -14,27 +14,14 @@ class RslRlEnv(RslVecEnv):
     observations are handed over as copies of our in-place buffers (rewards and dones are cloned by
     rsl-rl itself, but copying 3 small vectors costs nothing and keeps the rule simple)."""
 
-    def __init__(self, env: VecEnv, teacher=None):
+    def __init__(self, env: VecEnv):
         self.env = env
         self.num_envs = env.num_envs
         self.num_actions = env.num_actions
         self.max_episode_length = env.max_episode_length
         self.device = "cpu"
         self.cfg = {"env": env.name, "num_envs": env.num_envs, "dt": env.dt, "seed": env.seed}
-        # A task's scripted blender (`_native.ScriptedBlender`): every observation then carries its
-        # outputs for that state, [weights | subgoals], as the group "teacher" (teacher.py).
-        self.teacher = teacher
         env.reset()
-        self._label()
-
-    def _label(self) -> None:
-        """The script's outputs for the current observations; called once per state, in order, since
-        the script keeps each env's phase (walk, settle, reach) between calls."""
-        if self.teacher is not None:
-            from .mirror import script_labels
-
-            _, w, g = script_labels(self.teacher, self.env)
-            self.labels = torch.from_numpy(np.concatenate([w.reshape(len(w), -1), g], axis=1))
 
     # The runner sets this to randomise initial episode lengths; the counters live in Rust.
     @property
@@ -48,8 +35,6 @@ class RslRlEnv(RslVecEnv):
     def _obs(self) -> TensorDict:
         groups = {"policy": torch.from_numpy(self.env.obs.copy()),
                   "critic": torch.from_numpy(self.env.privileged_obs.copy())}
-        if self.teacher is not None:
-            groups["teacher"] = self.labels
         return TensorDict(groups, batch_size=[self.num_envs])
 
     def get_observations(self) -> TensorDict:
@@ -57,7 +42,6 @@ class RslRlEnv(RslVecEnv):
 
     def step(self, actions: torch.Tensor):
         _, _, rewards, dones, info = self.env.step(actions.detach().cpu().numpy())
-        self._label()
         extras = {
             "time_outs": torch.from_numpy(info["time_outs"].copy()),
             "log": {f"reward/{k}": v for k, v in info["rewards"].items()},
@@ -77,13 +61,13 @@ class BlendingEnv(RslRlEnv):
     lets GAE credit the seconds a reach takes, and per-step noise on the outputs is otherwise
     low-passed away by the closed-loop skills underneath."""
 
-    def __init__(self, env: VecEnv, skills: list[str], task_goal_dim: int, per_joint: bool = True, teacher=None,
+    def __init__(self, env: VecEnv, skills: list[str], task_goal_dim: int, per_joint: bool = True,
                  hold: int = 1):
         from . import _native
 
         if hold < 1:
             raise ValueError(f"hold must be ≥ 1 control step, got {hold}")
-        super().__init__(env, teacher)
+        super().__init__(env)
         self.blend = _native.SkillBlend([str(s) for s in skills], task_goal_dim,
                                         "per_joint" if per_joint else "scalar")
         self.task_goal_dim, self.per_joint, self.num_joints = task_goal_dim, per_joint, env.num_actions
@@ -110,7 +94,6 @@ class BlendingEnv(RslRlEnv):
             done |= dones > 0
             for k, v in info["rewards"].items():
                 terms[k] = terms.get(k, 0.0) + v / self.hold
-        self._label()
         extras = {"time_outs": torch.from_numpy(time_out.astype(np.float32)),
                   "log": {f"reward/{k}": v for k, v in terms.items()}}
         return self._obs(), torch.from_numpy(total), torch.from_numpy(done.astype(np.float32)), extras

@@ -89,42 +89,15 @@ def _blends_in_env(name: str, cfg: dict) -> bool:
     return is_task(name) and cfg["actor"]["class_name"].endswith(":BlenderOutputModel")
 
 
-def _is_residual(cfg: dict) -> bool:
-    """A residual run (`--residual-on`): PPO trains a correction to one skill's subgoal on top of
-    a frozen blender (residual.py)."""
-    from .residual import CLASS_NAME
-
-    return cfg["actor"]["class_name"] == CLASS_NAME
-
-
 def _rsl_env(name: str, env, cfg: dict, run_dir: Path | None = None):
     """The rsl-rl view of `env`: PPO's actions are joint targets, or for `BlenderOutputModel` the
     blender's outputs (exploration noise on them; the env blends the frozen skills)."""
     from .rsl import BlendingEnv, RslRlEnv
-    from .teacher import uses_teacher
 
-    teacher = None
-    if uses_teacher(cfg):
-        from . import _native
-        from .configs import is_task
-
-        if not is_task(name):
-            raise CliError(f"{name}: PPOWithTeacher needs a task (its scripted blender is the teacher)")
-        # The run's own copies of the skills (one folder, one subfolder per skill), as the blender's.
-        skills_dir = Path(cfg["actor"]["skills"][0]).parent
-        try:
-            teacher = _native.ScriptedBlender(name, str(skills_dir))
-        except (KeyError, ValueError) as e:
-            raise CliError(f"{name}: no scripted teacher: {e}") from None
-    if _is_residual(cfg):
-        from .residual import ResidualBlendingEnv
-
-        return ResidualBlendingEnv(env, cfg["actor"]["base"], cfg["actor"]["residual_skill"], teacher)
     if _blends_in_env(name, cfg):
         a = cfg["actor"]
         a["num_joints"] = env.num_actions
-        return BlendingEnv(env, a["skills"], a["task_goal_dim"], a.get("per_joint", True), teacher,
-                           hold=a.get("hold", 1))
+        return BlendingEnv(env, a["skills"], a["task_goal_dim"], a.get("per_joint", True), hold=a.get("hold", 1))
     if "legs_on_walking" in cfg:
         from .compose import LegsOnWalkingEnv
 
@@ -134,7 +107,7 @@ def _rsl_env(name: str, env, cfg: dict, run_dir: Path | None = None):
             return LegsOnWalkingEnv(env, policy, legs["share"], seed=cfg.get("seed", 0))
         except (OSError, ValueError, KeyError) as e:
             raise CliError(f"--legs-on-walking {legs['policy']}: {e}") from None
-    return RslRlEnv(env, teacher)
+    return RslRlEnv(env)
 
 
 def _new_runner(runner_class, rsl_env, cfg: dict):
@@ -159,22 +132,6 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
     if cfg.get("in_task"):
         return _build_in_task(name, cfg, seed, threads, run_dir, workers, runner_class)
     env = _make_env(name, cfg, seed, threads, 1 if workers else cfg["num_envs"])
-    if _is_residual(cfg) and run_dir and not Path(cfg["actor"]["base"]).is_relative_to(run_dir.resolve()):
-        # Like the skills: the run blends its own copy of the base (and the base's own skills).
-        own = run_dir / "base"
-        shutil.rmtree(own, ignore_errors=True)
-        shutil.copytree(cfg["actor"]["base"], own, ignore=shutil.ignore_patterns("*.png", "*.md", "*.gif", "*.json.tmp"))
-        cfg["actor"]["base"] = str(own.resolve())
-    if _is_residual(cfg):
-        from .residual import BaseBlender
-
-        base = BaseBlender(Path(cfg["actor"]["base"]))
-        if base.meta["env"] != name:
-            raise CliError(f"--init-from {cfg['actor']['base']} is a {base.meta['env']} blender, not {name}")
-        cfg["actor"]["skills"] = base.skill_dirs
-        cfg["actor"]["task_goal_dim"] = base.meta["blend"]["task_goal_dim"]
-        # The correction acts in the world its base sees: mirrored or not, as the base was trained.
-        cfg["mirror"] = base.meta["blend"].get("mirror")
     if cfg.get("mirror") in (None, "none"):
         cfg.pop("mirror", None)
     elif workers:
@@ -186,17 +143,6 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
             env = MirroredEpisodes(env, cfg["mirror"])
         except (KeyError, ValueError) as e:  # an unknown rule, or one of another task
             raise CliError(f"mirror: {e}") from None
-    if cfg.get("feedback"):  # the blender reads its own previous output (skillblender/feedback.py)
-        if workers:
-            raise CliError("a blender with feedback keeps it in this process: it does not run with --workers")
-        from . import _native
-        from .feedback import BlenderFeedback
-
-        try:
-            env = BlenderFeedback(env, sum(_native.env_spec(s)["goal_dim"] for s in env.task_skills),
-                                  len(env.task_skills), env.num_actions)
-        except (AttributeError, ValueError) as e:  # a skill env, or a task without a gait clock
-            raise CliError(f"feedback: {e}") from None
     if cfg.get("memory"):  # the blender remembers its episode (skillblender/memory.py)
         if workers:
             raise CliError("a blender with memory keeps it in this process: it does not run with --workers")
@@ -237,14 +183,9 @@ def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Pat
     cfg = _with_passthrough(_resolved(cfg, root or run_dir), name)
     if workers:
         from . import ray_rollouts
-        from .teacher import uses_teacher
 
         if legs:
             raise CliError("--legs-on-walking runs the walking policy in this process: it does not run with --workers")
-        if uses_teacher(cfg):
-            raise CliError("PPOWithTeacher labels the rollouts in this process: it does not run with --workers")
-        if _is_residual(cfg):
-            raise CliError("--residual-on runs the base blender in this process: it does not run with --workers")
 
         try:
             rsl_env = ray_rollouts.RayEnv(name, cfg, seed, workers, threads or 1, ray_address)
@@ -360,12 +301,6 @@ def _build_in_task(name: str, cfg: dict, seed: int, threads: int | None, run_dir
     if hasattr(norm, "until"):
         norm.until = 0
     return skill_env, rsl_env, runner
-
-
-def _exported(runner):
-    """The actor as an export writes it (a residual run: folded with its base into one blender)."""
-    actor = runner.alg.get_policy()
-    return actor.export_view() if hasattr(actor, "export_view") else actor
 
 
 def _runner_class():
@@ -486,10 +421,6 @@ def _logger_config(name: str, project: str | None):
 def _requested_config(base: dict, args) -> dict:
     """`base` with the command line's --env, --set and --num-envs applied (a new dict)."""
     cfg = copy.deepcopy(base)
-    if getattr(args, "teacher", None) is not None and "teacher_coef" not in cfg["algorithm"]:
-        from .configs import joint_noise
-
-        joint_noise(cfg)  # a new run anchored to a script: it labels joint-noise rollouts (--set may change it)
     for kv in getattr(args, "env", None) or []:
         key, _, value = kv.partition("=")
         try:
@@ -556,34 +487,6 @@ def _requested_config(base: dict, args) -> dict:
         except ValueError as e:
             raise CliError(f"--task-driver: {e}") from None
         spec["driver"] = str(Path(driver).resolve())
-    coef = getattr(args, "teacher", None)
-    if coef is not None:  # like --symmetry: a resumed run keeps what it had without the flag
-        from .teacher import CLASS_NAME
-
-        if not coef >= 0.0:
-            raise CliError(f"--teacher must be ≥ 0, got {coef}")
-        cfg["algorithm"]["class_name"] = CLASS_NAME
-        cfg["algorithm"]["teacher_coef"] = coef
-        cfg["algorithm"].setdefault("teacher_keep_normalizer", True)
-    residual = getattr(args, "residual_on", None)
-    if residual is not None:
-        if not args.init_from:
-            raise CliError("--residual-on trains a correction on top of a blender: pass it as --init-from")
-        if getattr(args, "skills_dir", None):
-            raise CliError("--residual-on blends the skills the --init-from blender carries; drop --skills-dir")
-        from .residual import CLASS_NAME, BaseBlender
-
-        try:
-            BaseBlender(Path(args.init_from)).subgoal_slice(residual)
-        except (ValueError, OSError) as e:
-            raise CliError(f"--residual-on {residual}: {e}") from None
-        std = cfg["actor"]["distribution_cfg"]["init_std"] if any(
-            kv.startswith("actor.distribution_cfg.init_std=") for kv in getattr(args, "set", None) or []) else 0.02
-        # A small network (the base does the rest), exploring a few centimetres around the base's subgoal.
-        cfg["actor"] = {"class_name": CLASS_NAME, "hidden_dims": [128, 128, 64], "activation": "elu",
-                        "obs_normalization": False,
-                        "distribution_cfg": {**cfg["actor"]["distribution_cfg"], "init_std": std},
-                        "base": str(Path(args.init_from).resolve()), "residual_skill": residual}
     if args.num_envs is not None:
         cfg["num_envs"] = args.num_envs
     _check_values(cfg)
@@ -792,14 +695,6 @@ def _check_args(args) -> None:
         raise CliError(f"--critic-warmup must be ≥ 0, got {args.critic_warmup}")
     if args.resume and args.init_from:
         raise CliError("--init-from starts a new run from a policy; it cannot be combined with --resume")
-    sidecar = Path(args.init_from or "") / "policy.json"
-    try:
-        feedback = args.init_from and sidecar.is_file() and json.loads(sidecar.read_text()).get("blend", {}).get("feedback")
-    except (ValueError, AttributeError) as e:  # not JSON, or not an object
-        raise CliError(f"--init-from {args.init_from}: {sidecar} is not a policy sidecar ({e})") from None
-    if feedback:
-        raise CliError(f"--init-from {args.init_from} reads its own previous output (blend.feedback): PPO does not "
-                       "train such blenders")
     if args.resume and getattr(args, "variant", None):
         raise CliError("--variant applies to a new run; a resumed run keeps the config it started with")
     if args.resume and getattr(args, "skills_dir", None):
@@ -835,13 +730,16 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
         except KeyError as e:
             raise CliError(str(e).strip("'\"")) from None
         sidecar = Path(args.init_from or "") / "policy.json"
-        blend = json.loads(sidecar.read_text()).get("blend", {}) if args.init_from and sidecar.is_file() else {}
-        if (blend.get("memory") or blend.get("gate")) and not getattr(args, "residual_on", None):
+        try:
+            blend = json.loads(sidecar.read_text()).get("blend", {}) if args.init_from and sidecar.is_file() else {}
+        except (ValueError, AttributeError) as e:  # not JSON, or not an object
+            raise CliError(f"--init-from {args.init_from}: {sidecar} is not a policy sidecar ({e})") from None
+        if blend.get("memory") or blend.get("gate"):
             from .configs import joint_noise
 
             joint_noise(base)  # such blenders train through torch skills (--set may change it; refused below)
         cfg = _requested_config(base, args)
-        if args.init_from and not _is_residual(cfg):
+        if args.init_from:
             # A blender with episode memory or a gate trains as it was exported: the env gives the
             # memory, the actor's network the gate's outputs (policy.json's blend section).
             if blend.get("memory"):
@@ -875,9 +773,6 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
         if changes:
             session["changes"] = changes
         iterations = args.iterations
-    if cfg.get("feedback"):
-        raise CliError("PPO does not train blenders that read their own previous output (feedback); distil one: "
-                       "python -m skillblender.distill <task> --feedback")
     if (cfg["actor"].get("gate") or cfg.get("memory")) and not cfg["actor"]["class_name"].endswith(":BlendedModel"):
         raise CliError(f"a blender with memory or a gated subgoal trains with the actor "
                        f"skillblender.hierarchical:BlendedModel, not {cfg['actor']['class_name']} (its env blends "
@@ -924,7 +819,7 @@ def _train_with(args, out, resume, meta, session, cfg, seed, iterations, env, rs
     runner.logger.log_dir = str(out / "tensorboard")
     env_steps, wall0, start_it = 0, 0.0, 0
     try:
-        if args.init_from and not _is_residual(cfg):  # a residual run's --init-from is its frozen base
+        if args.init_from:
             warm_start(runner.alg.actor, Path(args.init_from), env)
         if resume is not None:
             try:
@@ -972,7 +867,7 @@ def _train_with(args, out, resume, meta, session, cfg, seed, iterations, env, rs
     if last_it >= start_it:  # something was trained in this session: keep it
         _save(runner, out, env_steps, wall)
         from .export import export_actor
-        export_actor(_exported(runner), out / "policy", env=env, iterations=last_it + 1, env_steps=env_steps,
+        export_actor(runner.alg.get_policy(), out / "policy", env=env, iterations=last_it + 1, env_steps=env_steps,
                      extra={"seed": seed, "wall_s": round(wall, 1)})
     session.update(ended_iteration=last_it, env_steps=env_steps, stopped=reason)
     _write_atomic(out / CONFIG, json.dumps(meta, indent=2) + "\n")
@@ -1030,7 +925,7 @@ class LearningCurve:
         from .export import export_actor
 
         with tempfile.TemporaryDirectory(prefix="sb-curve-") as tmp:
-            export_actor(_exported(runner), Path(tmp) / "policy", env=self.env, iterations=it + 1, env_steps=env_steps)
+            export_actor(runner.alg.get_policy(), Path(tmp) / "policy", env=self.env, iterations=it + 1, env_steps=env_steps)
             m = evaluate(self.env.name, Path(tmp) / "policy", rollouts=self.rollouts, seed=self.seed,
                          threads=self.threads)
         row = {"iteration": it, "env_steps": env_steps, "wall_s": f"{wall:.1f}", "accuracy": m["accuracy"],
@@ -1296,7 +1191,7 @@ def export_checkpoint(run: Path, checkpoint: Path | None = None, dest: Path | No
     extra = {"seed": meta["seed"], "wall_s": round(float(infos["wall_s"]), 1)}
     if len(each) > 1:
         extra["averaged_iterations"] = [int(c["iter"]) for c in each]
-    export_actor(_exported(runner), dest or run / "policy", env=env, iterations=int(loaded["iter"]) + 1,
+    export_actor(runner.alg.get_policy(), dest or run / "policy", env=env, iterations=int(loaded["iter"]) + 1,
                  env_steps=int(infos["env_steps"]), extra=extra)
     return int(loaded["iter"])
 
@@ -1435,12 +1330,6 @@ def _run_args(s, what: str) -> None:
                             "blender that will use it; the other skills are still those in --task-skills. Copied "
                             "into the run and kept in config.json; given on a --resume with --change, it switches the run's "
                             "driver (from the script, say)")
-    else:
-        s.add_argument("--teacher", type=float, metavar="COEF",
-                       help="anchor PPO to the task's scripted blender: every rollout state is labelled with the "
-                            "script's weights and subgoals, and after each PPO update the blender takes supervised "
-                            "steps towards them with this weight (skillblender/teacher.py; pair it with --init-from "
-                            "a distilled blender). Kept in config.json; a resumed run keeps it without the flag")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -1487,10 +1376,6 @@ def _main(argv) -> int:
                         "kept in config.json")
     t.add_argument("--init-from", help="start the blender from an exported blender over the same skills (warm "
                                         "start), e.g. a distilled one: python -m skillblender.distill")
-    t.add_argument("--residual-on", metavar="SKILL",
-                   help="keep the --init-from blender frozen and train only a correction to SKILL's subgoal "
-                        "(PPO's actions and noise, std 0.02 unless --set actor.distribution_cfg.init_std=…); the "
-                        "export folds both into one blender (skillblender/residual.py). Kept in config.json")
     e = sub.add_parser("export", help="copy a run's policy into a folder with its training curve")
     e.add_argument("run")
     e.add_argument("--to", required=True)

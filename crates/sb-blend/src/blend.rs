@@ -8,7 +8,6 @@ use std::path::Path;
 
 use sb_sim::envs::{obs_layout, EnvKind};
 
-use crate::feedback::Feedback;
 use crate::gate::Gate;
 use crate::hold::Hold;
 use crate::memory::Memory;
@@ -25,7 +24,7 @@ thread_local! {
     static SKILL_IO: Cell<(Vec<f32>, Vec<f32>)> = const { Cell::new((Vec::new(), Vec::new())) };
     /// What a blender with a mirror sees (its mirrored rows mirrored).
     static SEEN: Cell<Vec<f32>> = const { Cell::new(Vec::new()) };
-    /// The network input of a blender with feedback or memory.
+    /// The network input of a blender with memory.
     static NET_IN: Cell<Vec<f32>> = const { Cell::new(Vec::new()) };
     /// The network output of a blender with a gate (the gate's values after the blender's).
     static GATED: Cell<Vec<f32>> = const { Cell::new(Vec::new()) };
@@ -152,15 +151,13 @@ pub struct BlendedPolicy {
     pub skill_names: Vec<String>,
     /// The episodes it runs in the mirror (`blend.mirror`), if any.
     pub mirror: Option<EpisodeMirror>,
-    /// Its own previous output, read by its network (`blend.feedback`), if it does.
-    pub feedback: Option<Feedback>,
-    /// What it remembers of the episode, read by its network after any feedback (`blend.memory`).
+    /// What it remembers of the episode, read by its network after the task observation (`blend.memory`).
     pub memory: Option<Memory>,
     /// The gate over one skill's subgoal candidates (`blend.gate`), if it has one.
     pub gate: Option<Gate>,
     /// Decisions every k control steps (`blend.hold` > 1), if so trained.
     pub hold: Option<Hold>,
-    /// Width of the task observation (the network reads any feedback and memory after it).
+    /// Width of the task observation (the network reads any memory after it).
     obs_dim: usize,
 }
 
@@ -198,11 +195,7 @@ impl BlendedPolicy {
         }
         let task = || match EnvKind::from_name(&net.meta.env) {
             Some(EnvKind::Task(task)) => Ok(task),
-            _ => Err(sidecar(format!("a mirror, feedback or memory needs a task blender, not {}", net.meta.env))),
-        };
-        let feedback = match meta.feedback {
-            false => None,
-            true => Some(Feedback::new(task()?, &blender).map_err(sidecar)?),
+            _ => Err(sidecar(format!("a mirror, memory or hold needs a task blender, not {}", net.meta.env))),
         };
         let memory = match &meta.memory {
             None => None,
@@ -210,9 +203,9 @@ impl BlendedPolicy {
                 Some(Memory::new(task()?, meta.task_goal_dim, m.horizon_s, net.meta.policy_dt).map_err(sidecar)?)
             }
         };
-        let extra = feedback.as_ref().map_or(0, Feedback::dim) + memory.as_ref().map_or(0, Memory::dim);
+        let extra = memory.as_ref().map_or(0, Memory::dim);
         let obs_dim = net.meta.obs_dim.checked_sub(extra).ok_or_else(|| {
-            sidecar(format!("the network reads {} values, fewer than its feedback and memory", net.meta.obs_dim))
+            sidecar(format!("the network reads {} values, fewer than its memory", net.meta.obs_dim))
         })?;
         if obs_dim < meta.task_goal_dim {
             return Err(sidecar(format!("the network reads {obs_dim} task observations, fewer than the task goal")));
@@ -234,7 +227,7 @@ impl BlendedPolicy {
             let task_obs_dim = obs_layout(EnvKind::Task(task()?)).last().map_or(0, |(_, r)| r.end);
             if task_obs_dim != obs_dim {
                 return Err(sidecar(format!(
-                    "{} observes {task_obs_dim} values, the network reads {obs_dim} besides any feedback and memory",
+                    "{} observes {task_obs_dim} values, the network reads {obs_dim} besides any memory",
                     net.meta.env
                 )));
             }
@@ -244,7 +237,7 @@ impl BlendedPolicy {
             k => Some(Hold::new(task()?, k).map_err(sidecar)?),
         };
         let skill_names = meta.skills.iter().map(|s| s.name.clone()).collect();
-        Ok(Self { net, blender, skill_names, mirror, feedback, memory, gate, hold, obs_dim })
+        Ok(Self { net, blender, skill_names, mirror, memory, gate, hold, obs_dim })
     }
 
     /// Width of the task observation it acts on.
@@ -277,21 +270,18 @@ impl BlendedPolicy {
                 rows
             }
         };
-        let (d, f) = (self.obs_dim, self.feedback.as_ref().map_or(0, Feedback::dim));
-        let width = d + f + self.memory.as_ref().map_or(0, Memory::dim);
+        let d = self.obs_dim;
+        let width = d + self.memory.as_ref().map_or(0, Memory::dim);
         let net_in: &[f32] = if width == d {
             seen_rows
         } else {
-            // [seen row | feedback | memory]
+            // [seen row | memory]
             let rows = sized(&mut input, batch * width);
             for r in 0..batch {
                 rows[r * width..r * width + d].copy_from_slice(&seen_rows[r * d..(r + 1) * d]);
             }
-            if let Some(feedback) = &self.feedback {
-                feedback.fill(obs, batch, rows, width, d);
-            }
             if let Some(memory) = &self.memory {
-                memory.fill(obs, seen_rows, batch, rows, width, d + f);
+                memory.fill(obs, seen_rows, batch, rows, width, d);
             }
             rows
         };
@@ -307,12 +297,7 @@ impl BlendedPolicy {
         if let Some(hold) = &self.hold {
             hold.apply(obs, batch, out_rows);
         }
-        let BlendTrace { weights, subgoals } = trace;
-        let trace = BlendTrace { weights: &mut *weights, subgoals: &mut *subgoals };
         self.blender.compose(out_rows, seen_rows, batch, actions, trace);
-        if let Some(feedback) = &self.feedback {
-            feedback.remember(weights, subgoals, batch);
-        }
         NET_OUT.set(out);
         SEEN.set(seen);
         NET_IN.set(input);

@@ -8,7 +8,6 @@
 //!   where the CPU has it);
 //! - [`blend`]: the blender composition over frozen skills, and a task's exported blender;
 //! - [`mirror`]: episodes run as their mirror image (BoxPush pushes to the left);
-//! - [`feedback`]: a blender that reads its own previous output;
 //! - [`memory`]: a blender that remembers its episode's start and time;
 //! - [`gate`]: a subgoal switched between per-mode candidates by a learnt gate;
 //! - [`scripted`]: a hand-written blender per task over the shipped skills (the skills' ceiling
@@ -18,7 +17,6 @@
 
 pub mod blend;
 pub mod eval;
-pub mod feedback;
 pub mod gate;
 pub mod hold;
 pub mod mcap_log;

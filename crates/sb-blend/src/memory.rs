@@ -1,5 +1,5 @@
 //! A blender that remembers its episode (`blend.memory` in `policy.json`): its network reads,
-//! after the task observation (and any feedback), the task goal block as it was at the episode's
+//! after the task observation, the task goal block as it was at the episode's
 //! first step and the time into the episode, min(t, horizon) / horizon.
 //!
 //! Why: BoxPush's script aims its push once, at the episode's first step (a cube that starts
@@ -10,7 +10,7 @@
 //!
 //! Each rollout is a row of the batch, the same rollout in the same row at every call. An
 //! episode's first step is told by the gait clock (`crate::mirror::first_step`), as the mirror and
-//! the feedback do; the goal block remembered is the one the network sees (mirrored, for a
+//! the hold do; the goal block remembered is the one the network sees (mirrored, for a
 //! mirrored episode). `python/skillblender/memory.py` is the training side, pinned to this by
 //! tests/test_memory.py.
 

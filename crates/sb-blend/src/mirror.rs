@@ -57,7 +57,7 @@ pub fn first_step(row: &[f32], clock_at: usize) -> bool {
 }
 
 /// Where `task`'s observation holds the gait clock, which [`first_step`] reads; an error (for
-/// `what`: "a blender with feedback", ...) if it has none.
+/// `what`: "a blender with memory", ...) if it has none.
 pub fn clock_column(task: Task, what: &str) -> Result<usize, String> {
     let layout = obs_layout(EnvKind::Task(task));
     layout

@@ -51,8 +51,8 @@ pub struct BlendMeta {
     /// Which episodes the blender runs in the mirror (`left_pushes`, crate::mirror); none if absent.
     #[serde(default)]
     pub mirror: Option<String>,
-    /// Its network reads its own previous subgoals and weights after the task observation
-    /// (crate::feedback); false if absent.
+    /// `true` marked a blender that read its own previous output, no longer supported: read only
+    /// to refuse such a policy (false if absent).
     #[serde(default)]
     pub feedback: bool,
     /// Its network also reads what it remembers of the episode (crate::memory); none if absent.
@@ -72,7 +72,7 @@ fn one_step() -> usize {
 }
 
 /// `blend.memory`: the network reads [the task goal block at the episode's first step | the
-/// time into the episode / `horizon_s`, at most 1] after the task observation and any feedback.
+/// time into the episode / `horizon_s`, at most 1] after the task observation.
 #[derive(Clone, Debug, Deserialize)]
 pub struct MemoryMeta {
     pub horizon_s: f32,
@@ -135,6 +135,11 @@ impl Policy {
         }
         if meta.activation != "elu" {
             return Err(sidecar(format!("activation `{}` is not supported (only elu)", meta.activation)));
+        }
+        if meta.blend.as_ref().is_some_and(|b| b.feedback) {
+            return Err(sidecar(
+                "blend.feedback: a blender that reads its own previous output is no longer supported".into(),
+            ));
         }
         if !(meta.normalizer_eps.is_finite() && meta.normalizer_eps >= 0.0) {
             return Err(sidecar(format!("normalizer_eps must be finite and ≥ 0, got {}", meta.normalizer_eps)));

@@ -29,7 +29,7 @@ const FAR_STOP: f32 = 0.15;
 const FAR_NEAR: f32 = 0.35;
 const FAR_NEAR_STEPS: u32 = 100;
 /// Then walking stands still (zero command) for `SETTLE_STEPS` before reaching takes over, its
-/// weight rising over `RAMP_STEPS`. Why (`bench/reach_holds.py`, 6-s holds of FarReach-like
+/// weight rising over `RAMP_STEPS`. Why (`research/bench/reach_holds.py`, 6-s holds of FarReach-like
 /// targets, reaching 7,899): reaching started from a standing robot fell in 0 of 64 rollouts in
 /// every case, from walking states in 3–13 of 64; handing over mid-stride made the scripted
 /// FarReach fall in 10–15 of 20. The durations (and `WALK_GAIN`) were chosen on seed 0 over 1 s / 0.5 s, 0.5 / 0.5,
@@ -75,7 +75,7 @@ const PUSH_KEEP_AWAY: f32 = 0.30;
 /// `PUSH_STEP_MIN` from there, every joint goes on walking for a side-step first (speed
 /// `PUSH_WALK_GAIN` × distance, within [`WALK_MIN_SPEED`, `WALK_VY`]); it ends `PUSH_STEP_STOP`
 /// short (the robot's momentum carries it ≈ 0.1 m further) or after `PUSH_STEP_MAX` steps, then
-/// walking stands still for `SETTLE_STEPS` before the push. Chosen in `bench/box_push_compose.py`
+/// walking stands still for `SETTLE_STEPS` before the push. Chosen in `research/bench/box_push_compose.py`
 /// (docs/scripted-blenders.md).
 const PUSH_STEP_MIN: f32 = 0.20;
 const PUSH_STEP_STOP: f32 = 0.12;
@@ -85,7 +85,7 @@ const PUSH_WALK_GAIN: f32 = 1.5;
 /// script and both skills see the mirrored observation ([`EpisodeMirror`]), and the joints get
 /// the mirrored action. The robot and the scene are symmetric; the reaching
 /// skill is not: it pushes with its left hand far better than with its right. So
-/// every push is one the strong hand makes. In `bench/box_push_compose.py` (100 rollouts, seeds
+/// every push is one the strong hand makes. In `research/bench/box_push_compose.py` (100 rollouts, seeds
 /// 1 / 2) the mirror takes the script from 0.0669 / 0.0580 to 0.0588 / 0.0543 m; with
 /// `PUSH_EDGE_MARGIN` as well, 0.0516 / 0.0493 (docs/scripted-blenders.md, "box_push").
 const PUSH_MIRROR_LEFT: bool = true;

@@ -50,7 +50,7 @@ fn shipped_policies_load_and_run() {
             let gated = b.gate.as_ref().map_or(0, |g| g.extra_dim());
             assert_eq!(p.meta.action_dim, ng + k * 19 + gated);
             let (mut w, mut g) = (vec![0.0; k * 19], vec![0.0; ng]);
-            // It acts on the task observation; any feedback or memory it reads it keeps itself.
+            // It acts on the task observation; any memory it reads it keeps itself.
             b.act(&vec![0.0; b.obs_dim()], 1, &mut out, sb_blend::BlendTrace { weights: &mut w, subgoals: &mut g });
             assert!(w.iter().all(|x| (0.0..=1.0).contains(x)));
         } else {
@@ -123,4 +123,26 @@ fn refuses_non_finite_weights_naming_the_tensor() {
     let e = Policy::load(data().join("nan_policy")).unwrap_err().to_string();
     assert!(e.contains("tensor mlp.0.bias holds a non-finite value (NaN at index 0)"), "{e}");
     assert_eq!(e.lines().count(), 1, "{e}");
+}
+
+#[test]
+fn refuses_a_blender_with_feedback_in_one_line() {
+    // `blend.feedback: true` marked a blender that read its own previous output: no longer
+    // supported, so refused rather than run without it (`false`, or no key, loads).
+    let t = tmpdir("feedback");
+    let d = copy_fixture(&t);
+    let meta = std::fs::read_to_string(d.join("policy.json")).unwrap();
+    let blend = |on: bool| {
+        format!(
+            "{{\n  \"blend\": {{\"skills\": [], \"weighting\": \"per_joint\", \"task_goal_dim\": 0, \
+             \"num_joints\": 5, \"feedback\": {on}}},"
+        )
+    };
+    std::fs::write(d.join("policy.json"), meta.replacen('{', &blend(true), 1)).unwrap();
+    let e = Policy::load(&d).unwrap_err().to_string();
+    assert!(e.contains("blend.feedback") && e.contains("no longer supported"), "{e}");
+    assert_eq!(e.lines().count(), 1, "{e}");
+    std::fs::write(d.join("policy.json"), meta.replacen('{', &blend(false), 1)).unwrap();
+    assert!(Policy::load(&d).is_ok());
+    std::fs::remove_dir_all(&t).unwrap();
 }

@@ -591,8 +591,8 @@ fn blend_act<'py>(py: Python<'py>, obs: PyReadonlyArray2<'py, f32>, b: &impl Ble
 }
 
 /// An exported blender through sb-eval's Rust inference (crates/sb-blend/src/blend.rs): with its
-/// mirror and feedback, if it has them, so it keeps per-row state (each row is one rollout, in the
-/// same row at every call).
+/// mirror, memory and hold, if it has them, so it keeps per-row state (each row is one rollout, in
+/// the same row at every call).
 #[pyclass(module = "skillblender._native")]
 struct BlendedPolicy {
     inner: sb_blend::BlendedPolicy,

@@ -7,7 +7,7 @@ weights and/or subgoals and the script's for the rest.
 Rollouts as `sb-eval --task box_push` (2.5 s, no observation noise, pushes or friction
 randomisation), in Python; the score is the mean per-axis |cube − goal| after the last step before
 the episode ended, a fall an episode that ended early. The blender runs with its mirror (and its
-feedback, memory and gate, if it has them); the script (`_native.ScriptedBlender` over the blender's own skills)
+memory and gate, if it has them); the script (`_native.ScriptedBlender` over the blender's own skills)
 labels every state through `skillblender.mirror.script_labels`, in the frame the blender acts in.
 
 Modes: `script_rust` drives with the script's own actions (composed in Rust); `script` composes
@@ -28,7 +28,6 @@ import torch
 from skillblender import _native
 from skillblender.blend import Skill, apply_gate, blend, output_from
 from skillblender.export import load_policy
-from skillblender.feedback import BlenderFeedback
 from skillblender.memory import EpisodeMemory
 from skillblender.mirror import MirroredEpisodes, script_labels
 
@@ -68,8 +67,6 @@ def run(policy: Path, mode: str, seed: int, n: int) -> tuple[float, int]:
                   friction_randomization=False)
     if blend_meta.get("mirror"):
         env = MirroredEpisodes(env, blend_meta["mirror"])
-    if blend_meta.get("feedback"):
-        env = BlenderFeedback(env, ng, k, j)
     if blend_meta.get("memory"):
         env = EpisodeMemory(env, **blend_meta["memory"])
     goal_dims = [(s["name"], s["goal_dim"]) for s in blend_meta["skills"]]
@@ -88,8 +85,6 @@ def run(policy: Path, mode: str, seed: int, n: int) -> tuple[float, int]:
             g[:, 3:] = g_net[:, 3:]
         out = output_from(g, w)
         actions = a_script if mode == "script_rust" else blend(out, task, blend_meta["task_goal_dim"], unclamped, j)[0]
-        if blend_meta.get("feedback"):
-            env.remember(w_net, g_net)
         obs, _, _, dones, info = env.step(np.ascontiguousarray(actions, np.float32))
         score.step(obs, dones, info["time_outs"])
     return float(score.final.mean()), int(score.fell.sum())

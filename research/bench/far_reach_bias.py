@@ -9,8 +9,7 @@ the joints.
 
 Reaching drives its subgoal (wrist − target) towards zero and settles at a steady-state error; a
 subgoal shifted by that error moves the wrist onto the target. A mean signed error far from zero
-is what a learned correction of the subgoal can remove (`sb-train task --residual-on`,
-skillblender/residual.py); the part that is left ("about the mean") it cannot, unless it depends on
+is what a learned correction of the subgoal can remove; the part that is left ("about the mean") it cannot, unless it depends on
 the state (`python -m skillblender.hindsight` fits that dependence on where the targets are, for
 `distill --teacher-correction`). Rollouts as `sb-eval`'s (a new target every 5 s; no observation
 noise, pushes or friction randomisation).

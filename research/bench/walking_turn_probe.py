@@ -19,7 +19,7 @@ import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "python"))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))), "python"))
 import skillblender as sb  # noqa: E402
 from skillblender.export import load_policy  # noqa: E402
 from skillblender.paths import policies_dir  # noqa: E402
