@@ -204,9 +204,10 @@ impl BlendedPolicy {
             }
         };
         let extra = memory.as_ref().map_or(0, Memory::dim);
-        let obs_dim = net.meta.obs_dim.checked_sub(extra).ok_or_else(|| {
-            sidecar(format!("the network reads {} values, fewer than its memory", net.meta.obs_dim))
-        })?;
+        let obs_dim =
+            net.meta.obs_dim.checked_sub(extra).ok_or_else(|| {
+                sidecar(format!("the network reads {} values, fewer than its memory", net.meta.obs_dim))
+            })?;
         if obs_dim < meta.task_goal_dim {
             return Err(sidecar(format!("the network reads {obs_dim} task observations, fewer than the task goal")));
         }

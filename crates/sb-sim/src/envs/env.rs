@@ -75,7 +75,7 @@ const TURN_HIP_YAW: f32 = 0.3;
 
 /// Hip-roll amplitude of the side-stepping gait reference, rad per m/s of commanded vy: the left
 /// hip roll follows +k·vy·cos(φ + π/4) and the right −k·vy·cos(φ + π/4) (a left-right mirror pair,
-/// like the turn's). Measured before it was added (`python bench/walking_turn_probe.py --joint
+/// like the turn's). Measured before it was added (`python research/bench/walking_turn_probe.py --joint
 /// hip_roll --amplitude 0.1 --robots 4 --vy V`, walking 19,050, which undershoots |vy| = 0.5 by
 /// 0.11–0.16 m/s): this pattern added open-loop at 0.1 rad carried the robot sideways at
 /// +0.15…+0.16 / −0.12…−0.16 m/s (the two signs) from a standing command, and at a ±0.5 command raised the
@@ -97,6 +97,11 @@ pub const UPPER_BODY_RANGES: &[(usize, f32, f32)] = &[
     (17, -0.8, 0.6), // right shoulder yaw
     (18, -0.3, 1.6), // right elbow
 ];
+
+/// How many times a random upper-body posture in a terminating contact is drawn again.
+const UPPER_BODY_DRAWS: usize = 20;
+/// Contact force (N) on a `terminate_on` link that ends an episode.
+const TERMINATION_FORCE: f32 = 1.0;
 
 /// Each move of the env-driven torso and arms (`arm_motion_prob`) lasts U[lo, hi] s: about how
 /// long the reaching skill takes to bring a hand to a new target.
@@ -142,7 +147,7 @@ impl ArmMotion {
 
 /// Leg angles (joint index, low, high; rad, offsets from the default pose) of a start as walking
 /// hands over (`init_walking_prob`): the 5–95 % range of the walking skill's legs at a 0.3 m/s
-/// command, the speed the scripted tasks hand over at (`bench/handover_stats.py`, walking
+/// command, the speed the scripted tasks hand over at (`research/bench/handover_stats.py`, walking
 /// iteration 6,749). It walks with its feet turned out, hip yaws near ±0.43.
 pub const HANDOVER_LEG_RANGES: &[(usize, f32, f32)] = &[
     (0, 0.0, 0.43), // left hip yaw, up to its joint limit
@@ -449,11 +454,9 @@ impl Env {
             *q += self.rng.uniform(-self.cfg.init_q_noise, self.cfg.init_q_noise);
         }
         // Drawn only where asked for, so the other envs keep their random streams.
-        if self.cfg.init_upper_body_prob > 0.0 && self.rng.unit() < self.cfg.init_upper_body_prob {
-            let posture = random_upper_body_posture(&mut self.rng);
-            for (&(k, _, _), q) in UPPER_BODY_RANGES.iter().zip(posture) {
-                init.q[k] = q;
-            }
+        let upper_body_drawn = self.cfg.init_upper_body_prob > 0.0 && self.rng.unit() < self.cfg.init_upper_body_prob;
+        if upper_body_drawn {
+            self.draw_upper_body_posture(&mut init);
         }
         init.base_position.z += self.cfg.spawn_drop;
         // Drawn only where asked for, so the other envs keep their random streams.
@@ -474,6 +477,9 @@ impl Env {
             init.base_linvel = Vector::new(speed * dir.cos(), speed * dir.sin(), 0.0);
             let w = HANDOVER_BASE_ANG_VEL;
             init.base_angvel = Vector::new(self.rng.uniform(-w, w), self.rng.uniform(-w, w), self.rng.uniform(-w, w));
+        }
+        if upper_body_drawn {
+            self.keep_upper_body_out_of_contact(&mut init, &default_q);
         }
         // Drawn only where asked for, so the other envs keep their random streams.
         self.arm_motion = (self.cfg.arm_motion_prob > 0.0 && self.rng.unit() < self.cfg.arm_motion_prob).then(|| {
@@ -512,6 +518,42 @@ impl Env {
             // orientation and velocity too, so episodes are independent.
             self.world.set_object_pose(i, crate::Pose::from_translation(spawn));
         }
+    }
+
+    fn draw_upper_body_posture(&mut self, init: &mut InitState) {
+        let posture = random_upper_body_posture(&mut self.rng);
+        for (&(k, _, _), q) in UPPER_BODY_RANGES.iter().zip(posture) {
+            init.q[k] = q;
+        }
+    }
+
+    /// A random upper-body posture can put an arm into the torso or a hip, or swing it through
+    /// them on its way back to the default posture (where zero actions take it): a `terminate_on`
+    /// contact before the policy has done anything, an episode that ends at its first step. Such
+    /// a posture is drawn again (the stream of this env only), up to `UPPER_BODY_DRAWS` times,
+    /// and then the default upper body is taken. The test is one control step of zero actions,
+    /// simulated and undone: resets are rare enough (one in hundreds of steps) for it to cost
+    /// nothing measurable.
+    fn keep_upper_body_out_of_contact(&mut self, init: &mut InitState, default_q: &[f32; NUM_JOINTS]) {
+        for _ in 0..UPPER_BODY_DRAWS {
+            if !self.first_step_ends(init) {
+                return;
+            }
+            self.draw_upper_body_posture(init);
+        }
+        for &(k, _, _) in UPPER_BODY_RANGES {
+            init.q[k] = default_q[k];
+        }
+    }
+
+    /// Whether one control step of zero actions from `init` puts a `terminate_on` link over the
+    /// termination threshold (the world is left in that step's state: the caller resets it).
+    fn first_step_ends(&mut self, init: &InitState) -> bool {
+        self.world.reset(init);
+        self.world.set_action(&[0.0; NUM_JOINTS]).expect("zero actions are finite");
+        self.world.step_control();
+        let contacts = self.world.robot_contacts();
+        self.bodies.terminate.iter().any(|&b| contacts[b].magnitude() > TERMINATION_FORCE)
     }
 
     /// Samples a goal (or keeps the held one), draws how long it lasts and moves the goal
@@ -715,7 +757,7 @@ impl Env {
             }
         }
 
-        let over = |b: &usize| contacts[*b].magnitude() > 1.0;
+        let over = |b: &usize| contacts[*b].magnitude() > TERMINATION_FORCE;
         let mut touched = self.bodies.terminate.iter().copied().find(over);
         if touched.is_some() && (self.arm_motion.is_some() || self.table_episode) {
             // Contacts that do not end the episode: with the env moving the arms, the robot

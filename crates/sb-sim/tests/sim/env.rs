@@ -111,6 +111,26 @@ fn an_ended_episode_reports_its_final_observation_and_restarts() {
 }
 
 #[test]
+fn no_episode_ends_before_it_starts() {
+    // Walking starts from random upper-body postures; one with an arm in (or swinging through)
+    // the torso or a hip used to end its episode at the first step under zero actions (84 of
+    // 1,024 with every start drawn so).
+    let kind = EnvKind::Skill(Skill::Walking);
+    let cfg = EnvConfig { init_upper_body_prob: 1.0, ..EnvConfig::for_env(kind) };
+    for seed in [1, 7] {
+        let mut env = vec_env(kind, &cfg, 512, seed, 2);
+        let mut b = OwnedBuffers::for_env(&env);
+        env.reset(&mut b.view()).unwrap();
+        let default_elbow = sb_sim::h1::DEFAULT_Q[14];
+        let drawn = env.envs().iter().filter(|e| (e.world().joints().q[14] - default_elbow).abs() > 1e-3).count();
+        env.step(&vec![0.0; 512 * NUM_JOINTS], &mut b.view()).unwrap();
+        let ended = b.dones.iter().filter(|&&d| d == 1.0).count();
+        assert_eq!(ended, 0, "seed {seed}: {ended} of 512 episodes ended at their first step");
+        assert!(drawn > 480, "seed {seed}: the upper body is still drawn at random ({drawn} of 512)");
+    }
+}
+
+#[test]
 fn reaching_starts_half_its_episodes_as_walking_hands_over() {
     let kind = EnvKind::Skill(Skill::Reaching);
     let cfg = EnvConfig { init_q_noise: 0.0, ..EnvConfig::for_env(kind) };
