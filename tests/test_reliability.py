@@ -277,6 +277,8 @@ def test_sigint_to_sb_eval_finishes_the_log(tmp_path):
     assert "interrupted" in stderr and "partial" in stdout
     m = json.loads(metrics.read_text())
     assert m["partial"] is True and m["env_steps"] < 32 * 400 and 0 <= m["rollouts"] <= 32
+    # Without an accuracy (no rollout had ended), no spread of it either (it read -0.0).
+    assert (m["accuracy"] is None) == (m["accuracy_std"] is None), (m["accuracy"], m["accuracy_std"])
     assert sorted(f.name for f in tmp_path.iterdir()) == ["m.json", "out.mcap", "p"], "no .part files left"
     with open(log, "rb") as f:
         reader = mcap_reader.make_reader(f)

@@ -743,7 +743,7 @@ pub fn evaluate(
         rollouts: counted.len(),
         episode_s: cfg.episode_s,
         accuracy: if acc.is_empty() { f64::NAN } else { m },
-        accuracy_std: sd,
+        accuracy_std: if acc.is_empty() { f64::NAN } else { sd }, // null beside a null accuracy
         accuracy_metric: accuracy_metric(kind, spec.command_grid).into(),
         accuracy_samples: acc.len(),
         base_roll: mean(sums[0]),

@@ -131,6 +131,28 @@ fn errors_are_one_line_with_status_2() {
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("cannot write /nonexistent/m.json") && !err.contains("%"), "{err}");
     assert!(out.stdout.is_empty(), "evaluated before failing: {}", String::from_utf8_lossy(&out.stdout));
+    // Bad output paths are found before the evaluation too: a folder, or two outputs in one file.
+    let json = t.join("m.json");
+    let (j, states, video) = (json.to_str().unwrap(), t.join("v.states.json"), t.join("v.mp4"));
+    let (states, video) = (states.to_str().unwrap(), video.to_str().unwrap());
+    for (args, needle) in [
+        (vec!["--json", p], "--json"),
+        (vec!["--mcap", p], "--mcap"),
+        (vec!["--json", j, "--mcap", j], "--json and --mcap name the same file"),
+        (vec!["--json", states, "--video", video], "--json and --video's states name the same file"),
+    ] {
+        let out = sb_eval(&[&["--skill", "h1_reaching", "--policy", p][..], &args].concat());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle) && err.trim().lines().count() == 1, "{args:?}: {err}");
+        assert!(out.stdout.is_empty() && !json.exists(), "{args:?}: evaluated before failing");
+    }
+    // clap's own errors read like every other.
+    let out = sb_eval(&["--skill", "h1_reaching", "--rollouts", "x"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.starts_with("sb-eval: error:") && err.trim().lines().count() == 1, "{err}");
+    assert_eq!(sb_eval(&["--help"]).status.code(), Some(0));
     // A policy whose input width does not fit the env.
     let meta = std::fs::read_to_string(t.join("policy.json")).unwrap();
     std::fs::write(t.join("policy.json"), meta.replace("\"h1_reaching\"", "\"h1_squatting\"")).unwrap();

@@ -93,7 +93,21 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     }
-    match run(Args::parse(), &stop) {
+    let args = match Args::try_parse() {
+        Ok(args) => args,
+        Err(e) if !e.use_stderr() => {
+            let _ = e.print(); // --help, --version
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            // clap's own message, on one line like every other error: its first line, then a hint.
+            let text = e.to_string();
+            let first = text.lines().next().unwrap_or("bad arguments").trim_start_matches("error: ");
+            eprintln!("sb-eval: error: {first} (sb-eval --help lists the options)");
+            return ExitCode::from(2);
+        }
+    };
+    match run(args, &stop) {
         // Interrupted: 128 + the signal, as a shell reports a process killed by it.
         Ok(()) => match stop.load(Ordering::Relaxed) {
             0 => ExitCode::SUCCESS,
@@ -191,6 +205,7 @@ fn run(args: Args, stop: &Arc<AtomicUsize>) -> Result<(), String> {
     if kind.task().is_none() && args.policy.as_deref() == Some(Path::new("scripted")) {
         return Err("--policy scripted applies to tasks (--task)".into());
     }
+    check_outputs(&args)?;
     let controller = Controller::load(kind, args.policy.as_deref(), args.skills_dir.as_deref())?;
     let model = RobotModel::load(args.urdf.unwrap_or_else(default_urdf_path)).map_err(|e| e.to_string())?;
     let json = args.json.as_deref().map(PendingFile::create).transpose()?;
@@ -269,12 +284,40 @@ fn run(args: Args, stop: &Arc<AtomicUsize>) -> Result<(), String> {
         );
     }
     print_table(&m);
+    // The metrics first: a video that fails to encode must not lose them.
+    if let Some(json) = json {
+        json.commit(&(serde_json::to_string_pretty(&m).map_err(|e| e.to_string())? + "\n"))?;
+    }
     if let Some(video) = &args.video {
         let fps = 0.5 / controller_dt();
         write_video(video, scene, frames, fps)?;
     }
-    if let Some(json) = json {
-        json.commit(&(serde_json::to_string_pretty(&m).map_err(|e| e.to_string())? + "\n"))?;
+    Ok(())
+}
+
+/// Every output path, checked before any rollout runs: none is a folder, and no two name the
+/// same file (the video's recorded states included), so no evaluation is lost to a bad path.
+fn check_outputs(args: &Args) -> Result<(), String> {
+    let states = args.video.as_deref().map(|v| v.with_extension("states.json"));
+    let outputs: Vec<(&str, &Path)> = [
+        ("--json", args.json.as_deref()),
+        ("--mcap", args.mcap.as_deref()),
+        ("--video", args.video.as_deref()),
+        ("--video's states", states.as_deref()),
+    ]
+    .into_iter()
+    .filter_map(|(flag, p)| p.map(|p| (flag, p)))
+    .collect();
+    for (flag, p) in &outputs {
+        if p.is_dir() {
+            return Err(format!("{flag} {} is a folder: name a file", p.display()));
+        }
+    }
+    let same = |a: &Path, b: &Path| std::path::absolute(a).ok() == std::path::absolute(b).ok();
+    for (i, (flag, p)) in outputs.iter().enumerate() {
+        if let Some((other, _)) = outputs[i + 1..].iter().find(|(_, q)| same(p, q)) {
+            return Err(format!("{flag} and {other} name the same file, {}", p.display()));
+        }
     }
     Ok(())
 }
