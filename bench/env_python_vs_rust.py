@@ -4,6 +4,7 @@ raw Rust loop (`cargo run --release --example env_bench`), same env, envs, threa
 
     python bench/env_python_vs_rust.py [--env h1_walking] [--num-envs 64] [--threads 2] [--seconds 5]
 """
+
 import argparse
 import os
 import re
@@ -38,9 +39,27 @@ def python_rate(env_name, n, threads, seconds):
 
 
 def rust_rate(env_name, n, threads, seconds):
-    out = subprocess.run(["cargo", "run", "-q", "--release", "-p", "sb-sim", "--example", "env_bench", "--",
-                          env_name, str(n), str(threads), str(seconds)],
-                         cwd=REPO, check=True, capture_output=True, text=True).stdout
+    out = subprocess.run(
+        [
+            "cargo",
+            "run",
+            "-q",
+            "--release",
+            "-p",
+            "sb-sim",
+            "--example",
+            "env_bench",
+            "--",
+            env_name,
+            str(n),
+            str(threads),
+            str(seconds),
+        ],
+        cwd=REPO,
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
     return float(re.search(r"([\d.]+) env steps/s", out).group(1))
 
 
@@ -68,13 +87,19 @@ def main():
     p.add_argument("--seconds", type=float, default=5.0)
     p.add_argument("--repeats", type=int, default=5)
     args = p.parse_args()
-    py, rs, ratios, over = (sorted(v) for v in paired(args.env, args.num_envs, args.threads, args.seconds, args.repeats))
+    py, rs, ratios, over = (
+        sorted(v) for v in paired(args.env, args.num_envs, args.threads, args.seconds, args.repeats)
+    )
     m = args.repeats // 2
-    print(f"{args.env}, {args.num_envs} envs, {args.threads} threads, zero actions, median of {args.repeats} alternated pairs:")
+    print(
+        f"{args.env}, {args.num_envs} envs, {args.threads} threads, zero actions, median of {args.repeats} alternated pairs:"
+    )
     print(f"  raw Rust loop : {rs[m]:8.0f} env steps/s (min {rs[0]:.0f}, max {rs[-1]:.0f})")
     print(f"  through Python: {py[m]:8.0f} env steps/s (min {py[0]:.0f}, max {py[-1]:.0f})")
     print(f"  Python / Rust : {ratios[m]:.3f} (pairs: min {ratios[0]:.3f}, max {ratios[-1]:.3f})")
-    print(f"  time outside the Rust step, same process: {100 * over[m]:.2f} % (min {100 * over[0]:.2f}, max {100 * over[-1]:.2f})")
+    print(
+        f"  time outside the Rust step, same process: {100 * over[m]:.2f} % (min {100 * over[0]:.2f}, max {100 * over[-1]:.2f})"
+    )
 
 
 if __name__ == "__main__":

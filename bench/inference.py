@@ -7,6 +7,7 @@ threads; torch gets `torch.set_num_threads` equal to the Rust pool and runs unde
 
     python bench/inference.py [--policy assets/policies/h1_walking] [--repeats 7] [--json out.json]
 """
+
 import argparse
 import json
 import os
@@ -20,11 +21,13 @@ sys.path.insert(0, os.path.join(REPO, "python"))
 
 
 def rust_times(policy, threads, repeats, batches):
-    subprocess.run(["cargo", "build", "-q", "--release", "-p", "sb-blend", "--example", "infer_bench"],
-                   cwd=REPO, check=True)
+    subprocess.run(
+        ["cargo", "build", "-q", "--release", "-p", "sb-blend", "--example", "infer_bench"], cwd=REPO, check=True
+    )
     exe = os.path.join(REPO, "target", "release", "examples", "infer_bench")
-    out = subprocess.run([exe, policy, str(threads), str(repeats), *map(str, batches)], check=True,
-                         capture_output=True, text=True).stdout
+    out = subprocess.run(
+        [exe, policy, str(threads), str(repeats), *map(str, batches)], check=True, capture_output=True, text=True
+    ).stdout
     return {r["batch"]: r["us_per_call"] for r in map(json.loads, out.splitlines())}
 
 
@@ -47,8 +50,9 @@ def torch_times(policy, threads, repeats, batches):
     res = {}
     with torch.inference_mode():
         for batch in batches:
-            x = torch.from_numpy((np.arange(batch * p.obs_dim) * 37 % 101 / 50.0 - 1.0).astype(np.float32)
-                                 .reshape(batch, p.obs_dim))
+            x = torch.from_numpy(
+                (np.arange(batch * p.obs_dim) * 37 % 101 / 50.0 - 1.0).astype(np.float32).reshape(batch, p.obs_dim)
+            )
             t = time.perf_counter()
             net((x - mean) / scale)
             once = time.perf_counter() - t
@@ -68,17 +72,27 @@ def run(policy, repeats=7, batches=(1, 64, 1024), threads=(1, 2)):
     for th in threads:
         r, t = rust_times(policy, th, repeats, batches), torch_times(policy, th, repeats, batches)
         for b in batches:
-            rows.append({"batch": b, "threads": th, "rust_us": r[b], "torch_us": t[b],
-                         "speedup": statistics.median(t[b]) / statistics.median(r[b])})
+            rows.append(
+                {
+                    "batch": b,
+                    "threads": th,
+                    "rust_us": r[b],
+                    "torch_us": t[b],
+                    "speedup": statistics.median(t[b]) / statistics.median(r[b]),
+                }
+            )
     return rows
 
 
 def markdown(rows):
     def fmt(v):
         return f"{statistics.median(v):.1f} ({min(v):.1f}–{max(v):.1f})"
+
     out = ["| batch | threads | Rust µs/call | torch µs/call | Rust speed-up |", "|---|---|---|---|---|"]
     for r in rows:
-        out.append(f"| {r['batch']} | {r['threads']} | {fmt(r['rust_us'])} | {fmt(r['torch_us'])} | {r['speedup']:.2f}× |")
+        out.append(
+            f"| {r['batch']} | {r['threads']} | {fmt(r['rust_us'])} | {fmt(r['torch_us'])} | {r['speedup']:.2f}× |"
+        )
     return "\n".join(out)
 
 

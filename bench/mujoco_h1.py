@@ -6,6 +6,7 @@ it into a floating-base humanoid standing on a plane under PD position control,
 and measures physics steps/s with mujoco.rollout for several (dt, threads,
 worlds) combinations.  Run with --help for options.
 """
+
 import argparse
 import json
 import os
@@ -20,15 +21,25 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 # Same joint order as the Rust simulator's action vector.
 JOINTS = [
-    "left_hip_yaw_joint", "left_hip_roll_joint", "left_hip_pitch_joint",
-    "left_knee_joint", "left_ankle_joint",
-    "right_hip_yaw_joint", "right_hip_roll_joint", "right_hip_pitch_joint",
-    "right_knee_joint", "right_ankle_joint",
+    "left_hip_yaw_joint",
+    "left_hip_roll_joint",
+    "left_hip_pitch_joint",
+    "left_knee_joint",
+    "left_ankle_joint",
+    "right_hip_yaw_joint",
+    "right_hip_roll_joint",
+    "right_hip_pitch_joint",
+    "right_knee_joint",
+    "right_ankle_joint",
     "torso_joint",
-    "left_shoulder_pitch_joint", "left_shoulder_roll_joint",
-    "left_shoulder_yaw_joint", "left_elbow_joint",
-    "right_shoulder_pitch_joint", "right_shoulder_roll_joint",
-    "right_shoulder_yaw_joint", "right_elbow_joint",
+    "left_shoulder_pitch_joint",
+    "left_shoulder_roll_joint",
+    "left_shoulder_yaw_joint",
+    "left_elbow_joint",
+    "right_shoulder_pitch_joint",
+    "right_shoulder_roll_joint",
+    "right_shoulder_yaw_joint",
+    "right_elbow_joint",
 ]
 DEFAULT_POSE = {"hip_pitch": -0.4, "knee": 0.8, "ankle": -0.4}
 # sb_sim::Gains::stiff_standing(): feet flat with the centre of mass over mid-foot.
@@ -84,8 +95,9 @@ def build_model(args, stiff, pinned_at=None):
     spec.option.integrator = getattr(mujoco.mjtIntegrator, "mjINT_" + args.integrator.upper())
     # Infinite ground plane (size 0 => infinite); MuJoCo takes the max of
     # the two geoms' frictions, and the URDF geoms import with friction 1.0.
-    spec.worldbody.add_geom(name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE,
-                            size=[0, 0, 0.05], friction=[1.0, 0.005, 0.0001])
+    spec.worldbody.add_geom(
+        name="ground", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], friction=[1.0, 0.005, 0.0001]
+    )
     for name in JOINTS:
         kp, kd, effort = joint_params(name, stiff)
         j = spec.joint(name)
@@ -95,8 +107,7 @@ def build_model(args, stiff, pinned_at=None):
             j.damping = [args.damping] + [0.0] * (len(j.damping) - 1)
         else:
             j.damping = args.damping
-        act = spec.add_actuator(name=name, target=name,
-                                trntype=mujoco.mjtTrn.mjTRN_JOINT)
+        act = spec.add_actuator(name=name, target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT)
         act.set_to_position(kp=kp, kv=kd)
         act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
         act.forcerange = [-0.85 * effort, 0.85 * effort]
@@ -145,6 +156,7 @@ def bench_one(model, state0, ctrl, threads, worlds, repeats, ep_steps, target_s=
     init = np.tile(state0, (worlds, 1))
     control = ctrl.reshape(1, 1, -1)  # tiled over worlds and steps by rollout
     with rollout.Rollout(nthread=threads) as r:
+
         def run(nstep, ncalls, out):
             t0 = time.perf_counter()
             for _ in range(ncalls):
@@ -192,34 +204,41 @@ def standing_check(args):
 
 
 def main():
-    p = argparse.ArgumentParser(description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--urdf", default=os.path.join(REPO, "assets/h1/h1.urdf"))
     p.add_argument("--dt", type=float, nargs="+", default=[0.005])
     p.add_argument("--threads", type=int, nargs="+", default=[1, 2])
     p.add_argument("--worlds", type=int, nargs="+", default=[1, 8, 64])
     p.add_argument("--repeats", type=int, default=5)
-    p.add_argument("--decimation", type=int, default=1,
-                   help="physics steps per policy step (for the policy steps/s column)")
-    p.add_argument("--stiff", action="store_true",
-                   help="legs+torso kp 1000 for the throughput runs")
+    p.add_argument(
+        "--decimation", type=int, default=1, help="physics steps per policy step (for the policy steps/s column)"
+    )
+    p.add_argument("--stiff", action="store_true", help="legs+torso kp 1000 for the throughput runs")
     p.add_argument("--armature", type=float, default=0.1)
     p.add_argument("--damping", type=float, default=1.0)
-    p.add_argument("--integrator", default="implicitfast",
-                   choices=["euler", "implicit", "implicitfast", "rk4"],
-                   help="implicitfast integrates the actuators' kv implicitly")
-    p.add_argument("--horizon", type=float, default=1.0,
-                   help="episode length in s per rollout call (0: one long rollout); "
-                        "the PD-only robot tips over after ~1.8 s")
+    p.add_argument(
+        "--integrator",
+        default="implicitfast",
+        choices=["euler", "implicit", "implicitfast", "rk4"],
+        help="implicitfast integrates the actuators' kv implicitly",
+    )
+    p.add_argument(
+        "--horizon",
+        type=float,
+        default=1.0,
+        help="episode length in s per rollout call (0: one long rollout); the PD-only robot tips over after ~1.8 s",
+    )
     p.add_argument("--json", metavar="PATH", help="write results as JSON")
     args = p.parse_args()
 
     print(f"mujoco {mujoco.__version__}, numpy {np.__version__}, cpus {os.cpu_count()}")
     model = build_model(args, args.stiff)
     data, ctrl = initial_data(model)
-    print(f"model: nq={model.nq} nv={model.nv} nbody={model.nbody} ngeom={model.ngeom} "
-          f"nu={model.nu} integrator={args.integrator} pelvis z0={data.qpos[2]:.4f} "
-          f"initial contacts={data.ncon}")
+    print(
+        f"model: nq={model.nq} nv={model.nv} nbody={model.nbody} ngeom={model.ngeom} "
+        f"nu={model.nu} integrator={args.integrator} pelvis z0={data.qpos[2]:.4f} "
+        f"initial contacts={data.ncon}"
+    )
 
     results = []
     print("\n| dt | threads | worlds | physics steps/s (median) | min | max | policy steps/s | pelvis z at end |")
@@ -230,19 +249,28 @@ def main():
         for threads in args.threads:
             for worlds in args.worlds:
                 ep_steps = max(1, round(args.horizon / dt)) if args.horizon > 0 else None
-                rates, out = bench_one(model, state0, ctrl, threads, worlds,
-                                       args.repeats, ep_steps)
+                rates, out = bench_one(model, state0, ctrl, threads, worlds, args.repeats, ep_steps)
                 med = statistics.median(rates)
-                rec = dict(engine="mujoco", dt=dt, horizon_s=args.horizon, threads=threads, worlds=worlds,
-                           steps_per_s_median=med, min=min(rates), max=max(rates),
-                           policy_steps_per_s=med / args.decimation)
+                rec = dict(
+                    engine="mujoco",
+                    dt=dt,
+                    horizon_s=args.horizon,
+                    threads=threads,
+                    worlds=worlds,
+                    steps_per_s_median=med,
+                    min=min(rates),
+                    max=max(rates),
+                    policy_steps_per_s=med / args.decimation,
+                )
                 results.append(rec)
                 # FULLPHYSICS state is [time, qpos, ...]: qpos[2] is pelvis z.
                 # A fallen robot has other contacts, so report it next to the rate.
                 z_end = out[0, -1, 1 + 2]
-                print(f"| {dt} | {threads} | {worlds} | {med:,.0f} | {min(rates):,.0f} | "
-                      f"{max(rates):,.0f} | {med / args.decimation:,.0f} | {z_end:.3f} |",
-                      flush=True)
+                print(
+                    f"| {dt} | {threads} | {worlds} | {med:,.0f} | {min(rates):,.0f} | "
+                    f"{max(rates):,.0f} | {med / args.decimation:,.0f} | {z_end:.3f} |",
+                    flush=True,
+                )
 
     print("\nStanding check (stiff gains, dt 0.005, 1 world): pelvis z")
     for t, (z, tilt) in standing_check(args).items():

@@ -14,6 +14,7 @@ gains, torque limits, armature and damping, at its own fine step (1 ms by defaul
 
     python bench/physics_crosscheck.py [--mujoco-dt 0.001 0.005] [--json out.json]
 """
+
 import argparse
 import json
 import os
@@ -38,8 +39,9 @@ def ours(exe=None):
 
 
 def mujoco_side(dt, integrator, armature, damping):
-    args = argparse.Namespace(urdf=os.path.join(REPO, "assets/h1/h1.urdf"), integrator=integrator,
-                              armature=armature, damping=damping, dt=[dt])
+    args = argparse.Namespace(
+        urdf=os.path.join(REPO, "assets/h1/h1.urdf"), integrator=integrator, armature=armature, damping=damping, dt=[dt]
+    )
     per = round(POLICY_DT / dt)
 
     def run(model, data, seconds, probe):
@@ -98,9 +100,11 @@ def metrics(r):
     """The figures compared, from one side's time series."""
     st, ff, pd, pf = r["standing"], r["free_fall"], r["pd_step"], r["passive_fall"]
     t_ff = len(ff["z"]) * POLICY_DT
-    m = {"standing: Δz after 3 s (mm)": 1000 * (st["z"][-1] - st["z0"]),
-         "standing: max tilt (mrad)": 1000 * max(st["tilt"]),
-         "free fall: drop − ½gt² at 0.4 s (mm)": 1000 * ((ff["z0"] - ff["z"][-1]) - 0.5 * G * t_ff ** 2)}
+    m = {
+        "standing: Δz after 3 s (mm)": 1000 * (st["z"][-1] - st["z0"]),
+        "standing: max tilt (mrad)": 1000 * max(st["tilt"]),
+        "free fall: drop − ½gt² at 0.4 s (mm)": 1000 * ((ff["z0"] - ff["z"][-1]) - 0.5 * G * t_ff**2),
+    }
     for j in ("knee", "elbow"):
         q = np.array(pd[j])
         q0 = pd["q0"][0 if j == "knee" else 1]
@@ -118,8 +122,11 @@ def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--mujoco-dt", type=float, nargs="+", default=[0.001, 0.005], help="MuJoCo physics steps (s)")
     p.add_argument("--integrator", default="implicitfast", choices=["euler", "implicit", "implicitfast", "rk4"])
-    p.add_argument("--with-stock", action="store_true",
-                   help="also run our side on stock rapier 0.36.1 (built once by bench/run.py's stock_build)")
+    p.add_argument(
+        "--with-stock",
+        action="store_true",
+        help="also run our side on stock rapier 0.36.1 (built once by bench/run.py's stock_build)",
+    )
     p.add_argument("--json", metavar="PATH", help="write the time series and figures as JSON")
     a = p.parse_args()
     r = ours()

@@ -6,6 +6,7 @@ after one warm-up iteration.
 
     python bench/ppo_split.py [--skill h1_walking|far_reach] [--iterations 5] [--threads 2] [--set K=V]
 """
+
 import argparse
 import contextlib
 import io
@@ -44,6 +45,7 @@ def run(skill="h1_walking", iterations=5, threads=2, overrides=()):
             a = inner(out)
             blend_s[0] += time.perf_counter() - t
             return a
+
         rsl_env.blended = timed
     alg = runner.alg
     alg.train_mode()
@@ -69,12 +71,18 @@ def run(skill="h1_walking", iterations=5, threads=2, overrides=()):
             alg.update()
         upd = time.perf_counter() - t4
         if it > 0:
-            rows.append({"simulation_s": sim - blend_s[0], "skills_s": blend_s[0], "policy_forward_s": fwd,
-                         "update_s": upd})
+            rows.append(
+                {"simulation_s": sim - blend_s[0], "skills_s": blend_s[0], "policy_forward_s": fwd, "update_s": upd}
+            )
     hold = cfg["actor"].get("hold", 1) if hasattr(rsl_env, "blended") else 1
     steps = cfg["num_steps_per_env"] * env.num_envs
-    return {k: [r[k] for r in rows] for k in rows[0]} | {"transitions": steps, "env_steps": steps * hold,
-                                                         "skill": skill, "num_envs": env.num_envs, "threads": threads}
+    return {k: [r[k] for r in rows] for k in rows[0]} | {
+        "transitions": steps,
+        "env_steps": steps * hold,
+        "skill": skill,
+        "num_envs": env.num_envs,
+        "threads": threads,
+    }
 
 
 def main():
@@ -83,8 +91,11 @@ def main():
     p.add_argument("--iterations", type=int, default=5)
     p.add_argument("--threads", type=int, default=2)
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="config override, as sb-train's")
-    p.add_argument("--python-dir", default=os.path.join(REPO, "python"),
-                   help="directory holding the skillblender package to measure (e.g. one built against stock rapier)")
+    p.add_argument(
+        "--python-dir",
+        default=os.path.join(REPO, "python"),
+        help="directory holding the skillblender package to measure (e.g. one built against stock rapier)",
+    )
     p.add_argument("--json", action="store_true", help="print the per-iteration figures as one JSON line")
     a = p.parse_args()
     r = run(a.skill, a.iterations, a.threads, a.set)

@@ -6,6 +6,7 @@ per second, and the bytes that cross between learner and workers per iteration. 
 
     python bench/ray_overhead.py [--skill h1_walking] [--iterations 5]
 """
+
 import argparse
 import contextlib
 import io
@@ -19,8 +20,7 @@ REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 sys.path.insert(0, os.path.join(REPO, "python"))
 
 # (label, workers, simulator threads per worker or of the one process)
-SETUPS = [("1 process, 2 sim threads", 0, 2), ("Ray, 1 worker × 2 threads", 1, 2),
-          ("Ray, 2 workers × 1 thread", 2, 1)]
+SETUPS = [("1 process, 2 sim threads", 0, 2), ("Ray, 1 worker × 2 threads", 1, 2), ("Ray, 2 workers × 1 thread", 2, 1)]
 
 
 def run(skill: str, workers: int, threads: int, iterations: int) -> dict:
@@ -51,11 +51,18 @@ def run(skill: str, workers: int, threads: int, iterations: int) -> dict:
     transitions = cfg["num_steps_per_env"] * cfg["num_envs"]
     collect = [c for c, _, _, _ in times]
     learn = [u for _, u, _, _ in times]
-    return {"workers": workers, "threads": threads, "transitions": transitions,
-            "collect_s": statistics.median(collect), "learn_s": statistics.median(learn),
-            "iteration_s": statistics.median([c + u for c, u, _, _ in times]),
-            "steps_per_s": transitions / statistics.median([c + u for c, u, _, _ in times]),
-            "bytes_out": times[-1][2], "bytes_in": times[-1][3], "wall_s": wall}
+    return {
+        "workers": workers,
+        "threads": threads,
+        "transitions": transitions,
+        "collect_s": statistics.median(collect),
+        "learn_s": statistics.median(learn),
+        "iteration_s": statistics.median([c + u for c, u, _, _ in times]),
+        "steps_per_s": transitions / statistics.median([c + u for c, u, _, _ in times]),
+        "bytes_out": times[-1][2],
+        "bytes_in": times[-1][3],
+        "wall_s": wall,
+    }
 
 
 def main():

@@ -14,6 +14,7 @@ Walking is commanded forward at 0, 0.5 and 1.0 m/s (the shipped policy's trained
 mean body-frame velocity is read after 2 s; reaching follows a sequence of targets, a new one
 every second, drawn by our env's own sampler, and the wrist error is read at each switch.
 """
+
 import argparse
 import json
 import math
@@ -35,8 +36,16 @@ ACTION_SCALE = 0.25
 CLIP = 18.0
 DOF_VEL_SCALE = 0.05
 GAIT_CYCLE_S = 0.64  # sb_sim Gait::CYCLE_S
-CLEAN = dict(obs_noise=False, action_delay=False, action_noise=0, push_interval_s=0,
-             friction_randomization=0, mass_randomization=0, init_q_noise=0, init_yaw_max=0)
+CLEAN = dict(
+    obs_noise=False,
+    action_delay=False,
+    action_noise=0,
+    push_interval_s=0,
+    friction_randomization=0,
+    mass_randomization=0,
+    init_q_noise=0,
+    init_yaw_max=0,
+)
 WRIST_OFFSET = np.array([0.28, 0.0, -0.02])  # wrist frame in the elbow link (URDF)
 FALLEN_Z = 0.6
 
@@ -53,8 +62,13 @@ class MujocoH1:
     """The H1 in MuJoCo, stepped at the policy rate with our observation and action pipeline."""
 
     def __init__(self, dt, default_q, base_z, armature, damping, integrator="implicitfast"):
-        args = argparse.Namespace(urdf=os.path.join(mujoco_h1.REPO, "assets/h1/h1.urdf"), integrator=integrator,
-                                  armature=armature, damping=damping, dt=[dt])
+        args = argparse.Namespace(
+            urdf=os.path.join(mujoco_h1.REPO, "assets/h1/h1.urdf"),
+            integrator=integrator,
+            armature=armature,
+            damping=damping,
+            dt=[dt],
+        )
         self.model = mujoco_h1.build_model(args, stiff=False)
         self.substeps = round(POLICY_DT / dt)
         m = self.model
@@ -210,10 +224,15 @@ def main():
     p.add_argument("--seconds", type=float, default=10.0, help="walking rollout length (s)")
     p.add_argument("--targets", type=int, default=20, help="reaching targets, one per second")
     p.add_argument("--seeds", type=int, default=3, help="rollouts per case (ours: seeds; MuJoCo is deterministic)")
-    p.add_argument("--joints", nargs="+", default=["0,0", "0.1,1"], metavar="ARMATURE,DAMPING",
-                   help="MuJoCo joint armature (kg·m²) and damping (N·m·s/rad) to try: 0.1,1 is what our "
-                        "simulator adds to every joint (like for like); 0,0 the bare URDF, as the official "
-                        "IsaacGym asset")
+    p.add_argument(
+        "--joints",
+        nargs="+",
+        default=["0,0", "0.1,1"],
+        metavar="ARMATURE,DAMPING",
+        help="MuJoCo joint armature (kg·m²) and damping (N·m·s/rad) to try: 0.1,1 is what our "
+        "simulator adds to every joint (like for like); 0,0 the bare URDF, as the official "
+        "IsaacGym asset",
+    )
     p.add_argument("--json", metavar="PATH", help="write the results as JSON")
     args = p.parse_args()
     if abs(round(POLICY_DT / args.mujoco_dt) * args.mujoco_dt - POLICY_DT) > 1e-9:
@@ -227,28 +246,46 @@ def main():
         arm, damp = (float(x) for x in pair.split(","))
         sims.append((f"mujoco a={arm:g} d={damp:g}", MujocoH1(args.mujoco_dt, q0, z0, arm, damp, args.integrator)))
     rows = []
-    print(f"mujoco {mujoco.__version__}, dt {args.mujoco_dt} s ({round(POLICY_DT / args.mujoco_dt)} steps per "
-          f"policy step), {args.integrator}, joint armature a and damping d; ours: rapier, dt 0.02 s, 2 TGS substeps")
-    print("\n| skill, case | sim | mean vx (error) / wrist error | mean \\|vy\\| / error std | mean \\|τ\\| (N·m) | falls |")
+    print(
+        f"mujoco {mujoco.__version__}, dt {args.mujoco_dt} s ({round(POLICY_DT / args.mujoco_dt)} steps per "
+        f"policy step), {args.integrator}, joint armature a and damping d; ours: rapier, dt 0.02 s, 2 TGS substeps"
+    )
+    print(
+        "\n| skill, case | sim | mean vx (error) / wrist error | mean \\|vy\\| / error std | mean \\|τ\\| (N·m) | falls |"
+    )
     print("|---|---|---|---|---|---|")
     for cmd in (0.0, 0.5, 1.0):
         for name, sim in sims:
             vs, taus, falls = [], [], 0
             runs = range(args.seeds) if sim is None else range(1)  # MuJoCo is deterministic
             for seed in runs:
-                v, tau, fell = (walk_ours(walk, cmd, args.seconds, seed) if sim is None
-                                else walk_mujoco(sim, walk, cmd, args.seconds))
+                v, tau, fell = (
+                    walk_ours(walk, cmd, args.seconds, seed)
+                    if sim is None
+                    else walk_mujoco(sim, walk, cmd, args.seconds)
+                )
                 falls += fell
                 taus.append(tau)
                 if len(v):
                     vs.append(v)
             v = np.concatenate(vs) if vs else np.full((1, 2), np.nan)
-            row = dict(skill="h1_walking", case=f"vx = {cmd}", sim=name, mean_vx=float(v[:, 0].mean()),
-                       vx_error=float(np.abs(v[:, 0] - cmd).mean()), mean_abs_vy=float(np.abs(v[:, 1]).mean()),
-                       torque=float(np.mean(taus)), falls=falls, rollouts=len(runs))
+            row = dict(
+                skill="h1_walking",
+                case=f"vx = {cmd}",
+                sim=name,
+                mean_vx=float(v[:, 0].mean()),
+                vx_error=float(np.abs(v[:, 0] - cmd).mean()),
+                mean_abs_vy=float(np.abs(v[:, 1]).mean()),
+                torque=float(np.mean(taus)),
+                falls=falls,
+                rollouts=len(runs),
+            )
             rows.append(row)
-            print(f"| walking vx = {cmd} | {name} | {row['mean_vx']:.3f} ({row['vx_error']:.3f}) | "
-                  f"{row['mean_abs_vy']:.3f} | {row['torque']:.2f} | {falls}/{len(runs)} |", flush=True)
+            print(
+                f"| walking vx = {cmd} | {name} | {row['mean_vx']:.3f} ({row['vx_error']:.3f}) | "
+                f"{row['mean_abs_vy']:.3f} | {row['torque']:.2f} | {falls}/{len(runs)} |",
+                flush=True,
+            )
     targets = reach_targets(args.targets, seed=11)
     for name, sim in sims:
         errs, taus, falls = [], [], 0
@@ -258,18 +295,38 @@ def main():
             errs += e
             taus.append(tau)
             falls += fell
-        row = dict(skill="h1_reaching", case=f"{args.targets} targets, 1 s each", sim=name,
-                   error=float(np.mean(errs)) if errs else float("nan"),
-                   error_std=float(np.std(errs)) if errs else float("nan"), switches=len(errs),
-                   torque=float(np.mean(taus)), falls=falls, rollouts=len(runs))
+        row = dict(
+            skill="h1_reaching",
+            case=f"{args.targets} targets, 1 s each",
+            sim=name,
+            error=float(np.mean(errs)) if errs else float("nan"),
+            error_std=float(np.std(errs)) if errs else float("nan"),
+            switches=len(errs),
+            torque=float(np.mean(taus)),
+            falls=falls,
+            rollouts=len(runs),
+        )
         rows.append(row)
-        print(f"| reaching, wrist error at switches | {name} | {row['error']:.4f} m | {row['error_std']:.4f} "
-              f"(n = {len(errs)}) | {row['torque']:.2f} | {falls}/{len(runs)} |", flush=True)
+        print(
+            f"| reaching, wrist error at switches | {name} | {row['error']:.4f} m | {row['error_std']:.4f} "
+            f"(n = {len(errs)}) | {row['torque']:.2f} | {falls}/{len(runs)} |",
+            flush=True,
+        )
     print(f"\n{time.perf_counter() - t0:.0f} s")
     if args.json:
         with open(args.json, "w") as f:
-            json.dump(dict(mujoco=mujoco.__version__, mujoco_dt=args.mujoco_dt, integrator=args.integrator,
-                           walking=args.walking, reaching=args.reaching, rows=rows), f, indent=2)
+            json.dump(
+                dict(
+                    mujoco=mujoco.__version__,
+                    mujoco_dt=args.mujoco_dt,
+                    integrator=args.integrator,
+                    walking=args.walking,
+                    reaching=args.reaching,
+                    rows=rows,
+                ),
+                f,
+                indent=2,
+            )
         print(f"wrote {args.json}")
 
 

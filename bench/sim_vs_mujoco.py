@@ -8,6 +8,7 @@ and prints a markdown table. MuJoCo is installed into the running interpreter if
 
     python bench/sim_vs_mujoco.py [--repeats 5] [--out docs/sim-benchmark.md]
 """
+
 import argparse
 import datetime
 import json
@@ -27,16 +28,37 @@ def ensure_mujoco():
 
 
 def rapier_records(repeats, seconds):
-    cmd = ["cargo", "run", "-q", "--release", "-p", "sb-sim", "--example", "sim_bench", "--",
-           "--repeats", str(repeats), "--seconds", str(seconds)]
+    cmd = [
+        "cargo",
+        "run",
+        "-q",
+        "--release",
+        "-p",
+        "sb-sim",
+        "--example",
+        "sim_bench",
+        "--",
+        "--repeats",
+        str(repeats),
+        "--seconds",
+        str(seconds),
+    ]
     out = subprocess.run(cmd, cwd=REPO, check=True, capture_output=True, text=True).stdout
     return [json.loads(line) for line in out.splitlines() if line.startswith("{")]
 
 
 def mujoco_records(dt, repeats):
     path = os.path.join(REPO, "target", "mujoco_bench.json")
-    cmd = [sys.executable, os.path.join(REPO, "bench", "mujoco_h1.py"), "--dt", str(dt),
-           "--repeats", str(repeats), "--json", path]
+    cmd = [
+        sys.executable,
+        os.path.join(REPO, "bench", "mujoco_h1.py"),
+        "--dt",
+        str(dt),
+        "--repeats",
+        str(repeats),
+        "--json",
+        path,
+    ]
     subprocess.run(cmd, cwd=REPO, check=True, capture_output=True, text=True)
     with open(path) as f:
         return json.load(f)
@@ -71,9 +93,14 @@ def main():
             f"| {r['worlds']} | {r['threads']} | {r['steps_per_s_median']:,.0f} ({r['min']:,.0f}–{r['max']:,.0f}) "
             f"| {m['steps_per_s_median']:,.0f} ({m['min']:,.0f}–{m['max']:,.0f}) "
             f"| {r['steps_per_s_median'] / m['steps_per_s_median']:.3f} "
-            f"| {r['policy_steps_per_s_median']:,.0f} |")
-    scaling = [f"{w} worlds {r['steps_per_s_median'] / single[w]:.2f}×"
-               for r in ours if r["threads"] == 2 for w in [r["worlds"]]]
+            f"| {r['policy_steps_per_s_median']:,.0f} |"
+        )
+    scaling = [
+        f"{w} worlds {r['steps_per_s_median'] / single[w]:.2f}×"
+        for r in ours
+        if r["threads"] == 2
+        for w in [r["worlds"]]
+    ]
     lines += ["", "sb-sim 2-thread scaling: " + ", ".join(scaling) + "."]
     report = "\n".join(lines)
     print(report)

@@ -1,6 +1,7 @@
 """The one reference forward pass of an exported policy network that every test oracle uses
 (torch, written independently of the numpy, Rust, ONNX and blender code it checks): observation
 normaliser, then linear layers `mlp.0, mlp.2, …` with ELU between them (docs/policy-format.md)."""
+
 import numpy as np
 import torch
 

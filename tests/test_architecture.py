@@ -1,5 +1,6 @@
 """ARCHITECTURE.md stays true: every repository path it names exists, and every symbol it quotes
 from a Rust or Python file is defined there."""
+
 import re
 from pathlib import Path
 
@@ -21,8 +22,12 @@ def test_the_types_and_functions_it_names_exist():
         "crates/sb-sim/src/envs/kind.rs": ["pub enum EnvKind"],
         "crates/sb-sim/src/envs/skills.rs": ["pub enum Skill", "pub fn spec("],
         "crates/sb-sim/src/envs/tasks.rs": ["pub enum Task", "pub fn spec("],
-        "crates/sb-sim/src/envs/spec.rs": ["pub struct EnvSpec", "pub struct SkillSpec", "pub struct TaskSpec",
-                                           "const fn term("],
+        "crates/sb-sim/src/envs/spec.rs": [
+            "pub struct EnvSpec",
+            "pub struct SkillSpec",
+            "pub struct TaskSpec",
+            "const fn term(",
+        ],
         "crates/sb-sim/src/envs/skills/walking.rs": ["pub const SPEC: SkillSpec"],
         "crates/sb-sim/src/envs/tasks/box_push.rs": ["pub const SPEC: TaskSpec"],
         "crates/sb-sim/src/envs/env.rs": ["pub fn step(", "pub fn reset("],
@@ -42,8 +47,14 @@ def test_reference_citations_name_sections_that_exist():
     ref = (ROOT / "docs" / "reference.md").read_text()
     headings = set(re.findall(r"^#{2,3} (\d+(?:\.\d+)?)[. ]", ref, flags=re.M))
     cited, private = set(), []
-    for path in [*ROOT.glob("crates/*/src/**/*.rs"), *ROOT.glob("python/skillblender/*.py"), *ROOT.glob("docs/*.md"),
-                 *ROOT.glob("tests/*.py"), ROOT / "README.md", ROOT / "assets/h1/README.md"]:
+    for path in [
+        *ROOT.glob("crates/*/src/**/*.rs"),
+        *ROOT.glob("python/skillblender/*.py"),
+        *ROOT.glob("docs/*.md"),
+        *ROOT.glob("tests/*.py"),
+        ROOT / "README.md",
+        ROOT / "assets/h1/README.md",
+    ]:
         text = path.read_text()
         for m in re.finditer(r"docs/reference\.md §(\d+(?:\.\d+)?)", text):
             cited.add((m.group(1), path.name))

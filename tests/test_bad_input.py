@@ -1,4 +1,5 @@
 """Bad input gets a clear Python error and changes nothing."""
+
 import numpy as np
 import pytest
 import skillblender as sb

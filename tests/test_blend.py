@@ -1,4 +1,5 @@
 """The Python blend (docs/reference.md §4.3): softmax weights per joint, clamped subgoals, shared proprio."""
+
 import numpy as np
 import pytest
 from skillblender.blend import Skill, blend, output_dim
@@ -8,6 +9,7 @@ def constant_skill(value, goal_dim, seen):
     def policy(obs):
         seen.append(obs.copy())
         return np.full((len(obs), 3), value, np.float32)
+
     return Skill(policy, goal_dim, -1.0, 1.0)
 
 
@@ -36,5 +38,4 @@ def test_scalar_weights_broadcast():
 
 def test_wrong_output_width():
     with pytest.raises(ValueError, match="expected"):
-        blend(np.zeros((1, 5), np.float32), np.zeros((1, 5), np.float32), 1,
-              [constant_skill(1.0, 1, [])], 3)
+        blend(np.zeros((1, 5), np.float32), np.zeros((1, 5), np.float32), 1, [constant_skill(1.0, 1, [])], 3)

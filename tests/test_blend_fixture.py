@@ -1,4 +1,5 @@
 """The Rust inference fixture (crates/sb-blend/tests/data) really is what torch computes."""
+
 import json
 from pathlib import Path
 
@@ -27,8 +28,9 @@ def test_blend_fixture_is_what_todays_python_blend_computes():
     task_obs = np.array(io["task_obs"], np.float32)
     for key, per_joint in (("per_joint", True), ("scalar", False)):
         rec = io[key]
-        a, w, g = blend(np.array(rec["out"], np.float32), task_obs, io["task_goal_dim"], skills, io["num_joints"],
-                        per_joint)
+        a, w, g = blend(
+            np.array(rec["out"], np.float32), task_obs, io["task_goal_dim"], skills, io["num_joints"], per_joint
+        )
         np.testing.assert_allclose(a, rec["actions"], atol=1e-5, err_msg=key)
         np.testing.assert_allclose(w, rec["weights"], atol=1e-6, err_msg=key)
         np.testing.assert_allclose(g, rec["subgoals"], atol=1e-6, err_msg=key)

@@ -1,6 +1,7 @@
 """The env-side blend of RL training (`rsl.BlendingEnv`, Rust `_native.SkillBlend`) computes what
 the torch blend does (`blend.blend_torch`, the differentiable one that export and distillation use),
 and `hold` turns k control steps into one high-level transition."""
+
 import numpy as np
 import pytest
 import skillblender as sb
@@ -25,8 +26,9 @@ def test_rust_blend_matches_the_torch_blend(weighting):
     rng = np.random.default_rng(1)
     # Outputs past the subgoal clamps and large logits too: both sides clamp and softmax alike.
     out = (rng.standard_normal((5, rust.output_dim)) * 2).astype(np.float32)
-    want, _, _ = blend_torch(torch.from_numpy(out), torch.from_numpy(env.obs.copy()), 6, skills, 19,
-                             weighting == "per_joint")
+    want, _, _ = blend_torch(
+        torch.from_numpy(out), torch.from_numpy(env.obs.copy()), 6, skills, 19, weighting == "per_joint"
+    )
     np.testing.assert_allclose(rust.compose(out, env.obs), want.numpy(), atol=2e-5)
 
 

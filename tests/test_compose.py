@@ -52,11 +52,26 @@ def test_a_legs_on_walking_run_keeps_its_walking_and_can_move(tmp_path):
 
     run = tmp_path / "a"
     common = ["--threads", "1", "--torch-threads", "1", "--num-envs", "4"]
-    sb_train(["skill", "h1_reaching", "--out", str(run), "--iterations", "1", "--legs-on-walking", str(WALKING),
-              "--legs-share", "0.75", *common])
+    sb_train(
+        [
+            "skill",
+            "h1_reaching",
+            "--out",
+            str(run),
+            "--iterations",
+            "1",
+            "--legs-on-walking",
+            str(WALKING),
+            "--legs-share",
+            "0.75",
+            *common,
+        ]
+    )
     legs = json.loads((run / "config.json").read_text())["train"]["legs_on_walking"]
     assert legs == {"policy": "legs/h1_walking", "share": 0.75}
-    assert (run / "legs" / "h1_walking" / "policy.safetensors").read_bytes() == (WALKING / "policy.safetensors").read_bytes()
+    assert (run / "legs" / "h1_walking" / "policy.safetensors").read_bytes() == (
+        WALKING / "policy.safetensors"
+    ).read_bytes()
     moved = tmp_path / "b"
     shutil.copytree(run, moved)
     shutil.rmtree(run)  # nothing of the old folder is needed any more

@@ -1,5 +1,6 @@
 """The scripted blender through the binding (a teacher for learned blenders) and the DAgger
 distillation that turns it into a learned blender policy."""
+
 import json
 import shutil
 
@@ -37,11 +38,31 @@ def test_scripted_blender_binding_blends_with_per_joint_weights_and_keeps_state_
 
 def test_distillation_exports_a_blender_that_learned_the_scripts_weights(tmp_path):
     out = tmp_path / "bc"
-    assert distill_main(["far_reach", "--out", str(out), "--rounds", "2", "--steps", "20", "--num-envs", "8",
-                         "--threads", "1", "--epochs", "4"]) == 0
+    assert (
+        distill_main(
+            [
+                "far_reach",
+                "--out",
+                str(out),
+                "--rounds",
+                "2",
+                "--steps",
+                "20",
+                "--num-envs",
+                "8",
+                "--threads",
+                "1",
+                "--epochs",
+                "4",
+            ]
+        )
+        == 0
+    )
     p = load_policy(out / "policy")
-    assert p.meta["env"] == "far_reach" and [s["name"] for s in p.meta["blend"]["skills"]] == ["h1_walking",
-                                                                                              "h1_reaching"]
+    assert p.meta["env"] == "far_reach" and [s["name"] for s in p.meta["blend"]["skills"]] == [
+        "h1_walking",
+        "h1_reaching",
+    ]
     rounds = json.loads((out / "distill.json").read_text())["rounds"]
     assert [r["round"] for r in rounds] == [0, 1] and rounds[0]["script_share"] == 1.0
     # An untrained network's softmax is near uniform (cross-entropy ln 2 against 0/1 targets).
@@ -52,14 +73,49 @@ def test_distillation_exports_a_blender_that_learned_the_scripts_weights(tmp_pat
 
     # PPO continues from it over the same skills; over other skills it is refused, nothing written.
     run = tmp_path / "ppo"
-    assert train_main(["task", "far_reach", "--out", str(run), "--init-from", str(out / "policy"), "--iterations", "1",
-                       "--num-envs", "4", "--threads", "1", "--torch-threads", "1"]) is None
+    assert (
+        train_main(
+            [
+                "task",
+                "far_reach",
+                "--out",
+                str(run),
+                "--init-from",
+                str(out / "policy"),
+                "--iterations",
+                "1",
+                "--num-envs",
+                "4",
+                "--threads",
+                "1",
+                "--torch-threads",
+                "1",
+            ]
+        )
+        is None
+    )
     assert (run / "policy" / "policy.json").is_file()
     other, other_skills = tmp_path / "ppo_other", tmp_path / "other_skills"
     shutil.copytree(policies_dir() / "box_push" / "skills", other_skills)  # another walking and reaching
     with pytest.raises(SystemExit) as e:
-        train_main(["task", "far_reach", "--out", str(other), "--init-from", str(out / "policy"), "--iterations", "1",
-                    "--num-envs", "4", "--threads", "1", "--skills-dir", str(other_skills)])
+        train_main(
+            [
+                "task",
+                "far_reach",
+                "--out",
+                str(other),
+                "--init-from",
+                str(out / "policy"),
+                "--iterations",
+                "1",
+                "--num-envs",
+                "4",
+                "--threads",
+                "1",
+                "--skills-dir",
+                str(other_skills),
+            ]
+        )
     assert e.value.code != 0 and not (other / "checkpoint.pt").exists()
 
 
@@ -69,8 +125,28 @@ def test_subgoal_weight_trades_the_weights_fit_for_the_subgoals(tmp_path):
     mse = {}
     for w in (1, 100):
         out = tmp_path / f"w{w}"
-        assert distill_main(["far_reach", "--out", str(out), "--rounds", "1", "--steps", "20", "--num-envs", "8",
-                             "--threads", "1", "--epochs", "8", "--subgoal-weight", str(w)]) == 0
+        assert (
+            distill_main(
+                [
+                    "far_reach",
+                    "--out",
+                    str(out),
+                    "--rounds",
+                    "1",
+                    "--steps",
+                    "20",
+                    "--num-envs",
+                    "8",
+                    "--threads",
+                    "1",
+                    "--epochs",
+                    "8",
+                    "--subgoal-weight",
+                    str(w),
+                ]
+            )
+            == 0
+        )
         mse[w] = json.loads((out / "distill.json").read_text())["rounds"][0]["subgoal_mse"]
     assert mse[100] < mse[1]
     with pytest.raises(SystemExit, match="must be > 0"):
@@ -84,8 +160,9 @@ def test_goal_passthrough_starts_the_reaching_subgoal_as_the_task_goal(tmp_path)
 
     skills = [str(policies_dir() / "far_reach" / "skills" / s) for s in ("h1_walking", "h1_reaching")]
     obs = TensorDict({"policy": torch.zeros(2, 71)}, batch_size=[2])
-    actor = BlendedModel(obs, {"actor": ["policy"]}, "actor", 19, hidden_dims=(40, 30, 20), skills=skills,
-                         task_goal_dim=6)
+    actor = BlendedModel(
+        obs, {"actor": ["policy"]}, "actor", 19, hidden_dims=(40, 30, 20), skills=skills, task_goal_dim=6
+    )
     g = torch.Generator().manual_seed(0)
     norm = actor.obs_normalizer
     norm._mean.copy_(torch.randn(norm._mean.shape, generator=g))
@@ -105,15 +182,53 @@ def test_goal_passthrough_starts_the_reaching_subgoal_as_the_task_goal(tmp_path)
         init_goal_passthrough(actor, "h1_reaching", (0, 30))
 
     out = tmp_path / "pt"
-    assert distill_main(["far_reach", "--out", str(out), "--rounds", "1", "--steps", "5", "--num-envs", "4",
-                         "--threads", "1", "--goal-passthrough"]) == 0
+    assert (
+        distill_main(
+            [
+                "far_reach",
+                "--out",
+                str(out),
+                "--rounds",
+                "1",
+                "--steps",
+                "5",
+                "--num-envs",
+                "4",
+                "--threads",
+                "1",
+                "--goal-passthrough",
+            ]
+        )
+        == 0
+    )
     assert load_policy(out / "policy").meta["layers"] == [71, 518, 262, 134, 47]
 
 
 def test_polish_epochs_fit_the_gathered_data_closer_and_keep_the_blender_before_them(tmp_path):
     out = tmp_path / "polished"
-    assert distill_main(["far_reach", "--out", str(out), "--rounds", "1", "--steps", "20", "--num-envs", "8",
-                         "--threads", "1", "--epochs", "1", "--polish-epochs", "30", "--save-data"]) == 0
+    assert (
+        distill_main(
+            [
+                "far_reach",
+                "--out",
+                str(out),
+                "--rounds",
+                "1",
+                "--steps",
+                "20",
+                "--num-envs",
+                "8",
+                "--threads",
+                "1",
+                "--epochs",
+                "1",
+                "--polish-epochs",
+                "30",
+                "--save-data",
+            ]
+        )
+        == 0
+    )
     data = np.load(out / "data.npz")
     assert data["obs"].shape[0] == data["weights"].shape[0] == data["subgoals"].shape[0] == 160
     log = json.loads((out / "distill.json").read_text())["rounds"]
@@ -124,7 +239,7 @@ def test_polish_epochs_fit_the_gathered_data_closer_and_keep_the_blender_before_
         skills = p.meta["blend"]["skills"]
         low = np.concatenate([[s["low"]] * s["goal_dim"] for s in skills])
         high = np.concatenate([[s["high"]] * s["goal_dim"] for s in skills])
-        out_net = p(data["obs"])[:, :len(low)]
+        out_net = p(data["obs"])[:, : len(low)]
         return float(((out_net - np.clip(data["subgoals"], low, high)) ** 2).mean())
 
     assert subgoal_mse(out / "policy") < 0.5 * subgoal_mse(out / "policy_rounds")
@@ -134,15 +249,43 @@ def test_polish_epochs_fit_the_gathered_data_closer_and_keep_the_blender_before_
     # A fresh network of another shape fitted to the same states, without the simulator: it
     # counts the env steps that gathered them and fits them better than the unpolished blender.
     refit = tmp_path / "refit"
-    assert distill_main(["far_reach", "--out", str(refit), "--from-data", str(out / "data.npz"), "--polish-epochs",
-                         "30", "--hidden-dims", "256,128", "--threads", "1"]) == 0
+    assert (
+        distill_main(
+            [
+                "far_reach",
+                "--out",
+                str(refit),
+                "--from-data",
+                str(out / "data.npz"),
+                "--polish-epochs",
+                "30",
+                "--hidden-dims",
+                "256,128",
+                "--threads",
+                "1",
+            ]
+        )
+        == 0
+    )
     meta = load_policy(refit / "policy").meta
     assert meta["layers"] == [71, 256, 128, 47] and meta["training"]["env_steps"] == 160
     assert subgoal_mse(refit / "policy") < 0.5 * subgoal_mse(out / "policy_rounds")
     assert (refit / "policy" / "training_curve.png").stat().st_size > 5000
     with pytest.raises(SystemExit, match="71 observation and 9 subgoal columns, this blender takes 78"):
-        distill_main(["far_reach", "--out", str(tmp_path / "mem"), "--from-data", str(out / "data.npz"),
-                      "--polish-epochs", "1", "--memory", "--threads", "1"])
+        distill_main(
+            [
+                "far_reach",
+                "--out",
+                str(tmp_path / "mem"),
+                "--from-data",
+                str(out / "data.npz"),
+                "--polish-epochs",
+                "1",
+                "--memory",
+                "--threads",
+                "1",
+            ]
+        )
     with pytest.raises(SystemExit, match="give it more than 0"):
         distill_main(["far_reach", "--out", str(tmp_path / "none"), "--from-data", str(out / "data.npz")])
     with pytest.raises(SystemExit, match="comma-separated"):

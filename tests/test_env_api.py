@@ -1,11 +1,19 @@
 """API contract of the batched env: names, layouts, zero-copy buffers, determinism, auto-reset."""
+
 import numpy as np
 import pytest
 import skillblender as sb
 from conftest import zeros
 
-GOAL_DIMS = {"h1_walking": 3, "h1_reaching": 6, "h1_squatting": 1, "h1_stepping": 4, "far_reach": 6, "box_push": 9,
-             "button_press": 3}
+GOAL_DIMS = {
+    "h1_walking": 3,
+    "h1_reaching": 6,
+    "h1_squatting": 1,
+    "h1_stepping": 4,
+    "far_reach": 6,
+    "box_push": 9,
+    "button_press": 3,
+}
 TASKS = {"far_reach", "box_push", "button_press"}
 # Walking and every task carry the gait clock (sin, cos) between goal and proprioception.
 CLOCK = {"h1_walking"} | TASKS
@@ -106,9 +114,18 @@ def test_state_contents(reaching):
     reaching.reset()
     reaching.step(zeros(reaching))
     s = reaching.state()
-    for key, shape in {"base_pos": (4, 3), "base_quat_xyzw": (4, 4), "q": (4, 19), "qd": (4, 19),
-                       "tau": (4, 19), "foot_contact_forces": (4, 2, 3), "foot_contact": (4, 2),
-                       "rpy": (4, 3), "projected_gravity": (4, 3), "base_lin_vel_body": (4, 3)}.items():
+    for key, shape in {
+        "base_pos": (4, 3),
+        "base_quat_xyzw": (4, 4),
+        "q": (4, 19),
+        "qd": (4, 19),
+        "tau": (4, 19),
+        "foot_contact_forces": (4, 2, 3),
+        "foot_contact": (4, 2),
+        "rpy": (4, 3),
+        "projected_gravity": (4, 3),
+        "base_lin_vel_body": (4, 3),
+    }.items():
         assert s[key].shape == shape, key
     assert s["link_pos"].shape == (4, len(s["link_names"]), 3)
     w = s["link_names"].index("left_wrist_link")
@@ -123,7 +140,18 @@ def test_episode_lengths_settable(reaching):
 
 
 def test_overrides_change_behaviour():
-    env = sb.make("h1_walking", num_envs=1, seed=0, threads=1, obs_noise=False, action_delay=False,
-                  action_noise=0, vx_min=1.0, vx_max=1.0, vy_max=0.0, stand_prob=0.0)
+    env = sb.make(
+        "h1_walking",
+        num_envs=1,
+        seed=0,
+        threads=1,
+        obs_noise=False,
+        action_delay=False,
+        action_noise=0,
+        vx_min=1.0,
+        vx_max=1.0,
+        vy_max=0.0,
+        stand_prob=0.0,
+    )
     obs, _ = env.reset()
     assert obs[0, 0] == pytest.approx(2.0)  # 2·vx with vx fixed at 1 m/s

@@ -1,5 +1,6 @@
 """The Python side reads env facts from the Rust specs (`skillblender.env_spec`), and they agree
 with what a built env reports."""
+
 import pytest
 import skillblender as sb
 

@@ -1,5 +1,6 @@
 """One evaluator: `skillblender.evaluate` (the binding) and `sb-eval` run the same Rust protocol and
 report the same numbers for the same seed; bad input is a clear Python exception."""
+
 import json
 import subprocess
 
@@ -18,10 +19,28 @@ def sb_eval_json(tmp_path, *args):
 @pytest.mark.parametrize("env,extra", [("h1_reaching", {}), ("h1_walking", {"command_grid": True})])
 def test_python_and_sb_eval_report_the_same_metrics(tmp_path, env, extra):
     m = sb.evaluate(env, rollouts=3, seed=5, threads=1, **extra)
-    cli = sb_eval_json(tmp_path, "--skill", env, "--rollouts", "3", "--seed", "5", "--threads", "1",
-                       *(["--commands", "grid"] if extra else []))
-    for key in ("accuracy", "accuracy_samples", "falls", "terminations", "env_steps", "root_height", "commands",
-                "regions"):
+    cli = sb_eval_json(
+        tmp_path,
+        "--skill",
+        env,
+        "--rollouts",
+        "3",
+        "--seed",
+        "5",
+        "--threads",
+        "1",
+        *(["--commands", "grid"] if extra else []),
+    )
+    for key in (
+        "accuracy",
+        "accuracy_samples",
+        "falls",
+        "terminations",
+        "env_steps",
+        "root_height",
+        "commands",
+        "regions",
+    ):
         assert m.get(key) == cli.get(key), key
     assert m["env"] == env and m["rollouts"] == 3 and not m["partial"]
 
@@ -60,7 +79,8 @@ def test_the_command_grid_plot_is_drawn_and_refused_without_a_grid(tmp_path):
 
 
 def test_a_task_without_a_shipped_policy_says_what_to_pass():
-    r = subprocess.run([str(sb_eval_binary()), "--task", "button_press", "--rollouts", "1"], capture_output=True,
-                       text=True)
+    r = subprocess.run(
+        [str(sb_eval_binary()), "--task", "button_press", "--rollouts", "1"], capture_output=True, text=True
+    )
     assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
     assert "--policy scripted" in r.stderr and "sb-train task button_press" in r.stderr

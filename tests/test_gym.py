@@ -1,5 +1,6 @@
 """gymnasium interfaces: spaces, reset(seed=) determinism, terminated vs truncated, same-step
 autoreset with final observations, env_checker, and Stable-Baselines3 training through them."""
+
 import numpy as np
 import pytest
 
@@ -98,8 +99,9 @@ def test_next_step_autoreset_shows_the_terminal_then_the_first_observation():
 def test_gymnasiums_vector_wrappers_and_make_accept_it():
     from gymnasium.wrappers.vector import NormalizeObservation, RecordEpisodeStatistics
 
-    envs = RecordEpisodeStatistics(NormalizeObservation(sbg.VectorEnv("h1_reaching", 3, threads=1,
-                                                                       autoreset_mode="next_step")))
+    envs = RecordEpisodeStatistics(
+        NormalizeObservation(sbg.VectorEnv("h1_reaching", 3, threads=1, autoreset_mode="next_step"))
+    )
     envs.reset(seed=[5, 6, 7])
     envs.step(envs.action_space.sample() * 0)
     with pytest.raises(ValueError, match="one seed"):

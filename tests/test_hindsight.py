@@ -1,5 +1,6 @@
 """The hindsight subgoal correction (skillblender/hindsight.py): its fit, its features, its file,
 and the distillation that adds it to the script's reaching subgoal (`distill --teacher-correction`)."""
+
 import json
 
 import numpy as np
@@ -41,9 +42,12 @@ def test_a_correction_file_round_trips_and_a_bad_one_is_refused_in_one_line(tmp_
     back = SubgoalCorrection.load(tmp_path / "c.json")
     np.testing.assert_array_equal(back.coef, c.coef)
     assert back.task == "far_reach" and back.max_m == 0.05
-    for text, match in (("{", "cannot read"), (json.dumps({"format": "other"}), "format"),
-                        (json.dumps({**c.to_json(), "coef": [[1.0] * 6] * 3}), "28 × 6"),
-                        (json.dumps({**c.to_json(), "coef": [[float("nan")] * 6] * 28}), "not finite")):
+    for text, match in (
+        ("{", "cannot read"),
+        (json.dumps({"format": "other"}), "format"),
+        (json.dumps({**c.to_json(), "coef": [[1.0] * 6] * 3}), "28 × 6"),
+        (json.dumps({**c.to_json(), "coef": [[float("nan")] * 6] * 28}), "not finite"),
+    ):
         (tmp_path / "bad.json").write_text(text)
         with pytest.raises(ValueError, match=match) as e:
             SubgoalCorrection.load(tmp_path / "bad.json")
@@ -66,7 +70,7 @@ def test_target_features_are_the_targets_relative_to_the_pelvis_in_the_heading_f
     for k, link in ((0, "left_wrist_link"), (3, "right_wrist_link")):
         d = state["link_pos"][:, names.index(link)] - state["base_pos"]
         heading = np.stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], d[:, 2]], 1)
-        np.testing.assert_allclose(obs[:, k:k + 3] + target_features(env)[:, k:k + 3], heading, atol=1e-4)
+        np.testing.assert_allclose(obs[:, k : k + 3] + target_features(env)[:, k : k + 3], heading, atol=1e-4)
     assert np.ptp(env.goals(), axis=0).min() > 0.1  # the targets differ between envs
     assert np.abs(yaw).max() > 0.03
 
@@ -83,8 +87,22 @@ def test_gather_is_deterministic_and_a_zero_correction_changes_nothing():
 def test_distillation_adds_the_correction_to_the_scripts_reaching_subgoal(tmp_path):
     subgoals = {}
     for name, c in (("none", None), ("zero", constant(0.0)), ("plus", constant(0.01))):
-        args = ["far_reach", "--out", str(tmp_path / name), "--rounds", "1", "--steps", "6", "--num-envs", "4",
-                "--threads", "1", "--skills-dir", SKILLS, "--save-data"]
+        args = [
+            "far_reach",
+            "--out",
+            str(tmp_path / name),
+            "--rounds",
+            "1",
+            "--steps",
+            "6",
+            "--num-envs",
+            "4",
+            "--threads",
+            "1",
+            "--skills-dir",
+            SKILLS,
+            "--save-data",
+        ]
         if c is not None:
             c.save(tmp_path / f"{name}.json")
             args += ["--teacher-correction", str(tmp_path / f"{name}.json")]
@@ -108,8 +126,23 @@ def test_a_correction_for_another_task_or_an_unfit_task_is_refused(tmp_path):
         constant(0.0, task="box_push")
     (tmp_path / "junk.json").write_text("[]")
     with pytest.raises(SystemExit, match="cannot read a subgoal correction"):
-        distill_main(["far_reach", "--out", str(tmp_path / "d"), "--rounds", "1", "--steps", "2", "--num-envs", "2",
-                      "--threads", "1", "--teacher-correction", str(tmp_path / "junk.json")])
+        distill_main(
+            [
+                "far_reach",
+                "--out",
+                str(tmp_path / "d"),
+                "--rounds",
+                "1",
+                "--steps",
+                "2",
+                "--num-envs",
+                "2",
+                "--threads",
+                "1",
+                "--teacher-correction",
+                str(tmp_path / "junk.json"),
+            ]
+        )
     with pytest.raises(SystemExit, match="no goal block"):
         hindsight_main(["box_push", "--out", str(tmp_path / "x.json")])
     with pytest.raises(SystemExit, match="hindsight: missing policy file"):

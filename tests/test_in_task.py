@@ -74,19 +74,29 @@ def test_episodes_keep_their_start_for_the_script():
 
 def test_bad_in_task_flags_are_refused(tmp_path):
     out = str(tmp_path / "x")
-    cases = [(["--in-task", "box_push"], "needs --task-skills"),
-             (["--task-skills", str(SKILLS)], "needs --in-task"),
-             (["--in-task", "h1_walking", "--task-skills", str(SKILLS)], "not a task"),
-             (["--in-task", "box_push", "--task-skills", str(tmp_path)], "--task-skills"),
-             (["--in-task", "box_push", "--task-skills", str(SKILLS), "--legs-on-walking", str(SKILLS / "h1_walking")],
-              "pick one"),
-             (["--task-driver", str(policies_dir() / "box_push")], "--task-driver needs --in-task"),
-             (["--in-task", "box_push", "--task-skills", str(SKILLS), "--task-driver", str(SKILLS / "h1_reaching")],
-              "not a blender"),
-             (["--in-task", "box_push", "--task-skills", str(SKILLS), "--task-driver", str(policies_dir() / "far_reach")],
-              "blends for far_reach, not box_push"),
-             (["--in-task", "box_push", "--task-skills", str(SKILLS), "--task-driver", str(tmp_path)],
-              "cannot read the blender")]
+    cases = [
+        (["--in-task", "box_push"], "needs --task-skills"),
+        (["--task-skills", str(SKILLS)], "needs --in-task"),
+        (["--in-task", "h1_walking", "--task-skills", str(SKILLS)], "not a task"),
+        (["--in-task", "box_push", "--task-skills", str(tmp_path)], "--task-skills"),
+        (
+            ["--in-task", "box_push", "--task-skills", str(SKILLS), "--legs-on-walking", str(SKILLS / "h1_walking")],
+            "pick one",
+        ),
+        (["--task-driver", str(policies_dir() / "box_push")], "--task-driver needs --in-task"),
+        (
+            ["--in-task", "box_push", "--task-skills", str(SKILLS), "--task-driver", str(SKILLS / "h1_reaching")],
+            "not a blender",
+        ),
+        (
+            ["--in-task", "box_push", "--task-skills", str(SKILLS), "--task-driver", str(policies_dir() / "far_reach")],
+            "blends for far_reach, not box_push",
+        ),
+        (
+            ["--in-task", "box_push", "--task-skills", str(SKILLS), "--task-driver", str(tmp_path)],
+            "cannot read the blender",
+        ),
+    ]
     for flags, message in cases:
         with pytest.raises(SystemExit, match=message):
             sb_train(["skill", "h1_reaching", "--out", out, *flags])
@@ -97,9 +107,27 @@ def test_bad_in_task_flags_are_refused(tmp_path):
 def test_a_run_driven_by_a_blender_keeps_its_copy_and_resumes(tmp_path):
     run, blender = tmp_path / "a", policies_dir() / "box_push"
     common = ["--threads", "1", "--torch-threads", "1", "--num-envs", "8"]
-    sb_train(["skill", "h1_reaching", "--out", str(run), "--iterations", "1", "--in-task", "box_push",
-              "--task-skills", str(SKILLS), "--task-driver", str(blender), "--init-from", str(SKILLS / "h1_reaching"),
-              "--env", "episode_s=2.5", *common])
+    sb_train(
+        [
+            "skill",
+            "h1_reaching",
+            "--out",
+            str(run),
+            "--iterations",
+            "1",
+            "--in-task",
+            "box_push",
+            "--task-skills",
+            str(SKILLS),
+            "--task-driver",
+            str(blender),
+            "--init-from",
+            str(SKILLS / "h1_reaching"),
+            "--env",
+            "episode_s=2.5",
+            *common,
+        ]
+    )
     spec = json.loads((run / "config.json").read_text())["train"]["in_task"]
     assert spec == {"task": "box_push", "skills": "task_skills", "driver": "task_driver"}
     for f in ("policy.safetensors", "skills/h1_reaching/policy.safetensors"):
@@ -113,14 +141,53 @@ def test_a_run_driven_by_a_blender_keeps_its_copy_and_resumes(tmp_path):
 
 def test_a_resumed_script_run_switches_to_a_blender(tmp_path):
     run, common = tmp_path / "a", ["--threads", "1", "--torch-threads", "1", "--num-envs", "8"]
-    sb_train(["skill", "h1_reaching", "--out", str(run), "--iterations", "1", "--in-task", "box_push",
-              "--task-skills", str(SKILLS), "--init-from", str(SKILLS / "h1_reaching"), *common])
+    sb_train(
+        [
+            "skill",
+            "h1_reaching",
+            "--out",
+            str(run),
+            "--iterations",
+            "1",
+            "--in-task",
+            "box_push",
+            "--task-skills",
+            str(SKILLS),
+            "--init-from",
+            str(SKILLS / "h1_reaching"),
+            *common,
+        ]
+    )
     assert "driver" not in json.loads((run / "config.json").read_text())["train"]["in_task"]
     with pytest.raises(SystemExit, match="blends for far_reach"):
-        sb_train(["skill", "h1_reaching", "--out", str(run), "--resume", str(run), "--iterations", "1",
-                  "--task-driver", str(policies_dir() / "far_reach"), *common[:4]])
-    switch = ["skill", "h1_reaching", "--out", str(run), "--resume", str(run), "--iterations", "1",
-              "--task-driver", str(policies_dir() / "box_push"), *common[:4]]
+        sb_train(
+            [
+                "skill",
+                "h1_reaching",
+                "--out",
+                str(run),
+                "--resume",
+                str(run),
+                "--iterations",
+                "1",
+                "--task-driver",
+                str(policies_dir() / "far_reach"),
+                *common[:4],
+            ]
+        )
+    switch = [
+        "skill",
+        "h1_reaching",
+        "--out",
+        str(run),
+        "--resume",
+        str(run),
+        "--iterations",
+        "1",
+        "--task-driver",
+        str(policies_dir() / "box_push"),
+        *common[:4],
+    ]
     with pytest.raises(SystemExit, match="in_task.driver = null"):
         sb_train(switch)  # a resumed run continues as it was, unless told to change
     sb_train([*switch, "--change"])
@@ -131,14 +198,33 @@ def test_a_resumed_script_run_switches_to_a_blender(tmp_path):
 def test_an_in_task_run_starts_from_its_skill_resumes_and_exports_a_skill(tmp_path):
     run = tmp_path / "a"
     common = ["--threads", "1", "--torch-threads", "1", "--num-envs", "8"]
-    sb_train(["skill", "h1_reaching", "--out", str(run), "--iterations", "2", "--in-task", "box_push",
-              "--task-skills", str(SKILLS), "--init-from", str(SKILLS / "h1_reaching"), "--critic-warmup", "2",
-              "--env", "episode_s=2.5", *common])
+    sb_train(
+        [
+            "skill",
+            "h1_reaching",
+            "--out",
+            str(run),
+            "--iterations",
+            "2",
+            "--in-task",
+            "box_push",
+            "--task-skills",
+            str(SKILLS),
+            "--init-from",
+            str(SKILLS / "h1_reaching"),
+            "--critic-warmup",
+            "2",
+            "--env",
+            "episode_s=2.5",
+            *common,
+        ]
+    )
     spec = json.loads((run / "config.json").read_text())["train"]["in_task"]
     assert spec == {"task": "box_push", "skills": "task_skills"}
     for skill in ("h1_walking", "h1_reaching"):
-        assert (run / "task_skills" / skill / "policy.safetensors").read_bytes() == \
-            (SKILLS / skill / "policy.safetensors").read_bytes()
+        assert (run / "task_skills" / skill / "policy.safetensors").read_bytes() == (
+            SKILLS / skill / "policy.safetensors"
+        ).read_bytes()
     # A reaching policy (the task's env is only where it trained), and after a critic warm-up
     # alone the very actor it started from.
     exported, start = load_policy(run / "policy"), load_policy(SKILLS / "h1_reaching")

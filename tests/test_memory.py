@@ -1,5 +1,6 @@
 """A blender that remembers its episode (skillblender/memory.py, crates/sb-blend/src/memory.rs)
 and one whose subgoal is gated (skillblender.blend.apply_gate, crates/sb-blend/src/gate.rs)."""
+
 import json
 
 import numpy as np
@@ -20,18 +21,18 @@ def test_the_observation_ends_with_the_episodes_first_goal_and_its_time():
     d, goal = env.task_obs_dim, env.obs_layout["goal"]
     assert obs.shape == (3, d + 10) and env.obs_layout["memory"] == slice(d, d + 10)
     first = obs[:, goal].copy()
-    np.testing.assert_array_equal(obs[:, d:d + 9], first)
+    np.testing.assert_array_equal(obs[:, d : d + 9], first)
     assert not obs[:, -1].any()
     for t in range(1, 8):
         obs, *_ = env.step(np.zeros((3, 19), np.float32))
         np.testing.assert_allclose(obs[:, -1], min(t, 5) / 5)
     assert np.abs(obs[:, goal] - first).max() > 1e-4, "the goal block moved on"
-    np.testing.assert_array_equal(obs[:, d:d + 9], first)  # the memory did not
+    np.testing.assert_array_equal(obs[:, d : d + 9], first)  # the memory did not
     np.testing.assert_array_equal(obs[:, :d], env.env.obs)
     env.episode_lengths = np.array([0, 10**6, 0])  # env 1 times out at its next step
     obs, _, _, dones, _ = env.step(np.zeros((3, 19), np.float32))
     assert dones.astype(bool).tolist() == [False, True, False]
-    np.testing.assert_array_equal(obs[1, d:d + 9], obs[1, goal])
+    np.testing.assert_array_equal(obs[1, d : d + 9], obs[1, goal])
     assert obs[1, -1] == 0 and obs[0, -1] == 1
     with pytest.raises(ValueError, match="gait clock"):
         EpisodeMemory(sb.make("h1_reaching", 1, threads=1))
@@ -58,16 +59,39 @@ def test_rust_inference_reads_the_same_memory_and_gates_as_training(tmp_path):
     """sb-eval's Rust blender (episode starts told by the gait clock) and the training side (the
     wrapper's done flags, torch's gate) give the same actions over two episodes, mirror included."""
     out = tmp_path / "bc"
-    assert distill_main(["box_push", "--out", str(out), "--rounds", "2", "--steps", "30", "--num-envs", "6",
-                         "--threads", "1", "--epochs", "2", "--memory", "--memory-horizon", "0.5", "--gate",
-                         "--goal-passthrough"]) == 0
+    assert (
+        distill_main(
+            [
+                "box_push",
+                "--out",
+                str(out),
+                "--rounds",
+                "2",
+                "--steps",
+                "30",
+                "--num-envs",
+                "6",
+                "--threads",
+                "1",
+                "--epochs",
+                "2",
+                "--memory",
+                "--memory-horizon",
+                "0.5",
+                "--gate",
+                "--goal-passthrough",
+            ]
+        )
+        == 0
+    )
     meta = json.loads((out / "policy" / "policy.json").read_text())
     blend_meta = meta["blend"]
     assert blend_meta["memory"] == {"horizon_s": 0.5} and blend_meta["mirror"] == "left_pushes"
     assert blend_meta["gate"] == {"skill": "h1_reaching", "modes": _native.ScriptedBlender.push_mode_count}
     net = load_policy(out / "policy")
-    skills = [Skill(load_policy(out / "policy" / s["dir"]), s["goal_dim"], s["low"], s["high"])
-              for s in blend_meta["skills"]]
+    skills = [
+        Skill(load_policy(out / "policy" / s["dir"]), s["goal_dim"], s["low"], s["high"]) for s in blend_meta["skills"]
+    ]
     for s in skills:
         s.obs_dim = s.policy.obs_dim
     goal_dims = [(s["name"], s["goal_dim"]) for s in blend_meta["skills"]]
@@ -82,7 +106,7 @@ def test_rust_inference_reads_the_same_memory_and_gates_as_training(tmp_path):
             env.episode_lengths = np.where(np.arange(6) % 2 == t % 2, 10**6, env.episode_lengths)
         y, logits = apply_gate(torch.from_numpy(net(obs)), goal_dims, blend_meta["gate"])
         gates.append(logits.argmax(1).numpy())
-        ours, _, _ = blend(y.numpy(), obs[:, :env.task_obs_dim], 9, skills, 19)
+        ours, _, _ = blend(y.numpy(), obs[:, : env.task_obs_dim], 9, skills, 19)
         theirs, *_ = rust.act(np.ascontiguousarray(world.obs))
         np.testing.assert_allclose(theirs, env.env.mirror.restore(np.ascontiguousarray(ours)), atol=2e-4)
         obs, _, _, dones, _ = env.step(ours)
@@ -95,26 +119,99 @@ def test_a_gated_blender_needs_its_scripts_modes_ppo_starts_from_it_as_exported_
     from skillblender.train import main as train_main
 
     out = tmp_path / "bc"
-    assert distill_main(["box_push", "--out", str(out), "--rounds", "1", "--steps", "5", "--num-envs", "2",
-                         "--threads", "1", "--epochs", "1", "--save-data"]) == 0  # no modes in its data
+    assert (
+        distill_main(
+            [
+                "box_push",
+                "--out",
+                str(out),
+                "--rounds",
+                "1",
+                "--steps",
+                "5",
+                "--num-envs",
+                "2",
+                "--threads",
+                "1",
+                "--epochs",
+                "1",
+                "--save-data",
+            ]
+        )
+        == 0
+    )  # no modes in its data
     with pytest.raises(SystemExit, match="gather with --gate"):
-        distill_main(["box_push", "--out", str(tmp_path / "fit"), "--from-data", str(out / "data.npz"),
-                      "--polish-epochs", "1", "--gate", "--threads", "1"])
+        distill_main(
+            [
+                "box_push",
+                "--out",
+                str(tmp_path / "fit"),
+                "--from-data",
+                str(out / "data.npz"),
+                "--polish-epochs",
+                "1",
+                "--gate",
+                "--threads",
+                "1",
+            ]
+        )
     with pytest.raises(SystemExit, match="no gated subgoal"):
         distill_main(["far_reach", "--out", str(tmp_path / "fr"), "--gate", "--threads", "1"])
     with pytest.raises(SystemExit, match="give --memory"):
         distill_main(["box_push", "--out", str(tmp_path / "fr"), "--memory-horizon", "1", "--threads", "1"])
     gated = tmp_path / "gated"
-    assert distill_main(["box_push", "--out", str(gated), "--rounds", "1", "--steps", "5", "--num-envs", "2",
-                         "--threads", "1", "--epochs", "1", "--gate", "--memory", "--hidden-dims", "32,32",
-                         "--mirror", "none"]) == 0  # without the mirror, which ONNX refuses first
+    assert (
+        distill_main(
+            [
+                "box_push",
+                "--out",
+                str(gated),
+                "--rounds",
+                "1",
+                "--steps",
+                "5",
+                "--num-envs",
+                "2",
+                "--threads",
+                "1",
+                "--epochs",
+                "1",
+                "--gate",
+                "--memory",
+                "--hidden-dims",
+                "32,32",
+                "--mirror",
+                "none",
+            ]
+        )
+        == 0
+    )  # without the mirror, which ONNX refuses first
     # PPO from it: the run rebuilds the memory and the gate from policy.json; with the actor frozen
     # for the whole run (critic warm-up, its normaliser too), its export acts exactly as the
     # blender it started from.
     ppo = tmp_path / "ppo"
-    train_main(["task", "box_push", "--out", str(ppo), "--iterations", "2", "--num-envs", "2", "--threads", "1",
-                "--init-from", str(gated / "policy"), "--critic-warmup", "2",
-                "--set", "actor.hidden_dims=[32,32]", "--set", "mirror=none"])
+    train_main(
+        [
+            "task",
+            "box_push",
+            "--out",
+            str(ppo),
+            "--iterations",
+            "2",
+            "--num-envs",
+            "2",
+            "--threads",
+            "1",
+            "--init-from",
+            str(gated / "policy"),
+            "--critic-warmup",
+            "2",
+            "--set",
+            "actor.hidden_dims=[32,32]",
+            "--set",
+            "mirror=none",
+        ]
+    )
     meta = json.loads((ppo / "policy" / "policy.json").read_text())["blend"]
     assert meta["memory"] == {"horizon_s": 2.5} and meta["gate"]["skill"] == "h1_reaching"
     env = sb.make("box_push", 3, seed=4, threads=1)
@@ -126,10 +223,28 @@ def test_a_gated_blender_needs_its_scripts_modes_ppo_starts_from_it_as_exported_
         env.step(a)
     capsys.readouterr()
     with pytest.raises(SystemExit) as e:  # its env blends the outputs without the gate
-        train_main(["task", "box_push", "--out", str(tmp_path / "ppo2"), "--iterations", "1", "--num-envs", "2",
-                    "--threads", "1", "--init-from", str(gated / "policy"), "--set", "actor.hidden_dims=[32,32]",
-                    "--set", "mirror=none",
-                    "--set", "actor.class_name=skillblender.hierarchical:BlenderOutputModel"])
+        train_main(
+            [
+                "task",
+                "box_push",
+                "--out",
+                str(tmp_path / "ppo2"),
+                "--iterations",
+                "1",
+                "--num-envs",
+                "2",
+                "--threads",
+                "1",
+                "--init-from",
+                str(gated / "policy"),
+                "--set",
+                "actor.hidden_dims=[32,32]",
+                "--set",
+                "mirror=none",
+                "--set",
+                "actor.class_name=skillblender.hierarchical:BlenderOutputModel",
+            ]
+        )
     assert e.value.code != 0 and "BlendedModel" in capsys.readouterr().err
     with pytest.raises(ValueError, match="memory"):
         export_onnx(gated / "policy", tmp_path / "b.onnx")
@@ -149,16 +264,40 @@ def test_ppos_actor_over_a_blender_with_memory_and_a_gate_acts_as_its_export(tmp
     from skillblender.train import _build, warm_start
 
     gated = tmp_path / "gated"
-    assert distill_main(["box_push", "--out", str(gated), "--rounds", "1", "--steps", "5", "--num-envs", "2",
-                         "--threads", "1", "--epochs", "1", "--gate", "--memory", "--hidden-dims", "32,32",
-                         "--mirror", "none"]) == 0
+    assert (
+        distill_main(
+            [
+                "box_push",
+                "--out",
+                str(gated),
+                "--rounds",
+                "1",
+                "--steps",
+                "5",
+                "--num-envs",
+                "2",
+                "--threads",
+                "1",
+                "--epochs",
+                "1",
+                "--gate",
+                "--memory",
+                "--hidden-dims",
+                "32,32",
+                "--mirror",
+                "none",
+            ]
+        )
+        == 0
+    )
     from skillblender.configs import joint_noise
 
     cfg = joint_noise(train_config("box_push"))
     cfg.update(num_envs=3, memory={"horizon_s": 2.5})
     cfg.pop("mirror", None)
-    cfg["actor"].update(hidden_dims=[32, 32], gate=dict(json.loads((gated / "policy" / "policy.json").read_text())
-                                                        ["blend"]["gate"]))
+    cfg["actor"].update(
+        hidden_dims=[32, 32], gate=dict(json.loads((gated / "policy" / "policy.json").read_text())["blend"]["gate"])
+    )
     env, rsl_env, runner = _build("box_push", cfg, 0, 1, gated / "policy" / "skills", run_dir=tmp_path / "run")
     warm_start(runner.alg.actor, gated / "policy", env)
     rust = _native.BlendedPolicy(str(gated / "policy"))

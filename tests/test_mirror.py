@@ -1,4 +1,5 @@
 """Episodes run in the mirror (skillblender/mirror.py, crates/sb-blend/src/mirror.rs)."""
+
 import numpy as np
 import pytest
 import skillblender as sb
@@ -46,18 +47,49 @@ def test_a_blender_continues_only_in_the_world_it_was_trained_in(tmp_path, capsy
     from skillblender.train import main as train_main
 
     bc = tmp_path / "bc"  # BoxPush distils in the mirror by default (configs.TASK_SETTINGS)
-    distill_main(["box_push", "--out", str(bc), "--rounds", "1", "--steps", "5", "--num-envs", "2", "--threads", "1",
-                  "--epochs", "1"])
+    distill_main(
+        [
+            "box_push",
+            "--out",
+            str(bc),
+            "--rounds",
+            "1",
+            "--steps",
+            "5",
+            "--num-envs",
+            "2",
+            "--threads",
+            "1",
+            "--epochs",
+            "1",
+        ]
+    )
     blender = bc / "policy"
     assert json.loads((blender / "policy.json").read_text())["blend"]["mirror"] == "left_pushes"
-    args = ["task", "box_push", "--init-from", str(blender), "--skills-dir", str(blender / "skills"),
-            "--iterations", "1", "--num-envs", "4", "--threads", "1", "--torch-threads", "1"]
+    args = [
+        "task",
+        "box_push",
+        "--init-from",
+        str(blender),
+        "--skills-dir",
+        str(blender / "skills"),
+        "--iterations",
+        "1",
+        "--num-envs",
+        "4",
+        "--threads",
+        "1",
+        "--torch-threads",
+        "1",
+    ]
     with pytest.raises(SystemExit) as e:
         train_main([*args, "--out", str(tmp_path / "plain"), "--set", "mirror=none"])
     assert e.value.code != 0 and "mirror" in capsys.readouterr().err
     assert not (tmp_path / "plain" / "checkpoint.pt").exists()
     train_main([*args, "--out", str(tmp_path / "mirrored")])
-    assert json.loads((tmp_path / "mirrored" / "policy" / "policy.json").read_text())["blend"]["mirror"] == "left_pushes"
+    assert (
+        json.loads((tmp_path / "mirrored" / "policy" / "policy.json").read_text())["blend"]["mirror"] == "left_pushes"
+    )
     # One ONNX graph keeps no per-rollout decision: such a blender is refused, nothing written.
     with pytest.raises(ValueError, match="mirror"):
         export_onnx(blender, tmp_path / "b.onnx")

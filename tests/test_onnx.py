@@ -1,5 +1,6 @@
 """ONNX export: a skill and a blender (with its frozen skills) as one graph each, equal to the
 shipped format's forward pass within 1e-5 under onnxruntime."""
+
 import json
 
 import numpy as np
@@ -40,8 +41,10 @@ def test_blender_onnx_carries_its_skills_and_matches_the_blend(tmp_path):
     path = export_onnx(src, tmp_path / "far_reach.onnx")
     net = load_policy(src)
     meta = net.meta["blend"]
-    skills = [Skill(load_policy(src / s["dir"]), s["goal_dim"], s["low"], s["high"], load_policy(src / s["dir"]).obs_dim)
-              for s in meta["skills"]]
+    skills = [
+        Skill(load_policy(src / s["dir"]), s["goal_dim"], s["low"], s["high"], load_policy(src / s["dir"]).obs_dim)
+        for s in meta["skills"]
+    ]
     obs = _observations("far_reach")
     want = blend(net(obs), obs, meta["task_goal_dim"], skills, 19)
     sess = ort.InferenceSession(str(path))

@@ -1,5 +1,6 @@
 """The source distribution builds anywhere: it carries the licences, the README, the robot and the
 shipped policies, and the vendored rapier that its `[patch.crates-io]` points at."""
+
 import json
 import shutil
 import subprocess
@@ -21,11 +22,23 @@ def test_the_sdist_is_complete(tmp_path):
     with tarfile.open(sdist) as t:
         names = {n.split("/", 1)[1] for n in t.getnames() if "/" in n}
         t.extractall(tmp_path / "x", filter="data")
-    for f in ("LICENSE-MIT", "LICENSE-APACHE", "README.md", "assets/h1/h1.urdf",
-              "assets/policies/h1_walking/policy.json", "vendor/rapier3d/Cargo.toml", "pyproject.toml"):
+    for f in (
+        "LICENSE-MIT",
+        "LICENSE-APACHE",
+        "README.md",
+        "assets/h1/h1.urdf",
+        "assets/policies/h1_walking/policy.json",
+        "vendor/rapier3d/Cargo.toml",
+        "pyproject.toml",
+    ):
         assert f in names, f"the sdist lacks {f}"
     root = next((tmp_path / "x").iterdir())
-    meta = subprocess.run(["cargo", "metadata", "--format-version", "1", "--offline"], cwd=root, check=True,
-                          capture_output=True, text=True).stdout
+    meta = subprocess.run(
+        ["cargo", "metadata", "--format-version", "1", "--offline"],
+        cwd=root,
+        check=True,
+        capture_output=True,
+        text=True,
+    ).stdout
     rapier = [p["manifest_path"] for p in json.loads(meta)["packages"] if p["name"] == "rapier3d"]
     assert rapier == [str(root / "vendor" / "rapier3d" / "Cargo.toml")]

@@ -1,5 +1,6 @@
 """Loading a policy needs numpy only: `read_safetensors` reads exactly what the safetensors package
 reads, refuses malformed files clearly, and `load_policy` works with safetensors unavailable."""
+
 import glob
 import subprocess
 import sys
@@ -24,8 +25,11 @@ def test_same_tensors_as_the_safetensors_package(path):
 
 def test_malformed_files_are_refused(tmp_path):
     src = REPO / "assets/policies/h1_reaching"
-    for name, data in (("truncated", (src / "policy.safetensors").read_bytes()[:-100]),
-                       ("tiny", b"\x01\x02"), ("bad header", (10**9).to_bytes(8, "little") + b"{}")):
+    for name, data in (
+        ("truncated", (src / "policy.safetensors").read_bytes()[:-100]),
+        ("tiny", b"\x01\x02"),
+        ("bad header", (10**9).to_bytes(8, "little") + b"{}"),
+    ):
         d = tmp_path / name.replace(" ", "_")
         d.mkdir()
         (d / "policy.json").write_text((src / "policy.json").read_text())
@@ -35,10 +39,12 @@ def test_malformed_files_are_refused(tmp_path):
 
 
 def test_load_policy_without_the_safetensors_package():
-    code = ("import sys; sys.modules['safetensors'] = None; sys.modules['torch'] = None\n"
-            "import numpy as np; from skillblender.export import load_policy\n"
-            f"p = load_policy({str(REPO / 'assets/policies/h1_walking')!r})\n"
-            "print(p(np.zeros((2, p.obs_dim), np.float32)).shape)")
+    code = (
+        "import sys; sys.modules['safetensors'] = None; sys.modules['torch'] = None\n"
+        "import numpy as np; from skillblender.export import load_policy\n"
+        f"p = load_policy({str(REPO / 'assets/policies/h1_walking')!r})\n"
+        "print(p(np.zeros((2, p.obs_dim), np.float32)).shape)"
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "(2, 19)"
@@ -58,17 +64,25 @@ def test_assets_are_found_through_the_environment_variable(tmp_path):
     code = "from skillblender.paths import default_urdf, policies_dir; print(default_urdf()); print(policies_dir())"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
     assert r.stdout.split() == [str(assets / "h1" / "h1.urdf"), str(assets / "policies")]
-    r = subprocess.run([str(sb_eval_binary()), "--skill", "h1_reaching", "--rollouts", "1"], capture_output=True,
-                       text=True, env=env)
+    r = subprocess.run(
+        [str(sb_eval_binary()), "--skill", "h1_reaching", "--rollouts", "1"], capture_output=True, text=True, env=env
+    )
     assert r.returncode == 0, r.stderr
     (assets / "policies" / "h1_reaching" / "policy.json").unlink()  # sb-eval must read this copy
-    r = subprocess.run([str(sb_eval_binary()), "--skill", "h1_reaching", "--rollouts", "1"], capture_output=True,
-                       text=True, env=env)
+    r = subprocess.run(
+        [str(sb_eval_binary()), "--skill", "h1_reaching", "--rollouts", "1"], capture_output=True, text=True, env=env
+    )
     assert r.returncode == 2 and str(assets) in r.stderr
 
 
-@pytest.mark.parametrize("change, needle", [({"activation": "tanh"}, "activation"), ({"layers": [69.0, 19]}, "expected usize"),
-                                            ({"normalizer_eps": 1e39}, "normalizer_eps")])
+@pytest.mark.parametrize(
+    "change, needle",
+    [
+        ({"activation": "tanh"}, "activation"),
+        ({"layers": [69.0, 19]}, "expected usize"),
+        ({"normalizer_eps": 1e39}, "normalizer_eps"),
+    ],
+)
 def test_both_loaders_refuse_what_the_rust_loader_refuses(tmp_path, change, needle):
     """One schema: the Python loader applies the Rust loader's rules (tanh would be computed as
     ELU, a float layer width or an infinite eps would load silently otherwise)."""

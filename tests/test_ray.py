@@ -2,6 +2,7 @@
 one worker reproduces the single-process run bit for bit, two workers' batch is their distinct
 worlds side by side, a 2-worker run checkpoints, resumes and exports, and a killed worker stops
 the run with an intact checkpoint."""
+
 import json
 import os
 import signal
@@ -85,9 +86,24 @@ def test_two_workers_checkpoint_resume_and_export(tmp_path):
 
 def test_a_killed_worker_stops_the_run_with_an_intact_checkpoint(tmp_path):
     out = tmp_path / "run"
-    cmd = [sys.executable, "-c", "import sys; from skillblender.train import main; sys.argv[0] = 'sb-train'; main()",
-           "skill", "h1_reaching", "--num-envs", "4", "--workers", "2", "--iterations", "100000", *FAST,
-           "--out", str(out), "--set", "save_interval=1000000"]
+    cmd = [
+        sys.executable,
+        "-c",
+        "import sys; from skillblender.train import main; sys.argv[0] = 'sb-train'; main()",
+        "skill",
+        "h1_reaching",
+        "--num-envs",
+        "4",
+        "--workers",
+        "2",
+        "--iterations",
+        "100000",
+        *FAST,
+        "--out",
+        str(out),
+        "--set",
+        "save_interval=1000000",
+    ]
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         progress = out / "progress.csv"
@@ -113,11 +129,14 @@ def test_a_killed_worker_stops_the_run_with_an_intact_checkpoint(tmp_path):
     assert _weights(out)["iter"] == done
 
 
-@pytest.mark.parametrize("flags, message", [
-    (["--workers", "0"], "--workers must be ≥ 1"),
-    (["--ray-address", "auto"], "pass --workers N too"),
-    (["--workers", "2", "--num-envs", "1"], "cannot be split over --workers 2"),
-])
+@pytest.mark.parametrize(
+    "flags, message",
+    [
+        (["--workers", "0"], "--workers must be ≥ 1"),
+        (["--ray-address", "auto"], "pass --workers N too"),
+        (["--workers", "2", "--num-envs", "1"], "cannot be split over --workers 2"),
+    ],
+)
 def test_bad_worker_flags_are_refused(tmp_path, capsys, flags, message):
     with pytest.raises(SystemExit) as e:
         sb_train(["skill", "h1_reaching", "--out", str(tmp_path / "x"), "--iterations", "1", *flags])

@@ -1,5 +1,6 @@
 """The reaching skill's widened target space: what FarReach and BoxPush ask of a hand once the
 robot stands near the goal, inside the arm's reach, a new target every second."""
+
 from pathlib import Path
 
 import numpy as np
@@ -42,7 +43,6 @@ def test_targets_stay_within_the_arms_reach():
         assert np.all(~((p[:, 0] < 0.15) & (np.abs(p[:, 1]) < 0.20)))  # never inside the chest
 
 
-
 def test_the_two_targets_never_cross_the_hands():
     # init_yaw_max=0: the spawn frame is the world frame.
     env, d = _offsets(n=4000, seed=2)
@@ -61,7 +61,7 @@ def test_targets_turn_with_the_spawn_heading_and_are_observed_in_its_frame():
     c, sn = np.cos(-yaw), np.sin(-yaw)
     names = list(s["link_names"])
     for h, side in enumerate(("left", "right")):
-        p = env.goals()[:, 3 * h:3 * h + 3]
+        p = env.goals()[:, 3 * h : 3 * h + 3]
         local = np.stack([c * p[:, 0] - sn * p[:, 1], sn * p[:, 0] + c * p[:, 1], p[:, 2]], 1)
         # In the robot's frame the targets lie where they do for a robot at yaw 0.
         assert np.all(local[:, 0] > -0.2) and np.all(local[:, 0] < 0.85)
@@ -70,12 +70,20 @@ def test_targets_turn_with_the_spawn_heading_and_are_observed_in_its_frame():
         w = s["link_pos"][:, names.index(f"{side}_wrist_link")]
         d = w - p
         expect = np.stack([c * d[:, 0] - sn * d[:, 1], sn * d[:, 0] + c * d[:, 1], d[:, 2]], 1)
-        np.testing.assert_allclose(env.obs[:, 3 * h:3 * h + 3], expect, atol=1e-4)
+        np.testing.assert_allclose(env.obs[:, 3 * h : 3 * h + 3], expect, atol=1e-4)
 
 
 def test_the_target_changes_every_second_at_the_official_period():
-    env = sb.make("h1_reaching", num_envs=4, seed=2, threads=2, obs_noise=False, push_interval_s=0, goal_period_s=1,
-                  goal_period_max_s=1)
+    env = sb.make(
+        "h1_reaching",
+        num_envs=4,
+        seed=2,
+        threads=2,
+        obs_noise=False,
+        push_interval_s=0,
+        goal_period_s=1,
+        goal_period_max_s=1,
+    )
     env.reset()
     first = env.goals()
     for _ in range(49):
@@ -146,8 +154,9 @@ def test_reach_table_keys_take_the_cube_band_to_the_table_s_far_end_and_across()
     assert np.all((far[:, 2] > -0.13) & (far[:, 2] < 0.06))  # REACH_TABLE_Z, measured from the reset's wrists
     # Across the midline: BoxPush's long pushes end the pushing hand up to 0.2 m past it (the cube
     # 0.25 m past the pelvis, the hand 0.06 m behind it); the default band stops at 0.09 m.
-    across = _offsets(n=3000, seed=6, reach_table_prob=1.0, reach_table_x_max=0.47, reach_table_lean=0.30,
-                      reach_table_y_across=0.45)[0]
+    across = _offsets(
+        n=3000, seed=6, reach_table_prob=1.0, reach_table_x_max=0.47, reach_table_lean=0.30, reach_table_y_across=0.45
+    )[0]
     left_y, across_y = env.goals().reshape(-1, 2, 3)[:, 0, 1], across.goals().reshape(-1, 2, 3)[:, 0, 1]
     assert left_y.min() > -0.10 and across_y.min() < -0.18 and (across_y < -0.1).mean() > 0.02
     for bad in ({"reach_table_x_max": 0.9}, {"reach_table_lean": -0.1}, {"reach_table_y_across": 0.7}):
@@ -181,7 +190,9 @@ def test_reach_scene_prob_puts_boxpush_table_and_cube_in_front_of_the_robot():
     np.testing.assert_allclose(cube[:, 2], 1.05, atol=1e-5)
 
     # Cube-band targets (ahead of the rest wrist at table height, as in the test above).
-    rest = np.stack([s["link_pos"][:, list(s["link_names"]).index(f"{side}_wrist_link")] for side in ("left", "right")], 1)
+    rest = np.stack(
+        [s["link_pos"][:, list(s["link_names"]).index(f"{side}_wrist_link")] for side in ("left", "right")], 1
+    )
     d = env.goals().reshape(-1, 2, 3) - rest
     c3, s3 = np.cos(-yaw)[:, None], np.sin(-yaw)[:, None]
     dx = c3 * d[..., 0] - s3 * d[..., 1]
@@ -212,8 +223,17 @@ def test_forearms_may_touch_the_table_and_cube_as_in_boxpush():
 
     policy = load_policy(ROOT / "assets" / "policies" / "h1_reaching")
     n = 32
-    env = sb.make("h1_reaching", num_envs=n, seed=11, threads=2, obs_noise=False, push_interval_s=0,
-                  friction_randomization=False, reach_scene_prob=1, episode_s=6.0)
+    env = sb.make(
+        "h1_reaching",
+        num_envs=n,
+        seed=11,
+        threads=2,
+        obs_noise=False,
+        push_interval_s=0,
+        friction_randomization=False,
+        reach_scene_prob=1,
+        episode_s=6.0,
+    )
     ended, fell = np.zeros(n, bool), np.zeros(n, bool)
     for _ in range(env.max_episode_length):
         _, _, _, dones, info = env.step(policy(env.obs.copy()).astype(np.float32))
@@ -228,8 +248,9 @@ def test_wrist_load_pushes_each_wrist_away_from_its_target():
     # seed, same first targets (drawn before the loads): holding the default pose (zero actions),
     # the loaded wrists end up displaced away from their targets, the unloaded ones do not move so.
     def run(**load):
-        env = sb.make("h1_reaching", num_envs=4, seed=3, threads=1, init_q_noise=0, init_yaw_max=0,
-                      obs_noise=False, **load)
+        env = sb.make(
+            "h1_reaching", num_envs=4, seed=3, threads=1, init_q_noise=0, init_yaw_max=0, obs_noise=False, **load
+        )
         names = list(env.state()["link_names"])
         idx = [names.index(f"{side}_wrist_link") for side in ("left", "right")]
         start = env.state()["link_pos"][:, idx].copy()

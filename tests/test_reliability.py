@@ -1,6 +1,7 @@
 """Nothing lost, nothing wrong (issue 12; docs/reliability.md): resume keeps the run as it was and
 its record whole, bad policies and settings are refused with one line, interrupts leave complete
 files and say so in the exit status, and what cannot fit in memory is refused up front."""
+
 import csv
 import json
 import shutil
@@ -32,8 +33,9 @@ def config(run: Path) -> dict:
 
 def cli(*args, timeout=120):
     """sb-train as a user runs it: its own process, exit status and stderr."""
-    return subprocess.run([sys.executable, "-m", "skillblender.train", *map(str, args)], capture_output=True,
-                          text=True, timeout=timeout)
+    return subprocess.run(
+        [sys.executable, "-m", "skillblender.train", *map(str, args)], capture_output=True, text=True, timeout=timeout
+    )
 
 
 def assert_one_line_error(r, needle):
@@ -55,12 +57,32 @@ def wait_for_rows(p, run: Path, ok, what: str, limit=120):
 
 # 1. Resume continues the run as it was, and keeps the record of every session.
 
+
 @pytest.fixture(scope="module")
 def walking_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("runs") / "walking"
     # Overrides in an order whose one-at-a-time application was invalid (vx_min 1.6 > vx_max 1.5).
-    sb_train(["skill", "h1_walking", "--out", str(out), "--iterations", "2", "--num-envs", "4", "--seed", "3",
-              "--set", "algorithm.desired_kl=0.005", "--env", "vx_min=1.6", "--env", "vx_max=1.8", *FAST])
+    sb_train(
+        [
+            "skill",
+            "h1_walking",
+            "--out",
+            str(out),
+            "--iterations",
+            "2",
+            "--num-envs",
+            "4",
+            "--seed",
+            "3",
+            "--set",
+            "algorithm.desired_kl=0.005",
+            "--env",
+            "vx_min=1.6",
+            "--env",
+            "vx_max=1.8",
+            *FAST,
+        ]
+    )
     return out
 
 
@@ -87,10 +109,12 @@ def test_resume_refuses_a_contradicting_flag(walking_run, tmp_path):
     run = tmp_path / "w"
     shutil.copytree(walking_run, run)
     files = {f: (run / f).read_bytes() for f in ("config.json", "progress.csv", "checkpoint.pt")}
-    for flags, said in ((["--num-envs", "16"], "num_envs = 4, asked 16"),
-                        (["--set", "algorithm.desired_kl=0.01"], "algorithm.desired_kl = 0.005, asked 0.01"),
-                        (["--env", "vx_max=1.5"], "env_overrides.vx_max = 1.8, asked 1.5"),
-                        (["--seed", "5"], "seed = 3, asked 5")):
+    for flags, said in (
+        (["--num-envs", "16"], "num_envs = 4, asked 16"),
+        (["--set", "algorithm.desired_kl=0.01"], "algorithm.desired_kl = 0.005, asked 0.01"),
+        (["--env", "vx_max=1.5"], "env_overrides.vx_max = 1.8, asked 1.5"),
+        (["--seed", "5"], "seed = 3, asked 5"),
+    ):
         with pytest.raises(SystemExit, match=said) as e:
             sb_train(["skill", "h1_walking", "--out", str(run), "--resume", str(run), *flags, *FAST])
         assert e.value.code == 2
@@ -100,8 +124,22 @@ def test_resume_refuses_a_contradicting_flag(walking_run, tmp_path):
 def test_resume_with_change_records_it(walking_run, tmp_path):
     run = tmp_path / "w"
     shutil.copytree(walking_run, run)
-    sb_train(["skill", "h1_walking", "--out", str(run), "--resume", str(run), "--iterations", "1",
-              "--num-envs", "6", "--change", *FAST])
+    sb_train(
+        [
+            "skill",
+            "h1_walking",
+            "--out",
+            str(run),
+            "--resume",
+            str(run),
+            "--iterations",
+            "1",
+            "--num-envs",
+            "6",
+            "--change",
+            *FAST,
+        ]
+    )
     c = config(run)
     assert c["train"]["num_envs"] == 6
     assert c["sessions"][1]["changes"] == {"num_envs": [4, 6]}
@@ -111,8 +149,21 @@ def test_resume_with_change_records_it(walking_run, tmp_path):
 def test_resume_without_iterations_goes_up_to_the_planned_total(tmp_path, capsys):
     run = tmp_path / "r"
     # --max-hours this small stops after the first iteration, as an interruption would.
-    sb_train(["skill", "h1_reaching", "--out", str(run), "--iterations", "3", "--num-envs", "4",
-              "--max-hours", "1e-9", *FAST])
+    sb_train(
+        [
+            "skill",
+            "h1_reaching",
+            "--out",
+            str(run),
+            "--iterations",
+            "3",
+            "--num-envs",
+            "4",
+            "--max-hours",
+            "1e-9",
+            *FAST,
+        ]
+    )
     assert len(rows(run)) == 1
     sb_train(["skill", "h1_reaching", "--out", str(run), "--resume", str(run), *FAST])
     assert "2 more iterations, up to 3" in capsys.readouterr().out
@@ -129,13 +180,34 @@ def test_resume_with_the_wrong_skill_is_one_line(walking_run):
 # 1 + 5. kill -9, then resume: the saved config stays, and the CSV describes exactly what the
 # checkpoint holds (the rows trained after the last checkpoint are gone with the process).
 
+
 def test_kill_9_then_resume_keeps_config_and_truncates_progress(tmp_path):
     import torch
 
     run = tmp_path / "k"
-    p = subprocess.Popen([sys.executable, "-m", "skillblender.train", "skill", "h1_reaching", "--out", str(run),
-                          "--iterations", "100000", "--num-envs", "4", "--set", "save_interval=3",
-                          "--env", "vx_max=1.2", *FAST], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    p = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "skillblender.train",
+            "skill",
+            "h1_reaching",
+            "--out",
+            str(run),
+            "--iterations",
+            "100000",
+            "--num-envs",
+            "4",
+            "--set",
+            "save_interval=3",
+            "--env",
+            "vx_max=1.2",
+            *FAST,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     try:
         # Just after a row that follows a save: two iterations until the next one.
         wait_for_rows(p, run, lambda n: n >= 4 and n % 3 == 1, "rows past a checkpoint")
@@ -159,6 +231,7 @@ def test_kill_9_then_resume_keeps_config_and_truncates_progress(tmp_path):
 
 # 4 + 5. A new run never mixes with a folder's old contents.
 
+
 def test_out_refuses_a_folder_that_is_not_a_run(tmp_path):
     d = tmp_path / "mine"
     d.mkdir()
@@ -167,7 +240,9 @@ def test_out_refuses_a_folder_that_is_not_a_run(tmp_path):
     r = cli("skill", "h1_reaching", "--out", d, "--iterations", "1", "--num-envs", "2", *FAST)
     assert_one_line_error(r, "is not empty and is not an sb-train run")
     assert (d / "config.json").read_text() == '{"my": "settings"}' and sorted(p.name for p in d.iterdir()) == [
-        "config.json", "progress.csv"]
+        "config.json",
+        "progress.csv",
+    ]
     # Exporting a folder that is not a run is a one-line error too, not a traceback.
     (d / "policy").mkdir()
     shutil.copytree(NAN_POLICY, d / "policy", dirs_exist_ok=True)
@@ -189,11 +264,28 @@ def test_new_run_into_a_killed_runs_folder_is_refused_or_starts_clean(tmp_path):
 
 # 8. Interrupts exit non-zero after saving; bad flags are one line with status 2.
 
+
 def test_sigint_saves_exports_and_exits_130(tmp_path):
     run = tmp_path / "i"
-    p = subprocess.Popen([sys.executable, "-m", "skillblender.train", "skill", "h1_reaching", "--out", str(run),
-                          "--iterations", "100000", "--num-envs", "4", *FAST],
-                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    p = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "skillblender.train",
+            "skill",
+            "h1_reaching",
+            "--out",
+            str(run),
+            "--iterations",
+            "100000",
+            "--num-envs",
+            "4",
+            *FAST,
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     wait_for_rows(p, run, lambda n: n >= 2, "two iterations")
     p.send_signal(signal.SIGINT)
     log = p.communicate(timeout=120)[0]
@@ -203,17 +295,20 @@ def test_sigint_saves_exports_and_exits_130(tmp_path):
     assert config(run)["sessions"][0]["stopped"] == "interrupted" and "Traceback" not in log
 
 
-@pytest.mark.parametrize("flags, needle", [
-    (["--num-envs", "0"], "--num-envs must be ≥ 1, got 0"),
-    (["--num-envs", "-1"], "--num-envs must be ≥ 1, got -1"),
-    (["--threads", "0"], "--threads must be ≥ 1, got 0"),
-    (["--threads", "10000"], "threads = 10000 is more than the maximum"),
-    (["--env", "bogus=1"], "unknown override `bogus`"),
-    (["--env", "init_q_noise=1e6"], "init_q_noise` = 1000000 is out of range"),
-    (["--set", "algorithm.learning_rate=fast"], "algorithm.learning_rate takes a number (default 0.001)"),
-    (["--set", "save_interval=1.5"], "save_interval takes an integer"),
-    (["--num-envs", "many"], "argument --num-envs: invalid int value: 'many'"),
-])
+@pytest.mark.parametrize(
+    "flags, needle",
+    [
+        (["--num-envs", "0"], "--num-envs must be ≥ 1, got 0"),
+        (["--num-envs", "-1"], "--num-envs must be ≥ 1, got -1"),
+        (["--threads", "0"], "--threads must be ≥ 1, got 0"),
+        (["--threads", "10000"], "threads = 10000 is more than the maximum"),
+        (["--env", "bogus=1"], "unknown override `bogus`"),
+        (["--env", "init_q_noise=1e6"], "init_q_noise` = 1000000 is out of range"),
+        (["--set", "algorithm.learning_rate=fast"], "algorithm.learning_rate takes a number (default 0.001)"),
+        (["--set", "save_interval=1.5"], "save_interval takes an integer"),
+        (["--num-envs", "many"], "argument --num-envs: invalid int value: 'many'"),
+    ],
+)
 def test_bad_flags_are_one_line_with_status_2(tmp_path, capsys, flags, needle):
     # In-process, so that any exception other than the one-line exit fails the test as a traceback
     # would (the subprocess tests above check the real exit status).
@@ -227,6 +322,7 @@ def test_bad_flags_are_one_line_with_status_2(tmp_path, capsys, flags, needle):
 
 # 2. Non-finite weights are refused by the Python loader too (crates/sb-blend/tests/policy.rs: Rust).
 
+
 def test_python_loader_refuses_nan_weights_naming_the_tensor():
     with pytest.raises(PolicyError, match=r"(?i)tensor mlp\.0\.bias holds a non-finite value \(nan at index 0\)"):
         load_policy(NAN_POLICY)
@@ -234,9 +330,10 @@ def test_python_loader_refuses_nan_weights_naming_the_tensor():
 
 # 7 + 8. Settings that cannot work are refused up front, with what to do.
 
+
 def test_too_many_envs_or_threads_are_refused_up_front():
     with pytest.raises(MemoryError, match=r"10000000 h1_walking envs would need about [\d.]+ GiB .* is available"):
-        sb.make("h1_walking", num_envs=10 ** 7)
+        sb.make("h1_walking", num_envs=10**7)
     with pytest.raises(ValueError, match="threads = 10000 is more than the maximum"):
         sb.make("h1_walking", num_envs=1, threads=10000)
 
@@ -257,15 +354,33 @@ def test_bad_settings_are_refused():
 
 # 6. Ctrl-C during sb-eval: the MCAP is complete (t = 0 first) and the metrics say partial.
 
+
 def test_sigint_to_sb_eval_finishes_the_log(tmp_path):
     mcap_reader = pytest.importorskip("mcap.reader")
     from test_sb_eval_mcap import random_policy, sb_eval_binary
 
     random_policy(tmp_path / "p")
     log, metrics = tmp_path / "out.mcap", tmp_path / "m.json"
-    p = subprocess.Popen([str(sb_eval_binary()), "--skill", "h1_reaching", "--policy", str(tmp_path / "p"),
-                          "--rollouts", "32", "--threads", "1", "--mcap", str(log), "--json", str(metrics)],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    p = subprocess.Popen(
+        [
+            str(sb_eval_binary()),
+            "--skill",
+            "h1_reaching",
+            "--policy",
+            str(tmp_path / "p"),
+            "--rollouts",
+            "32",
+            "--threads",
+            "1",
+            "--mcap",
+            str(log),
+            "--json",
+            str(metrics),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     seen = ""
     while "%" not in seen:  # the first progress report: it is stepping
         c = p.stderr.read(1)

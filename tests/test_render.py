@@ -1,5 +1,6 @@
 """Rendering: a frame of a rollout shows the robot (not a blank or constant image), videos are
 written in both formats, and bad input is a clear error."""
+
 import subprocess
 import sys
 
@@ -52,8 +53,10 @@ def test_videos_are_written(tmp_path):
         assert main(["h1_walking", "--out", str(tmp_path / name), "--seconds", "0.4", "--size", "96", "64"]) == 0
         assert (tmp_path / name).stat().st_size > 1000
     assert main(["h1_walking", "--out", str(tmp_path / "x.avi"), "--seconds", "0.1"]) == 2
-    assert main(["h1_walking", "--policy", str(sb.paths.policies_dir() / "h1_reaching"), "--out",
-                 str(tmp_path / "y.gif")]) == 2
+    assert (
+        main(["h1_walking", "--policy", str(sb.paths.policies_dir() / "h1_reaching"), "--out", str(tmp_path / "y.gif")])
+        == 2
+    )
 
 
 def test_sb_eval_writes_a_video(tmp_path):
@@ -66,22 +69,32 @@ def test_sb_eval_writes_a_video(tmp_path):
 
     out = tmp_path / "box_push.gif"
     env = dict(os.environ, SKILLBLENDER_PYTHON=sys.executable)
-    r = subprocess.run([str(sb_eval_binary()), "--task", "box_push", "--rollouts", "1", "--video", str(out)],
-                       capture_output=True, text=True, env=env)
+    r = subprocess.run(
+        [str(sb_eval_binary()), "--task", "box_push", "--rollouts", "1", "--video", str(out)],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
     assert r.returncode == 0, r.stderr
     assert out.stat().st_size > 1000 and not (tmp_path / "box_push.states.json").exists()
-    r = subprocess.run([str(sb_eval_binary()), "--task", "box_push", "--video", str(tmp_path / "x.avi")],
-                       capture_output=True, text=True, env=env)
+    r = subprocess.run(
+        [str(sb_eval_binary()), "--task", "box_push", "--video", str(tmp_path / "x.avi")],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
     assert r.returncode == 2 and "--video writes .mp4 or .gif" in r.stderr
 
 
 def test_a_process_can_render_then_train():
     # Importing triton after the EGL context existed used to segfault the process (render.py).
     pytest.importorskip("triton")
-    code = ("import skillblender as sb, torch\n"
-            "env = sb.make('box_push', num_envs=1, seed=0, threads=1); env.reset(); env.render()\n"
-            "import triton\n"
-            "x = torch.zeros(3, requires_grad=True); opt = torch.optim.AdamW([x]); x.sum().backward(); opt.step()\n"
-            "print('ok')\n")
+    code = (
+        "import skillblender as sb, torch\n"
+        "env = sb.make('box_push', num_envs=1, seed=0, threads=1); env.reset(); env.render()\n"
+        "import triton\n"
+        "x = torch.zeros(3, requires_grad=True); opt = torch.optim.AdamW([x]); x.sum().backward(); opt.step()\n"
+        "print('ok')\n"
+    )
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0 and run.stdout.strip() == "ok", run.stderr[-2000:]

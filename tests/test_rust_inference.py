@@ -1,5 +1,6 @@
 """Rust inference (crates/sb-blend) against torch on every shipped policy network, at batch sizes
 that hit each edge of the kernels (one row, a partial 12-row tile, many blocks over two threads)."""
+
 import subprocess
 from pathlib import Path
 
@@ -43,7 +44,8 @@ def test_rust_matches_torch_on_shipped_policy(policy, act_exe):
         err_torch = float((np.abs(policy_forward(policy, obs) - exact) / scale).max())
         assert err <= max(1e-5, 10.0 * err_torch), (
             f"{policy.name} batch {batch}: max |rust − float64| / max(1, |float64|) = {err:.2e} "
-            f"(torch float32: {err_torch:.2e})")
+            f"(torch float32: {err_torch:.2e})"
+        )
 
 
 def test_act_refuses_a_short_input(act_exe):

@@ -1,6 +1,7 @@
 """sb-eval writes an MCAP log that the `mcap` package reads back with the Foxglove topics, schema
 names, monotonic times from t = 0 and message counts expected; Foxglove's messages decode with the
 standard protobuf decoder from the descriptors in the file, ours as JSON."""
+
 import functools
 import json
 import subprocess
@@ -28,8 +29,9 @@ def read_log(path):
         reader = mcap_reader.make_reader(f, decoder_factories=[DecoderFactory(), Json()])
         for schema, channel, msg, decoded in reader.iter_decoded_messages(log_time_order=False):
             if channel.message_encoding == "protobuf":
-                decoded = MessageToDict(decoded, preserving_proto_field_name=True,
-                                        always_print_fields_with_no_presence=True)
+                decoded = MessageToDict(
+                    decoded, preserving_proto_field_name=True, always_print_fields_with_no_presence=True
+                )
             out.append((channel.topic, schema.name, msg.log_time, decoded))
     return out
 
@@ -38,8 +40,11 @@ def read_log(path):
 def sb_eval_binary() -> Path:
     """target/release/sb-eval, (re)built with scripts/env.sh's flags, as the extension: a binary
     built otherwise computes slightly different numbers (a no-op after scripts/setup.sh)."""
-    subprocess.run(["bash", "-c", "source scripts/env.sh && cargo build --release -q -p sb-blend --bin sb-eval"],
-                   cwd=REPO, check=True)
+    subprocess.run(
+        ["bash", "-c", "source scripts/env.sh && cargo build --release -q -p sb-blend --bin sb-eval"],
+        cwd=REPO,
+        check=True,
+    )
     return REPO / "target" / "release" / "sb-eval"
 
 
@@ -54,32 +59,66 @@ def random_policy(d: Path, env="h1_reaching", obs_dim=69):
         t[f"mlp.{2 * i}.bias"] = np.zeros(layers[i + 1], np.float32)
     d.mkdir(parents=True, exist_ok=True)
     save_file(t, str(d / "policy.safetensors"))
-    (d / "policy.json").write_text(json.dumps({
-        "format": FORMAT, "env": env, "obs_dim": obs_dim, "action_dim": 19,
-        "obs_layout": {}, "action_scale": 0.25, "policy_dt": 0.02, "layers": layers, "activation": "elu",
-        "normalizer_eps": 0.01}))
+    (d / "policy.json").write_text(
+        json.dumps(
+            {
+                "format": FORMAT,
+                "env": env,
+                "obs_dim": obs_dim,
+                "action_dim": 19,
+                "obs_layout": {},
+                "action_scale": 0.25,
+                "policy_dt": 0.02,
+                "layers": layers,
+                "activation": "elu",
+                "normalizer_eps": 0.01,
+            }
+        )
+    )
 
 
 def test_mcap_topics_schemas_and_times(tmp_path):
     random_policy(tmp_path / "p")
     log, metrics = tmp_path / "out.mcap", tmp_path / "m.json"
-    r = subprocess.run([str(sb_eval_binary()), "--skill", "h1_reaching", "--policy", str(tmp_path / "p"),
-                        "--rollouts", "2", "--threads", "1", "--mcap", str(log), "--json", str(metrics)],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            str(sb_eval_binary()),
+            "--skill",
+            "h1_reaching",
+            "--policy",
+            str(tmp_path / "p"),
+            "--rollouts",
+            "2",
+            "--threads",
+            "1",
+            "--mcap",
+            str(log),
+            "--json",
+            str(metrics),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     m = json.loads(metrics.read_text())
     with open(log, "rb") as f:
         reader = mcap_reader.make_reader(f)
         summary = reader.get_summary()
-        topics = {c.topic: (summary.schemas[c.schema_id].name, summary.statistics.channel_message_counts[c.id])
-                  for c in summary.channels.values()}
+        topics = {
+            c.topic: (summary.schemas[c.schema_id].name, summary.statistics.channel_message_counts[c.id])
+            for c in summary.channels.values()
+        }
         # The state after the reset (t = 0), then rollout 0's episode: until it fell or timed out (8 s).
         steps = topics["/tf"][1] - 1
         assert 1 <= steps <= m["env_steps"] // m["rollouts"]
-        assert topics == {"/tf": ("foxglove.FrameTransforms", steps + 1), "/scene": ("foxglove.SceneUpdate", 1),
-                          "/metrics": ("sb.Metrics", steps + 1)}
-        channels = {c.topic: (c.message_encoding, summary.schemas[c.schema_id].encoding)
-                    for c in summary.channels.values()}
+        assert topics == {
+            "/tf": ("foxglove.FrameTransforms", steps + 1),
+            "/scene": ("foxglove.SceneUpdate", 1),
+            "/metrics": ("sb.Metrics", steps + 1),
+        }
+        channels = {
+            c.topic: (c.message_encoding, summary.schemas[c.schema_id].encoding) for c in summary.channels.values()
+        }
     assert channels["/tf"] == ("protobuf", "protobuf") and channels["/metrics"] == ("json", "jsonschema")
     first, last = {}, {}
     links = {ln.split('"')[1] for ln in (REPO / "assets/h1/h1.urdf").read_text().splitlines() if "<link name=" in ln}
@@ -101,8 +140,12 @@ def test_mcap_topics_schemas_and_times(tmp_path):
             assert shank["size"] == {"x": pytest.approx(0.07), "y": pytest.approx(0.07), "z": pytest.approx(0.34)}
             assert shank["color"]["r"] == pytest.approx(0.78)
             hand = entities["right_wrist_link"]["spheres"][0]
-            assert hand["color"] == {"r": pytest.approx(0.92), "g": pytest.approx(0.55), "b": pytest.approx(0.2),
-                                     "a": 1.0}
+            assert hand["color"] == {
+                "r": pytest.approx(0.92),
+                "g": pytest.approx(0.55),
+                "b": pytest.approx(0.2),
+                "a": 1.0,
+            }
         elif t == 0:  # the state before any step: no reward yet
             assert {"root_height", "torque_abs_mean"} <= set(data) and "reward" not in data
         else:
@@ -114,9 +157,26 @@ def test_mcap_topics_schemas_and_times(tmp_path):
 def test_mcap_all_logs_every_rollout_side_by_side(tmp_path):
     random_policy(tmp_path / "p")
     log, metrics = tmp_path / "all.mcap", tmp_path / "m.json"
-    r = subprocess.run([str(sb_eval_binary()), "--skill", "h1_reaching", "--policy", str(tmp_path / "p"),
-                        "--rollouts", "3", "--threads", "1", "--mcap", str(log), "--mcap-all", "--json", str(metrics)],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            str(sb_eval_binary()),
+            "--skill",
+            "h1_reaching",
+            "--policy",
+            str(tmp_path / "p"),
+            "--rollouts",
+            "3",
+            "--threads",
+            "1",
+            "--mcap",
+            str(log),
+            "--mcap-all",
+            "--json",
+            str(metrics),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     per_topic, origins = {}, {}
     for topic, schema, _t, data in read_log(log):
@@ -130,8 +190,11 @@ def test_mcap_all_logs_every_rollout_side_by_side(tmp_path):
             origins[k] = tfs[f"{k}/world"]["translation"]
     assert set(per_topic) == {f"/rollout_{i}/{s}" for i in range(3) for s in ("tf", "scene", "metrics")}
     # Three distinct floor tiles, 4 m apart on a 2-column grid.
-    assert origins == {"rollout_0": {"x": 0.0, "y": 0.0, "z": 0.0}, "rollout_1": {"x": 4.0, "y": 0.0, "z": 0.0},
-                       "rollout_2": {"x": 0.0, "y": 4.0, "z": 0.0}}
+    assert origins == {
+        "rollout_0": {"x": 0.0, "y": 0.0, "z": 0.0},
+        "rollout_1": {"x": 4.0, "y": 0.0, "z": 0.0},
+        "rollout_2": {"x": 0.0, "y": 4.0, "z": 0.0},
+    }
     scene = per_topic["/rollout_2/scene"][0]
     assert {e["frame_id"] for e in scene["entities"]} >= {"rollout_2/left_knee_link", "rollout_2/world"}
     # Each rollout's episode is logged whole: the same rollouts as a plain run, one message per step.
@@ -151,8 +214,23 @@ def test_mcap_view_draws_the_robot_from_the_log(tmp_path):
 
     random_policy(tmp_path / "p")
     log = tmp_path / "r.mcap"
-    r = subprocess.run([str(sb_eval_binary()), "--skill", "h1_reaching", "--policy", str(tmp_path / "p"),
-                        "--rollouts", "1", "--threads", "1", "--mcap", str(log)], capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            str(sb_eval_binary()),
+            "--skill",
+            "h1_reaching",
+            "--policy",
+            str(tmp_path / "p"),
+            "--rollouts",
+            "1",
+            "--threads",
+            "1",
+            "--mcap",
+            str(log),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     scenes, transforms, _metrics = read(log)
     frames = frame_poses([transforms[""][0][1]])
@@ -176,9 +254,24 @@ def test_foxglove_layout_follows_the_robot_and_plots_each_logged_rollout(tmp_pat
 
     random_policy(tmp_path / "p")
     log = tmp_path / "all.mcap"
-    r = subprocess.run([str(sb_eval_binary()), "--skill", "h1_reaching", "--policy", str(tmp_path / "p"),
-                        "--rollouts", "2", "--threads", "1", "--mcap", str(log), "--mcap-all"],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            str(sb_eval_binary()),
+            "--skill",
+            "h1_reaching",
+            "--policy",
+            str(tmp_path / "p"),
+            "--rollouts",
+            "2",
+            "--threads",
+            "1",
+            "--mcap",
+            str(log),
+            "--mcap-all",
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     out = tmp_path / "layout.json"
     assert main([str(log), "--out", str(out)]) == 0

@@ -1,6 +1,7 @@
 """The walking and reaching mirrors used by the symmetry loss: involutions on the real layouts, with
 the fields that must change sign or swap doing so, a mirrored robot observing the mirrored
 observation, and smoke runs with them on."""
+
 import json
 
 import numpy as np
@@ -67,13 +68,40 @@ def test_mirror_flips_the_command_swaps_the_legs_and_shifts_the_phase():
 
 def test_walking_trains_with_symmetry_and_keeps_it_on_resume(tmp_path):
     out = tmp_path / "sym"
-    args = ["skill", "h1_walking", "--out", str(out), "--iterations", "1", "--num-envs", "8", "--threads", "1",
-            "--torch-threads", "1", "--symmetry"]
+    args = [
+        "skill",
+        "h1_walking",
+        "--out",
+        str(out),
+        "--iterations",
+        "1",
+        "--num-envs",
+        "8",
+        "--threads",
+        "1",
+        "--torch-threads",
+        "1",
+        "--symmetry",
+    ]
     train_main(args)
     cfg = json.loads((out / "config.json").read_text())["train"]["algorithm"]["symmetry_cfg"]
     assert cfg["use_mirror_loss"] and cfg["data_augmentation_func"].endswith(":mirror_walking")
-    train_main(["skill", "h1_walking", "--out", str(out), "--resume", str(out), "--iterations", "1",
-                "--threads", "1", "--torch-threads", "1"])
+    train_main(
+        [
+            "skill",
+            "h1_walking",
+            "--out",
+            str(out),
+            "--resume",
+            str(out),
+            "--iterations",
+            "1",
+            "--threads",
+            "1",
+            "--torch-threads",
+            "1",
+        ]
+    )
     assert json.loads((out / "config.json").read_text())["train"]["algorithm"]["symmetry_cfg"] == cfg
 
 
@@ -81,8 +109,17 @@ def test_reaching_mirror_is_an_involution_and_a_mirrored_robot_observes_it():
     """Two robots at the default pose (no joint noise), one given the other's targets mirrored about
     its own sagittal plane (hands swapped, y flipped in its heading frame): the second observes the
     mirror image of what the first observes."""
-    env = sb.make("h1_reaching", num_envs=2, seed=4, threads=1, init_q_noise=0.0, obs_noise=False, action_noise=0.0,
-                  push_interval_s=0, init_walking_prob=0)
+    env = sb.make(
+        "h1_reaching",
+        num_envs=2,
+        seed=4,
+        threads=1,
+        init_q_noise=0.0,
+        obs_noise=False,
+        action_noise=0.0,
+        push_interval_s=0,
+        init_walking_prob=0,
+    )
     env.reset()
     obs, priv = torch.from_numpy(env.obs.copy()), torch.from_numpy(env.privileged_obs.copy())
     assert torch.equal(mirror_reaching_actor_obs(mirror_reaching_actor_obs(obs)), obs)
@@ -93,7 +130,7 @@ def test_reaching_mirror_is_an_involution_and_a_mirrored_robot_observes_it():
     for i, hands in enumerate((heading, [(x, -y, z) for x, y, z in heading[::-1]])):
         c, sn = np.cos(s["rpy"][i, 2]), np.sin(s["rpy"][i, 2])
         for h, (x, y, z) in enumerate(hands):
-            goals[i, 3 * h:3 * h + 3] = s["base_pos"][i] + [c * x - sn * y, sn * x + c * y, z]
+            goals[i, 3 * h : 3 * h + 3] = s["base_pos"][i] + [c * x - sn * y, sn * x + c * y, z]
     env.set_goals(goals)
     env.step(np.zeros((2, 19), np.float32))  # a zero action is its own mirror; the step observes the targets
     obs = torch.from_numpy(env.obs.copy())
@@ -110,8 +147,23 @@ def test_reaching_mirror_is_an_involution_and_a_mirrored_robot_observes_it():
 
 def test_reaching_trains_with_symmetry(tmp_path):
     out = tmp_path / "sym"
-    train_main(["skill", "h1_reaching", "--out", str(out), "--iterations", "1", "--num-envs", "8", "--threads", "1",
-                "--torch-threads", "1", "--symmetry"])
+    train_main(
+        [
+            "skill",
+            "h1_reaching",
+            "--out",
+            str(out),
+            "--iterations",
+            "1",
+            "--num-envs",
+            "8",
+            "--threads",
+            "1",
+            "--torch-threads",
+            "1",
+            "--symmetry",
+        ]
+    )
     cfg = json.loads((out / "config.json").read_text())["train"]["algorithm"]["symmetry_cfg"]
     assert cfg["use_mirror_loss"] and cfg["data_augmentation_func"].endswith(":mirror_reaching")
 

@@ -1,5 +1,6 @@
 """`python -m skillblender.tables` writes both tables from whatever row policies exist, with the
 command that trains each missing row, and refuses bad arguments in one line."""
+
 import json
 
 import pytest
@@ -9,8 +10,12 @@ from skillblender.tables import main as tables_main
 
 
 def test_tables_list_every_row_and_evaluate_the_reference_rows(tmp_path, capsys):
-    assert tables_main(["--rollouts", "1", "--seeds", "3", "--tasks", "box_push", "--threads", "1",
-                        "--out", str(tmp_path)]) == 0
+    assert (
+        tables_main(
+            ["--rollouts", "1", "--seeds", "3", "--tasks", "box_push", "--threads", "1", "--out", str(tmp_path)]
+        )
+        == 0
+    )
     results = json.loads((tmp_path / "results.json").read_text())
     rows = {r["row"]: r for r in results["tasks"]["box_push"]}
     assert {"SkillBlender-RL", "PPO", "Scalar weights", "w/o Locomotion", "w/o Manipulation"} <= set(rows)
@@ -28,16 +33,28 @@ def test_a_row_gathers_its_training_seeds(tmp_path):
     for name in ("far_reach-rl", "far_reach-rl-seed7", "far_reach-scalar-seed2", "far_reach-rl-seed8"):
         (tmp_path / name).symlink_to(shipped)
     rows = {r["row"]: r for r in rows_for("far_reach", tmp_path)}
-    assert [d.name for d in rows["SkillBlender-RL"]["dirs"]] == ["far_reach-rl", "far_reach-rl-seed7",
-                                                                  "far_reach-rl-seed8"]
+    assert [d.name for d in rows["SkillBlender-RL"]["dirs"]] == [
+        "far_reach-rl",
+        "far_reach-rl-seed7",
+        "far_reach-rl-seed8",
+    ]
     assert [d.name for d in rows["Scalar weights"]["dirs"]] == ["far_reach-scalar-seed2"]
     assert rows["PPO"]["dirs"] == []
 
 
 def test_a_cell_is_the_mean_over_training_seeds_with_its_spread():
     def cell(acc, falls):
-        return {"accuracy": acc, "falls_per_100": falls, "base_roll": 0.1, "base_pitch": 0.2, "root_height": 0.9,
-                "dof_torque": 10.0, "dof_energy": 20.0, "rollouts": 400, "seeds": [3, 4]}
+        return {
+            "accuracy": acc,
+            "falls_per_100": falls,
+            "base_roll": 0.1,
+            "base_pitch": 0.2,
+            "root_height": 0.9,
+            "dof_torque": 10.0,
+            "dof_energy": 20.0,
+            "rollouts": 400,
+            "seeds": [3, 4],
+        }
 
     m = aggregate([cell(0.1, 2.0), cell(0.3, 4.0)])
     assert m["accuracy"] == pytest.approx(0.2) and m["falls_per_100"] == pytest.approx(3.0)

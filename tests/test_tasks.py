@@ -1,5 +1,6 @@
 """Task envs (FarReach, BoxPush, ButtonPress) and the blender: scene facts, goal observations, a blender
 training smoke run whose export carries its frozen skills and reproduces its actions."""
+
 import json
 
 import numpy as np
@@ -82,8 +83,22 @@ def test_button_press_goal_is_on_the_wall_and_observed_from_the_left_wrist():
 
 def test_blender_smoke_run_exports_its_skills(tmp_path):
     out = tmp_path / "blend"
-    train_main(["task", "box_push", "--out", str(out), "--iterations", "2", "--num-envs", "4",
-                "--threads", "1", "--torch-threads", "1"])
+    train_main(
+        [
+            "task",
+            "box_push",
+            "--out",
+            str(out),
+            "--iterations",
+            "2",
+            "--num-envs",
+            "4",
+            "--threads",
+            "1",
+            "--torch-threads",
+            "1",
+        ]
+    )
     meta = json.loads((out / "policy" / "policy.json").read_text())
     blend = meta["blend"]
     # The run keeps its own copies of the frozen skills, and its config points at them.
@@ -105,19 +120,29 @@ def test_blender_smoke_run_exports_its_skills(tmp_path):
     env = sb.make("box_push", num_envs=3, seed=0, threads=1)
     obs, _ = env.reset()
     from tensordict import TensorDict
+
     td = TensorDict({"policy": torch.from_numpy(obs.copy())}, batch_size=[3])
     # The recipe's actor (noise on the outputs) has the same network as BlendedModel, which blends in torch.
     actor_cfg = {k: v for k, v in cfg["actor"].items() if k not in ("class_name", "hold", "goal_passthrough")}
     actor_cfg["skills"] = [str(out / s) for s in actor_cfg["skills"]]
     model = BlendedModel(td, {"actor": ["policy"]}, "actor", 19, **actor_cfg)
     # Its exploration std is over the 47 outputs, BlendedModel's over the 19 joints: the rest is the same.
-    model.load_state_dict({k: v for k, v in ckpt["actor_state_dict"].items() if not k.startswith("distribution.")},
-                          strict=False)
+    model.load_state_dict(
+        {k: v for k, v in ckpt["actor_state_dict"].items() if not k.startswith("distribution.")}, strict=False
+    )
     with torch.no_grad():
         want = model(td).numpy()
     net = load_policy(out / "policy")
-    skills = [Skill(load_policy(out / "policy" / s["dir"]), s["goal_dim"], s["low"], s["high"],
-                    load_policy(out / "policy" / s["dir"]).obs_dim) for s in blend["skills"]]
+    skills = [
+        Skill(
+            load_policy(out / "policy" / s["dir"]),
+            s["goal_dim"],
+            s["low"],
+            s["high"],
+            load_policy(out / "policy" / s["dir"]).obs_dim,
+        )
+        for s in blend["skills"]
+    ]
     got, w, _ = compose(net(obs), obs, 9, skills, 19)
     np.testing.assert_allclose(got, want, atol=1e-5)
     np.testing.assert_allclose(w.sum(axis=1), 1.0, atol=1e-6)
@@ -126,9 +151,26 @@ def test_blender_smoke_run_exports_its_skills(tmp_path):
 def test_blender_with_noise_on_its_outputs_trains_exports_and_applies_the_blend(tmp_path):
     # BlenderOutputModel: PPO's actions are the 47 blender outputs; the env blends them.
     out = tmp_path / "outputs"
-    train_main(["task", "far_reach", "--out", str(out), "--iterations", "2", "--num-envs", "4", "--threads", "1",
-                "--torch-threads", "1", "--set", "actor.class_name=skillblender.hierarchical:BlenderOutputModel",
-                "--set", "actor.distribution_cfg.init_std=0.3"])
+    train_main(
+        [
+            "task",
+            "far_reach",
+            "--out",
+            str(out),
+            "--iterations",
+            "2",
+            "--num-envs",
+            "4",
+            "--threads",
+            "1",
+            "--torch-threads",
+            "1",
+            "--set",
+            "actor.class_name=skillblender.hierarchical:BlenderOutputModel",
+            "--set",
+            "actor.distribution_cfg.init_std=0.3",
+        ]
+    )
     meta = json.loads((out / "policy" / "policy.json").read_text())
     assert meta["action_dim"] == 3 + 6 + 2 * 19 and meta["blend"]["task_goal_dim"] == 6
     assert meta["blend"]["hold"] == 5  # the recipe's: one decision per 0.1 s, as sb-eval then runs it
@@ -147,8 +189,16 @@ def test_blender_with_noise_on_its_outputs_trains_exports_and_applies_the_blend(
     skills = [f.as_blend_skill() for f in frozen_skills(skill_dirs)]
     obs = env.obs.copy()
     outputs = net(obs)
-    want, _, _ = compose(outputs, obs, 6, [s.__class__(lambda x, p=s.policy: p(torch.from_numpy(x)).numpy(),
-                                                       s.goal_dim, s.low, s.high, s.obs_dim) for s in skills], 19)
+    want, _, _ = compose(
+        outputs,
+        obs,
+        6,
+        [
+            s.__class__(lambda x, p=s.policy: p(torch.from_numpy(x)).numpy(), s.goal_dim, s.low, s.high, s.obs_dim)
+            for s in skills
+        ],
+        19,
+    )
     wrapped.step(torch.from_numpy(outputs))
     # The env was stepped with the blended joint actions (the last action it observes).
     np.testing.assert_allclose(env.obs[:, env.obs_layout["last_action"]], want, atol=1e-5)
@@ -165,12 +215,42 @@ def test_sb_eval_on_a_blender_logs_weights_subgoals_and_objects(tmp_path):
     from test_sb_eval_mcap import read_log, sb_eval_binary
 
     out = tmp_path / "blend"
-    train_main(["task", "box_push", "--out", str(out), "--iterations", "1", "--num-envs", "4",
-                "--threads", "1", "--torch-threads", "1"])
+    train_main(
+        [
+            "task",
+            "box_push",
+            "--out",
+            str(out),
+            "--iterations",
+            "1",
+            "--num-envs",
+            "4",
+            "--threads",
+            "1",
+            "--torch-threads",
+            "1",
+        ]
+    )
     log, metrics = tmp_path / "b.mcap", tmp_path / "b.json"
-    r = subprocess.run([str(sb_eval_binary()), "--task", "box_push", "--policy", str(out / "policy"),
-                        "--rollouts", "3", "--threads", "1", "--mcap", str(log), "--json", str(metrics)],
-                       capture_output=True, text=True)
+    r = subprocess.run(
+        [
+            str(sb_eval_binary()),
+            "--task",
+            "box_push",
+            "--policy",
+            str(out / "policy"),
+            "--rollouts",
+            "3",
+            "--threads",
+            "1",
+            "--mcap",
+            str(log),
+            "--json",
+            str(metrics),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert r.returncode == 0, r.stderr
     m = json.loads(metrics.read_text())
     assert m["env"] == "box_push" and m["accuracy_samples"] + m["falls"] >= 1 and m["accuracy"] >= 0
@@ -203,7 +283,7 @@ def test_the_box_push_script_reports_its_push_mode_per_row():
     env.reset()
     seen = []
     for _ in range(100):
-        actions, weights, _ = script.act(np.ascontiguousarray(env.obs[:, :script.obs_dim]))
+        actions, weights, _ = script.act(np.ascontiguousarray(env.obs[:, : script.obs_dim]))
         modes = script.push_modes()
         assert modes.dtype == np.uint8 and modes.shape == (16,) and modes.max() <= none
         # No push (side-step, standstill) exactly where reaching does not drive the arms.
@@ -216,15 +296,39 @@ def test_the_box_push_script_reports_its_push_mode_per_row():
     assert {0, 2} <= set(seen.tolist()) or {3, 5} <= set(seen.tolist())
 
 
-@pytest.mark.parametrize("variant, skills, outputs", [("ppo", None, 19), ("scalar", ["h1_walking", "h1_reaching"], 9 + 2),
-                                                       ("no_locomotion", ["h1_reaching"], 6 + 19),
-                                                       ("no_manipulation", ["h1_walking"], 3 + 19)])
+@pytest.mark.parametrize(
+    "variant, skills, outputs",
+    [
+        ("ppo", None, 19),
+        ("scalar", ["h1_walking", "h1_reaching"], 9 + 2),
+        ("no_locomotion", ["h1_reaching"], 6 + 19),
+        ("no_manipulation", ["h1_walking"], 3 + 19),
+    ],
+)
 def test_each_tables_variant_trains_exports_and_evaluates(tmp_path, variant, skills, outputs):
     from skillblender.evaluation import evaluate
 
     out = tmp_path / variant
-    train_main(["task", "far_reach", "--variant", variant, "--out", str(out), "--iterations", "1", "--num-envs", "4",
-                "--threads", "1", "--torch-threads", "1", "--set", "eval.interval=0"])
+    train_main(
+        [
+            "task",
+            "far_reach",
+            "--variant",
+            variant,
+            "--out",
+            str(out),
+            "--iterations",
+            "1",
+            "--num-envs",
+            "4",
+            "--threads",
+            "1",
+            "--torch-threads",
+            "1",
+            "--set",
+            "eval.interval=0",
+        ]
+    )
     meta = json.loads((out / "policy" / "policy.json").read_text())
     assert json.loads((out / "config.json").read_text())["train"]["variant"] == variant
     assert meta["action_dim"] == outputs
@@ -243,8 +347,16 @@ def test_an_unknown_variant_is_one_line(tmp_path, capsys):
 def test_a_learning_curve_where_every_rollout_fell_is_written_and_drawn(tmp_path):
     from skillblender.train import EVAL_COLUMNS, curve_line, plot_eval_curve
 
-    row = {"iteration": 49, "env_steps": 10, "wall_s": "1.0", "accuracy": None, "accuracy_std": None, "falls": 16,
-           "rollouts": 16, "seed": 1}
+    row = {
+        "iteration": 49,
+        "env_steps": 10,
+        "wall_s": "1.0",
+        "accuracy": None,
+        "accuracy_std": None,
+        "falls": 16,
+        "rollouts": 16,
+        "seed": 1,
+    }
     assert "every rollout fell" in curve_line(row)
     (tmp_path / "eval.csv").write_text(",".join(EVAL_COLUMNS) + "\n49,10,1.0,,,16,16,1\n99,20,2.0,0.5,0.1,2,16,1\n")
     plot_eval_curve(tmp_path / "eval.csv", tmp_path / "c.png", "t")

@@ -1,4 +1,5 @@
 """A 2-iteration training run end to end, export → reload parity, resume, and bad policy files."""
+
 import json
 import shutil
 
@@ -16,8 +17,22 @@ from skillblender.train import main as sb_train  # noqa: E402
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("runs") / "reaching"
-    sb_train(["skill", "h1_reaching", "--out", str(out), "--iterations", "2", "--num-envs", "8",
-              "--threads", "1", "--torch-threads", "1"])
+    sb_train(
+        [
+            "skill",
+            "h1_reaching",
+            "--out",
+            str(out),
+            "--iterations",
+            "2",
+            "--num-envs",
+            "8",
+            "--threads",
+            "1",
+            "--torch-threads",
+            "1",
+        ]
+    )
     return out
 
 
@@ -55,8 +70,24 @@ def test_export_reload_same_actions(run_dir):
 def test_resume_continues(run_dir, tmp_path):
     copy = tmp_path / "resumed"
     shutil.copytree(run_dir, copy)
-    sb_train(["skill", "h1_reaching", "--out", str(copy), "--resume", str(copy), "--iterations", "1",
-              "--num-envs", "8", "--threads", "1", "--torch-threads", "1"])
+    sb_train(
+        [
+            "skill",
+            "h1_reaching",
+            "--out",
+            str(copy),
+            "--resume",
+            str(copy),
+            "--iterations",
+            "1",
+            "--num-envs",
+            "8",
+            "--threads",
+            "1",
+            "--torch-threads",
+            "1",
+        ]
+    )
     rows = (copy / "progress.csv").read_text().strip().splitlines()
     assert rows[-1].split(",")[0] == "2" and len(rows) == 4
     assert json.loads((copy / "policy" / "policy.json").read_text())["training"]["env_steps"] == 3 * 8 * 24
@@ -104,14 +135,28 @@ def test_export_averages_kept_checkpoints(run_dir, tmp_path):
     shutil.copytree(run_dir, run)
     (run / "checkpoints").mkdir()
     first = torch.load(run / "checkpoint.pt", weights_only=False)
-    shifted = {**first, "iter": first["iter"] + 50,
-               "actor_state_dict": {k: v + 1.0 if torch.is_floating_point(v) else v
-                                    for k, v in first["actor_state_dict"].items()}}
+    shifted = {
+        **first,
+        "iter": first["iter"] + 50,
+        "actor_state_dict": {
+            k: v + 1.0 if torch.is_floating_point(v) else v for k, v in first["actor_state_dict"].items()
+        },
+    }
     torch.save(first, run / "checkpoints" / "model_2.pt")
     torch.save(shifted, run / "checkpoints" / "model_52.pt")
     out = tmp_path / "mean"
-    sb_train(["export", str(run), "--to", str(out), "--checkpoint", str(run / "checkpoints" / "model_52.pt"),
-              "--average", "2"])
+    sb_train(
+        [
+            "export",
+            str(run),
+            "--to",
+            str(out),
+            "--checkpoint",
+            str(run / "checkpoints" / "model_52.pt"),
+            "--average",
+            "2",
+        ]
+    )
     w = load_file(str(out / "policy.safetensors"))["mlp.0.weight"]
     np.testing.assert_allclose(w, first["actor_state_dict"]["mlp.0.weight"].numpy() + 0.5, atol=1e-6)
     meta = json.loads((out / "policy.json").read_text())
@@ -129,19 +174,67 @@ def test_export_averages_kept_checkpoints(run_dir, tmp_path):
 
 def test_warm_start_from_export(run_dir, tmp_path):
     out = tmp_path / "warm"
-    sb_train(["skill", "h1_reaching", "--out", str(out), "--iterations", "1", "--num-envs", "8",
-              "--threads", "1", "--torch-threads", "1", "--init-from", str(run_dir / "policy")])
+    sb_train(
+        [
+            "skill",
+            "h1_reaching",
+            "--out",
+            str(out),
+            "--iterations",
+            "1",
+            "--num-envs",
+            "8",
+            "--threads",
+            "1",
+            "--torch-threads",
+            "1",
+            "--init-from",
+            str(run_dir / "policy"),
+        ]
+    )
     assert (out / "policy" / "policy.json").is_file()
     with pytest.raises(SystemExit, match="h1_reaching policy"):
-        sb_train(["skill", "h1_walking", "--out", str(tmp_path / "bad"), "--iterations", "1", "--num-envs", "8",
-                  "--init-from", str(run_dir / "policy")])
+        sb_train(
+            [
+                "skill",
+                "h1_walking",
+                "--out",
+                str(tmp_path / "bad"),
+                "--iterations",
+                "1",
+                "--num-envs",
+                "8",
+                "--init-from",
+                str(run_dir / "policy"),
+            ]
+        )
 
 
 def test_critic_warmup_leaves_the_actor_alone(run_dir, tmp_path):
     out = tmp_path / "warmup"
-    sb_train(["skill", "h1_reaching", "--out", str(out), "--iterations", "2", "--num-envs", "8", "--threads", "1",
-              "--torch-threads", "1", "--init-from", str(run_dir / "policy"), "--critic-warmup", "2",
-              "--set", "save_interval=1", "--keep-checkpoints"])
+    sb_train(
+        [
+            "skill",
+            "h1_reaching",
+            "--out",
+            str(out),
+            "--iterations",
+            "2",
+            "--num-envs",
+            "8",
+            "--threads",
+            "1",
+            "--torch-threads",
+            "1",
+            "--init-from",
+            str(run_dir / "policy"),
+            "--critic-warmup",
+            "2",
+            "--set",
+            "save_interval=1",
+            "--keep-checkpoints",
+        ]
+    )
     obs = np.random.default_rng(3).normal(size=(16, 69)).astype(np.float32)
     # Weights and the observation normaliser frozen: the actor acts exactly as the one it copied.
     np.testing.assert_array_equal(load_policy(out / "policy")(obs), load_policy(run_dir / "policy")(obs))
@@ -149,8 +242,26 @@ def test_critic_warmup_leaves_the_actor_alone(run_dir, tmp_path):
     assert json.loads((out / "config.json").read_text())["train"]["save_interval"] == 1
     # After the warm-up the normaliser refines its statistics again.
     after = tmp_path / "after"
-    sb_train(["skill", "h1_reaching", "--out", str(after), "--iterations", "2", "--num-envs", "8", "--threads", "1",
-              "--torch-threads", "1", "--init-from", str(run_dir / "policy"), "--critic-warmup", "1"])
+    sb_train(
+        [
+            "skill",
+            "h1_reaching",
+            "--out",
+            str(after),
+            "--iterations",
+            "2",
+            "--num-envs",
+            "8",
+            "--threads",
+            "1",
+            "--torch-threads",
+            "1",
+            "--init-from",
+            str(run_dir / "policy"),
+            "--critic-warmup",
+            "1",
+        ]
+    )
     start, end = load_policy(run_dir / "policy"), load_policy(after / "policy")
     assert not np.array_equal(start.mean, end.mean)
 
@@ -190,9 +301,28 @@ def test_sigterm_saves_and_exports(tmp_path):
     import time
 
     out = tmp_path / "run"
-    p = subprocess.Popen([sys.executable, "-m", "skillblender.train", "skill", "h1_reaching", "--out", str(out),
-                          "--iterations", "100000", "--num-envs", "4", "--threads", "1", "--torch-threads", "1"],
-                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    p = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "skillblender.train",
+            "skill",
+            "h1_reaching",
+            "--out",
+            str(out),
+            "--iterations",
+            "100000",
+            "--num-envs",
+            "4",
+            "--threads",
+            "1",
+            "--torch-threads",
+            "1",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     deadline = time.time() + 120
     while not (out / "progress.csv").is_file() or len((out / "progress.csv").read_text().splitlines()) < 3:
         assert time.time() < deadline and p.poll() is None, p.stdout.read() if p.poll() is not None else "timeout"
@@ -247,10 +377,40 @@ def test_the_loop_is_rsl_rls_runner(tmp_path, monkeypatch):
 
     monkeypatch.setattr(OnPolicyRunner, "learn", counting)
     out = tmp_path / "r"
-    sb_train(["skill", "h1_reaching", "--out", str(out), "--iterations", "3", "--num-envs", "8", "--threads", "1",
-              "--torch-threads", "1", "--set", "save_interval=2"])
-    sb_train(["skill", "h1_reaching", "--out", str(out), "--resume", str(out), "--iterations", "2", "--threads", "1",
-              "--torch-threads", "1"])
+    sb_train(
+        [
+            "skill",
+            "h1_reaching",
+            "--out",
+            str(out),
+            "--iterations",
+            "3",
+            "--num-envs",
+            "8",
+            "--threads",
+            "1",
+            "--torch-threads",
+            "1",
+            "--set",
+            "save_interval=2",
+        ]
+    )
+    sb_train(
+        [
+            "skill",
+            "h1_reaching",
+            "--out",
+            str(out),
+            "--resume",
+            str(out),
+            "--iterations",
+            "2",
+            "--threads",
+            "1",
+            "--torch-threads",
+            "1",
+        ]
+    )
     assert calls == [(0, 3, True), (3, 2, True)]
     assert torch.load(out / "checkpoint.pt", weights_only=False)["iter"] == 4
     assert not list((out / "tensorboard").glob("*.pt"))
@@ -259,11 +419,30 @@ def test_the_loop_is_rsl_rls_runner(tmp_path, monkeypatch):
 
 def test_export_a_numbered_checkpoint(tmp_path, capsys):
     run = tmp_path / "run"
-    sb_train(["skill", "h1_reaching", "--out", str(run), "--iterations", "3", "--num-envs", "4", "--threads", "1",
-              "--torch-threads", "1", "--keep-checkpoints", "--set", "save_interval=1"])
+    sb_train(
+        [
+            "skill",
+            "h1_reaching",
+            "--out",
+            str(run),
+            "--iterations",
+            "3",
+            "--num-envs",
+            "4",
+            "--threads",
+            "1",
+            "--torch-threads",
+            "1",
+            "--keep-checkpoints",
+            "--set",
+            "save_interval=1",
+        ]
+    )
     assert sorted(p.name for p in (run / "checkpoints").iterdir()) == ["model_1.pt", "model_2.pt", "model_3.pt"]
     final = (run / "policy" / "policy.safetensors").read_bytes()
-    sb_train(["export", str(run), "--to", str(tmp_path / "first"), "--checkpoint", str(run / "checkpoints" / "model_1.pt")])
+    sb_train(
+        ["export", str(run), "--to", str(tmp_path / "first"), "--checkpoint", str(run / "checkpoints" / "model_1.pt")]
+    )
     first = json.loads((tmp_path / "first" / "policy.json").read_text())
     assert first["training"]["iterations"] == 1 and first["training"]["env_steps"] == 4 * 24
     assert (tmp_path / "first" / "training_curve.png").stat().st_size > 1000

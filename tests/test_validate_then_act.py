@@ -2,6 +2,7 @@
 a diverged checkpoint is refused before anything is written, --set values are checked as a whole,
 thread and worker counts are capped by the machine, and task runs name their skills relative to the
 run, so a moved run resumes."""
+
 import json
 import os
 import shutil
@@ -19,8 +20,21 @@ def files(d):
 @pytest.fixture(scope="module")
 def task_run(tmp_path_factory):
     out = tmp_path_factory.mktemp("runs") / "far_reach"
-    sb_train(["task", "far_reach", "--out", str(out), "--iterations", "1", "--num-envs", "4",
-              "--set", "eval.interval=0", *FAST])
+    sb_train(
+        [
+            "task",
+            "far_reach",
+            "--out",
+            str(out),
+            "--iterations",
+            "1",
+            "--num-envs",
+            "4",
+            "--set",
+            "eval.interval=0",
+            *FAST,
+        ]
+    )
     return out
 
 
@@ -45,7 +59,9 @@ def test_force_with_a_missing_skill_keeps_the_old_run(task_run, tmp_path):
 def test_a_moved_task_run_resumes_and_exports(task_run, tmp_path):
     moved = tmp_path / "moved"
     shutil.copytree(task_run, moved)
-    assert all(not os.path.isabs(s) for s in json.loads((moved / "config.json").read_text())["train"]["actor"]["skills"])
+    assert all(
+        not os.path.isabs(s) for s in json.loads((moved / "config.json").read_text())["train"]["actor"]["skills"]
+    )
     sb_train(["task", "far_reach", "--out", str(moved), "--resume", str(moved), "--iterations", "1", *FAST])
     r = cli("export", moved, "--to", tmp_path / "exported", "--from-checkpoint")
     assert r.returncode == 0, r.stderr
@@ -74,16 +90,19 @@ def test_a_diverged_checkpoint_is_refused_and_nothing_is_overwritten(task_run, t
     assert files(run) == before
 
 
-@pytest.mark.parametrize("kv, needle", [
-    ("algorithm.learning_rate=NaN", "learning_rate"),
-    ("num_steps_per_env=0", "num_steps_per_env"),
-    ("algorithm.num_mini_batches=0", "num_mini_batches"),
-    ("save_interval=0", "save_interval"),
-    ("algorithm.desired_kl=NaN", "desired_kl"),
-    ("algorithm.gamma=1.5", "gamma"),
-    ("actor.hold=0", "hold"),
-    ("eval.interval=-1", "eval.interval"),
-])
+@pytest.mark.parametrize(
+    "kv, needle",
+    [
+        ("algorithm.learning_rate=NaN", "learning_rate"),
+        ("num_steps_per_env=0", "num_steps_per_env"),
+        ("algorithm.num_mini_batches=0", "num_mini_batches"),
+        ("save_interval=0", "save_interval"),
+        ("algorithm.desired_kl=NaN", "desired_kl"),
+        ("algorithm.gamma=1.5", "gamma"),
+        ("actor.hold=0", "hold"),
+        ("eval.interval=-1", "eval.interval"),
+    ],
+)
 def test_bad_setting_values_are_one_line_and_write_nothing(tmp_path, kv, needle):
     r = cli("task", "far_reach", "--out", tmp_path / "run", "--set", kv, *FAST)
     assert_one_line_error(r, needle)
@@ -114,10 +133,14 @@ def test_export_into_a_foreign_folder_is_refused_and_touches_nothing(task_run, t
     assert (tmp_path / "new" / "MODEL_CARD.md").read_text() == "card"
 
 
-@pytest.mark.parametrize("out, extra, needle", [("/sys/sb-train-x", [], "cannot create the run folder"),
-                                                 ("{tmp}/file/sub", [], "cannot create the run folder"),
-                                                 ("{tmp}/run", ["--num-envs", "99999999999999999999999"],
-                                                  "out of range")])
+@pytest.mark.parametrize(
+    "out, extra, needle",
+    [
+        ("/sys/sb-train-x", [], "cannot create the run folder"),
+        ("{tmp}/file/sub", [], "cannot create the run folder"),
+        ("{tmp}/run", ["--num-envs", "99999999999999999999999"], "out of range"),
+    ],
+)
 def test_unusable_out_or_huge_counts_are_one_line(tmp_path, out, extra, needle):
     (tmp_path / "file").write_text("x")
     r = cli("skill", "h1_reaching", "--out", out.format(tmp=tmp_path), *extra, "--iterations", "1", *FAST)

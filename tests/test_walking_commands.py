@@ -1,13 +1,20 @@
 """Walking commands: the widened training distribution (vx, vy, yaw rate, standing), goal periods of
 2–4 s, and goals held by the caller through `set_goals`."""
+
 import itertools
 
 import numpy as np
 import pytest
 import skillblender as sb
 
-QUIET = dict(obs_noise=False, action_delay=False, action_noise=0, mass_randomization=0,
-             friction_randomization=0, push_interval_s=0)
+QUIET = dict(
+    obs_noise=False,
+    action_delay=False,
+    action_noise=0,
+    mass_randomization=0,
+    friction_randomization=0,
+    push_interval_s=0,
+)
 
 
 def test_sampled_commands_cover_the_widened_range_with_standing():
@@ -23,7 +30,6 @@ def test_sampled_commands_cover_the_widened_range_with_standing():
     assert 0.11 < standing.mean() < 0.20
     # Every moving command is at least 0.2 m/s (the official zeroing).
     assert np.all(np.linalg.norm(g[moving, :2], axis=1) >= 0.2)
-
 
 
 def test_edge_prob_draws_the_command_box_corners_and_edges():
@@ -140,8 +146,9 @@ def test_walking_starts_at_any_heading_and_other_envs_at_zero():
     yaw = sb.make("h1_walking", num_envs=400, seed=1, threads=2).state()["rpy"][:, 2]
     assert yaw.min() < -3.0 and yaw.max() > 3.0 and abs(yaw.mean()) < 0.3
     assert np.all(np.abs(sb.make("h1_stepping", num_envs=50, seed=1, threads=2).state()["rpy"][:, 2]) < 1e-3)
-    assert np.all(np.abs(sb.make("h1_walking", num_envs=50, seed=1, threads=2,
-                                 init_yaw_max=0).state()["rpy"][:, 2]) < 1e-3)
+    assert np.all(
+        np.abs(sb.make("h1_walking", num_envs=50, seed=1, threads=2, init_yaw_max=0).state()["rpy"][:, 2]) < 1e-3
+    )
     with pytest.raises(ValueError, match="init_yaw_max"):
         sb.make("h1_walking", num_envs=1, init_yaw_max=4.0)
 
@@ -232,9 +239,11 @@ def test_arm_motion_drives_torso_and_arms_and_ignores_the_policys():
     """With `arm_motion_prob=1` the env moves torso and arms between reaching-like postures on its
     own: what the policy asks of those joints changes nothing, what it asks of the legs does, and
     the arms do travel. Off (the default), the policy's arm actions move the arms."""
+
     def arm_path(arm_action, leg_action=0.0, **cfg):
-        env = sb.make("h1_walking", num_envs=2, seed=4, threads=1, obs_noise=False, action_delay=False,
-                      action_noise=0, **cfg)
+        env = sb.make(
+            "h1_walking", num_envs=2, seed=4, threads=1, obs_noise=False, action_delay=False, action_noise=0, **cfg
+        )
         env.reset()
         a = np.zeros((2, 19), np.float32)
         a[:, 10:] = arm_action
@@ -257,8 +266,16 @@ def test_arm_motion_drives_torso_and_arms_and_ignores_the_policys():
 def test_arm_motion_episodes_do_not_end_on_contacts_the_moved_arms_make_with_the_robot():
     """The env moves the arms, so an elbow it drives into the torso is not the policy's fall: an
     arm-motion episode ends on contacts with the ground (or an object), never while upright."""
-    env = sb.make("h1_walking", num_envs=48, seed=5, threads=1, arm_motion_prob=1, init_upper_body_prob=0,
-                  push_interval_s=0, obs_noise=False)
+    env = sb.make(
+        "h1_walking",
+        num_envs=48,
+        seed=5,
+        threads=1,
+        arm_motion_prob=1,
+        init_upper_body_prob=0,
+        push_interval_s=0,
+        obs_noise=False,
+    )
     env.reset()
     z_before, upright_ends = env.state()["base_pos"][:, 2].copy(), 0
     for _ in range(100):  # 2 s: the legs hold their default pose, the arms travel

@@ -1,6 +1,7 @@
 """A wheel built with the default (portable) flags installs into a fresh virtual environment outside
 the checkout and works there with numpy alone: it builds an env, steps it, and loads and runs a
 shipped policy (no torch, no safetensors). The assets come from `SKILLBLENDER_ASSETS`."""
+
 import os
 import shutil
 import subprocess
@@ -45,14 +46,25 @@ def test_a_portable_wheel_installs_and_runs_outside_the_checkout(tmp_path):
     # directory, so the checkout's native build is left alone.
     env = {k: v for k, v in os.environ.items() if k not in ("RUSTFLAGS", "CARGO_BUILD_RUSTFLAGS")}
     dist = tmp_path / "dist"
-    subprocess.run([maturin, "build", "--release", "-q", "-o", str(dist), "--target-dir",
-                    str(REPO / "target" / "wheel")], cwd=REPO, check=True, env=env)
+    subprocess.run(
+        [maturin, "build", "--release", "-q", "-o", str(dist), "--target-dir", str(REPO / "target" / "wheel")],
+        cwd=REPO,
+        check=True,
+        env=env,
+    )
     (wheel,) = dist.glob("skillblender-*.whl")
     venv = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     python = venv / "bin" / "python"
-    subprocess.run([str(python), "-m", "pip", "install", "-q", str(wheel)], check=True,
-                   env=dict(env, PIP_NO_CACHE_DIR="1"))
-    out = subprocess.run([str(python), "-c", USE], cwd=tmp_path, check=True, capture_output=True, text=True,
-                         env=dict(env, SKILLBLENDER_ASSETS=str(REPO / "assets"), PYTHONPATH=""))
+    subprocess.run(
+        [str(python), "-m", "pip", "install", "-q", str(wheel)], check=True, env=dict(env, PIP_NO_CACHE_DIR="1")
+    )
+    out = subprocess.run(
+        [str(python), "-c", USE],
+        cwd=tmp_path,
+        check=True,
+        capture_output=True,
+        text=True,
+        env=dict(env, SKILLBLENDER_ASSETS=str(REPO / "assets"), PYTHONPATH=""),
+    )
     assert "wheel ok" in out.stdout

@@ -6,6 +6,7 @@
 
 See `skillblender.env.VecEnv` for the buffer aliasing rule.
 """
+
 from .env import VecEnv, env_spec, list_envs, make
 from .evaluation import evaluate
 

@@ -13,6 +13,7 @@ scalar weighting K (one weight per skill, broadcast to every joint). Per step:
 A task observation is [task goal | clock | proprio]; a skill's tail is [proprio] or, for walking
 (trained with the gait clock), [clock | proprio], so each skill sees exactly its training layout.
 """
+
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
@@ -75,47 +76,66 @@ def apply_gate(net_out, skills: Sequence[tuple[str, int]], gate: dict | None):
     n = net_out.shape[1] - gate_dim(skills, gate)  # the blender output's width
     at = subgoal_slice(skills, gate["skill"])
     m, g = gate["modes"], at.stop - at.start
-    candidates = net_out[:, n:n + m * g].reshape(-1, m, g)
-    logits = net_out[:, n + m * g:n + m * (g + 1)]
+    candidates = net_out[:, n : n + m * g].reshape(-1, m, g)
+    logits = net_out[:, n + m * g : n + m * (g + 1)]
     mixed = net_out[:, at] + (torch.softmax(logits, dim=1)[:, :, None] * candidates).sum(1)
-    return torch.cat([net_out[:, :at.start], mixed, net_out[:, at.stop:n]], dim=1), logits
+    return torch.cat([net_out[:, : at.start], mixed, net_out[:, at.stop : n]], dim=1), logits
 
 
-def blend_torch(out, task_obs, task_goal_dim: int, skills: Sequence[Skill], num_joints: int,
-                per_joint: bool = True):
+def blend_torch(out, task_obs, task_goal_dim: int, skills: Sequence[Skill], num_joints: int, per_joint: bool = True):
     """Torch tensors in and out (gradients flow through the frozen skills into `out`).
     Returns (actions [B, J], weights [B, K, J], clamped subgoals [B, Σ goal_dim])."""
     import torch
 
     k = len(skills)
     if out.shape[-1] != output_dim(skills, num_joints, per_joint):
-        raise ValueError(f"blender output has {out.shape[-1]} values, expected {output_dim(skills, num_joints, per_joint)}")
+        raise ValueError(
+            f"blender output has {out.shape[-1]} values, expected {output_dim(skills, num_joints, per_joint)}"
+        )
     n_goal = sum(s.goal_dim for s in skills)
     logits = out[:, n_goal:].reshape(-1, k, num_joints if per_joint else 1)  # -1: batch-size free (ONNX)
     w = torch.softmax(logits, dim=1).expand(-1, k, num_joints)
     actions, goals, at = 0.0, [], 0
     for i, s in enumerate(skills):
-        g = out[:, at:at + s.goal_dim].clamp(s.low, s.high)
+        g = out[:, at : at + s.goal_dim].clamp(s.low, s.high)
         at += s.goal_dim
         goals.append(g)
         tail = task_obs.shape[1] - task_goal_dim if s.obs_dim is None else s.obs_dim - s.goal_dim
         if tail > task_obs.shape[1] - task_goal_dim:
-            raise ValueError(f"skill {i} needs {tail} shared observations, the task has {task_obs.shape[1] - task_goal_dim}")
-        actions = actions + w[:, i] * s.policy(torch.cat([g, task_obs[:, task_obs.shape[1] - tail:]], dim=1))
+            raise ValueError(
+                f"skill {i} needs {tail} shared observations, the task has {task_obs.shape[1] - task_goal_dim}"
+            )
+        actions = actions + w[:, i] * s.policy(torch.cat([g, task_obs[:, task_obs.shape[1] - tail :]], dim=1))
     return actions, w, torch.cat(goals, dim=1)
 
 
-def blend(out: np.ndarray, task_obs: np.ndarray, task_goal_dim: int, skills: Sequence[Skill],
-          num_joints: int, per_joint: bool = True):
+def blend(
+    out: np.ndarray,
+    task_obs: np.ndarray,
+    task_goal_dim: int,
+    skills: Sequence[Skill],
+    num_joints: int,
+    per_joint: bool = True,
+):
     """numpy in and out (skill policies take and return numpy): `blend_torch` without gradients."""
     import torch
 
     def numpy_skill(s: Skill) -> Skill:
-        return Skill(lambda x: torch.from_numpy(np.asarray(s.policy(x.numpy()), np.float32)),
-                     s.goal_dim, s.low, s.high, s.obs_dim)
+        return Skill(
+            lambda x: torch.from_numpy(np.asarray(s.policy(x.numpy()), np.float32)),
+            s.goal_dim,
+            s.low,
+            s.high,
+            s.obs_dim,
+        )
 
     with torch.no_grad():
-        a, w, g = blend_torch(torch.from_numpy(np.asarray(out, np.float32)),
-                              torch.from_numpy(np.asarray(task_obs, np.float32)), task_goal_dim,
-                              [numpy_skill(s) for s in skills], num_joints, per_joint)
+        a, w, g = blend_torch(
+            torch.from_numpy(np.asarray(out, np.float32)),
+            torch.from_numpy(np.asarray(task_obs, np.float32)),
+            task_goal_dim,
+            [numpy_skill(s) for s in skills],
+            num_joints,
+            per_joint,
+        )
     return a.numpy(), np.ascontiguousarray(w.numpy()), g.numpy()

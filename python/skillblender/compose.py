@@ -12,6 +12,7 @@ applied ones, as under a blend); everything else trains as usual. The walking po
 sees in a task env: its command (scaled by its `goal_scale`), the gait clock of the episode, and
 the shared proprioception.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -48,8 +49,10 @@ class LegsOnWalkingEnv(RslRlEnv):
             raise ValueError(f"{walking_dir} is a {self.walking.name} policy, not h1_walking")
         tail = env.obs_layout["goal"].stop
         if self.walking.obs_dim != self.walking.goal_dim + 2 + env.num_obs - tail:
-            raise ValueError(f"{walking_dir}: its observation ({self.walking.obs_dim}) is not a command, a clock "
-                             f"and {env.name}'s {env.num_obs - tail} shared values")
+            raise ValueError(
+                f"{walking_dir}: its observation ({self.walking.obs_dim}) is not a command, a clock "
+                f"and {env.name}'s {env.num_obs - tail} shared values"
+            )
         names = self.walking.meta["joint_names"]
         self.legs = np.array([i for i, n in enumerate(names) if any(k in n for k in ("hip", "knee", "ankle"))])
         self.goal_scale = np.asarray(self.walking.meta["goal"]["goal_scale"], np.float32)
@@ -78,7 +81,7 @@ class LegsOnWalkingEnv(RslRlEnv):
         active = (t >= self.step_window[ids, 0]) & (t < self.step_window[ids, 1])
         command = np.where(active[:, None], self.command[ids], 0.0) * self.goal_scale
         obs = self.env.obs[ids]
-        return np.concatenate([command.astype(np.float32), gait_clock(t, self.env.dt), obs[:, self.tail:]], axis=1)
+        return np.concatenate([command.astype(np.float32), gait_clock(t, self.env.dt), obs[:, self.tail :]], axis=1)
 
     def step(self, actions: torch.Tensor):
         ids = np.flatnonzero(self.composed)

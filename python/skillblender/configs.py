@@ -3,6 +3,7 @@
 PPO and network numbers follow the official configs (docs/reference.md §2, §4.4) except where a
 CPU forces a change; each change is marked **deviation** and explained in docs/deviations.md.
 """
+
 from __future__ import annotations
 
 import copy
@@ -63,9 +64,15 @@ BASE = {
 # asymmetric as before over 530 iterations (symmetry loss 1.33 → 1.48, still no right turns):
 # PPO clips the mirrored samples' ratios, which start far from 1, so they carry no gradient.
 # Reaching uses the same loss with its own mirror (both hands swap).
-SYMMETRY = {skill: {"use_data_augmentation": False, "use_mirror_loss": True, "mirror_loss_coeff": 0.5,
-                    "data_augmentation_func": f"skillblender.symmetry:{func}"}
-            for skill, func in (("h1_walking", "mirror_walking"), ("h1_reaching", "mirror_reaching"))}
+SYMMETRY = {
+    skill: {
+        "use_data_augmentation": False,
+        "use_mirror_loss": True,
+        "mirror_loss_coeff": 0.5,
+        "data_augmentation_func": f"skillblender.symmetry:{func}",
+    }
+    for skill, func in (("h1_walking", "mirror_walking"), ("h1_reaching", "mirror_reaching"))
+}
 
 # Per-skill differences (none of the official ones differ in PPO settings).
 SKILLS: dict[str, dict] = {
@@ -98,6 +105,8 @@ BLENDER = {
     "algorithm": {"gamma": 0.97, "lam": 0.95},
     "eval": {"interval": 50},
 }
+
+
 def joint_noise(cfg: dict) -> dict:
     """`cfg` with the official blender's training instead of the recipe's (docs/reference.md §4.2):
     Gaussian noise (std 1.0) on the 19 blended joint actions, gradients through torch copies of the

@@ -5,6 +5,7 @@ are numpy **views of Rust-owned buffers**. They keep the same memory for the env
 are overwritten in place by the next `reset()` or `step()`. Copy (`arr.copy()`) anything you want to
 keep across steps; wrapping them with `torch.from_numpy` is also zero-copy and shares the rule.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -40,15 +41,16 @@ def make(name: str, num_envs: int, seed: int = 0, threads: int | None = None, ur
     if threads is not None and (not isinstance(threads, (int, np.integer)) or threads < 1):
         raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
     # An integer, not truncated: `seed=1.5` would run seed 1 while `env.seed` said 1.5.
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2 ** 64:
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**64:
         raise ValueError(f"seed must be an integer in [0, 2**64), got {seed!r}")
     values = {}
     for k, v in overrides.items():
         if not isinstance(v, (bool, int, float, np.number)):
             raise TypeError(f"override {k}={v!r} must be a number or bool")
         values[k] = float(v)
-    native = _native.VecEnv(name, int(num_envs), str(urdf or default_urdf()), int(seed),
-                            None if threads is None else int(threads), values)
+    native = _native.VecEnv(
+        name, int(num_envs), str(urdf or default_urdf()), int(seed), None if threads is None else int(threads), values
+    )
     return VecEnv(native, int(seed))
 
 
@@ -118,8 +120,7 @@ class VecEnv:
                 raise ValueError(f"paused must have shape ({self.num_envs},), got {paused.shape}")
             self._env.step(self._check_actions(actions), paused)
         terms = self.reward_terms.mean(axis=0)
-        info = {"time_outs": self.time_outs,
-                "rewards": {n: float(v) for n, v in zip(self.reward_names, terms)}}
+        info = {"time_outs": self.time_outs, "rewards": {n: float(v) for n, v in zip(self.reward_names, terms)}}
         return self.obs, self.privileged_obs, self.rewards, self.dones, info
 
     def state(self) -> dict:
@@ -173,8 +174,10 @@ class VecEnv:
         self._env.set_episode_lengths(np.ascontiguousarray(lengths, dtype=np.uint32))
 
     def __repr__(self) -> str:
-        return (f"VecEnv({self.name!r}, num_envs={self.num_envs}, num_obs={self.num_obs}, "
-                f"num_privileged_obs={self.num_privileged_obs}, dt={self.dt})")
+        return (
+            f"VecEnv({self.name!r}, num_envs={self.num_envs}, num_obs={self.num_obs}, "
+            f"num_privileged_obs={self.num_privileged_obs}, dt={self.dt})"
+        )
 
 
 class EnvWrapper:

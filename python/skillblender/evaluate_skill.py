@@ -14,6 +14,7 @@ The protocol (official evaluation settings: no observation noise, no friction ra
 pushes; action delay, action noise and base-mass randomisation on; deterministic actions) and the
 metric of every env are described by `sb-eval --help` and docs/deviations.md.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -35,14 +36,26 @@ def main(argv=None) -> int:
     p.add_argument("--command", type=float, nargs=2, metavar=("VX", "VY"), help="walking: one fixed command (m/s)")
     p.add_argument("--commands", choices=["grid"], help="walking: the command-grid protocol")
     p.add_argument("--json", type=Path, help="also write the metrics here")
-    p.add_argument("--plot", type=Path, metavar="PNG",
-                   help="with --commands grid: heat maps of the per-command bias (mean v − cmd) and falls")
+    p.add_argument(
+        "--plot",
+        type=Path,
+        metavar="PNG",
+        help="with --commands grid: heat maps of the per-command bias (mean v − cmd) and falls",
+    )
     args = p.parse_args(argv)
     if args.plot and args.commands != "grid":
         p.error("--plot draws the command grid: add --commands grid")
     try:
-        m = evaluate(args.env, args.policy, rollouts=args.rollouts, seed=args.seed, threads=args.threads,
-                     command=args.command, command_grid=args.commands == "grid", skills_dir=args.skills_dir)
+        m = evaluate(
+            args.env,
+            args.policy,
+            rollouts=args.rollouts,
+            seed=args.seed,
+            threads=args.threads,
+            command=args.command,
+            command_grid=args.commands == "grid",
+            skills_dir=args.skills_dir,
+        )
     except (ValueError, KeyError, OSError) as e:
         print(f"error: {e.args[0] if e.args else e}", file=sys.stderr)
         return 2

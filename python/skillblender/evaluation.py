@@ -1,6 +1,7 @@
 """`evaluate()`: the evaluation protocols of `sb-eval` on a frozen policy, through the binding (one
 implementation, Rust `sb_blend::eval`), so Python and `sb-eval` report the same numbers for the same
 seed. The command line is `python -m skillblender.evaluate_skill`."""
+
 from __future__ import annotations
 
 import json
@@ -10,9 +11,17 @@ from . import _native
 from .paths import default_urdf, policies_dir
 
 
-def evaluate(env: str, policy: str | Path | None = None, *, rollouts: int = 20, seed: int = 0,
-             threads: int | None = None, command: tuple[float, float] | None = None, command_grid: bool = False,
-             skills_dir: str | Path | None = None) -> dict:
+def evaluate(
+    env: str,
+    policy: str | Path | None = None,
+    *,
+    rollouts: int = 20,
+    seed: int = 0,
+    threads: int | None = None,
+    command: tuple[float, float] | None = None,
+    command_grid: bool = False,
+    skills_dir: str | Path | None = None,
+) -> dict:
     """Metrics of `policy` (a directory; default the shipped one; `"scripted"` for a task's scripted
     blender over the skills in `skills_dir`) on `env`, as `sb-eval --json` writes them.
 
@@ -24,9 +33,17 @@ def evaluate(env: str, policy: str | Path | None = None, *, rollouts: int = 20, 
     scripted = str(policy) == "scripted"
     if scripted and skills_dir is None:
         skills_dir = policies_dir()
-    out = _native.evaluate(env, str(default_urdf()), str(policy), rollouts, seed, threads,
-                           None if command is None else tuple(float(c) for c in command), command_grid,
-                           None if skills_dir is None else str(skills_dir))
+    out = _native.evaluate(
+        env,
+        str(default_urdf()),
+        str(policy),
+        rollouts,
+        seed,
+        threads,
+        None if command is None else tuple(float(c) for c in command),
+        command_grid,
+        None if skills_dir is None else str(skills_dir),
+    )
     return json.loads(out)
 
 
@@ -46,7 +63,9 @@ def plot_command_grid(metrics: dict, path: str | Path) -> Path:
         raise ValueError("these metrics hold no command grid (evaluate walking with command_grid=True)")
     cells = grid["cells"]
     if any("velocity_mean" not in c for c in cells):
-        raise ValueError("these metrics have no per-command velocity_mean (written by an older sb-eval): evaluate again")
+        raise ValueError(
+            "these metrics have no per-command velocity_mean (written by an older sb-eval): evaluate again"
+        )
     vxs = sorted({c["command"][0] for c in cells})
     vys = sorted({c["command"][1] for c in cells})
     wzs = sorted({c["command"][2] for c in cells})
@@ -69,8 +88,15 @@ def plot_command_grid(metrics: dict, path: str | Path) -> Path:
                     text = "–" if np.isnan(img[i, j]) else f"{img[i, j]:+.2f}"
                     if falls[i, j]:
                         text += f"\n{int(falls[i, j])} fell"
-                    ax.text(j, i, text, ha="center", va="center", fontsize=7,
-                            color="black" if np.isnan(img[i, j]) or abs(img[i, j]) < 0.6 * vmax else "white")
+                    ax.text(
+                        j,
+                        i,
+                        text,
+                        ha="center",
+                        va="center",
+                        fontsize=7,
+                        color="black" if np.isnan(img[i, j]) or abs(img[i, j]) < 0.6 * vmax else "white",
+                    )
             ax.set_xticks(range(len(vxs)), [f"{v:g}" for v in vxs])
             ax.set_yticks(range(len(vys)), [f"{v:g}" for v in vys])
             ax.set_xlabel("commanded vx (m/s)")
@@ -82,7 +108,9 @@ def plot_command_grid(metrics: dict, path: str | Path) -> Path:
     fig.suptitle(
         f"{metrics.get('env', '')} command grid, {metrics['rollouts']} rollouts: bias per command\nmean errors "
         f"|vx − cmd| {grid['vx_error']:.3f}, |vy − cmd| {grid['vy_error']:.3f} m/s, "
-        f"|ωz − cmd| {grid['yaw_rate_error']:.3f} rad/s; {metrics['falls']} fell", fontsize=10)
+        f"|ωz − cmd| {grid['yaw_rate_error']:.3f} rad/s; {metrics['falls']} fell",
+        fontsize=10,
+    )
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=110)

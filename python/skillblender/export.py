@@ -6,6 +6,7 @@ Tensors (float32, little-endian):
 The sidecar carries everything needed to use the weights without this package: see
 docs/policy-format.md. Rust loads the same files (crates/sb-blend).
 """
+
 from __future__ import annotations
 
 import datetime
@@ -22,8 +23,9 @@ FORMAT = "skillblender-policy/1"
 
 def git_commit() -> str | None:
     try:
-        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
-                              cwd=Path(__file__).parent, check=True).stdout.strip()
+        return subprocess.run(
+            ["git", "rev-parse", "HEAD"], capture_output=True, text=True, cwd=Path(__file__).parent, check=True
+        ).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return None
 
@@ -63,8 +65,12 @@ def export_actor(actor, out_dir, *, env, iterations: int, env_steps: int, extra:
         "layers": [int(linears[0].in_features)] + [int(layer.out_features) for layer in linears],
         "activation": "elu",
         "normalizer_eps": eps,
-        "training": {"iterations": iterations, "env_steps": env_steps, "git_commit": git_commit(),
-                     "exported": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")},
+        "training": {
+            "iterations": iterations,
+            "env_steps": env_steps,
+            "git_commit": git_commit(),
+            "exported": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        },
     }
     if hasattr(actor, "blend_skills"):  # a blender: its output feeds the frozen skills it carries
         skills = []
@@ -73,10 +79,15 @@ def export_actor(actor, out_dir, *, env, iterations: int, env_steps: int, extra:
             dst.mkdir(parents=True, exist_ok=True)
             for name, data in f.files.items():  # the skill exactly as the blender trained with it
                 (dst / name).write_bytes(data)
-            skills.append({"name": f.name, "dir": f"skills/{f.name}", "goal_dim": b.goal_dim, "low": b.low,
-                           "high": b.high})
-        sidecar["blend"] = {"skills": skills, "weighting": "per_joint" if actor.per_joint else "scalar",
-                            "task_goal_dim": actor.task_goal_dim, "num_joints": actor.num_joints}
+            skills.append(
+                {"name": f.name, "dir": f"skills/{f.name}", "goal_dim": b.goal_dim, "low": b.low, "high": b.high}
+            )
+        sidecar["blend"] = {
+            "skills": skills,
+            "weighting": "per_joint" if actor.per_joint else "scalar",
+            "task_goal_dim": actor.task_goal_dim,
+            "num_joints": actor.num_joints,
+        }
         if getattr(env, "mirror_rule", None):  # it ran in a mirrored env (skillblender/mirror.py)
             sidecar["blend"]["mirror"] = env.mirror_rule
         if getattr(env, "memory_dim", 0):  # it remembers its episode (skillblender/memory.py)
@@ -133,8 +144,8 @@ def read_safetensors(path) -> dict[str, np.ndarray]:
     n = int.from_bytes(raw[:8], "little")
     if n > len(raw) - 8:
         raise ValueError(f"header length {n} runs past the end of the file")
-    header = json.loads(raw[8:8 + n])
-    data = memoryview(raw)[8 + n:]
+    header = json.loads(raw[8 : 8 + n])
+    data = memoryview(raw)[8 + n :]
     out = {}
     for name, info in header.items():
         if name == "__metadata__":
@@ -188,12 +199,16 @@ def load_policy(path) -> Policy:
         bad = np.flatnonzero(~np.isfinite(tensors[name]))
         if bad.size:
             i = int(bad[0])
-            raise PolicyError(f"corrupted weights {weights_path}: tensor {name} holds a non-finite value "
-                              f"({tensors[name].reshape(-1)[i]} at index {i})")
+            raise PolicyError(
+                f"corrupted weights {weights_path}: tensor {name} holds a non-finite value "
+                f"({tensors[name].reshape(-1)[i]} at index {i})"
+            )
     if not layers or layers[0] != meta["obs_dim"] or layers[-1] != meta["action_dim"]:
         raise PolicyError(f"{meta_path}: layers {layers} do not match obs_dim/action_dim")
     bad = np.flatnonzero(~(tensors["normalizer.std"] + float(meta.get("normalizer_eps", 0.01)) > 0))
     if bad.size:
-        raise PolicyError(f"corrupted weights {weights_path}: tensor normalizer.std + normalizer_eps must be positive "
-                          f"(index {int(bad[0])}: {tensors['normalizer.std'][bad[0]]})")
+        raise PolicyError(
+            f"corrupted weights {weights_path}: tensor normalizer.std + normalizer_eps must be positive "
+            f"(index {int(bad[0])}: {tensors['normalizer.std'][bad[0]]})"
+        )
     return Policy(meta, tensors)

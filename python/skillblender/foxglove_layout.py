@@ -7,6 +7,7 @@ reward and the task error, and for a blender a plot of its per-joint weights.
 
 Then in Foxglove: *Open local file* (the log), and *Layouts → Import from file* (the layout).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -67,24 +68,44 @@ def layout(prefixes: list[str], skills: list[str], plotted: int = 4):
         ),
     )
     shown = prefixes[:plotted]
-    series = [fl.PlotSeries(value=f"{p}/metrics.{name}", label=f"{p.strip('/') or 'rollout 0'} {name}")
-              for name in ("task_error", "reward") for p in shown]
-    plots = [fl.SplitItem(content=fl.PlotPanel(title="reward and task error",
-                                               config=fl.PlotConfig(paths=series, show_legend=True)))]
+    series = [
+        fl.PlotSeries(value=f"{p}/metrics.{name}", label=f"{p.strip('/') or 'rollout 0'} {name}")
+        for name in ("task_error", "reward")
+        for p in shown
+    ]
+    plots = [
+        fl.SplitItem(
+            content=fl.PlotPanel(title="reward and task error", config=fl.PlotConfig(paths=series, show_legend=True))
+        )
+    ]
     if skills:
-        weights = [fl.PlotSeries(value=f"{shown[0]}/blend/weights.{s}.{j}", label=f"{s} · {j}")
-                   for s in skills for j in WEIGHT_JOINTS]
-        plots.append(fl.SplitItem(content=fl.PlotPanel(title="blend weights",
-                                                       config=fl.PlotConfig(paths=weights, show_legend=True))))
-    return fl.Layout(content=fl.SplitContainer(direction="row", items=[
-        fl.SplitItem(proportion=3, content=three_d),
-        fl.SplitItem(proportion=2, content=fl.SplitContainer(direction="column", items=plots)),
-    ]))
+        weights = [
+            fl.PlotSeries(value=f"{shown[0]}/blend/weights.{s}.{j}", label=f"{s} · {j}")
+            for s in skills
+            for j in WEIGHT_JOINTS
+        ]
+        plots.append(
+            fl.SplitItem(
+                content=fl.PlotPanel(title="blend weights", config=fl.PlotConfig(paths=weights, show_legend=True))
+            )
+        )
+    return fl.Layout(
+        content=fl.SplitContainer(
+            direction="row",
+            items=[
+                fl.SplitItem(proportion=3, content=three_d),
+                fl.SplitItem(proportion=2, content=fl.SplitContainer(direction="column", items=plots)),
+            ],
+        )
+    )
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m skillblender.foxglove_layout", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="python -m skillblender.foxglove_layout",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     ap.add_argument("log", type=Path, help="an MCAP file written by sb-eval --mcap (read for its topics)")
     ap.add_argument("--out", type=Path, required=True, help="layout file to write (.json)")
     a = ap.parse_args(argv)
@@ -95,8 +116,10 @@ def main(argv=None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     n = len(d["prefixes"])
-    print(f"{a.out}: 3D panel + plots for {n} rollout{'s' if n > 1 else ''}"
-          + (f", blend weights of {', '.join(d['skills'])}" if d["skills"] else ""))
+    print(
+        f"{a.out}: 3D panel + plots for {n} rollout{'s' if n > 1 else ''}"
+        + (f", blend weights of {', '.join(d['skills'])}" if d["skills"] else "")
+    )
     return 0
 
 

@@ -24,6 +24,7 @@ info)`, the same length as gymnasium's tuple but another meaning):
   accepted in the form gymnasium makes of one (`[s, s + 1, …]`): the batch draws every env from
   one seed.
 """
+
 from __future__ import annotations
 
 import gymnasium
@@ -49,9 +50,16 @@ class VectorEnv(gymnasium.vector.VectorEnv):
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP, "render_modes": ["rgb_array"]}
 
-    def __init__(self, name: str, num_envs: int, seed: int = 0, threads: int | None = None,
-                 render_mode: str | None = None, autoreset_mode: str | AutoresetMode = AutoresetMode.SAME_STEP,
-                 **overrides):
+    def __init__(
+        self,
+        name: str,
+        num_envs: int,
+        seed: int = 0,
+        threads: int | None = None,
+        render_mode: str | None = None,
+        autoreset_mode: str | AutoresetMode = AutoresetMode.SAME_STEP,
+        **overrides,
+    ):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', not {render_mode!r}")
         modes = {"same_step": AutoresetMode.SAME_STEP, "next_step": AutoresetMode.NEXT_STEP}
@@ -100,8 +108,10 @@ class VectorEnv(gymnasium.vector.VectorEnv):
         truncated = info["time_outs"] > 0
         terminated = done & ~truncated
         terms = self._env.reward_terms
-        infos = {"privileged_obs": priv.copy(),
-                 "reward_terms": {n: terms[:, k].copy() for k, n in enumerate(self._env.reward_names)}}
+        infos = {
+            "privileged_obs": priv.copy(),
+            "reward_terms": {n: terms[:, k].copy() for k, n in enumerate(self._env.reward_names)},
+        }
         obs = obs.copy()
         if done.any() and next_step:  # the terminal observation now, the next episode's first next step
             obs[done] = self._env.final_obs()[done]
@@ -121,8 +131,7 @@ class Env(gymnasium.Env):
 
     metadata = {"render_modes": ["rgb_array"]}
 
-    def __init__(self, name: str, seed: int = 0, threads: int | None = 1, render_mode: str | None = None,
-                 **overrides):
+    def __init__(self, name: str, seed: int = 0, threads: int | None = 1, render_mode: str | None = None, **overrides):
         self._vec = VectorEnv(name, 1, seed=seed, threads=threads, render_mode=render_mode, **overrides)
         self.render_mode = render_mode
         self.observation_space = self._vec.single_observation_space
@@ -145,9 +154,16 @@ class Env(gymnasium.Env):
         obs, rew, terminated, truncated, info = self._vec.step(np.asarray(action, dtype=np.float32)[None])
         # The batch has already started the next episode: report the one that ended.
         ob = info["final_obs"][0] if "final_obs" in info else obs[0]
-        return ob, float(rew[0]), bool(terminated[0]), bool(truncated[0]), {
-            "privileged_obs": info["privileged_obs"][0],
-            "reward_terms": {n: float(v[0]) for n, v in info["reward_terms"].items()}}
+        return (
+            ob,
+            float(rew[0]),
+            bool(terminated[0]),
+            bool(truncated[0]),
+            {
+                "privileged_obs": info["privileged_obs"][0],
+                "reward_terms": {n: float(v[0]) for n, v in info["reward_terms"].items()},
+            },
+        )
 
 
 def _register() -> None:
@@ -158,8 +174,12 @@ def _register() -> None:
     for name in list_envs():
         env_id = f"skillblender/{name}-v0"
         if env_id not in gymnasium.registry:
-            gymnasium.register(id=env_id, entry_point="skillblender.gym:Env", kwargs={"name": name},
-                               vector_entry_point="skillblender.gym:VectorEnv")
+            gymnasium.register(
+                id=env_id,
+                entry_point="skillblender.gym:Env",
+                kwargs={"name": name},
+                vector_entry_point="skillblender.gym:VectorEnv",
+            )
 
 
 _register()

@@ -11,6 +11,7 @@ code), but gradients flow through them into the blender's outputs. Its explorati
 instead (the subgoals and weight logits are PPO's actions): `BlendingEnv` then applies the blend
 inside the env step. Same export, same inference; only training differs.
 """
+
 from __future__ import annotations
 
 from pathlib import Path
@@ -60,7 +61,9 @@ def frozen_skills(skills: list[str]) -> list[FrozenSkill]:
     return frozen
 
 
-def _carry_skills(model, skills, num_joints: int, task_goal_dim: int, per_joint: bool, gate: dict | None = None) -> None:
+def _carry_skills(
+    model, skills, num_joints: int, task_goal_dim: int, per_joint: bool, gate: dict | None = None
+) -> None:
     """Gives a blender actor its frozen skills, as a plain attribute and not a submodule (frozen
     weights stay out of state_dict and optimizer), their blend specs and the blend's shape, and
     its gate (`skillblender.blend.apply_gate`), if any."""
@@ -81,26 +84,46 @@ def blender_output(actor, net_out):
 class BlendedModel(MLPModel):
     """rsl-rl actor: blender MLP → (subgoals, weight logits) → blended action mean → Gaussian."""
 
-    def __init__(self, obs, obs_groups, obs_set, output_dim_: int, hidden_dims=(512, 256, 128), activation="elu",
-                 obs_normalization=True, distribution_cfg=None, skills: list[str] = (), task_goal_dim: int = 0,
-                 per_joint: bool = True, gate: dict | None = None, task_obs_dim: int | None = None,
-                 hold: int = 1):
+    def __init__(
+        self,
+        obs,
+        obs_groups,
+        obs_set,
+        output_dim_: int,
+        hidden_dims=(512, 256, 128),
+        activation="elu",
+        obs_normalization=True,
+        distribution_cfg=None,
+        skills: list[str] = (),
+        task_goal_dim: int = 0,
+        per_joint: bool = True,
+        gate: dict | None = None,
+        task_obs_dim: int | None = None,
+        hold: int = 1,
+    ):
         if hold != 1:
             raise ValueError(f"BlendedModel decides every control step (its noise is on the joints), not every {hold}")
-        super().__init__(obs, obs_groups, obs_set, output_dim_, hidden_dims, activation, obs_normalization,
-                         distribution_cfg)
+        super().__init__(
+            obs, obs_groups, obs_set, output_dim_, hidden_dims, activation, obs_normalization, distribution_cfg
+        )
         _carry_skills(self, skills, output_dim_, task_goal_dim, per_joint, gate)
         # The observation's first task_obs_dim values are the task's, whose tails the skills read;
         # any episode memory follows them (None: all of it is the task's).
         self.task_obs_dim = task_obs_dim
-        self.mlp = MLP(self._get_latent_dim(), output_dim(self.blend_skills, output_dim_, per_joint) + self.gate_dim,
-                       hidden_dims, activation)
+        self.mlp = MLP(
+            self._get_latent_dim(),
+            output_dim(self.blend_skills, output_dim_, per_joint) + self.gate_dim,
+            hidden_dims,
+            activation,
+        )
         self.last_weights = self.last_subgoals = None
 
     def forward(self, obs, masks=None, hidden_state=None, stochastic_output=False):
         raw = torch.cat([obs[g] for g in self.obs_groups], dim=-1)
         out, _ = blender_output(self, self.mlp(self.obs_normalizer(raw)))
-        mean, w, g = blend_torch(out, raw[:, :self.task_obs_dim], self.task_goal_dim, self.blend_skills, self.num_joints, self.per_joint)
+        mean, w, g = blend_torch(
+            out, raw[:, : self.task_obs_dim], self.task_goal_dim, self.blend_skills, self.num_joints, self.per_joint
+        )
         self.last_weights, self.last_subgoals = w.detach(), g.detach()
         if self.distribution is not None and stochastic_output:
             self.distribution.update(mean)
@@ -113,16 +136,32 @@ class BlenderOutputModel(MLPModel):
     exploration noise is on them, and `BlendingEnv` turns them into joint actions. The MLP is the
     blender network itself, exported exactly as `BlendedModel`'s."""
 
-    def __init__(self, obs, obs_groups, obs_set, output_dim_: int, hidden_dims=(512, 256, 128), activation="elu",
-                 obs_normalization=True, distribution_cfg=None, skills: list[str] = (), task_goal_dim: int = 0,
-                 per_joint: bool = True, num_joints: int = 19, hold: int = 1):
-        super().__init__(obs, obs_groups, obs_set, output_dim_, hidden_dims, activation, obs_normalization,
-                         distribution_cfg)
+    def __init__(
+        self,
+        obs,
+        obs_groups,
+        obs_set,
+        output_dim_: int,
+        hidden_dims=(512, 256, 128),
+        activation="elu",
+        obs_normalization=True,
+        distribution_cfg=None,
+        skills: list[str] = (),
+        task_goal_dim: int = 0,
+        per_joint: bool = True,
+        num_joints: int = 19,
+        hold: int = 1,
+    ):
+        super().__init__(
+            obs, obs_groups, obs_set, output_dim_, hidden_dims, activation, obs_normalization, distribution_cfg
+        )
         _carry_skills(self, skills, num_joints, task_goal_dim, per_joint)
         self.hold = hold  # control steps per decision (rsl.BlendingEnv), exported as blend.hold
         if output_dim_ != output_dim(self.blend_skills, num_joints, per_joint):
-            raise ValueError(f"the env takes {output_dim_} blender outputs, the skills need "
-                             f"{output_dim(self.blend_skills, num_joints, per_joint)}")
+            raise ValueError(
+                f"the env takes {output_dim_} blender outputs, the skills need "
+                f"{output_dim(self.blend_skills, num_joints, per_joint)}"
+            )
 
 
 def init_goal_passthrough(actor, skill: str, goal: tuple[int, int], shift: float = 10.0) -> None:
@@ -143,13 +182,13 @@ def init_goal_passthrough(actor, skill: str, goal: tuple[int, int], shift: float
     if not all(layer.out_features > k for layer in linears[:-1]):
         raise ValueError(f"every hidden layer needs more than {k} units for the passthrough")
     norm = actor.obs_normalizer
-    scale = (norm._std.reshape(-1) + norm.eps)[goal[0]:goal[1]]
-    mean = norm._mean.reshape(-1)[goal[0]:goal[1]]
+    scale = (norm._std.reshape(-1) + norm.eps)[goal[0] : goal[1]]
+    mean = norm._mean.reshape(-1)[goal[0] : goal[1]]
     with torch.no_grad():
         for i, layer in enumerate(linears):
             if i == 0:
                 layer.weight[-k:] = 0.0
-                layer.weight[-k:, goal[0]:goal[1]] = torch.eye(k)
+                layer.weight[-k:, goal[0] : goal[1]] = torch.eye(k)
                 layer.bias[-k:] = shift
             elif i < len(linears) - 1:
                 layer.weight[-k:] = 0.0
@@ -158,5 +197,5 @@ def init_goal_passthrough(actor, skill: str, goal: tuple[int, int], shift: float
                 layer.bias[-k:] = 0.0
             else:
                 layer.weight[:, -k:] = 0.0
-                layer.weight[at:at + k, -k:] = torch.diag(scale)
-                layer.bias[at:at + k] += mean - shift * scale
+                layer.weight[at : at + k, -k:] = torch.diag(scale)
+                layer.bias[at : at + k] += mean - shift * scale

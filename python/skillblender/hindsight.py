@@ -18,6 +18,7 @@ The correction needs the simulator's state (base position and the targets), whic
 see; it is a teacher's: `python -m skillblender.distill far_reach --teacher-correction F.json`
 distils the script plus it, and the network has to infer the correction from its observation.
 """
+
 import argparse
 import json
 import os
@@ -43,7 +44,7 @@ def target_features(env) -> np.ndarray:
     c, s = np.cos(yaw), np.sin(yaw)
     cols = []
     for k in (0, 3):
-        d = goals[:, k:k + 3] - state["base_pos"]
+        d = goals[:, k : k + 3] - state["base_pos"]
         cols += [c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], d[:, 2]]
     return np.stack(cols, 1).astype(np.float64)
 
@@ -64,8 +65,10 @@ class SubgoalCorrection:
         self.task, self.max_m, self.fit = task, float(max_m), fit or {}
         self.coef, self.lo, self.hi = (np.asarray(v, np.float64) for v in (coef, lo, hi))
         if self.coef.shape != (28, 6) or self.lo.shape != (6,) or self.hi.shape != (6,):
-            raise ValueError(f"a subgoal correction holds 28 × 6 coefficients and 6 feature bounds, got "
-                             f"{self.coef.shape}, {self.lo.shape}, {self.hi.shape}")
+            raise ValueError(
+                f"a subgoal correction holds 28 × 6 coefficients and 6 feature bounds, got "
+                f"{self.coef.shape}, {self.lo.shape}, {self.hi.shape}"
+            )
         if not np.isfinite(self.coef).all():
             raise ValueError("the subgoal correction's coefficients are not finite")
 
@@ -79,9 +82,17 @@ class SubgoalCorrection:
         return np.clip(x @ self.coef, -self.max_m, self.max_m).astype(np.float32)
 
     def to_json(self) -> dict:
-        return {"format": FORMAT, "task": self.task, "features": "both wrist targets − pelvis, heading frame (m)",
-                "basis": "1, f, f_i f_j (i ≤ j)", "coef": self.coef.tolist(), "lo": self.lo.tolist(),
-                "hi": self.hi.tolist(), "max_m": self.max_m, "fit": self.fit}
+        return {
+            "format": FORMAT,
+            "task": self.task,
+            "features": "both wrist targets − pelvis, heading frame (m)",
+            "basis": "1, f, f_i f_j (i ≤ j)",
+            "coef": self.coef.tolist(),
+            "lo": self.lo.tolist(),
+            "hi": self.hi.tolist(),
+            "max_m": self.max_m,
+            "fit": self.fit,
+        }
 
     def save(self, path: Path) -> None:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
@@ -98,8 +109,14 @@ class SubgoalCorrection:
             raise ValueError(f"cannot read a subgoal correction from {path}: {e}") from None
 
 
-def fit(errors: np.ndarray, features: np.ndarray, task: str, base: SubgoalCorrection | None = None,
-        ridge: float = 0.1, max_m: float = 0.05) -> SubgoalCorrection:
+def fit(
+    errors: np.ndarray,
+    features: np.ndarray,
+    task: str,
+    base: SubgoalCorrection | None = None,
+    ridge: float = 0.1,
+    max_m: float = 0.05,
+) -> SubgoalCorrection:
     """Ridge fit of the settled errors on the quadratic features, on top of `base` (the correction
     they were gathered under)."""
     x = _quadratic(features)
@@ -110,8 +127,16 @@ def fit(errors: np.ndarray, features: np.ndarray, task: str, base: SubgoalCorrec
     return SubgoalCorrection(task, coef, lo, hi, max_m)
 
 
-def gather(task: str, skills_dir: str, seed: int, num_envs: int, correction: SubgoalCorrection | None = None,
-           seconds: float = 25.0, threads: int | None = 1, progress: bool = True):
+def gather(
+    task: str,
+    skills_dir: str,
+    seed: int,
+    num_envs: int,
+    correction: SubgoalCorrection | None = None,
+    seconds: float = 25.0,
+    threads: int | None = 1,
+    progress: bool = True,
+):
     """The script (plus `correction`) in sb-eval's protocol: (errors, features, reaching_s) at every
     target switch, errors the signed wrist − target of the goal block (m), reaching_s how long
     reaching had held the joints."""
@@ -122,8 +147,16 @@ def gather(task: str, skills_dir: str, seed: int, num_envs: int, correction: Sub
     from .blend import blend_torch, output_from, subgoal_slice
     from .hierarchical import frozen_skills
 
-    env = make(task, num_envs, seed=seed, threads=threads, obs_noise=False, push_interval_s=0,
-               friction_randomization=False, goal_period_s=5.0)
+    env = make(
+        task,
+        num_envs,
+        seed=seed,
+        threads=threads,
+        obs_noise=False,
+        push_interval_s=0,
+        friction_randomization=False,
+        goal_period_s=5.0,
+    )
     script = _native.ScriptedBlender(task, skills_dir)
     skills = [f.as_blend_skill() for f in frozen_skills([f"{skills_dir}/{s}" for s in script.skill_names])]
     goal_dim = env.obs_layout["goal"].stop
@@ -138,8 +171,9 @@ def gather(task: str, skills_dir: str, seed: int, num_envs: int, correction: Sub
         if correction is not None:
             g[:, corrected] += correction(feats)
         with torch.no_grad():
-            act, weights, _ = blend_torch(torch.from_numpy(output_from(g, w)), torch.from_numpy(obs), goal_dim,
-                                          skills, env.num_actions)
+            act, weights, _ = blend_torch(
+                torch.from_numpy(output_from(g, w)), torch.from_numpy(obs), goal_dim, skills, env.num_actions
+            )
         reaching_steps = np.where(weights[:, reach].mean(dim=1).numpy() > 0.9, reaching_steps + 1, 0)
         obs, _, _, done, _ = env.step(np.ascontiguousarray(act.numpy()))
         done = done.astype(bool)
@@ -152,13 +186,18 @@ def gather(task: str, skills_dir: str, seed: int, num_envs: int, correction: Sub
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="python -m skillblender.hindsight", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("task", help=f"a task whose script passes its goal block of wrist targets to reaching "
-                                f"({', '.join(TASKS)})")
+    p = argparse.ArgumentParser(
+        prog="python -m skillblender.hindsight",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument(
+        "task", help=f"a task whose script passes its goal block of wrist targets to reaching ({', '.join(TASKS)})"
+    )
     p.add_argument("--out", required=True, help="the correction's JSON file")
-    p.add_argument("--skills-dir", help="the frozen skills (default: the task's shipped blender's, "
-                                        "assets/policies/<task>/skills)")
+    p.add_argument(
+        "--skills-dir", help="the frozen skills (default: the task's shipped blender's, assets/policies/<task>/skills)"
+    )
     p.add_argument("--seeds", type=int, nargs="+", default=[11, 12], help="seeds to gather on (default 11 12)")
     p.add_argument("--check-seed", type=int, default=13, help="held-out seed the fit is measured on (default 13)")
     p.add_argument("--envs", type=int, default=256, help="rollouts per seed (default 256, 25 s each)")
@@ -174,8 +213,10 @@ def main(argv=None) -> int:
 
     a = _parser().parse_args(argv)
     if a.task not in TASKS:
-        raise SystemExit(f"hindsight: {a.task!r} has no goal block of wrist targets that its script passes to "
-                         f"reaching ({', '.join(TASKS)} has)")
+        raise SystemExit(
+            f"hindsight: {a.task!r} has no goal block of wrist targets that its script passes to "
+            f"reaching ({', '.join(TASKS)} has)"
+        )
     if a.rounds < 1 or a.envs < 1 or not a.ridge >= 0 or not a.max_correction > 0:
         raise SystemExit("hindsight: --rounds and --envs must be ≥ 1, --ridge ≥ 0, --max-correction > 0")
     skills_dir = a.skills_dir or str(policies_dir() / a.task / "skills")
@@ -188,18 +229,24 @@ def main(argv=None) -> int:
     for r in range(a.rounds + 1):
         e, f, t = gather(a.task, skills_dir, a.check_seed, a.envs, correction)
         settled = t >= SETTLED_S
-        entry = {"round": r, "check_seed": a.check_seed, "switches": len(e),
-                 "error_m": round(float(np.abs(e).mean()), 5),
-                 "settled_switches": int(settled.sum()),
-                 "settled_error_m": round(float(np.abs(e[settled]).mean()), 5),
-                 "settled_signed_mean_m": [round(float(v), 4) for v in e[settled].mean(0)],
-                 # what no correction of the end point removes: switches reaching had not settled at
-                 "unsettled_share_of_error": round(float(np.abs(e[~settled]).sum() / np.abs(e).sum()), 3)}
+        entry = {
+            "round": r,
+            "check_seed": a.check_seed,
+            "switches": len(e),
+            "error_m": round(float(np.abs(e).mean()), 5),
+            "settled_switches": int(settled.sum()),
+            "settled_error_m": round(float(np.abs(e[settled]).mean()), 5),
+            "settled_signed_mean_m": [round(float(v), 4) for v in e[settled].mean(0)],
+            # what no correction of the end point removes: switches reaching had not settled at
+            "unsettled_share_of_error": round(float(np.abs(e[~settled]).sum() / np.abs(e).sum()), 3),
+        }
         report.append(entry)
-        print(f"round {r} ({'script' if correction is None else 'script + correction'}), seed {a.check_seed}: "
-              f"mean per-axis |error| {entry['error_m']:.4f} m over {len(e)} switches; settled "
-              f"{entry['settled_error_m']:.4f} m over {entry['settled_switches']}; the unsettled "
-              f"{len(e) - entry['settled_switches']} hold {entry['unsettled_share_of_error']:.0%} of the error")
+        print(
+            f"round {r} ({'script' if correction is None else 'script + correction'}), seed {a.check_seed}: "
+            f"mean per-axis |error| {entry['error_m']:.4f} m over {len(e)} switches; settled "
+            f"{entry['settled_error_m']:.4f} m over {entry['settled_switches']}; the unsettled "
+            f"{len(e) - entry['settled_switches']} hold {entry['unsettled_share_of_error']:.0%} of the error"
+        )
         if r == a.rounds:
             break
         data = [gather(a.task, skills_dir, s, a.envs, correction) for s in a.seeds]
@@ -207,8 +254,14 @@ def main(argv=None) -> int:
         settled = t >= SETTLED_S
         correction = fit(e[settled], f[settled], a.task, correction, a.ridge, a.max_correction)
     rel = os.path.relpath(skills_dir)  # the repository's own skills named as in its docs
-    correction.fit = {"skills_dir": skills_dir if rel.startswith("..") else rel, "seeds": a.seeds, "envs": a.envs, "ridge": a.ridge,
-                      "settled_s": SETTLED_S, "rounds": report}
+    correction.fit = {
+        "skills_dir": skills_dir if rel.startswith("..") else rel,
+        "seeds": a.seeds,
+        "envs": a.envs,
+        "ridge": a.ridge,
+        "settled_s": SETTLED_S,
+        "rounds": report,
+    }
     try:
         correction.save(Path(a.out))
     except OSError as e:

@@ -24,6 +24,7 @@ subgoals through sb-eval's Rust inference, in the mirror it runs): the skill is 
 the blender that will use it, not for the script the blender imitates
 (assets/policies/box_push/MODEL_CARD.md).
 """
+
 from __future__ import annotations
 
 import json
@@ -62,8 +63,9 @@ def driver_skills(task: str, policy_dir: str | Path) -> list[str]:
     if meta.get("env") != task:
         raise ValueError(f"{policy_dir} blends for {meta.get('env')}, not {task}")
     if blend.get("mirror") != SCRIPT_MIRROR.get(task):
-        raise ValueError(f"{policy_dir} runs the mirror {blend.get('mirror')}, {task}'s in-task env "
-                         f"{SCRIPT_MIRROR.get(task)}")
+        raise ValueError(
+            f"{policy_dir} runs the mirror {blend.get('mirror')}, {task}'s in-task env {SCRIPT_MIRROR.get(task)}"
+        )
     return [s["name"] for s in blend["skills"]]
 
 
@@ -124,17 +126,18 @@ class SkillInTaskEnv(RslRlEnv):
         obs = torch.from_numpy(self.env.obs.copy())
         self.skill_obs, at = [], 0
         for s in self.skills:
-            goal = torch.from_numpy(g[:, at:at + s.goal_dim]).clamp(s.low, s.high)
+            goal = torch.from_numpy(g[:, at : at + s.goal_dim]).clamp(s.low, s.high)
             at += s.goal_dim
-            self.skill_obs.append(torch.cat([goal, obs[:, obs.shape[1] - (s.obs_dim - s.goal_dim):]], dim=1))
+            self.skill_obs.append(torch.cat([goal, obs[:, obs.shape[1] - (s.obs_dim - s.goal_dim) :]], dim=1))
 
     def _obs(self) -> TensorDict:
         policy = self.skill_obs[self.k].clone()
         # The time into the episode too: a task's episodes are short (BoxPush 2.5 s) and what reward
         # is left in one depends on it, which nothing else in the observation tells.
         time = torch.from_numpy(self.env.episode_lengths.astype(np.float32) / self.env.max_episode_length)
-        critic = torch.cat([policy, torch.from_numpy(self.env.privileged_obs.copy()), self.weights[:, self.k],
-                            time[:, None]], dim=1)
+        critic = torch.cat(
+            [policy, torch.from_numpy(self.env.privileged_obs.copy()), self.weights[:, self.k], time[:, None]], dim=1
+        )
         return TensorDict({"policy": policy, "critic": critic}, batch_size=[self.num_envs])
 
     def blend(self, actions: torch.Tensor) -> torch.Tensor:

@@ -8,6 +8,7 @@ as Foxglove's 3D and Plot panels would show them (docs/foxglove.md).
 Nothing here reads the simulator: what it draws is exactly what the log holds, so the picture also
 checks the log (a wrong frame or a missing link shows).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -28,8 +29,9 @@ def read(path: Path):
         from mcap.reader import make_reader
         from mcap_protobuf.decoder import DecoderFactory
     except ImportError as e:
-        raise ImportError("reading MCAP logs needs mcap and mcap-protobuf-support: "
-                          "pip install 'skillblender[render]'") from e
+        raise ImportError(
+            "reading MCAP logs needs mcap and mcap-protobuf-support: pip install 'skillblender[render]'"
+        ) from e
 
     class Json:
         def decoder_for(self, encoding, schema):
@@ -74,8 +76,14 @@ def _quat_mul(a, b):
     """Hamilton product of (w, x, y, z) quaternions."""
     w1, x1, y1, z1 = a
     w2, x2, y2, z2 = b
-    return np.array([w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2, w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
-                     w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2, w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2])
+    return np.array(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ]
+    )
 
 
 def _rotate(q, v):
@@ -95,9 +103,11 @@ def frame_poses(tf_messages) -> dict:
     for m in tf_messages:
         for tf in m.transforms:
             r = tf.rotation
-            parent[tf.child_frame_id] = (tf.parent_frame_id,
-                                         np.array([tf.translation.x, tf.translation.y, tf.translation.z]),
-                                         np.array([r.w, r.x, r.y, r.z]))
+            parent[tf.child_frame_id] = (
+                tf.parent_frame_id,
+                np.array([tf.translation.x, tf.translation.y, tf.translation.z]),
+                np.array([r.w, r.x, r.y, r.z]),
+            )
     out = {"world": (np.zeros(3), np.array([1.0, 0, 0, 0]))}
 
     def resolve(name, depth=0):
@@ -125,20 +135,44 @@ def draw_scene(scene_messages, frames, width=640, height=480, focus=None, distan
         for e in m.entities:
             entities[e.id] = e
     spec = mujoco.MjSpec()
-    spec.worldbody.add_light(pos=[0, 0, 6], dir=[0.3, 0.2, -1], diffuse=[0.6, 0.6, 0.6], castshadow=True,
-                             type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
-    spec.worldbody.add_light(pos=[0, 0, 6], dir=[-0.5, 0.5, -1], diffuse=[0.35, 0.35, 0.35], castshadow=False,
-                             type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
-    spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
-                     rgb1=[0.62, 0.72, 0.86], rgb2=[0.96, 0.96, 0.98], width=256, height=256)
+    spec.worldbody.add_light(
+        pos=[0, 0, 6],
+        dir=[0.3, 0.2, -1],
+        diffuse=[0.6, 0.6, 0.6],
+        castshadow=True,
+        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+    )
+    spec.worldbody.add_light(
+        pos=[0, 0, 6],
+        dir=[-0.5, 0.5, -1],
+        diffuse=[0.35, 0.35, 0.35],
+        castshadow=False,
+        type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+    )
+    spec.add_texture(
+        name="sky",
+        type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+        rgb1=[0.62, 0.72, 0.86],
+        rgb2=[0.96, 0.96, 0.98],
+        width=256,
+        height=256,
+    )
     drawn = 0
 
     def add(frame, prim, geom_type, size):
         ft, fq = frame
         pt, pq = _pose(prim.pose)
         c = prim.color
-        spec.worldbody.add_geom(type=geom_type, size=size, pos=ft + _rotate(fq, pt), quat=_quat_mul(fq, pq),
-                                rgba=[c.r, c.g, c.b, c.a], contype=0, conaffinity=0)
+        spec.worldbody.add_geom(
+            type=geom_type,
+            size=size,
+            pos=ft + _rotate(fq, pt),
+            quat=_quat_mul(fq, pq),
+            rgba=[c.r, c.g, c.b, c.a],
+            contype=0,
+            conaffinity=0,
+        )
 
     for e in entities.values():
         if e.frame_id not in frames:
@@ -182,8 +216,9 @@ def picture(log: Path, out: Path, time: float | None, plot: list[str], width: in
     frames = {}
     for p in prefixes:
         frames.update(frame_poses([transforms[p][0][1], _at(transforms[p], t)]))
-    scene_msgs = [m for p in sorted(scenes) for mt, m in scenes[p] if mt <= t] or \
-                 [scenes[p][0][1] for p in sorted(scenes)]
+    scene_msgs = [m for p in sorted(scenes) for mt, m in scenes[p] if mt <= t] or [
+        scenes[p][0][1] for p in sorted(scenes)
+    ]
     grid = len(prefixes) > 1
     if grid:
         roots = np.array([frames[f"{p.strip('/')}/world"][0] for p in prefixes])
@@ -210,17 +245,26 @@ def picture(log: Path, out: Path, time: float | None, plot: list[str], width: in
     fig.savefig(out, dpi=110)
     plt.close(fig)
     n_ent = len({e.id for m in scene_msgs for e in m.entities})
-    return f"{out}: t = {t:.2f} s of {end:.2f} s, {len(prefixes)} rollout(s), {n_ent} scene entities, {len(frames)} frames"
+    return (
+        f"{out}: t = {t:.2f} s of {end:.2f} s, {len(prefixes)} rollout(s), {n_ent} scene entities, {len(frames)} frames"
+    )
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m skillblender.mcap_view", description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="python -m skillblender.mcap_view",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     ap.add_argument("log", type=Path, help="an MCAP file written by sb-eval --mcap")
     ap.add_argument("--out", type=Path, required=True, help="picture to write (.png)")
     ap.add_argument("--time", type=float, default=None, help="log time to draw, s (default: the middle)")
-    ap.add_argument("--plot", nargs="+", default=["reward", "task_error"],
-                    help="/metrics fields to plot (default: reward task_error)")
+    ap.add_argument(
+        "--plot",
+        nargs="+",
+        default=["reward", "task_error"],
+        help="/metrics fields to plot (default: reward task_error)",
+    )
     ap.add_argument("--size", type=int, nargs=2, default=(640, 480), metavar=("W", "H"), help="3D view in pixels")
     a = ap.parse_args(argv)
     try:

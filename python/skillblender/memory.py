@@ -17,6 +17,7 @@ the two together).
     obs, _ = env.reset()          # obs[:, -10:-1] == the goal block, obs[:, -1] == 0
     obs, *_ = env.step(actions)   # the same goal block, time 1 / 125
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -36,8 +37,9 @@ class EpisodeMemory(EnvWrapper):
         layout = env.obs_layout
         if "clock" not in layout:
             # sb-eval tells an episode's first step by the gait clock (crates/sb-blend/src/memory.rs)
-            raise ValueError(f"{env.name} observes no gait clock: a blender with memory cannot tell its "
-                             "episodes' first steps")
+            raise ValueError(
+                f"{env.name} observes no gait clock: a blender with memory cannot tell its episodes' first steps"
+            )
         if not (np.isfinite(horizon_s) and horizon_s > 0):
             raise ValueError(f"memory horizon_s must be a positive time, got {horizon_s}")
         super().__init__(env)
@@ -65,8 +67,8 @@ class EpisodeMemory(EnvWrapper):
     def _start(self, rows: np.ndarray) -> None:
         """Copies the inner observation in and starts the episodes of `rows` now."""
         inner = self.env.obs
-        self.obs[:, :self.inner_obs_dim] = inner
-        self.obs[rows, self.inner_obs_dim:-1] = inner[rows, self._goal]
+        self.obs[:, : self.inner_obs_dim] = inner
+        self.obs[rows, self.inner_obs_dim : -1] = inner[rows, self._goal]
         self._steps[rows] = 0
         self.obs[:, -1] = np.minimum(self._steps, self._horizon_steps) / self._horizon_steps
 

@@ -12,6 +12,7 @@ writes `blend.mirror` into policy.json and `sb-eval`'s Rust inference applies th
     obs, _ = env.reset()          # a push to the left reads as one to the right
     env.step(actions)             # actions in the mirrored world; the robot gets their mirror image
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -72,7 +73,7 @@ def script_labels(script, env):
     mirrored observation instead, the script never sees a mirrored episode start, and labels it
     with no side-step and the push aimed as for the row's previous episode."""
     if getattr(env, "mirror_rule", None) is None:
-        return script.act(np.ascontiguousarray(env.obs[:, :script.obs_dim]))
+        return script.act(np.ascontiguousarray(env.obs[:, : script.obs_dim]))
     if env.mirror_rule != "left_pushes":
         raise ValueError(f"the script runs the mirror left_pushes, the env {env.mirror_rule}")
     return script.act(np.ascontiguousarray(env.world_obs), frame="seen")

@@ -12,6 +12,7 @@ Inputs and outputs (float32, batch dimension dynamic):
 The graph is built from the exported files (not from a training checkpoint), so it computes
 exactly what `load_policy` and sb-eval compute; `tests/test_onnx.py` pins the parity.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -92,14 +93,20 @@ def export_onnx(policy_dir, out_path=None) -> Path:
     blend = load_policy(policy_dir).meta.get("blend", {})
     # A mirror keeps per-rollout state (each episode's decision), which one ONNX graph does not.
     if blend.get("mirror"):
-        raise ValueError(f"{policy_dir} runs episodes in the mirror ({blend['mirror']}): ONNX export covers "
-                         "blenders without one (crates/sb-blend/src/mirror.rs)")
+        raise ValueError(
+            f"{policy_dir} runs episodes in the mirror ({blend['mirror']}): ONNX export covers "
+            "blenders without one (crates/sb-blend/src/mirror.rs)"
+        )
     if blend.get("hold", 1) > 1:
-        raise ValueError(f"{policy_dir} decides every {blend['hold']} control steps and holds its output in between "
-                         "(blend.hold): ONNX export covers blenders that decide every step (crates/sb-blend/src/hold.rs)")
+        raise ValueError(
+            f"{policy_dir} decides every {blend['hold']} control steps and holds its output in between "
+            "(blend.hold): ONNX export covers blenders that decide every step (crates/sb-blend/src/hold.rs)"
+        )
     if blend.get("memory") or blend.get("gate"):
-        raise ValueError(f"{policy_dir} remembers its episode or gates a subgoal (blend.memory, blend.gate): ONNX "
-                         "export covers blenders without them (crates/sb-blend/src/memory.rs, gate.rs)")
+        raise ValueError(
+            f"{policy_dir} remembers its episode or gates a subgoal (blend.memory, blend.gate): ONNX "
+            "export covers blenders without them (crates/sb-blend/src/memory.rs, gate.rs)"
+        )
     module, outputs = policy_module(policy_dir)
     module.eval()
     obs_dim = load_policy(policy_dir).obs_dim
@@ -111,16 +118,28 @@ def export_onnx(policy_dir, out_path=None) -> Path:
     log.setLevel(logging.ERROR)
     try:
         with torch.no_grad():
-            torch.onnx.export(module, (example,), str(out), input_names=["obs"], output_names=outputs,
-                              dynamic_shapes=({0: batch},), dynamo=True, verbose=False, report=False)
+            torch.onnx.export(
+                module,
+                (example,),
+                str(out),
+                input_names=["obs"],
+                output_names=outputs,
+                dynamic_shapes=({0: batch},),
+                dynamo=True,
+                verbose=False,
+                report=False,
+            )
     finally:
         log.setLevel(level)
     return out
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m skillblender.onnx_export", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="python -m skillblender.onnx_export",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     p.add_argument("policy_dir", help="an exported policy directory (policy.json + policy.safetensors)")
     p.add_argument("--out", help="ONNX file to write (default: <policy_dir>/policy.onnx)")
     a = p.parse_args(argv)
@@ -130,8 +149,10 @@ def main(argv=None) -> int:
         print(f"onnx_export: error: {e}", file=sys.stderr)
         return 2
     data = Path(str(path) + ".data")
-    print(f"wrote {path}" + (f" and its weights {data.name} (keep them side by side: the graph reads them)"
-                             if data.is_file() else ""))
+    print(
+        f"wrote {path}"
+        + (f" and its weights {data.name} (keep them side by side: the graph reads them)" if data.is_file() else "")
+    )
     return 0
 
 

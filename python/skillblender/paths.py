@@ -1,4 +1,5 @@
 """Where the shipped assets live (inside a source checkout, or next to an installed package)."""
+
 import os
 from pathlib import Path
 
@@ -16,7 +17,8 @@ def assets_dir() -> Path:
             return p / "assets"
     raise FileNotFoundError(
         "cannot find assets/h1/h1.urdf above the skillblender package; set SKILLBLENDER_ASSETS to a "
-        "checkout's assets/ folder, pass urdf=... explicitly, or install from a source checkout (pip install -e .)")
+        "checkout's assets/ folder, pass urdf=... explicitly, or install from a source checkout (pip install -e .)"
+    )
 
 
 def default_urdf() -> Path:

@@ -14,6 +14,7 @@ envs are made with the run's seed, and worker 0 draws its exploration noise from
 torch random stream (the learner hands it over and takes it back), so it samples exactly the
 actions the learner would have. Worker k > 0 uses seed + 1000·k for its envs and its noise.
 """
+
 from __future__ import annotations
 
 import copy
@@ -93,8 +94,12 @@ class RolloutWorker:
 
     def describe(self) -> dict:
         e = self.rsl_env
-        return {"num_actions": e.num_actions, "max_episode_length": int(e.max_episode_length), "cfg": e.cfg,
-                "pid": os.getpid()}
+        return {
+            "num_actions": e.num_actions,
+            "max_episode_length": int(e.max_episode_length),
+            "cfg": e.cfg,
+            "pid": os.getpid(),
+        }
 
     def observations(self) -> dict:
         return _to_numpy(self.obs)
@@ -170,15 +175,28 @@ class RayEnv(RslVecEnv):
             else:
                 # A local instance sized for the workers; its workers import this very package.
                 package_root = str(Path(__file__).resolve().parents[1])
-                ray.init(num_cpus=max(os.cpu_count() or 1, workers * threads), include_dashboard=False,
-                         log_to_driver=False, logging_level="ERROR",
-                         runtime_env={"env_vars": {"PYTHONPATH": os.pathsep.join(
-                             [package_root, os.environ.get("PYTHONPATH", "")]).rstrip(os.pathsep)}})
+                ray.init(
+                    num_cpus=max(os.cpu_count() or 1, workers * threads),
+                    include_dashboard=False,
+                    log_to_driver=False,
+                    logging_level="ERROR",
+                    runtime_env={
+                        "env_vars": {
+                            "PYTHONPATH": os.pathsep.join([package_root, os.environ.get("PYTHONPATH", "")]).rstrip(
+                                os.pathsep
+                            )
+                        }
+                    },
+                )
             self.started_ray = True
         actor_class = ray.remote(RolloutWorker)
         files = _read_skill_files(cfg)
-        self.workers = [actor_class.options(num_cpus=threads, max_restarts=0).remote(
-            name, cfg, n, seed + SEED_STRIDE * k, threads, files) for k, n in enumerate(self.sizes)]
+        self.workers = [
+            actor_class.options(num_cpus=threads, max_restarts=0).remote(
+                name, cfg, n, seed + SEED_STRIDE * k, threads, files
+            )
+            for k, n in enumerate(self.sizes)
+        ]
         specs = self._get([w.describe.remote() for w in self.workers])
         self.pids = [s["pid"] for s in specs]
         self.num_envs = sum(self.sizes)
@@ -225,8 +243,9 @@ class RayEnv(RslVecEnv):
         weights = ray.put(actor_state)
         self.bytes_out = sum(t.numel() * t.element_size() for t in actor_state.values())
         rng = torch.get_rng_state()
-        parts = self._get([w.collect.remote(weights, steps, rng if k == 0 else None)
-                           for k, w in enumerate(self.workers)])
+        parts = self._get(
+            [w.collect.remote(weights, steps, rng if k == 0 else None) for k, w in enumerate(self.workers)]
+        )
         torch.set_rng_state(parts[0]["rng_state"])
 
         def cat(key, axis=1):
@@ -235,17 +254,29 @@ class RayEnv(RslVecEnv):
         batch = {
             "obs": {k: np.concatenate([p["obs"][k] for p in parts], axis=1) for k in parts[0]["obs"]},
             "next_obs": {k: np.concatenate([p["next_obs"][k] for p in parts]) for k in parts[0]["next_obs"]},
-            "actions": cat("actions"), "log_prob": cat("log_prob"), "rewards": cat("rewards"),
-            "dones": cat("dones"), "time_outs": cat("time_outs"),
+            "actions": cat("actions"),
+            "log_prob": cat("log_prob"),
+            "rewards": cat("rewards"),
+            "dones": cat("dones"),
+            "time_outs": cat("time_outs"),
             "params": [np.concatenate([p["params"][i] for p in parts], axis=1) for i in range(len(parts[0]["params"]))],
             # Per-step reward-term means, weighted by each worker's share of the worlds.
-            "logs": [{k: sum(float(p["logs"][t][k]) * n for p, n in zip(parts, self.sizes)) / self.num_envs
-                      for k in parts[0]["logs"][t]} for t in range(steps)],
+            "logs": [
+                {
+                    k: sum(float(p["logs"][t][k]) * n for p, n in zip(parts, self.sizes)) / self.num_envs
+                    for k in parts[0]["logs"][t]
+                }
+                for t in range(steps)
+            ],
             "worker_seconds": [p["seconds"] for p in parts],
         }
-        self.bytes_in = sum(sum(v.nbytes for v in p["obs"].values()) + sum(v.nbytes for v in p["next_obs"].values())
-                            + sum(p[k].nbytes for k in ("actions", "log_prob", "rewards", "dones", "time_outs"))
-                            + sum(x.nbytes for x in p["params"]) for p in parts)
+        self.bytes_in = sum(
+            sum(v.nbytes for v in p["obs"].values())
+            + sum(v.nbytes for v in p["next_obs"].values())
+            + sum(p[k].nbytes for k in ("actions", "log_prob", "rewards", "dones", "time_outs"))
+            + sum(x.nbytes for x in p["params"])
+            for p in parts
+        )
         return batch
 
     def close(self) -> None:
@@ -294,8 +325,16 @@ def runner_class(base):
                 loss_dict = alg.update()
                 learn_time = time.time() - start
                 self.current_learning_iteration = it
-                self.logger.log(it=it, start_it=start_it, total_it=total_it, collect_time=collect_time,
-                                learn_time=learn_time, loss_dict=loss_dict, learning_rate=alg.learning_rate,
-                                action_std=alg.get_policy().output_std, rnd_weight=None)
+                self.logger.log(
+                    it=it,
+                    start_it=start_it,
+                    total_it=total_it,
+                    collect_time=collect_time,
+                    learn_time=learn_time,
+                    loss_dict=loss_dict,
+                    learning_rate=alg.learning_rate,
+                    action_std=alg.get_policy().output_std,
+                    rnd_weight=None,
+                )
 
     return RayRunner

@@ -10,10 +10,11 @@ on the same URDF (headless through EGL, or OSMesa with MUJOCO_GL=osmesa), encode
     frames = env.render()          # (4, H, W, 3) uint8, gymnasium's rgb_array
 
 The robot is drawn from the URDF's `<visual>` primitives and materials (a link without visuals
-from its collision shapes, in grey); scene objects (table, box, goal and target markers) from the env's scene; reaching's wrist
-targets as spheres. The camera follows the pelvis. Only drawing: nothing here feeds back into the
-simulation.
+from its collision shapes, in grey); scene objects (table, box, goal and target markers) from the
+env's scene; reaching's wrist targets as spheres. The camera follows the pelvis. Only drawing:
+nothing here feeds back into the simulation.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -69,33 +70,68 @@ class Renderer:
                     g.group = HIDDEN if has_visual else 0
                     g.rgba = COLLISION_RGBA
                 g.contype = g.conaffinity = 0  # drawing only
-        tex = spec.add_texture(name="grid", type=mujoco.mjtTexture.mjTEXTURE_2D,
-                               builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER, rgb1=[0.82, 0.84, 0.86],
-                               rgb2=[0.7, 0.72, 0.75], width=256, height=256)
+        tex = spec.add_texture(
+            name="grid",
+            type=mujoco.mjtTexture.mjTEXTURE_2D,
+            builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
+            rgb1=[0.82, 0.84, 0.86],
+            rgb2=[0.7, 0.72, 0.75],
+            width=256,
+            height=256,
+        )
         mat = spec.add_material(name="grid", texrepeat=[1, 1], texuniform=True, reflectance=0.05)
         mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
-        spec.add_texture(name="sky", type=mujoco.mjtTexture.mjTEXTURE_SKYBOX, builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
-                         rgb1=[0.62, 0.72, 0.86], rgb2=[0.96, 0.96, 0.98], width=256, height=256)
-        spec.worldbody.add_geom(type=mujoco.mjtGeom.mjGEOM_PLANE, size=[30, 30, 0.05], material="grid",
-                                contype=0, conaffinity=0)
-        spec.worldbody.add_light(pos=[0, 0, 5], dir=[0.3, 0.2, -1], diffuse=[0.6, 0.6, 0.6], castshadow=True,
-                                 type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
-        spec.worldbody.add_light(pos=[0, 0, 5], dir=[-0.5, 0.5, -1], diffuse=[0.3, 0.3, 0.3], castshadow=False,
-                                 type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL)
+        spec.add_texture(
+            name="sky",
+            type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+            builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+            rgb1=[0.62, 0.72, 0.86],
+            rgb2=[0.96, 0.96, 0.98],
+            width=256,
+            height=256,
+        )
+        spec.worldbody.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_PLANE, size=[30, 30, 0.05], material="grid", contype=0, conaffinity=0
+        )
+        spec.worldbody.add_light(
+            pos=[0, 0, 5],
+            dir=[0.3, 0.2, -1],
+            diffuse=[0.6, 0.6, 0.6],
+            castshadow=True,
+            type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+        )
+        spec.worldbody.add_light(
+            pos=[0, 0, 5],
+            dir=[-0.5, 0.5, -1],
+            diffuse=[0.3, 0.3, 0.3],
+            castshadow=False,
+            type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+        )
         self.object_bodies = []
         for o in objects:
             b = spec.worldbody.add_body(name=f"obj_{o['name']}", mocap=True)
             if "box_half_extents" in o:
-                b.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=o["box_half_extents"], rgba=o["rgba"],
-                           contype=0, conaffinity=0)
+                b.add_geom(
+                    type=mujoco.mjtGeom.mjGEOM_BOX, size=o["box_half_extents"], rgba=o["rgba"], contype=0, conaffinity=0
+                )
             else:
-                b.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[o["sphere_radius"], 0, 0], rgba=o["rgba"],
-                           contype=0, conaffinity=0)
+                b.add_geom(
+                    type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                    size=[o["sphere_radius"], 0, 0],
+                    rgba=o["rgba"],
+                    contype=0,
+                    conaffinity=0,
+                )
             self.object_bodies.append(b.name)
         for k in range(MARKERS):
             b = spec.worldbody.add_body(name=f"marker_{k}", mocap=True, pos=[0, 0, -10])
-            b.add_geom(type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[0.04, 0, 0], rgba=[0.9, 0.2, 0.2, 0.8],
-                       contype=0, conaffinity=0)
+            b.add_geom(
+                type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                size=[0.04, 0, 0],
+                rgba=[0.9, 0.2, 0.2, 0.8],
+                contype=0,
+                conaffinity=0,
+            )
         self.model = spec.compile()
         self.model.vis.global_.offwidth = max(width, 640)
         self.model.vis.global_.offheight = max(height, 480)
@@ -155,20 +191,32 @@ def write_video(frames, path: Path, fps: float):
     if path.suffix.lower() == ".gif":
         iio.imwrite(path, np.stack(frames), duration=1000 / fps, loop=0)
     elif path.suffix.lower() in (".mp4", ".mkv", ".webm", ".mov"):
-        iio.imwrite(path, np.stack(frames), fps=fps, codec="libx264" if path.suffix.lower() == ".mp4" else None,
-                    macro_block_size=8)
+        iio.imwrite(
+            path,
+            np.stack(frames),
+            fps=fps,
+            codec="libx264" if path.suffix.lower() == ".mp4" else None,
+            macro_block_size=8,
+        )
     else:
         raise ValueError(f"unknown video format {path.suffix!r} (use .mp4 or .gif)")
 
 
-def rollout_frames(env_name: str, policy, seconds: float, seed: int, width: int, height: int, fps: float,
-                   command=None):
+def rollout_frames(env_name: str, policy, seconds: float, seed: int, width: int, height: int, fps: float, command=None):
     """Frames of one rollout of `policy` (a loaded policy: numpy obs → actions) under the evaluation
     settings (no observation noise, no pushes, no friction randomisation)."""
     from . import make
 
-    env = make(env_name, 1, seed=seed, threads=1, obs_noise=False, push_interval_s=0, friction_randomization=0,
-               episode_s=seconds + 1.0)
+    env = make(
+        env_name,
+        1,
+        seed=seed,
+        threads=1,
+        obs_noise=False,
+        push_interval_s=0,
+        friction_randomization=0,
+        episode_s=seconds + 1.0,
+    )
     if command is not None:
         env.set_goals(np.array([command], np.float32))
     obs, _ = env.reset()
@@ -226,7 +274,9 @@ def torch_policy(directory):
     module, _ = policy_module(directory)
     module.eval()
     meta = load_policy(directory).meta
-    mirror = _native.EpisodeMirror(meta["env"], meta["blend"]["mirror"]) if meta.get("blend", {}).get("mirror") else None
+    mirror = (
+        _native.EpisodeMirror(meta["env"], meta["blend"]["mirror"]) if meta.get("blend", {}).get("mirror") else None
+    )
 
     def act(obs):
         seen = mirror.observe(np.ascontiguousarray(obs, np.float32)) if mirror else obs
@@ -241,16 +291,25 @@ def torch_policy(directory):
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("env", nargs="?", help="skill or task (h1_walking, h1_reaching, far_reach, box_push, …)")
-    p.add_argument("--replay", type=Path, help="draw recorded states instead of running a policy "
-                   "(the file `sb-eval --video` writes: joint names, objects, fps, frames)")
+    p.add_argument(
+        "--replay",
+        type=Path,
+        help="draw recorded states instead of running a policy "
+        "(the file `sb-eval --video` writes: joint names, objects, fps, frames)",
+    )
     p.add_argument("--policy", type=Path, help="policy directory (default: the shipped one)")
     p.add_argument("--out", type=Path, required=True, help="video file: .mp4 or .gif; .png writes the first frame")
     p.add_argument("--seconds", type=float, default=8.0)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--fps", type=float, default=25.0)
     p.add_argument("--size", type=int, nargs=2, default=[480, 360], metavar=("W", "H"))
-    p.add_argument("--command", type=float, nargs=3, metavar=("VX", "VY", "WZ"),
-                   help="walking: hold this command (m/s, m/s, rad/s) in the units of env.goals()")
+    p.add_argument(
+        "--command",
+        type=float,
+        nargs=3,
+        metavar=("VX", "VY", "WZ"),
+        help="walking: hold this command (m/s, m/s, rad/s) in the units of env.goals()",
+    )
     a = p.parse_args(argv)
     if a.replay:
         return replay(a.replay, a.out, a.size)

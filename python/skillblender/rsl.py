@@ -1,4 +1,5 @@
 """Adapter from `skillblender.VecEnv` to rsl-rl-lib's `VecEnv` interface (torch on CPU)."""
+
 from __future__ import annotations
 
 import numpy as np
@@ -33,8 +34,10 @@ class RslRlEnv(RslVecEnv):
         self.env.episode_lengths = value.cpu().numpy()
 
     def _obs(self) -> TensorDict:
-        groups = {"policy": torch.from_numpy(self.env.obs.copy()),
-                  "critic": torch.from_numpy(self.env.privileged_obs.copy())}
+        groups = {
+            "policy": torch.from_numpy(self.env.obs.copy()),
+            "critic": torch.from_numpy(self.env.privileged_obs.copy()),
+        }
         return TensorDict(groups, batch_size=[self.num_envs])
 
     def get_observations(self) -> TensorDict:
@@ -61,15 +64,13 @@ class BlendingEnv(RslRlEnv):
     lets GAE credit the seconds a reach takes, and per-step noise on the outputs is otherwise
     low-passed away by the closed-loop skills underneath."""
 
-    def __init__(self, env: VecEnv, skills: list[str], task_goal_dim: int, per_joint: bool = True,
-                 hold: int = 1):
+    def __init__(self, env: VecEnv, skills: list[str], task_goal_dim: int, per_joint: bool = True, hold: int = 1):
         from . import _native
 
         if hold < 1:
             raise ValueError(f"hold must be ≥ 1 control step, got {hold}")
         super().__init__(env)
-        self.blend = _native.SkillBlend([str(s) for s in skills], task_goal_dim,
-                                        "per_joint" if per_joint else "scalar")
+        self.blend = _native.SkillBlend([str(s) for s in skills], task_goal_dim, "per_joint" if per_joint else "scalar")
         self.task_goal_dim, self.per_joint, self.num_joints = task_goal_dim, per_joint, env.num_actions
         self.num_actions = self.blend.output_dim
         self.hold = hold
@@ -94,6 +95,8 @@ class BlendingEnv(RslRlEnv):
             done |= dones > 0
             for k, v in info["rewards"].items():
                 terms[k] = terms.get(k, 0.0) + v / self.hold
-        extras = {"time_outs": torch.from_numpy(time_out.astype(np.float32)),
-                  "log": {f"reward/{k}": v for k, v in terms.items()}}
+        extras = {
+            "time_outs": torch.from_numpy(time_out.astype(np.float32)),
+            "log": {f"reward/{k}": v for k, v in terms.items()},
+        }
         return self._obs(), torch.from_numpy(total), torch.from_numpy(done.astype(np.float32)), extras

@@ -9,6 +9,7 @@ envs stepped together, GIL released), so SB3's algorithms and wrappers (`VecNorm
 SB3's conventions: finished envs reset in the same step, the terminal observation is in
 `infos[i]["terminal_observation"]` and a time-limit end is marked `infos[i]["TimeLimit.truncated"]`.
 """
+
 from __future__ import annotations
 
 import numpy as np

@@ -25,6 +25,7 @@ mirrored as if the robot faced +x (they are critic-only and small). Layouts: the
 `VecEnv.obs_layout`; the critic frame's is `privileged_frame_dim` in crates/sb-sim/src/envs/env.rs,
 pinned by tests/test_symmetry.py.
 """
+
 from __future__ import annotations
 
 import torch
@@ -56,24 +57,24 @@ def _signs(x: torch.Tensor, signs) -> torch.Tensor:
 def _actor_proprio(obs: torch.Tensor, at: int, skill: str) -> list[torch.Tensor]:
     """The actor's [q 19 | q̇ 19 | last action 19 | ω 3 | rpy 3] from column `at` to the end."""
     n = NUM_JOINTS
-    parts = [_joints(obs[:, at + k * n:at + (k + 1) * n]) for k in range(3)]
+    parts = [_joints(obs[:, at + k * n : at + (k + 1) * n]) for k in range(3)]
     at += 3 * n
     assert at + 6 == obs.shape[1], f"not the {skill} actor layout"
-    return parts + [_signs(obs[:, at:at + 3], ANG_SIGN), _signs(obs[:, at + 3:at + 6], RPY_SIGN)]
+    return parts + [_signs(obs[:, at : at + 3], ANG_SIGN), _signs(obs[:, at + 3 : at + 6], RPY_SIGN)]
 
 
 def _critic_body(f: torch.Tensor, at: int) -> tuple[list[torch.Tensor], int]:
     """A critic frame's [q−q₀ 19 | 0.05·q̇ 19 | actions 19 | base z | 2·v 3 | ω 3 | rpy 3 | push 5 |
     friction | added mass | foot contacts 2] from column `at`, and the column after it."""
     n = NUM_JOINTS
-    out = [_joints(f[:, at + k * n:at + (k + 1) * n]) for k in range(3)]
+    out = [_joints(f[:, at + k * n : at + (k + 1) * n]) for k in range(3)]
     at += 3 * n
-    out.append(f[:, at:at + 1])  # base height
-    out.append(_signs(f[:, at + 1:at + 4], LIN_SIGN))
-    out.append(_signs(f[:, at + 4:at + 7], ANG_SIGN))
-    out.append(_signs(f[:, at + 7:at + 10], RPY_SIGN))
-    out.append(_signs(f[:, at + 10:at + 15], PUSH_SIGN))
-    out.append(f[:, at + 15:at + 17])  # friction, added mass
+    out.append(f[:, at : at + 1])  # base height
+    out.append(_signs(f[:, at + 1 : at + 4], LIN_SIGN))
+    out.append(_signs(f[:, at + 4 : at + 7], ANG_SIGN))
+    out.append(_signs(f[:, at + 7 : at + 10], RPY_SIGN))
+    out.append(_signs(f[:, at + 10 : at + 15], PUSH_SIGN))
+    out.append(f[:, at + 15 : at + 17])  # friction, added mass
     out.append(f[:, [at + 18, at + 17]])  # foot contacts swap
     return out, at + 19
 
@@ -81,7 +82,7 @@ def _critic_body(f: torch.Tensor, at: int) -> tuple[list[torch.Tensor], int]:
 def _per_frame(obs: torch.Tensor, frame_dim: int, mirror_frame, skill: str) -> torch.Tensor:
     frames = obs.shape[1] // frame_dim
     assert frames * frame_dim == obs.shape[1], f"not the {skill} critic layout"
-    return torch.cat([mirror_frame(obs[:, k * frame_dim:(k + 1) * frame_dim]) for k in range(frames)], dim=1)
+    return torch.cat([mirror_frame(obs[:, k * frame_dim : (k + 1) * frame_dim]) for k in range(frames)], dim=1)
 
 
 def mirror_actor_obs(obs: torch.Tensor) -> torch.Tensor:
@@ -97,9 +98,9 @@ def _mirror_critic_frame(f: torch.Tensor) -> torch.Tensor:
     """[raw goal 3 | goal obs 3 | body (`_critic_body`) | gait sin, cos | stance 2 | q − q_ref 19]."""
     out, at = _critic_body(f, 6)
     out = [_signs(f[:, 0:3], COMMAND_SIGN), _signs(f[:, 3:6], COMMAND_SIGN)] + out
-    out.append(-f[:, at:at + 2])  # gait phase + half a cycle
+    out.append(-f[:, at : at + 2])  # gait phase + half a cycle
     out.append(f[:, [at + 3, at + 2]])  # stance swap
-    out.append(_joints(f[:, at + 4:at + 4 + NUM_JOINTS]))
+    out.append(_joints(f[:, at + 4 : at + 4 + NUM_JOINTS]))
     assert at + 4 + NUM_JOINTS == CRITIC_FRAME, "not the walking critic layout"
     return torch.cat(out, dim=1)
 
@@ -111,8 +112,9 @@ def mirror_critic_obs(obs: torch.Tensor) -> torch.Tensor:
 def _augment(mirrors: dict, obs, actions):
     out_obs = out_actions = None
     if obs is not None:
-        out_obs = type(obs)({k: torch.cat([obs[k], mirrors[k](obs[k])], dim=0) for k in obs.keys()},
-                            batch_size=[2 * obs.batch_size[0]])
+        out_obs = type(obs)(
+            {k: torch.cat([obs[k], mirrors[k](obs[k])], dim=0) for k in obs.keys()}, batch_size=[2 * obs.batch_size[0]]
+        )
     if actions is not None:
         out_actions = torch.cat([actions, _joints(actions)], dim=0)
     return out_obs, out_actions

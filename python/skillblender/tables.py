@@ -13,6 +13,7 @@ over a row's training seeds (SD and min–max beside it). Rows whose policy is n
 as not trained, with the command that trains them. Reference rows, not RL: the shipped (distilled)
 blender `assets/policies/<task>/` and the task's scripted blender.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -29,16 +30,38 @@ from .evaluation import evaluate
 from .paths import policies_dir
 
 # (row, folder suffix, which table)
-ROWS = [("SkillBlender-RL", "rl", 1), ("PPO", "ppo", 1), ("ExBody-style", "exbody", 1),
-        ("Scalar weights", "scalar", 2), ("w/o Locomotion", "no_locomotion", 2),
-        ("w/o Manipulation", "no_manipulation", 2)]
-REFERENCE = [("distilled blender (reference, not RL)", "distilled"), ("scripted blender (reference, not RL)", "scripted")]
+ROWS = [
+    ("SkillBlender-RL", "rl", 1),
+    ("PPO", "ppo", 1),
+    ("ExBody-style", "exbody", 1),
+    ("Scalar weights", "scalar", 2),
+    ("w/o Locomotion", "no_locomotion", 2),
+    ("w/o Manipulation", "no_manipulation", 2),
+]
+REFERENCE = [
+    ("distilled blender (reference, not RL)", "distilled"),
+    ("scripted blender (reference, not RL)", "scripted"),
+]
 # The paper's accuracy (m), Tables 1 and 2, and the official blender's configured samples
 # (4,096 envs × 60 steps × its iterations, docs/reference.md §4.2).
-PAPER = {"far_reach": {"PPO": 0.033, "ExBody-style": 0.109, "SkillBlender-RL": 0.029, "w/o Locomotion": 0.451,
-                       "w/o Manipulation": 0.232, "Scalar weights": 0.203},
-         "box_push": {"PPO": 0.093, "ExBody-style": 0.053, "SkillBlender-RL": 0.010, "w/o Locomotion": 0.039,
-                      "w/o Manipulation": 0.047, "Scalar weights": 0.025}}
+PAPER = {
+    "far_reach": {
+        "PPO": 0.033,
+        "ExBody-style": 0.109,
+        "SkillBlender-RL": 0.029,
+        "w/o Locomotion": 0.451,
+        "w/o Manipulation": 0.232,
+        "Scalar weights": 0.203,
+    },
+    "box_push": {
+        "PPO": 0.093,
+        "ExBody-style": 0.053,
+        "SkillBlender-RL": 0.010,
+        "w/o Locomotion": 0.039,
+        "w/o Manipulation": 0.047,
+        "Scalar weights": 0.025,
+    },
+}
 OFFICIAL_SAMPLES = {"far_reach": 3.7e9, "box_push": 7.4e9}
 PROXIES = ("base_roll", "base_pitch", "root_height", "dof_torque", "dof_energy")
 
@@ -47,9 +70,13 @@ def measure(task: str, policy, seeds: list[int], rollouts: int, threads: int | N
     """One policy on the report seeds: accuracy (mean over seeds), falls per 100, the proxies."""
     runs = [evaluate(task, policy, rollouts=rollouts, seed=s, threads=threads) for s in seeds]
     acc = [r["accuracy"] for r in runs if r["accuracy"] is not None]
-    out = {"accuracy": statistics.mean(acc) if acc else None, "accuracy_per_seed": [r["accuracy"] for r in runs],
-           "falls_per_100": 100 * sum(r["falls"] for r in runs) / sum(r["rollouts"] for r in runs),
-           "rollouts": sum(r["rollouts"] for r in runs), "seeds": seeds}
+    out = {
+        "accuracy": statistics.mean(acc) if acc else None,
+        "accuracy_per_seed": [r["accuracy"] for r in runs],
+        "falls_per_100": 100 * sum(r["falls"] for r in runs) / sum(r["rollouts"] for r in runs),
+        "rollouts": sum(r["rollouts"] for r in runs),
+        "seeds": seeds,
+    }
     for k in PROXIES:
         out[k] = statistics.mean(r[k] for r in runs)
     if runs[0].get("accuracy_untouched") is not None:
@@ -65,18 +92,27 @@ def seed_dirs(root: Path, task: str, suffix: str) -> list[Path]:
 
 def training_of(d: Path) -> dict:
     meta = json.loads((d / "policy.json").read_text())
-    return {"policy": d.name, "training_seed": meta.get("seed"), "env_steps": meta["training"].get("env_steps"),
-            "wall_s": meta.get("wall_s")}
+    return {
+        "policy": d.name,
+        "training_seed": meta.get("seed"),
+        "env_steps": meta["training"].get("env_steps"),
+        "wall_s": meta.get("wall_s"),
+    }
 
 
 def aggregate(cells: list[dict]) -> dict:
     """A row's cell over its training seeds: the mean of each metric, accuracy's SD and min–max."""
     acc = [c["accuracy"] for c in cells if c["accuracy"] is not None]
     out = {k: statistics.mean(c[k] for c in cells) for k in ("falls_per_100", *PROXIES)}
-    out |= {"accuracy": statistics.mean(acc) if acc else None,
-            "accuracy_sd": statistics.stdev(acc) if len(acc) > 1 else None,
-            "accuracy_min": min(acc, default=None), "accuracy_max": max(acc, default=None),
-            "training_seeds": len(cells), "rollouts": cells[0]["rollouts"], "seeds": cells[0]["seeds"]}
+    out |= {
+        "accuracy": statistics.mean(acc) if acc else None,
+        "accuracy_sd": statistics.stdev(acc) if len(acc) > 1 else None,
+        "accuracy_min": min(acc, default=None),
+        "accuracy_max": max(acc, default=None),
+        "training_seeds": len(cells),
+        "rollouts": cells[0]["rollouts"],
+        "seeds": cells[0]["seeds"],
+    }
     if "accuracy_untouched" in cells[0]:
         out["accuracy_untouched"] = cells[0]["accuracy_untouched"]
     return out
@@ -110,13 +146,18 @@ def budget_line(task: str, rows: list[dict]) -> str:
         return "No row is trained yet."
     share = f"{100 * steps[-1] / OFFICIAL_SAMPLES[task]:.2g} %" if task in OFFICIAL_SAMPLES else "–"
     equal = "every trained row" if len(steps) == 1 else f"rows differ: {', '.join(map(millions, steps))}"
-    return (f"Budget: {millions(steps[-1])} env steps per training run ({equal}; {share} of the official "
-            f"blender's configured samples).")
+    return (
+        f"Budget: {millions(steps[-1])} env steps per training run ({equal}; {share} of the official "
+        f"blender's configured samples)."
+    )
 
 
 def table_lines(task: str, rows: list[dict]) -> list[str]:
-    lines = ["| row | accuracy (m) | SD, min–max | paper | falls / 100 | roll | pitch | height | \\|τ\\| | energy "
-             "| env steps | seeds |", "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    lines = [
+        "| row | accuracy (m) | SD, min–max | paper | falls / 100 | roll | pitch | height | \\|τ\\| | energy "
+        "| env steps | seeds |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for r in rows:
         m = r.get("metrics")
         paper = PAPER.get(task, {}).get(r["row"])
@@ -124,35 +165,53 @@ def table_lines(task: str, rows: list[dict]) -> list[str]:
             what = f"not trained (`{r['train']}`)" if r["train"] else "no training config yet"
             lines.append(f"| {r['row']} | {what} | | {fmt(paper)} | | | | | | | | |")
             continue
-        spread = (f"{fmt(m['accuracy_sd'], 4)}, {fmt(m['accuracy_min'], 4)}–{fmt(m['accuracy_max'], 4)}"
-                  if m["accuracy_sd"] is not None else "")
+        spread = (
+            f"{fmt(m['accuracy_sd'], 4)}, {fmt(m['accuracy_min'], 4)}–{fmt(m['accuracy_max'], 4)}"
+            if m["accuracy_sd"] is not None
+            else ""
+        )
         steps = millions(statistics.mean(t["env_steps"] for t in r["training"])) if r.get("training") else "–"
-        lines.append(f"| {r['row']} | {fmt(m['accuracy'], 4)} | {spread} | {fmt(paper)} | {m['falls_per_100']:.1f} | "
-                     f"{fmt(m['base_roll'])} | {fmt(m['base_pitch'])} | {fmt(m['root_height'])} | "
-                     f"{fmt(m['dof_torque'], 1)} | {fmt(m['dof_energy'], 1)} | {steps} | {m['training_seeds']} |")
+        lines.append(
+            f"| {r['row']} | {fmt(m['accuracy'], 4)} | {spread} | {fmt(paper)} | {m['falls_per_100']:.1f} | "
+            f"{fmt(m['base_roll'])} | {fmt(m['base_pitch'])} | {fmt(m['root_height'])} | "
+            f"{fmt(m['dof_torque'], 1)} | {fmt(m['dof_energy'], 1)} | {steps} | {m['training_seeds']} |"
+        )
     return lines
 
 
 def markdown(results: dict, seeds: list[int], rollouts: int, figures: dict) -> str:
-    intro = (f"Generated by `python -m skillblender.tables` on {results['date']}: sb-eval's protocol on evaluation "
-             f"seeds {', '.join(map(str, seeds))} ({rollouts} rollouts each; no checkpoint was selected on them), "
-             "every row over the same frozen shipped skills, trained on the same task env and reward. Accuracy in "
-             "m (lower is better): the mean over the report seeds, then over a row's training seeds (SD and "
-             "min–max across training seeds where there are several); falls per 100 rollouts; the proxies with "
-             "the paper's definitions (mean |roll|, |pitch| in rad, root height in m, mean |τ| in N·m, energy = "
-             "mean|q̇| × mean|τ|). Env steps are control steps (50 Hz) seen in training; a blender deciding every "
-             "5 steps makes a fifth as many decisions. A row without a policy is not trained yet: its command "
-             "trains it. The reference rows are not RL: the distilled blender imitates the scripted one.")
+    intro = (
+        f"Generated by `python -m skillblender.tables` on {results['date']}: sb-eval's protocol on evaluation "
+        f"seeds {', '.join(map(str, seeds))} ({rollouts} rollouts each; no checkpoint was selected on them), "
+        "every row over the same frozen shipped skills, trained on the same task env and reward. Accuracy in "
+        "m (lower is better): the mean over the report seeds, then over a row's training seeds (SD and "
+        "min–max across training seeds where there are several); falls per 100 rollouts; the proxies with "
+        "the paper's definitions (mean |roll|, |pitch| in rad, root height in m, mean |τ| in N·m, energy = "
+        "mean|q̇| × mean|τ|). Env steps are control steps (50 Hz) seen in training; a blender deciding every "
+        "5 steps makes a fifth as many decisions. A row without a policy is not trained yet: its command "
+        "trains it. The reference rows are not RL: the distilled blender imitates the scripted one."
+    )
     lines = ["# Results: the paper's Tables 1 and 2 on this machine", "", *textwrap.wrap(intro, 110), ""]
     for task, rows in results["tasks"].items():
         lines += [f"## {task}", "", *textwrap.wrap(budget_line(task, rows), 110), ""]
-        for table, title in ((1, "Table 1: against flat PPO and an ExBody-style generalist"),
-                             (2, "Table 2: ablations of the blend")):
-            chosen = [r for r in rows if r["table"] == table or r["row"] == "SkillBlender-RL"
-                      or (table == 1 and r["table"] == 0)]
+        for table, title in (
+            (1, "Table 1: against flat PPO and an ExBody-style generalist"),
+            (2, "Table 2: ablations of the blend"),
+        ):
+            chosen = [
+                r
+                for r in rows
+                if r["table"] == table or r["row"] == "SkillBlender-RL" or (table == 1 and r["table"] == 0)
+            ]
             lines += [f"### {title}", "", *table_lines(task, chosen), ""]
-        untouched = next((r["metrics"]["accuracy_untouched"] for r in rows
-                          if r.get("metrics") and "accuracy_untouched" in r["metrics"]), None)
+        untouched = next(
+            (
+                r["metrics"]["accuracy_untouched"]
+                for r in rows
+                if r.get("metrics") and "accuracy_untouched" in r["metrics"]
+            ),
+            None,
+        )
         if untouched is not None:
             lines += [f"Leaving the cube where it starts scores {untouched:.4f} m.", ""]
         for caption, path in figures.get(task, []):
@@ -184,8 +243,9 @@ def plot_curves(task: str, rows: list[dict], path: Path) -> bool:
     for name, acc in PAPER.get(task, {}).items():
         if name == "SkillBlender-RL":
             ax.axhline(acc, color="grey", ls="--", lw=0.8, label=f"paper's SkillBlender ({acc} m)")
-    ax.set(xlabel="env steps (M)", ylabel="accuracy (m, lower is better)", title=f"{task}: learning curves",
-           ylim=(0, None))
+    ax.set(
+        xlabel="env steps (M)", ylabel="accuracy (m, lower is better)", title=f"{task}: learning curves", ylim=(0, None)
+    )
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7)
     fig.tight_layout()
@@ -223,16 +283,30 @@ def plot_blend_weights(task: str, policy: Path, path: Path, seed: int) -> None:
             break
     w = np.stack(weights)  # T × K × J
     t = np.arange(len(w)) * dt
-    fig, axes = plt.subplots(len(skills) + 1, 1, figsize=(9, 2 + 2.2 * len(skills)), sharex=True,
-                             gridspec_kw={"height_ratios": [0.6] + [1] * len(skills)})
+    fig, axes = plt.subplots(
+        len(skills) + 1,
+        1,
+        figsize=(9, 2 + 2.2 * len(skills)),
+        sharex=True,
+        gridspec_kw={"height_ratios": [0.6] + [1] * len(skills)},
+    )
     axes[0].plot(t, np.stack(goal))
-    axes[0].set(ylabel="goal |·| (m)", title=f"{task}: per-joint blend weights over one episode "
-                                               f"({policy.name}, seed {seed})")
+    axes[0].set(
+        ylabel="goal |·| (m)", title=f"{task}: per-joint blend weights over one episode ({policy.name}, seed {seed})"
+    )
     for k, (ax, name) in enumerate(zip(axes[1:], skills)):
-        im = ax.imshow(w[:, k, :].T, aspect="auto", vmin=0, vmax=1, cmap="viridis", interpolation="nearest",
-                       extent=(t[0], t[-1] + dt, len(meta["joint_names"]) - 0.5, -0.5))
-        ax.set_yticks(range(len(meta["joint_names"])), [j.removesuffix("_joint") for j in meta["joint_names"]],
-                      fontsize=6)
+        im = ax.imshow(
+            w[:, k, :].T,
+            aspect="auto",
+            vmin=0,
+            vmax=1,
+            cmap="viridis",
+            interpolation="nearest",
+            extent=(t[0], t[-1] + dt, len(meta["joint_names"]) - 0.5, -0.5),
+        )
+        ax.set_yticks(
+            range(len(meta["joint_names"])), [j.removesuffix("_joint") for j in meta["joint_names"]], fontsize=6
+        )
         ax.set_ylabel(name)
     axes[-1].set_xlabel("time (s)")
     fig.colorbar(im, ax=axes[1:], label="weight")
@@ -241,8 +315,9 @@ def plot_blend_weights(task: str, policy: Path, path: Path, seed: int) -> None:
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m skillblender.tables", description=__doc__,
-                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = argparse.ArgumentParser(
+        prog="python -m skillblender.tables", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     p.add_argument("--rollouts", type=int, default=200, help="rollouts per seed (default 200)")
     p.add_argument("--seeds", default="3,4", help="report seeds, comma-separated (default 3,4)")
     p.add_argument("--tasks", default="far_reach,box_push", help="tasks (default far_reach,box_push)")
@@ -267,8 +342,7 @@ def main(argv=None) -> int:
     if not out.is_dir():
         print(f"tables: error: --out {out} is not a folder", file=sys.stderr)
         return 2
-    results = {"date": datetime.date.today().isoformat(), "seeds": seeds, "rollouts_per_seed": a.rollouts,
-               "tasks": {}}
+    results = {"date": datetime.date.today().isoformat(), "seeds": seeds, "rollouts_per_seed": a.rollouts, "tasks": {}}
     figures: dict[str, list] = {}
     (out / "results").mkdir(exist_ok=True)
     for task in tasks:
@@ -288,16 +362,25 @@ def main(argv=None) -> int:
                 r["training"] = [training_of(d) for d in r["dirs"]]
         figures[task] = []
         if plot_curves(task, rows, out / "results" / f"{task}_curves.png"):
-            figures[task].append((f"{task}: accuracy against env steps of every trained row, from its learning "
-                                  "curve (evaluation seed 1, 16 rollouts, the selection seed).",
-                                  f"results/{task}_curves.png"))
-        blended = next((r["dirs"][0] for r in rows if r["row"] == "SkillBlender-RL" and r["dirs"]), None) or \
-            next((r["dirs"][0] for r in rows if r["table"] == 0 and r["dirs"] and r["dirs"][0] != "scripted"), None)
+            figures[task].append(
+                (
+                    f"{task}: accuracy against env steps of every trained row, from its learning "
+                    "curve (evaluation seed 1, 16 rollouts, the selection seed).",
+                    f"results/{task}_curves.png",
+                )
+            )
+        blended = next((r["dirs"][0] for r in rows if r["row"] == "SkillBlender-RL" and r["dirs"]), None) or next(
+            (r["dirs"][0] for r in rows if r["table"] == 0 and r["dirs"] and r["dirs"][0] != "scripted"), None
+        )
         if blended is not None:
             plot_blend_weights(task, blended, out / "results" / f"{task}_blend_weights.png", seed=seeds[0])
-            figures[task].append((f"{task}: the weight of each skill on each joint over one episode of "
-                                  f"{blended.name} (report seed {seeds[0]}), under the distance to the goal.",
-                                  f"results/{task}_blend_weights.png"))
+            figures[task].append(
+                (
+                    f"{task}: the weight of each skill on each joint over one episode of "
+                    f"{blended.name} (report seed {seeds[0]}), under the distance to the goal.",
+                    f"results/{task}_blend_weights.png",
+                )
+            )
         for r in rows:
             r["policies"] = [d if d == "scripted" else str(d.relative_to(repo)) for d in r.pop("dirs")]
         results["tasks"][task] = rows

@@ -12,6 +12,7 @@ contradicts it is refused (or, with --change, applied and recorded), and without
 trains up to the iterations its first session planned. Ctrl-C or SIGTERM finishes the current
 iteration, saves, exports and exits 130 or 143. docs/reliability.md lists every promise.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -37,8 +38,17 @@ PROGRESS = "progress.csv"
 CONFIG = "config.json"
 PROGRESS_COLUMNS = ["iteration", "env_steps", "wall_s", "mean_reward", "mean_episode_length", "steps_per_s"]
 # What sb-train writes into a run folder (what --force replaces).
-RUN_FILES = (CONFIG, PROGRESS, CHECKPOINT, "checkpoints", "policy", "tensorboard", "skills", "eval.csv",
-             "eval_curve.png")
+RUN_FILES = (
+    CONFIG,
+    PROGRESS,
+    CHECKPOINT,
+    "checkpoints",
+    "policy",
+    "tensorboard",
+    "skills",
+    "eval.csv",
+    "eval_curve.png",
+)
 
 
 class CliError(Exception):
@@ -115,8 +125,17 @@ def _new_runner(runner_class, rsl_env, cfg: dict):
         return runner_class(rsl_env, cfg, log_dir=None, device="cpu")
 
 
-def _build(name: str, cfg: dict, seed: int, threads: int | None, skills_dir: Path | None = None,
-           run_dir: Path | None = None, workers: int = 0, ray_address: str | None = None, root: Path | None = None):
+def _build(
+    name: str,
+    cfg: dict,
+    seed: int,
+    threads: int | None,
+    skills_dir: Path | None = None,
+    run_dir: Path | None = None,
+    workers: int = 0,
+    ray_address: str | None = None,
+    root: Path | None = None,
+):
     """(env, rsl_env, runner). With `workers`, the rollouts run on that many Ray actors
     (ray_rollouts.py): `env` is then a one-world env for the run's metadata, `rsl_env` their view.
     `cfg` records paths inside the run relative to it (`root`, default `run_dir`); the env and the
@@ -211,8 +230,10 @@ def _resolved(cfg: dict, root: Path | None) -> dict:
             raise CliError(f"the run names its skill {s} relative to its folder, which is not known here")
         path = Path(s) if Path(s).is_absolute() else root / s
         if not (path / "policy.json").is_file() or not (path / "policy.safetensors").is_file():
-            raise CliError(f"the run's frozen skill {path} is missing (policy.json, policy.safetensors): the run "
-                           "blends its own copy of each skill; restore it, or start a new run")
+            raise CliError(
+                f"the run's frozen skill {path} is missing (policy.json, policy.safetensors): the run "
+                "blends its own copy of each skill; restore it, or start a new run"
+            )
         paths.append(str(path.resolve()))
     out["actor"]["skills"] = paths
     return out
@@ -265,8 +286,9 @@ def freeze_normalizer(actor) -> None:
         norm.until = int(norm.count)
 
 
-def _build_in_task(name: str, cfg: dict, seed: int, threads: int | None, run_dir: Path | None, workers: int,
-                   runner_class):
+def _build_in_task(
+    name: str, cfg: dict, seed: int, threads: int | None, run_dir: Path | None, workers: int, runner_class
+):
     """`_build` for `--in-task` (in_task.py): the env is the task's, PPO's actions the skill's inside
     the task's script; the returned env is a one-world skill env, for warm starts and exports."""
     from .in_task import SkillInTaskEnv, copy_driver, task_env_for_script
@@ -330,17 +352,23 @@ def warm_start(actor, policy_dir: Path, env) -> None:
     except PolicyError as e:
         raise CliError(f"--init-from: {e}") from None
     if p.meta["env"] != env.name or p.obs_dim != env.num_obs:
-        raise CliError(f"--init-from {policy_dir} is a {p.meta['env']} policy with {p.obs_dim} inputs, "
-                       f"not {env.name} with {env.num_obs}")
+        raise CliError(
+            f"--init-from {policy_dir} is a {p.meta['env']} policy with {p.obs_dim} inputs, "
+            f"not {env.name} with {env.num_obs}"
+        )
     for skill in getattr(actor, "frozen", []):  # a blender: only over the skills it was trained with
         theirs = Path(policy_dir) / "skills" / skill.name / "policy.safetensors"
         if not theirs.is_file() or theirs.read_bytes() != skill.files["policy.safetensors"]:
-            raise CliError(f"--init-from {policy_dir} was not trained over the {skill.name} policy this run blends "
-                           f"({skill.dir}); pass the same --skills-dir")
+            raise CliError(
+                f"--init-from {policy_dir} was not trained over the {skill.name} policy this run blends "
+                f"({skill.dir}); pass the same --skills-dir"
+            )
     theirs, ours = p.meta.get("blend", {}).get("mirror"), getattr(env, "mirror_rule", None)
     if theirs != ours:
-        raise CliError(f"--init-from {policy_dir} runs with the mirror {theirs or 'none'}, this run with "
-                       f"{ours or 'none'} (--set mirror=...)")
+        raise CliError(
+            f"--init-from {policy_dir} runs with the mirror {theirs or 'none'}, this run with "
+            f"{ours or 'none'} (--set mirror=...)"
+        )
     linears = [m for m in actor.mlp if isinstance(m, torch.nn.Linear)]
     if [linears[0].in_features] + [layer.out_features for layer in linears] != p.meta["layers"]:
         raise CliError(f"--init-from {policy_dir} has layers {p.meta['layers']}, the config builds others")
@@ -353,8 +381,12 @@ def warm_start(actor, policy_dir: Path, env) -> None:
         norm = actor.obs_normalizer
         state = norm.state_dict()
         mean, std = torch.from_numpy(p.mean), torch.from_numpy(p.std)
-        state.update(_mean=mean.reshape(state["_mean"].shape), _std=std.reshape(state["_std"].shape),
-                     _var=(std ** 2).reshape(state["_var"].shape), count=torch.tensor(10 ** 7))
+        state.update(
+            _mean=mean.reshape(state["_mean"].shape),
+            _std=std.reshape(state["_std"].shape),
+            _var=(std**2).reshape(state["_var"].shape),
+            count=torch.tensor(10**7),
+        )
         norm.load_state_dict(state)
 
 
@@ -454,8 +486,9 @@ def _requested_config(base: dict, args) -> dict:
     task = getattr(args, "in_task", None)
     if task is not None:  # like --legs-on-walking: a resumed run keeps what it had without the flag
         if "in_task" in cfg:
-            raise CliError("--in-task: this run already trains inside "
-                           f"{cfg['in_task']['task']}; a resumed run keeps its task")
+            raise CliError(
+                f"--in-task: this run already trains inside {cfg['in_task']['task']}; a resumed run keeps its task"
+            )
         if not getattr(args, "task_skills", None):
             raise CliError("--in-task needs --task-skills DIR: the skills the task's script blends")
         if task not in TASKS:
@@ -494,17 +527,33 @@ def _requested_config(base: dict, args) -> dict:
 
 
 # Settings that must be a positive integer, or a finite number in a range, for PPO to run at all.
-POSITIVE_INTS = ("num_envs", "num_steps_per_env", "max_iterations", "save_interval", "actor.hold",
-                 "algorithm.num_learning_epochs", "algorithm.num_mini_batches", "eval.rollouts")
-NUMBER_RANGES = {"algorithm.learning_rate": (0.0, None), "algorithm.gamma": (0.0, 1.0), "algorithm.lam": (0.0, 1.0),
-                 "algorithm.clip_param": (0.0, None), "algorithm.desired_kl": (0.0, None),
-                 "algorithm.max_grad_norm": (0.0, None), "algorithm.entropy_coef": (None, None),
-                 "algorithm.value_loss_coef": (None, None), "actor.distribution_cfg.init_std": (0.0, None)}
+POSITIVE_INTS = (
+    "num_envs",
+    "num_steps_per_env",
+    "max_iterations",
+    "save_interval",
+    "actor.hold",
+    "algorithm.num_learning_epochs",
+    "algorithm.num_mini_batches",
+    "eval.rollouts",
+)
+NUMBER_RANGES = {
+    "algorithm.learning_rate": (0.0, None),
+    "algorithm.gamma": (0.0, 1.0),
+    "algorithm.lam": (0.0, 1.0),
+    "algorithm.clip_param": (0.0, None),
+    "algorithm.desired_kl": (0.0, None),
+    "algorithm.max_grad_norm": (0.0, None),
+    "algorithm.entropy_coef": (None, None),
+    "algorithm.value_loss_coef": (None, None),
+    "actor.distribution_cfg.init_std": (0.0, None),
+}
 
 
 def _check_values(cfg: dict) -> None:
     """The whole config after every override (so the order of flags never matters): counts are
     positive integers, rates finite and in range; a bad one is refused before anything is written."""
+
     def get(key):
         node = cfg
         for k in key.split("."):
@@ -521,8 +570,13 @@ def _check_values(cfg: dict) -> None:
         v = get(key)
         if v is None:
             continue
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v) \
-                or (lo is not None and v <= lo) or (hi is not None and v > hi):
+        if (
+            isinstance(v, bool)
+            or not isinstance(v, (int, float))
+            or not np.isfinite(v)
+            or (lo is not None and v <= lo)
+            or (hi is not None and v > hi)
+        ):
             bounds = " and ".join(b for b in (lo is not None and f"> {lo:g}", hi is not None and f"≤ {hi:g}") if b)
             raise CliError(f"{key} must be a finite number{' ' + bounds if bounds else ''}, got {v}")
     interval = get("eval.interval")
@@ -562,8 +616,12 @@ class _Stop:
         if self.signum:
             raise KeyboardInterrupt
         self.signum = signum
-        print(f"\nsb-train: {signal.Signals(signum).name}: stopping after this iteration "
-              "(again to stop at once, without saving)", file=sys.stderr, flush=True)
+        print(
+            f"\nsb-train: {signal.Signals(signum).name}: stopping after this iteration "
+            "(again to stop at once, without saving)",
+            file=sys.stderr,
+            flush=True,
+        )
 
     def restore(self):
         for s, h in self.previous.items():
@@ -595,13 +653,19 @@ def _check_new_out(out: Path, force: bool) -> None:
     if not out.is_dir() or not any(out.iterdir()) or force:
         return
     if (out / CHECKPOINT).exists():
-        raise CliError(f"{out} already holds a run; pass --resume {out} to continue it, --force to start it "
-                       "over, or pick a new --out")
+        raise CliError(
+            f"{out} already holds a run; pass --resume {out} to continue it, --force to start it "
+            "over, or pick a new --out"
+        )
     if _is_run(out):
-        raise CliError(f"{out} holds a run stopped before its first checkpoint (nothing to resume); pass --force "
-                       "to start it over, or pick a new --out")
-    raise CliError(f"{out} is not empty and is not an sb-train run; pick a new --out (or pass --force to write "
-                   f"{', '.join(RUN_FILES)} into it)")
+        raise CliError(
+            f"{out} holds a run stopped before its first checkpoint (nothing to resume); pass --force "
+            "to start it over, or pick a new --out"
+        )
+    raise CliError(
+        f"{out} is not empty and is not an sb-train run; pick a new --out (or pass --force to write "
+        f"{', '.join(RUN_FILES)} into it)"
+    )
 
 
 ASIDE = ".sb-train-replaced"
@@ -642,10 +706,12 @@ def _check_finite_actor(runner, checkpoint: Path) -> None:
 
     for part in ("actor", "critic"):
         model = getattr(runner.alg, part, None)
-        for name, t in (model.state_dict().items() if model is not None else ()):
+        for name, t in model.state_dict().items() if model is not None else ():
             if torch.is_floating_point(t) and not torch.isfinite(t).all():
-                raise CliError(f"{checkpoint}: the {part}'s {name} is not finite (the run diverged); nothing was "
-                               "loaded or written. Resume or export an earlier checkpoint (--keep-checkpoints)")
+                raise CliError(
+                    f"{checkpoint}: the {part}'s {name} is not finite (the run diverged); nothing was "
+                    "loaded or written. Resume or export an earlier checkpoint (--keep-checkpoints)"
+                )
 
 
 def _restore_progress(resume: Path, out: Path, last_it: int) -> None:
@@ -677,12 +743,16 @@ def _restore_eval_curve(resume: Path, out: Path, last_it: int) -> None:
 
 
 def _check_args(args) -> None:
-    positive = {"--num-envs": args.num_envs, "--threads": args.threads, "--torch-threads": args.torch_threads,
-                "--iterations": args.iterations}
+    positive = {
+        "--num-envs": args.num_envs,
+        "--threads": args.threads,
+        "--torch-threads": args.torch_threads,
+        "--iterations": args.iterations,
+    }
     for flag, v in positive.items():
         if v is not None and v < 1:
             raise CliError(f"{flag} must be ≥ 1, got {v}")
-    if args.seed is not None and not 0 <= args.seed < 2 ** 63:
+    if args.seed is not None and not 0 <= args.seed < 2**63:
         raise CliError(f"--seed must be in [0, 2^63), got {args.seed}")
     cores = os.cpu_count() or 1
     if args.torch_threads is not None and args.torch_threads > cores:
@@ -704,8 +774,10 @@ def _check_args(args) -> None:
     if args.ray_address and not args.workers:
         raise CliError("--ray-address joins a Ray cluster for --workers; pass --workers N too")
     if args.workers and args.num_envs is not None and args.num_envs < args.workers:
-        raise CliError(f"--num-envs {args.num_envs} cannot be split over --workers {args.workers} "
-                       "(each worker needs at least one env)")
+        raise CliError(
+            f"--num-envs {args.num_envs} cannot be split over --workers {args.workers} "
+            "(each worker needs at least one env)"
+        )
 
 
 def train(args, argv: list[str] | None = None) -> tuple[Path, int]:
@@ -721,8 +793,10 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
     _check_args(args)
     out = Path(args.out)
     resume = Path(args.resume) if args.resume else None
-    session = {"started": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
-               "command": list(argv) if argv is not None else sys.argv[1:]}
+    session = {
+        "started": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+        "command": list(argv) if argv is not None else sys.argv[1:],
+    }
     if resume is None:
         _check_new_out(out, args.force)
         try:
@@ -755,8 +829,10 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
         meta = _read_config(resume)
         if meta["skill"] != args.skill:
             kind = "task" if meta["skill"] in TASKS else "skill"
-            raise CliError(f"{resume} is a {meta['skill']} run, not {args.skill} "
-                           f"(sb-train {kind} {meta['skill']} --resume {resume})")
+            raise CliError(
+                f"{resume} is a {meta['skill']} run, not {args.skill} "
+                f"(sb-train {kind} {meta['skill']} --resume {resume})"
+            )
         if out.resolve() != resume.resolve():
             _check_new_out(out, args.force)
         # The saved config is the source of truth: flags may repeat it; changing it needs --change.
@@ -766,17 +842,21 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
             changes["seed"] = [meta["seed"], args.seed]
         if changes and not args.change:
             said = "; ".join(f"{k} = {json.dumps(v[0])}, asked {json.dumps(v[1])}" for k, v in changes.items())
-            raise CliError(f"--resume {resume}: the run was trained with {said}; a resumed run continues as it was "
-                           "(drop the flag, or pass --change to make the change and record it in config.json)")
+            raise CliError(
+                f"--resume {resume}: the run was trained with {said}; a resumed run continues as it was "
+                "(drop the flag, or pass --change to make the change and record it in config.json)"
+            )
         seed = args.seed if args.seed is not None else meta["seed"]
         meta = {**meta, "seed": seed, "train": cfg, "sessions": list(meta.get("sessions", []))}
         if changes:
             session["changes"] = changes
         iterations = args.iterations
     if (cfg["actor"].get("gate") or cfg.get("memory")) and not cfg["actor"]["class_name"].endswith(":BlendedModel"):
-        raise CliError(f"a blender with memory or a gated subgoal trains with the actor "
-                       f"skillblender.hierarchical:BlendedModel, not {cfg['actor']['class_name']} (its env blends "
-                       "the outputs of the task observation alone, without the gate)")
+        raise CliError(
+            f"a blender with memory or a gated subgoal trains with the actor "
+            f"skillblender.hierarchical:BlendedModel, not {cfg['actor']['class_name']} (its env blends "
+            "the outputs of the task observation alone, without the gate)"
+        )
     import torch  # after the checks: a bad flag is answered without loading torch
     from tqdm import tqdm
 
@@ -798,23 +878,33 @@ def _train(args, argv: list[str] | None, stop: _Stop) -> Path:
         if resume is not None and out.resolve() != resume.resolve() and (resume / "skills").is_dir():
             # Resumed into another folder: the run's own skill copies (named relative to it) go along.
             shutil.copytree(resume / "skills", out / "skills", dirs_exist_ok=True)
-        env, rsl_env, runner = _build(args.skill, cfg, seed, args.threads, getattr(args, "skills_dir", None), out,
-                                      workers=workers, ray_address=getattr(args, "ray_address", None))
+        env, rsl_env, runner = _build(
+            args.skill,
+            cfg,
+            seed,
+            args.threads,
+            getattr(args, "skills_dir", None),
+            out,
+            workers=workers,
+            ray_address=getattr(args, "ray_address", None),
+        )
     except BaseException:
         _put_back(aside, out)
         if created:  # a refused new run leaves nothing behind
             shutil.rmtree(out, ignore_errors=True)
         raise
     try:
-        return _train_with(args, out, resume, meta, session, cfg, seed, iterations, env, rsl_env, runner, stop,
-                           torch, tqdm, aside)
+        return _train_with(
+            args, out, resume, meta, session, cfg, seed, iterations, env, rsl_env, runner, stop, torch, tqdm, aside
+        )
     finally:
         if hasattr(rsl_env, "close"):
             rsl_env.close()  # the Ray workers (and a local Ray instance that sb-train started)
 
 
-def _train_with(args, out, resume, meta, session, cfg, seed, iterations, env, rsl_env, runner, stop, torch, tqdm,
-                aside=None):
+def _train_with(
+    args, out, resume, meta, session, cfg, seed, iterations, env, rsl_env, runner, stop, torch, tqdm, aside=None
+):
     out.mkdir(parents=True, exist_ok=True)
     runner.logger.log_dir = str(out / "tensorboard")
     env_steps, wall0, start_it = 0, 0.0, 0
@@ -844,14 +934,20 @@ def _train_with(args, out, resume, meta, session, cfg, seed, iterations, env, rs
             # Up to the total the run was started for: what "continue" means after an interruption.
             planned = max((s.get("until_iteration", 0) for s in meta["sessions"]), default=0)
             if planned == 0:
-                raise CliError(f"{resume} does not record how many iterations it was started for; "
-                               "pass --iterations N to train N more")
+                raise CliError(
+                    f"{resume} does not record how many iterations it was started for; "
+                    "pass --iterations N to train N more"
+                )
             if planned <= start_it:
-                raise CliError(f"{resume} has completed the {planned} iterations it was started for; "
-                               "pass --iterations N to train N more")
+                raise CliError(
+                    f"{resume} has completed the {planned} iterations it was started for; "
+                    "pass --iterations N to train N more"
+                )
             iterations = planned - start_it
-        print(f"resuming {resume} after iteration {start_it - 1}: {iterations} more iteration"
-              f"{'s' if iterations != 1 else ''}, up to {start_it + iterations}")
+        print(
+            f"resuming {resume} after iteration {start_it - 1}: {iterations} more iteration"
+            f"{'s' if iterations != 1 else ''}, up to {start_it + iterations}"
+        )
         _restore_progress(resume, out, start_it - 1)
         _restore_eval_curve(resume, out, start_it - 1)
     else:
@@ -860,29 +956,46 @@ def _train_with(args, out, resume, meta, session, cfg, seed, iterations, env, rs
     meta["sessions"].append(session)
     _write_atomic(out / CONFIG, json.dumps(meta, indent=2) + "\n")
 
-    last_it, env_steps, wall, reason, failure = _loop(args, cfg, env, rsl_env, runner, out, start_it, iterations,
-                                                      env_steps, wall0, stop, tqdm, torch)
+    last_it, env_steps, wall, reason, failure = _loop(
+        args, cfg, env, rsl_env, runner, out, start_it, iterations, env_steps, wall0, stop, tqdm, torch
+    )
     if runner.logger.writer is not None:
         runner.logger.stop_logging_writer()
     if last_it >= start_it:  # something was trained in this session: keep it
         _save(runner, out, env_steps, wall)
         from .export import export_actor
-        export_actor(runner.alg.get_policy(), out / "policy", env=env, iterations=last_it + 1, env_steps=env_steps,
-                     extra={"seed": seed, "wall_s": round(wall, 1)})
+
+        export_actor(
+            runner.alg.get_policy(),
+            out / "policy",
+            env=env,
+            iterations=last_it + 1,
+            env_steps=env_steps,
+            extra={"seed": seed, "wall_s": round(wall, 1)},
+        )
     session.update(ended_iteration=last_it, env_steps=env_steps, stopped=reason)
     _write_atomic(out / CONFIG, json.dumps(meta, indent=2) + "\n")
     if failure:
-        kept = (f"saved and exported after iteration {last_it}" if last_it >= start_it
-                else f"nothing trained in this session; {out / CHECKPOINT} is as it was")
+        kept = (
+            f"saved and exported after iteration {last_it}"
+            if last_it >= start_it
+            else f"nothing trained in this session; {out / CHECKPOINT} is as it was"
+        )
         raise TrainingError(f"{failure}: the run stopped; {kept}; continue with --resume {out}")
     if stop.signum and last_it < start_it:
-        print(f"interrupted by {signal.Signals(stop.signum).name} before this session's first iteration; "
-              "nothing was trained or saved")
+        print(
+            f"interrupted by {signal.Signals(stop.signum).name} before this session's first iteration; "
+            "nothing was trained or saved"
+        )
     elif stop.signum:
-        print(f"interrupted by {signal.Signals(stop.signum).name}: saved and exported after iteration {last_it} "
-              f"({env_steps:,} env steps); continue with --resume {out}")
+        print(
+            f"interrupted by {signal.Signals(stop.signum).name}: saved and exported after iteration {last_it} "
+            f"({env_steps:,} env steps); continue with --resume {out}"
+        )
     else:
-        print(f"done: {last_it + 1} iterations, {env_steps:,} env steps, {wall / 3600:.2f} h; policy in {out / 'policy'}")
+        print(
+            f"done: {last_it + 1} iterations, {env_steps:,} env steps, {wall / 3600:.2f} h; policy in {out / 'policy'}"
+        )
     return out
 
 
@@ -925,11 +1038,22 @@ class LearningCurve:
         from .export import export_actor
 
         with tempfile.TemporaryDirectory(prefix="sb-curve-") as tmp:
-            export_actor(runner.alg.get_policy(), Path(tmp) / "policy", env=self.env, iterations=it + 1, env_steps=env_steps)
-            m = evaluate(self.env.name, Path(tmp) / "policy", rollouts=self.rollouts, seed=self.seed,
-                         threads=self.threads)
-        row = {"iteration": it, "env_steps": env_steps, "wall_s": f"{wall:.1f}", "accuracy": m["accuracy"],
-               "accuracy_std": m["accuracy_std"] if m["accuracy"] is not None else None, "falls": m["falls"], "rollouts": m["rollouts"], "seed": self.seed}
+            export_actor(
+                runner.alg.get_policy(), Path(tmp) / "policy", env=self.env, iterations=it + 1, env_steps=env_steps
+            )
+            m = evaluate(
+                self.env.name, Path(tmp) / "policy", rollouts=self.rollouts, seed=self.seed, threads=self.threads
+            )
+        row = {
+            "iteration": it,
+            "env_steps": env_steps,
+            "wall_s": f"{wall:.1f}",
+            "accuracy": m["accuracy"],
+            "accuracy_std": m["accuracy_std"] if m["accuracy"] is not None else None,
+            "falls": m["falls"],
+            "rollouts": m["rollouts"],
+            "seed": self.seed,
+        }
         with open(self.out / EVAL_CURVE, "a", newline="") as f:
             csv.DictWriter(f, EVAL_COLUMNS).writerow(row)
         plot_eval_curve(self.out / EVAL_CURVE, self.out / "eval_curve.png", f"{self.env.name}: sb-eval accuracy")
@@ -940,8 +1064,10 @@ def curve_line(row: dict) -> str:
     """One learning-curve measurement in words (its accuracy is None when every rollout fell
     before the metric's first sample)."""
     acc = "none (every rollout fell first)" if row["accuracy"] is None else f"{row['accuracy']:.4f}"
-    return (f"iteration {row['iteration']}: sb-eval accuracy {acc} on seed {row['seed']}, "
-            f"{row['falls']} of {row['rollouts']} fell")
+    return (
+        f"iteration {row['iteration']}: sb-eval accuracy {acc} on seed {row['seed']}, "
+        f"{row['falls']} of {row['rollouts']} fell"
+    )
 
 
 def read_eval_curve(path: Path) -> list[dict]:
@@ -952,6 +1078,7 @@ def read_eval_curve(path: Path) -> list[dict]:
 def plot_eval_curve(csv_path: Path, png: Path, title: str, until: int | None = None) -> None:
     """Accuracy (log scale) and falls against env steps, from an eval.csv."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -1028,8 +1155,13 @@ class _IterationHook:
         self.writer.writerow([it, self.env_steps, f"{self.wall:.1f}", f"{mean_r:.4f}", f"{mean_l:.1f}", f"{sps:.0f}"])
         self.progress.flush()
         self.bar.update(1)
-        self.bar.set_postfix(reward=f"{mean_r:.3f}", ep_len=f"{mean_l:.0f}", steps_s=f"{sps:.0f}",
-                             collect=f"{collect_time:.2f}s", learn=f"{learn_time:.2f}s")
+        self.bar.set_postfix(
+            reward=f"{mean_r:.3f}",
+            ep_len=f"{mean_l:.0f}",
+            steps_s=f"{sps:.0f}",
+            collect=f"{collect_time:.2f}s",
+            learn=f"{learn_time:.2f}s",
+        )
         if (it + 1) % self.save_interval == 0:
             _save(self.runner, self.out, self.env_steps, self.wall, keep=getattr(self.args, "keep_checkpoints", False))
         if self.curve is not None and (it + 1) % self.curve.interval == 0:
@@ -1039,8 +1171,9 @@ class _IterationHook:
             self.runner.alg.actor.requires_grad_(True)
             if hasattr(self.actor_norm, "until"):
                 self.actor_norm.until = self.norm_until
-            self.bar.write(f"critic warm-up done after {self.warmup} iterations; training the actor too",
-                           file=self.console)
+            self.bar.write(
+                f"critic warm-up done after {self.warmup} iterations; training the actor too", file=self.console
+            )
         if self.stop.signum:
             raise _StopTraining("interrupted")
         if it + 1 >= self.end_it:
@@ -1098,6 +1231,7 @@ def plot_curve(run: Path, png: Path, title: str, stages: list[dict] | None = Non
     training.stages, for a policy trained in several runs) draws each run's start; `until`: the
     last iteration drawn (that of an exported checkpoint)."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -1117,8 +1251,16 @@ def plot_curve(run: Path, png: Path, title: str, stages: list[dict] | None = Non
     for i, st in enumerate(stages or []):
         if i > 0:  # each later run restarts its logging and usually widens the training distribution
             ax.axvline(start / 1e6, color="gray", linestyle="--", linewidth=0.8)
-            ax.text(start / 1e6, ax.get_ylim()[1], f"stage {i + 1} ", va="top", ha="right", rotation=90,
-                    fontsize=8, color="gray")
+            ax.text(
+                start / 1e6,
+                ax.get_ylim()[1],
+                f"stage {i + 1} ",
+                va="top",
+                ha="right",
+                rotation=90,
+                fontsize=8,
+                color="gray",
+            )
         start += st["env_steps"]
     fig.tight_layout()
     fig.savefig(png, dpi=110)
@@ -1128,6 +1270,7 @@ def plot_curve(run: Path, png: Path, title: str, stages: list[dict] | None = Non
 def checkpoints_to_average(checkpoint: Path, count: int) -> list[Path]:
     """`checkpoint` (a kept `model_<iteration>.pt`) and the `count − 1` kept checkpoints before it
     in its folder, oldest first."""
+
     def iteration(p: Path) -> int | None:
         stem = p.stem.removeprefix("model_")
         return int(stem) if p.stem.startswith("model_") and stem.isdigit() else None
@@ -1135,10 +1278,13 @@ def checkpoints_to_average(checkpoint: Path, count: int) -> list[Path]:
     last = iteration(checkpoint)
     if last is None:
         raise CliError(f"--average needs a kept checkpoint named model_<iteration>.pt, not {checkpoint.name}")
-    kept = sorted((it, p) for p in checkpoint.parent.glob("model_*.pt") if (it := iteration(p)) is not None and it <= last)
+    kept = sorted(
+        (it, p) for p in checkpoint.parent.glob("model_*.pt") if (it := iteration(p)) is not None and it <= last
+    )
     if len(kept) < count:
-        raise CliError(f"--average {count}: {checkpoint.parent} holds only {len(kept)} kept checkpoints up to "
-                       f"iteration {last}")
+        raise CliError(
+            f"--average {count}: {checkpoint.parent} holds only {len(kept)} kept checkpoints up to iteration {last}"
+        )
     return [p for _, p in kept[-count:]]
 
 
@@ -1152,8 +1298,10 @@ def average_actors(loaded: list[dict]) -> dict:
     actors = [c["actor_state_dict"] for c in loaded]
     if any(a.keys() != actors[-1].keys() for a in actors):
         raise CliError("cannot average checkpoints of different models")
-    mean = {k: (torch.stack([a[k] for a in actors]).mean(0) if torch.is_floating_point(v) else v)
-            for k, v in actors[-1].items()}
+    mean = {
+        k: (torch.stack([a[k] for a in actors]).mean(0) if torch.is_floating_point(v) else v)
+        for k, v in actors[-1].items()
+    }
     return {**loaded[-1], "actor_state_dict": mean}
 
 
@@ -1168,8 +1316,11 @@ def export_checkpoint(run: Path, checkpoint: Path | None = None, dest: Path | No
 
     checkpoint = checkpoint or run / CHECKPOINT
     if not checkpoint.is_file() or not (run / "config.json").is_file():
-        raise CliError(f"{run} has no {checkpoint.name} and config.json" if checkpoint.parent == run
-                       else f"cannot export: {checkpoint} or {run / 'config.json'} does not exist")
+        raise CliError(
+            f"{run} has no {checkpoint.name} and config.json"
+            if checkpoint.parent == run
+            else f"cannot export: {checkpoint} or {run / 'config.json'} does not exist"
+        )
     if average < 1:
         raise CliError(f"--average must be at least 1, not {average}")
     paths = checkpoints_to_average(checkpoint, average) if average > 1 else [checkpoint]
@@ -1186,13 +1337,21 @@ def export_checkpoint(run: Path, checkpoint: Path | None = None, dest: Path | No
     except CliError:
         raise
     except Exception as e:  # noqa: BLE001 - torch raises many kinds; the message says which
-        raise CliError(f"cannot load {checkpoint} into the {meta['skill']} run's model: {str(e).splitlines()[0]}") from None
+        raise CliError(
+            f"cannot load {checkpoint} into the {meta['skill']} run's model: {str(e).splitlines()[0]}"
+        ) from None
     infos = loaded["infos"]
     extra = {"seed": meta["seed"], "wall_s": round(float(infos["wall_s"]), 1)}
     if len(each) > 1:
         extra["averaged_iterations"] = [int(c["iter"]) for c in each]
-    export_actor(runner.alg.get_policy(), dest or run / "policy", env=env, iterations=int(loaded["iter"]) + 1,
-                 env_steps=int(infos["env_steps"]), extra=extra)
+    export_actor(
+        runner.alg.get_policy(),
+        dest or run / "policy",
+        env=env,
+        iterations=int(loaded["iter"]) + 1,
+        env_steps=int(infos["env_steps"]),
+        extra=extra,
+    )
     return int(loaded["iter"])
 
 
@@ -1202,8 +1361,10 @@ def _check_export_target(run: Path, to: Path) -> None:
     if to.exists() and not to.is_dir():
         raise CliError(f"--to {to} is a file, not a folder")
     if to.is_dir() and any(to.iterdir()) and not (to / "policy.json").is_file():
-        raise CliError(f"--to {to} is not empty and holds no policy (policy.json); pick a new or empty folder, or a "
-                       "policy folder to replace")
+        raise CliError(
+            f"--to {to} is not empty and holds no policy (policy.json); pick a new or empty folder, or a "
+            "policy folder to replace"
+        )
     if not (run / CONFIG).is_file():
         raise CliError(f"{run} is not an sb-train run (no {CONFIG})")
 
@@ -1223,7 +1384,9 @@ def export(args) -> None:
         until = export_checkpoint(run, Path(args.checkpoint), to, args.average)
     else:
         if args.average != 1:
-            raise CliError("--average averages kept checkpoints: pass --checkpoint RUN/checkpoints/model_<iteration>.pt")
+            raise CliError(
+                "--average averages kept checkpoints: pass --checkpoint RUN/checkpoints/model_<iteration>.pt"
+            )
         if args.from_checkpoint:
             export_checkpoint(run)
         if not (run / "policy" / "policy.json").is_file():
@@ -1263,73 +1426,138 @@ def export(args) -> None:
 
 
 def _run_args(s, what: str) -> None:
-    s.add_argument("--out", required=True, help="run directory (checkpoint, progress.csv, tensorboard, policy/); "
-                                                "a new run needs a missing or empty folder")
-    s.add_argument("--iterations", type=int,
-                   help=f"PPO iterations (default: the {what}'s config); with --resume, iterations to train more "
-                        "(default: up to the total the run was started for)")
+    s.add_argument(
+        "--out",
+        required=True,
+        help="run directory (checkpoint, progress.csv, tensorboard, policy/); "
+        "a new run needs a missing or empty folder",
+    )
+    s.add_argument(
+        "--iterations",
+        type=int,
+        help=f"PPO iterations (default: the {what}'s config); with --resume, iterations to train more "
+        "(default: up to the total the run was started for)",
+    )
     s.add_argument("--num-envs", type=int, help=f"parallel envs (default: the {what}'s config, or the resumed run's)")
     s.add_argument("--seed", type=int, help=f"random seed (default: the {what}'s config, or the resumed run's)")
-    s.add_argument("--resume", help="run directory to continue from (usually the same as --out); its config.json "
-                                    "is kept, and a flag that contradicts it is refused unless --change")
-    s.add_argument("--change", action="store_true",
-                   help="with --resume: apply flags that differ from the run's config.json, recording each change "
-                        "in its sessions list")
-    s.add_argument("--force", action="store_true",
-                   help="start a new run in a non-empty --out: what sb-train writes there (config.json, "
-                        "progress.csv, checkpoint.pt, checkpoints/, policy/, tensorboard/, skills/) is replaced")
+    s.add_argument(
+        "--resume",
+        help="run directory to continue from (usually the same as --out); its config.json "
+        "is kept, and a flag that contradicts it is refused unless --change",
+    )
+    s.add_argument(
+        "--change",
+        action="store_true",
+        help="with --resume: apply flags that differ from the run's config.json, recording each change "
+        "in its sessions list",
+    )
+    s.add_argument(
+        "--force",
+        action="store_true",
+        help="start a new run in a non-empty --out: what sb-train writes there (config.json, "
+        "progress.csv, checkpoint.pt, checkpoints/, policy/, tensorboard/, skills/) is replaced",
+    )
     s.add_argument("--threads", type=int, help="simulator threads (default: all cores)")
-    s.add_argument("--torch-threads", type=int, default=max(1, (os.cpu_count() or 2) // 2),
-                   help="torch intra-op threads (default: half the cores)")
+    s.add_argument(
+        "--torch-threads",
+        type=int,
+        default=max(1, (os.cpu_count() or 2) // 2),
+        help="torch intra-op threads (default: half the cores)",
+    )
     s.add_argument("--max-hours", type=float, help="stop cleanly (save + export) after this wall time")
-    s.add_argument("--env", action="append", metavar="KEY=VALUE",
-                   help="env setting override, e.g. --env vx_max=1.5 or --env reward_scale.tracking_lin_vel=3.6 "
-                        "(repeatable; kept in config.json)")
-    s.add_argument("--set", action="append", metavar="KEY=VALUE",
-                   help="training config override by dotted key, e.g. --set algorithm.desired_kl=0.005 or "
-                        "--set actor.distribution_cfg.init_std=0.5 (repeatable; kept in config.json)")
-    s.add_argument("--critic-warmup", type=int, default=0, metavar="N",
-                   help="train only the critic for the first N iterations (actor frozen, its observation normaliser too): for --init-from, "
-                        "whose fresh critic would otherwise steer the copied actor with noise")
-    s.add_argument("--keep-checkpoints", action="store_true",
-                   help="also keep every saved checkpoint as checkpoints/model_<iteration>.pt")
-    s.add_argument("--logger", choices=["tensorboard", *LOG_WRITERS],
-                   help="where rsl-rl logs the training curves (default tensorboard, in <out>/tensorboard: "
-                        "`tensorboard --logdir <out>`); wandb and neptune need their package and login")
+    s.add_argument(
+        "--env",
+        action="append",
+        metavar="KEY=VALUE",
+        help="env setting override, e.g. --env vx_max=1.5 or --env reward_scale.tracking_lin_vel=3.6 "
+        "(repeatable; kept in config.json)",
+    )
+    s.add_argument(
+        "--set",
+        action="append",
+        metavar="KEY=VALUE",
+        help="training config override by dotted key, e.g. --set algorithm.desired_kl=0.005 or "
+        "--set actor.distribution_cfg.init_std=0.5 (repeatable; kept in config.json)",
+    )
+    s.add_argument(
+        "--critic-warmup",
+        type=int,
+        default=0,
+        metavar="N",
+        help="train only the critic for the first N iterations (actor frozen, its observation normaliser too): "
+        "for --init-from, whose fresh critic would otherwise steer the copied actor with noise",
+    )
+    s.add_argument(
+        "--keep-checkpoints",
+        action="store_true",
+        help="also keep every saved checkpoint as checkpoints/model_<iteration>.pt",
+    )
+    s.add_argument(
+        "--logger",
+        choices=["tensorboard", *LOG_WRITERS],
+        help="where rsl-rl logs the training curves (default tensorboard, in <out>/tensorboard: "
+        "`tensorboard --logdir <out>`); wandb and neptune need their package and login",
+    )
     s.add_argument("--log-project", metavar="NAME", help="wandb / neptune project (default: skillblender)")
-    s.add_argument("--workers", type=int, metavar="N",
-                   help="collect the rollouts on N Ray actors, each with its share of --num-envs, its own seed "
-                        "(the run's + 1000·k) and --threads simulator threads (default 1); the learner stays rsl-rl's "
-                        "PPO in this process. Starts a local Ray instance unless --ray-address. Needs "
-                        "`pip install -e .[ray]`; docs/scaling.md")
-    s.add_argument("--ray-address", metavar="ADDR",
-                   help="with --workers: join this Ray cluster (e.g. 10.0.0.1:6379, or `auto` for the one "
-                        "`ray start --head` made on this machine)")
+    s.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="collect the rollouts on N Ray actors, each with its share of --num-envs, its own seed "
+        "(the run's + 1000·k) and --threads simulator threads (default 1); the learner stays rsl-rl's "
+        "PPO in this process. Starts a local Ray instance unless --ray-address. Needs "
+        "`pip install -e .[ray]`; docs/scaling.md",
+    )
+    s.add_argument(
+        "--ray-address",
+        metavar="ADDR",
+        help="with --workers: join this Ray cluster (e.g. 10.0.0.1:6379, or `auto` for the one "
+        "`ray start --head` made on this machine)",
+    )
     if what == "skill":
-        s.add_argument("--symmetry", action="store_true",
-                       help="h1_walking, h1_reaching: rsl-rl's symmetry extension with a left-right mirror loss (the policy "
-                            "must answer a mirrored observation with the mirrored action; skillblender/symmetry.py). "
-                            "Kept in config.json; a resumed run keeps it without the flag")
-        s.add_argument("--legs-on-walking", metavar="DIR",
-                       help="other skills than walking: in a share of the episodes this exported walking policy "
-                            "drives the legs (standing, or one side-step of 0.6-1.2 s), as a blender that puts the "
-                            "legs on walking would (skillblender/compose.py). Copied into the run and kept in "
-                            "config.json; a resumed run keeps it without the flag")
-        s.add_argument("--legs-share", type=float, metavar="P",
-                       help="with --legs-on-walking: the share of such episodes (default 0.5)")
-        s.add_argument("--in-task", metavar="TASK",
-                       help="train the skill inside TASK's scripted blend (`sb-eval --policy scripted`): the script "
-                            "gives the weights and subgoals, the other skills are the frozen ones in --task-skills, "
-                            "the reward is the task's (skillblender/in_task.py; pair it with --init-from the skill in "
-                            "--task-skills and --critic-warmup). Copied into the run and kept in config.json")
-        s.add_argument("--task-skills", metavar="DIR",
-                       help="with --in-task: the folder of the skills the script blends (one subfolder per skill)")
-        s.add_argument("--task-driver", metavar="POLICY",
-                       help="with --in-task: an exported blender of the task gives the weights and subgoals instead "
-                            "of its script (sb-eval's Rust inference, in its mirror), so the skill is trained for the "
-                            "blender that will use it; the other skills are still those in --task-skills. Copied "
-                            "into the run and kept in config.json; given on a --resume with --change, it switches the run's "
-                            "driver (from the script, say)")
+        s.add_argument(
+            "--symmetry",
+            action="store_true",
+            help="h1_walking, h1_reaching: rsl-rl's symmetry extension with a left-right mirror loss (the policy "
+            "must answer a mirrored observation with the mirrored action; skillblender/symmetry.py). "
+            "Kept in config.json; a resumed run keeps it without the flag",
+        )
+        s.add_argument(
+            "--legs-on-walking",
+            metavar="DIR",
+            help="other skills than walking: in a share of the episodes this exported walking policy "
+            "drives the legs (standing, or one side-step of 0.6-1.2 s), as a blender that puts the "
+            "legs on walking would (skillblender/compose.py). Copied into the run and kept in "
+            "config.json; a resumed run keeps it without the flag",
+        )
+        s.add_argument(
+            "--legs-share",
+            type=float,
+            metavar="P",
+            help="with --legs-on-walking: the share of such episodes (default 0.5)",
+        )
+        s.add_argument(
+            "--in-task",
+            metavar="TASK",
+            help="train the skill inside TASK's scripted blend (`sb-eval --policy scripted`): the script "
+            "gives the weights and subgoals, the other skills are the frozen ones in --task-skills, "
+            "the reward is the task's (skillblender/in_task.py; pair it with --init-from the skill in "
+            "--task-skills and --critic-warmup). Copied into the run and kept in config.json",
+        )
+        s.add_argument(
+            "--task-skills",
+            metavar="DIR",
+            help="with --in-task: the folder of the skills the script blends (one subfolder per skill)",
+        )
+        s.add_argument(
+            "--task-driver",
+            metavar="POLICY",
+            help="with --in-task: an exported blender of the task gives the weights and subgoals instead "
+            "of its script (sb-eval's Rust inference, in its mirror), so the skill is trained for the "
+            "blender that will use it; the other skills are still those in --task-skills. Copied "
+            "into the run and kept in config.json; given on a --resume with --change, it switches the run's "
+            "driver (from the script, say)",
+        )
 
 
 class _Parser(argparse.ArgumentParser):
@@ -1370,27 +1598,47 @@ def _main(argv) -> int:
     t.add_argument("skill", metavar="task", help=f"task env: {', '.join(TASKS)}")
     _run_args(t, "task")
     t.add_argument("--skills-dir", help="folder holding the frozen skill policies (default: assets/policies)")
-    t.add_argument("--variant", metavar="NAME",
-                   help="a row of the paper's tables instead of the recipe (configs.VARIANTS): ppo (a flat actor, "
-                        "no skills), scalar (one weight per skill), no_locomotion, no_manipulation (one skill); "
-                        "kept in config.json")
-    t.add_argument("--init-from", help="start the blender from an exported blender over the same skills (warm "
-                                        "start), e.g. a distilled one: python -m skillblender.distill")
+    t.add_argument(
+        "--variant",
+        metavar="NAME",
+        help="a row of the paper's tables instead of the recipe (configs.VARIANTS): ppo (a flat actor, "
+        "no skills), scalar (one weight per skill), no_locomotion, no_manipulation (one skill); "
+        "kept in config.json",
+    )
+    t.add_argument(
+        "--init-from",
+        help="start the blender from an exported blender over the same skills (warm "
+        "start), e.g. a distilled one: python -m skillblender.distill",
+    )
     e = sub.add_parser("export", help="copy a run's policy into a folder with its training curve")
     e.add_argument("run")
     e.add_argument("--to", required=True)
-    e.add_argument("--from-checkpoint", action="store_true",
-                   help="export the run's last checkpoint (for a run that was stopped before it finished)")
-    e.add_argument("--checkpoint", metavar="FILE",
-                   help="export this checkpoint of the run instead, e.g. RUN/checkpoints/model_8449.pt (kept by "
-                        "--keep-checkpoints), with the training curve up to its iteration; RUN/policy is not touched")
-    e.add_argument("--average", type=int, default=1, metavar="N",
-                   help="with --checkpoint model_<it>.pt: export the mean actor of that kept checkpoint and the N-1 "
-                        "kept before it (e.g. --average 4 over model_23100 … model_23250 at a save interval of 50); "
-                        "smooths PPO's swing between neighbouring checkpoints")
-    e.add_argument("--onnx", action="store_true",
-                   help="also write policy.onnx: obs → actions in one graph (a blender with its frozen skills; "
-                        "needs `pip install -e .[onnx]`; run it with onnxruntime)")
+    e.add_argument(
+        "--from-checkpoint",
+        action="store_true",
+        help="export the run's last checkpoint (for a run that was stopped before it finished)",
+    )
+    e.add_argument(
+        "--checkpoint",
+        metavar="FILE",
+        help="export this checkpoint of the run instead, e.g. RUN/checkpoints/model_8449.pt (kept by "
+        "--keep-checkpoints), with the training curve up to its iteration; RUN/policy is not touched",
+    )
+    e.add_argument(
+        "--average",
+        type=int,
+        default=1,
+        metavar="N",
+        help="with --checkpoint model_<it>.pt: export the mean actor of that kept checkpoint and the N-1 "
+        "kept before it (e.g. --average 4 over model_23100 … model_23250 at a save interval of 50); "
+        "smooths PPO's swing between neighbouring checkpoints",
+    )
+    e.add_argument(
+        "--onnx",
+        action="store_true",
+        help="also write policy.onnx: obs → actions in one graph (a blender with its frozen skills; "
+        "needs `pip install -e .[onnx]`; run it with onnxruntime)",
+    )
     args = p.parse_args(argv)
     if args.command == "skill" and args.skill not in SKILLS:
         p.error(f"unknown skill {args.skill!r} (known: {', '.join(SKILLS)})")
