@@ -112,22 +112,31 @@ fn an_ended_episode_reports_its_final_observation_and_restarts() {
 
 #[test]
 fn no_episode_ends_before_it_starts() {
-    // Walking starts from random upper-body postures; one with an arm in (or swinging through)
-    // the torso or a hip used to end its episode at the first step under zero actions (84 of
-    // 1,024 with every start drawn so).
+    // Every env, many seeds: no start state is one that its own termination rule ends at the
+    // first step of zero actions. Walking's random upper-body postures used to (an arm in, or
+    // swinging through, the torso or a hip: 84 of 1,024 with every start drawn so).
+    for kind in EnvKind::all() {
+        let mut cfg = EnvConfig::for_env(kind);
+        if kind == EnvKind::Skill(Skill::Walking) {
+            cfg.init_upper_body_prob = 1.0;
+        }
+        for seed in [1, 7, 11] {
+            let n = 256;
+            let mut env = vec_env(kind, &cfg, n, seed, 2);
+            let mut b = OwnedBuffers::for_env(&env);
+            env.reset(&mut b.view()).unwrap();
+            env.step(&vec![0.0; n * NUM_JOINTS], &mut b.view()).unwrap();
+            let ended = b.dones.iter().filter(|&&d| d == 1.0).count();
+            assert_eq!(ended, 0, "{} seed {seed}: {ended} of {n} episodes ended at their first step", kind.name());
+        }
+    }
+    // The postures are still drawn at random, not replaced by the default one.
     let kind = EnvKind::Skill(Skill::Walking);
     let cfg = EnvConfig { init_upper_body_prob: 1.0, ..EnvConfig::for_env(kind) };
-    for seed in [1, 7] {
-        let mut env = vec_env(kind, &cfg, 512, seed, 2);
-        let mut b = OwnedBuffers::for_env(&env);
-        env.reset(&mut b.view()).unwrap();
-        let default_elbow = sb_sim::h1::DEFAULT_Q[14];
-        let drawn = env.envs().iter().filter(|e| (e.world().joints().q[14] - default_elbow).abs() > 1e-3).count();
-        env.step(&vec![0.0; 512 * NUM_JOINTS], &mut b.view()).unwrap();
-        let ended = b.dones.iter().filter(|&&d| d == 1.0).count();
-        assert_eq!(ended, 0, "seed {seed}: {ended} of 512 episodes ended at their first step");
-        assert!(drawn > 480, "seed {seed}: the upper body is still drawn at random ({drawn} of 512)");
-    }
+    let env = vec_env(kind, &cfg, 256, 7, 2);
+    let default_elbow = sb_sim::h1::DEFAULT_Q[14];
+    let drawn = env.envs().iter().filter(|e| (e.world().joints().q[14] - default_elbow).abs() > 1e-3).count();
+    assert!(drawn > 240, "{drawn} of 256 upper bodies drawn at random");
 }
 
 #[test]
