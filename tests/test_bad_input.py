@@ -85,3 +85,35 @@ def test_nan_actions_step_nothing(reaching):
     assert np.array_equal(before["time"], after["time"])
     assert np.array_equal(before["base_pos"], after["base_pos"])
     assert np.array_equal(obs_before, reaching.obs)
+
+
+def test_bad_evaluation_arguments_are_value_errors():
+    from skillblender.evaluation import evaluate
+
+    # They were OverflowErrors from the binding, unlike make()'s ValueError for the same seed.
+    for kwargs, what in (
+        ({"seed": -1}, "seed"),
+        ({"seed": 2**64}, "seed"),
+        ({"rollouts": 0}, "rollouts"),
+        ({"threads": 0}, "threads"),
+        ({"rollouts": 1.5}, "rollouts"),
+    ):
+        with pytest.raises(ValueError, match=what):
+            evaluate("h1_reaching", **{"rollouts": 1, **kwargs})
+
+
+def test_gym_wrappers_refuse_what_the_env_refuses():
+    gym = pytest.importorskip("gymnasium")
+    import skillblender.gym  # noqa: F401 - registers the ids
+
+    env = gym.make("skillblender/h1_reaching-v0")
+    env.reset(seed=0)
+    vec = gym.make_vec("skillblender/h1_reaching-v0", num_envs=2)
+    vec.reset(seed=0)
+    for dtype in (bool, complex):  # both used to be cast to float32 and stepped
+        with pytest.raises(TypeError, match="dtype"):
+            env.step(np.zeros(19, dtype))
+        with pytest.raises(TypeError, match="dtype"):
+            vec.step(np.zeros((2, 19), dtype))
+    env.step(np.zeros(19))  # float64 is converted, as VecEnv does
+    vec.step([[0.0] * 19] * 2)

@@ -131,6 +131,12 @@ def test_export_into_a_foreign_folder_is_refused_and_touches_nothing(task_run, t
     (tmp_path / "new" / "MODEL_CARD.md").write_text("card")
     assert cli("export", task_run, "--to", tmp_path / "new").returncode == 0
     assert (tmp_path / "new" / "MODEL_CARD.md").read_text() == "card"
+    # An unwritable --to fails in one line before any export work (it was a traceback).
+    for to, flags in (
+        ("/sys/sb-train-x", ["--from-checkpoint"]),
+        (tmp_path / "mine" / "skills" / "notes.txt" / "x", []),
+    ):
+        assert_one_line_error(cli("export", task_run, "--to", to, *flags), "--to")
 
 
 @pytest.mark.parametrize(
@@ -154,3 +160,16 @@ def test_a_task_run_resumes_into_another_folder_with_its_skills(task_run, tmp_pa
     sb_train(["task", "far_reach", "--out", str(tmp_path / "next"), "--resume", str(src), "--iterations", "1", *FAST])
     assert (tmp_path / "next" / "skills" / "h1_walking" / "policy.json").is_file()
     assert (tmp_path / "next" / "policy" / "policy.json").is_file()
+
+
+def test_a_run_record_whose_train_is_not_an_object_is_one_line(task_run, tmp_path):
+    run = tmp_path / "run"
+    shutil.copytree(task_run, run)
+    meta = json.loads((run / "config.json").read_text())
+    (run / "config.json").write_text(json.dumps({**meta, "train": 5}))
+    # export --from-checkpoint read it unchecked: a TypeError traceback.
+    assert_one_line_error(cli("export", run, "--to", tmp_path / "out", "--from-checkpoint"), "config.json")
+    assert_one_line_error(
+        cli("task", "far_reach", "--out", run, "--resume", run, "--iterations", "1", *FAST), "config.json"
+    )
+    assert not (tmp_path / "out" / "policy.json").exists()

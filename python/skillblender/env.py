@@ -28,6 +28,13 @@ def env_spec(name: str) -> dict:
     return spec
 
 
+def check_seed(seed) -> None:
+    """A seed is an integer in [0, 2**64), not truncated: `seed=1.5` would run seed 1 while the
+    caller's records said 1.5. ValueError otherwise."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**64:
+        raise ValueError(f"seed must be an integer in [0, 2**64), got {seed!r}")
+
+
 def make(name: str, num_envs: int, seed: int = 0, threads: int | None = None, urdf=None, **overrides) -> VecEnv:
     """Build `num_envs` independent envs of skill or task `name`.
 
@@ -40,9 +47,7 @@ def make(name: str, num_envs: int, seed: int = 0, threads: int | None = None, ur
         raise ValueError(f"num_envs must be a positive integer, got {num_envs!r}")
     if threads is not None and (not isinstance(threads, (int, np.integer)) or threads < 1):
         raise ValueError(f"threads must be a positive integer or None, got {threads!r}")
-    # An integer, not truncated: `seed=1.5` would run seed 1 while `env.seed` said 1.5.
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or not 0 <= seed < 2**64:
-        raise ValueError(f"seed must be an integer in [0, 2**64), got {seed!r}")
+    check_seed(seed)
     values = {}
     for k, v in overrides.items():
         if not isinstance(v, (bool, int, float, np.number)):

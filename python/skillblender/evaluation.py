@@ -5,9 +5,11 @@ seed. The command line is `python -m skillblender.evaluate_skill`."""
 from __future__ import annotations
 
 import json
+import numbers
 from pathlib import Path
 
 from . import _native
+from .env import check_seed
 from .paths import default_urdf, policies_dir
 
 
@@ -28,6 +30,10 @@ def evaluate(
     `command`: walking (vx, vy) held fixed, heading 0; `command_grid`: walking's command-grid
     protocol. Raises ValueError (bad arguments, a policy trained on another env, a diverged policy),
     KeyError (unknown env) or OSError (unreadable files)."""
+    check_seed(seed)
+    for name, value, least in (("rollouts", rollouts, 1), ("threads", threads, 1)):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < least):
+            raise ValueError(f"{name} must be a positive integer, got {value!r}")
     if policy is None:
         policy = policies_dir() / env
     scripted = str(policy) == "scripted"

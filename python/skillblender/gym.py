@@ -103,7 +103,7 @@ class VectorEnv(gymnasium.vector.VectorEnv):
     def step(self, actions):
         next_step = self.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
         paused = self._pending.copy() if next_step and self._pending.any() else None
-        obs, priv, rew, dones, info = self._env.step(np.asarray(actions, dtype=np.float32), paused=paused)
+        obs, priv, rew, dones, info = self._env.step(actions, paused=paused)  # VecEnv checks type and shape
         done = dones > 0
         truncated = info["time_outs"] > 0
         terminated = done & ~truncated
@@ -151,7 +151,7 @@ class Env(gymnasium.Env):
         return obs[0], {"privileged_obs": info["privileged_obs"][0]}
 
     def step(self, action):
-        obs, rew, terminated, truncated, info = self._vec.step(np.asarray(action, dtype=np.float32)[None])
+        obs, rew, terminated, truncated, info = self._vec.step(np.asarray(action)[None])
         # The batch has already started the next episode: report the one that ended.
         ob = info["final_obs"][0] if "final_obs" in info else obs[0]
         return (

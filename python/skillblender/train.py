@@ -633,6 +633,8 @@ def _read_config(run: Path) -> dict:
         meta = json.loads((run / CONFIG).read_text())
         if not isinstance(meta, dict) or not {"skill", "seed", "train"} <= set(meta):
             raise ValueError("not an sb-train config")
+        if not (isinstance(meta["skill"], str) and isinstance(meta["seed"], int) and isinstance(meta["train"], dict)):
+            raise ValueError("its skill, seed or train is not a name, an integer and a settings object")
         return meta
     except (OSError, ValueError) as e:
         raise CliError(f"{run / CONFIG} is missing or unreadable ({e}); it is the run's record") from None
@@ -1324,7 +1326,7 @@ def export_checkpoint(run: Path, checkpoint: Path | None = None, dest: Path | No
     if average < 1:
         raise CliError(f"--average must be at least 1, not {average}")
     paths = checkpoints_to_average(checkpoint, average) if average > 1 else [checkpoint]
-    meta = json.loads((run / "config.json").read_text())
+    meta = _read_config(run)
     cfg = meta["train"]
     cfg["num_envs"] = 2
     cfg.pop("legs_on_walking", None)  # a training-time driver of the legs; the actor is all an export needs
@@ -1367,6 +1369,10 @@ def _check_export_target(run: Path, to: Path) -> None:
         )
     if not (run / CONFIG).is_file():
         raise CliError(f"{run} is not an sb-train run (no {CONFIG})")
+    try:  # a new folder is made now, so an unwritable place fails before any export work
+        to.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise CliError(f"--to {to}: cannot create the folder ({e.strerror or e})") from None
 
 
 def export(args) -> None:

@@ -398,11 +398,11 @@ pub fn evaluate(
     }
     let n = spec.rollouts;
     if spec.command_grid && kind != EnvKind::Skill(Skill::Walking) {
-        return Err(SimError::Config("the command grid applies to h1_walking only".into()));
+        return Err(SimError::Evaluation("the command grid applies to h1_walking only".into()));
     }
     let mut env = VecEnv::new(model, kind, &cfg, n, spec.seed, spec.threads)?;
     if controller.obs_dim() != env.num_obs() || controller.action_dim() != NUM_JOINTS {
-        return Err(SimError::Config(format!(
+        return Err(SimError::Evaluation(format!(
             "policy `{}` takes {} observations and gives {} actions; {} has {} and {}",
             controller.env_name(),
             controller.obs_dim(),
@@ -491,7 +491,7 @@ pub fn evaluate(
             task_error: None,
             blend: None,
         })
-        .map_err(SimError::Config)?;
+        .map_err(SimError::Evaluation)?;
     }
     let stopped = || spec.stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed) != 0);
     let mut steps_done = 0;
@@ -632,7 +632,7 @@ pub fn evaluate(
                     subgoals: &subgoals[i * ng..(i + 1) * ng],
                 }),
             };
-            observer(&view).map_err(SimError::Config)?;
+            observer(&view).map_err(SimError::Evaluation)?;
         }
         progress(t + 1, steps);
     }

@@ -158,7 +158,8 @@ fn errors_are_one_line_with_status_2() {
     std::fs::write(t.join("policy.json"), meta.replace("\"h1_reaching\"", "\"h1_squatting\"")).unwrap();
     let out = sb_eval(&["--skill", "h1_squatting", "--policy", p, "--rollouts", "1"]);
     assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("takes 69 observations"));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("takes 69 observations") && !err.contains("simulator setting"), "{err}");
     std::fs::remove_dir_all(&t).unwrap();
 }
 

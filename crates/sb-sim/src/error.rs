@@ -18,6 +18,10 @@ pub enum SimError {
     UnknownLink(String),
     #[error("invalid simulator setting: {0}")]
     Config(String),
+    /// An evaluation that cannot run as asked: a policy that does not fit the env, a protocol for
+    /// another env, an observer that failed. The message says it all.
+    #[error("{0}")]
+    Evaluation(String),
     /// A batch too large for this machine's memory (refused before allocating it).
     #[error("not enough memory: {0}")]
     Memory(String),
