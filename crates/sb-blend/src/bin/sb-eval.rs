@@ -100,10 +100,16 @@ fn main() -> ExitCode {
             return ExitCode::SUCCESS;
         }
         Err(e) => {
-            // clap's own message, on one line like every other error: its first line, then a hint.
+            // clap's own message, on one line like every other error: what it says before its
+            // usage block, joined, then a hint.
             let text = e.to_string();
-            let first = text.lines().next().unwrap_or("bad arguments").trim_start_matches("error: ");
-            eprintln!("sb-eval: error: {first} (sb-eval --help lists the options)");
+            let said: Vec<&str> = text
+                .lines()
+                .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+                .map(|l| l.trim().trim_start_matches("error: "))
+                .filter(|l| !l.is_empty())
+                .collect();
+            eprintln!("sb-eval: error: {} (sb-eval --help lists the options)", said.join(" "));
             return ExitCode::from(2);
         }
     };
