@@ -36,6 +36,7 @@ def test_scripted_blender_binding_blends_with_per_joint_weights_and_keeps_state_
         _native.ScriptedBlender("h1_walking", str(policies_dir()))
 
 
+@pytest.mark.slow
 def test_distillation_exports_a_blender_that_learned_the_scripts_weights(tmp_path):
     out = tmp_path / "bc"
     assert (
@@ -204,6 +205,7 @@ def test_goal_passthrough_starts_the_reaching_subgoal_as_the_task_goal(tmp_path)
     assert load_policy(out / "policy").meta["layers"] == [71, 518, 262, 134, 47]
 
 
+@pytest.mark.slow
 def test_polish_epochs_fit_the_gathered_data_closer_and_keep_the_blender_before_them(tmp_path):
     out = tmp_path / "polished"
     assert (

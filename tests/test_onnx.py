@@ -25,6 +25,7 @@ def _observations(name, n=12):
     return np.concatenate(rows)
 
 
+@pytest.mark.slow
 def test_skill_onnx_matches_the_exported_policy(tmp_path):
     src = policies_dir() / "h1_walking"
     path = export_onnx(src, tmp_path / "walking.onnx")
@@ -36,6 +37,7 @@ def test_skill_onnx_matches_the_exported_policy(tmp_path):
     assert ort.InferenceSession(str(path)).run(None, {"obs": obs[:1]})[0].shape == (1, 19)
 
 
+@pytest.mark.slow
 def test_blender_onnx_carries_its_skills_and_matches_the_blend(tmp_path):
     src = policies_dir() / "far_reach"
     path = export_onnx(src, tmp_path / "far_reach.onnx")
@@ -53,6 +55,7 @@ def test_blender_onnx_carries_its_skills_and_matches_the_blend(tmp_path):
         np.testing.assert_allclose(g, w, atol=1e-5)
 
 
+@pytest.mark.slow
 def test_cli_writes_next_to_the_policy_and_refuses_a_missing_one(tmp_path, capsys):
     d = tmp_path / "reaching"
     d.mkdir()

@@ -13,6 +13,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 
 
+@pytest.mark.slow
 def test_the_sdist_is_complete(tmp_path):
     maturin = shutil.which("maturin") or str(Path(sys.executable).parent / "maturin")
     if not Path(maturin).exists():

@@ -18,6 +18,8 @@ pytest.importorskip("ray")
 from skillblender import make  # noqa: E402
 from skillblender.train import main as sb_train  # noqa: E402
 
+pytestmark = pytest.mark.slow  # starts Ray clusters
+
 FAST = ["--threads", "1", "--torch-threads", "1"]
 
 

@@ -4,6 +4,7 @@ robot stands near the goal, inside the arm's reach, a new target every second.""
 from pathlib import Path
 
 import numpy as np
+import pytest
 import skillblender as sb
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -140,6 +141,7 @@ def test_reach_table_prob_draws_targets_beside_the_boxpush_cube():
         sb.make("h1_reaching", num_envs=2, seed=0, reach_table_prob=1.5)
 
 
+@pytest.mark.slow
 def test_reach_table_keys_take_the_cube_band_to_the_table_s_far_end_and_across():
     # BoxPush's goals lie up to 0.75 m ahead of the pelvis (cube spawn 0.55-0.65 m, goal up to
     # 0.1 m further), where its pushes stall with the hand 5-8 cm short. The default band ends at
@@ -164,6 +166,7 @@ def test_reach_table_keys_take_the_cube_band_to_the_table_s_far_end_and_across()
             sb.make("h1_reaching", num_envs=2, seed=0, **bad)
 
 
+@pytest.mark.slow
 def test_reach_scene_prob_puts_boxpush_table_and_cube_in_front_of_the_robot():
     # A share of the episodes has BoxPush's table 1 m ahead in the spawn heading and its cube at
     # the table's near edge; the others park both far away. Episodes with the table draw half of
@@ -214,6 +217,7 @@ def test_reach_scene_prob_is_for_reaching_only_and_off_by_default():
         sb.make("h1_reaching", num_envs=1, seed=0, reach_scene_prob=2.0)
 
 
+@pytest.mark.slow
 def test_forearms_may_touch_the_table_and_cube_as_in_boxpush():
     # Reaching ends an episode when a forearm ("elbow" link) touches anything; BoxPush does not,
     # and in front of its table reaching would learn to keep off the cube it is meant to push.

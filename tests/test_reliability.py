@@ -181,6 +181,7 @@ def test_resume_with_the_wrong_skill_is_one_line(walking_run):
 # checkpoint holds (the rows trained after the last checkpoint are gone with the process).
 
 
+@pytest.mark.slow
 def test_kill_9_then_resume_keeps_config_and_truncates_progress(tmp_path):
     import torch
 
@@ -265,6 +266,7 @@ def test_new_run_into_a_killed_runs_folder_is_refused_or_starts_clean(tmp_path):
 # 8. Interrupts exit non-zero after saving; bad flags are one line with status 2.
 
 
+@pytest.mark.slow
 def test_sigint_saves_exports_and_exits_130(tmp_path):
     run = tmp_path / "i"
     p = subprocess.Popen(

@@ -45,6 +45,7 @@ def test_gym_rgb_array_and_bad_ids():
         Env("h1_reaching", render_mode="human")
 
 
+@pytest.mark.slow
 def test_videos_are_written(tmp_path):
     pytest.importorskip("imageio")
     from skillblender.render import main
@@ -59,6 +60,7 @@ def test_videos_are_written(tmp_path):
     )
 
 
+@pytest.mark.slow
 def test_sb_eval_writes_a_video(tmp_path):
     import os
     import subprocess
@@ -86,6 +88,7 @@ def test_sb_eval_writes_a_video(tmp_path):
     assert r.returncode == 2 and "--video writes .mp4 or .gif" in r.stderr
 
 
+@pytest.mark.slow
 def test_a_process_can_render_then_train():
     # Importing triton after the EGL context existed used to segfault the process (render.py).
     pytest.importorskip("triton")

@@ -19,7 +19,12 @@ def act_exe():
     return REPO / "target" / "release" / "examples" / "act"
 
 
-@pytest.mark.parametrize("policy", POLICIES, ids=[p.name for p in POLICIES])
+# box_push's torch reference rebuilds its memory and gate blend: tens of seconds.
+@pytest.mark.parametrize(
+    "policy",
+    [pytest.param(p, marks=pytest.mark.slow) if p.name == "box_push" else p for p in POLICIES],
+    ids=[p.name for p in POLICIES],
+)
 def test_rust_matches_torch_on_shipped_policy(policy, act_exe):
     from skillblender.export import load_policy
 

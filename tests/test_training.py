@@ -210,6 +210,7 @@ def test_warm_start_from_export(run_dir, tmp_path):
         )
 
 
+@pytest.mark.slow
 def test_critic_warmup_leaves_the_actor_alone(run_dir, tmp_path):
     out = tmp_path / "warmup"
     sb_train(
@@ -293,6 +294,7 @@ def test_warm_start_copies_the_policy(run_dir):
     np.testing.assert_allclose(after, policy(obs), atol=1e-5)
 
 
+@pytest.mark.slow
 def test_sigterm_saves_and_exports(tmp_path):
     """`kill` of a background run stops it cleanly: checkpoint and exported policy are written."""
     import signal
@@ -334,6 +336,7 @@ def test_sigterm_saves_and_exports(tmp_path):
     assert (out / "checkpoint.pt").is_file() and (out / "policy" / "policy.json").is_file()
 
 
+@pytest.mark.slow
 def test_export_with_onnx(run_dir, tmp_path):
     ort = pytest.importorskip("onnxruntime")
     sb_train(["export", str(run_dir), "--to", str(tmp_path / "o"), "--onnx"])
@@ -363,6 +366,7 @@ def test_logger_choice_is_checked_up_front(tmp_path, monkeypatch, capsys):
     assert not (tmp_path / "w").exists()
 
 
+@pytest.mark.slow
 def test_the_loop_is_rsl_rls_runner(tmp_path, monkeypatch):
     """sb-train drives rsl-rl's `OnPolicyRunner.learn()` (hooked, not re-implemented): it is called
     once per session with the session's iterations; checkpoints land in the run folder only."""

@@ -12,6 +12,8 @@ import torch
 from skillblender.train import main as sb_train
 from test_reliability import FAST, assert_one_line_error, cli
 
+pytestmark = pytest.mark.slow  # each case trains or resumes a run in a subprocess
+
 
 def files(d):
     return {p.relative_to(d): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}

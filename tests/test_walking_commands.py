@@ -32,6 +32,7 @@ def test_sampled_commands_cover_the_widened_range_with_standing():
     assert np.all(np.linalg.norm(g[moving, :2], axis=1) >= 0.2)
 
 
+@pytest.mark.slow
 def test_edge_prob_draws_the_command_box_corners_and_edges():
     ends = {0: (-0.5, 1.5), 1: (-0.5, 0.5), 2: (-1.0, 1.0)}
 
@@ -55,6 +56,7 @@ def test_edge_prob_draws_the_command_box_corners_and_edges():
         sb.make("h1_walking", num_envs=1, edge_prob=1.5)
 
 
+@pytest.mark.slow
 def test_commands_change_every_two_to_four_seconds():
     from skillblender.export import load_policy
     from skillblender.paths import policies_dir

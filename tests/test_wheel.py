@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # builds and installs a wheel: minutes
+
 REPO = Path(__file__).resolve().parents[1]
 
 USE = textwrap.dedent("""
