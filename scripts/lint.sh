@@ -7,5 +7,6 @@ cd "$(dirname "$0")/.."
 source scripts/env.sh
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets -q -- -D warnings
-.venv/bin/python -m ruff check python tests bench
-.venv/bin/python -m ruff format --check python tests bench
+.venv/bin/python -m ruff check python tests bench scripts
+.venv/bin/python -m ruff format --check python tests bench scripts
+.venv/bin/python scripts/checkpoint_manifest.py --check
