@@ -45,6 +45,17 @@ def test_gym_rgb_array_and_bad_ids():
         Env("h1_reaching", render_mode="human")
 
 
+def test_a_png_is_the_first_frame_only(tmp_path, capsys):
+    pytest.importorskip("imageio")
+    from skillblender.render import main
+
+    # It rendered the whole --seconds rollout for one picture.
+    assert main(["h1_walking", "--out", str(tmp_path / "a.png"), "--seconds", "60", "--size", "96", "64"]) == 0
+    assert (tmp_path / "a.png").stat().st_size > 1000
+    out = capsys.readouterr()
+    assert "1 frames" in out.out and "rendering:" not in out.err
+
+
 @pytest.mark.slow
 def test_videos_are_written(tmp_path):
     pytest.importorskip("imageio")
@@ -79,6 +90,8 @@ def test_sb_eval_writes_a_video(tmp_path):
     )
     assert r.returncode == 0, r.stderr
     assert out.stat().st_size > 1000 and not (tmp_path / "box_push.states.json").exists()
+    # The renderer's progress is relayed (it used to be silent for minutes).
+    assert "rendering the video: 100% (" in r.stderr, r.stderr
     r = subprocess.run(
         [str(sb_eval_binary()), "--task", "box_push", "--video", str(tmp_path / "x.avi")],
         capture_output=True,

@@ -79,7 +79,8 @@ class Renderer:
             width=256,
             height=256,
         )
-        mat = spec.add_material(name="grid", texrepeat=[1, 1], texuniform=True, reflectance=0.05)
+        # No reflectance: a reflective floor renders the scene twice (≈ 30 % of a frame on a CPU).
+        mat = spec.add_material(name="grid", texrepeat=[1, 1], texuniform=True)
         mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = tex.name
         spec.add_texture(
             name="sky",
@@ -97,7 +98,7 @@ class Renderer:
             pos=[0, 0, 5],
             dir=[0.3, 0.2, -1],
             diffuse=[0.6, 0.6, 0.6],
-            castshadow=True,
+            castshadow=False,
             type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
         )
         spec.worldbody.add_light(
@@ -135,7 +136,9 @@ class Renderer:
         self.model = spec.compile()
         self.model.vis.global_.offwidth = max(width, 640)
         self.model.vis.global_.offheight = max(height, 480)
-        self.model.vis.quality.shadowsize = 2048
+        # Software rendering on a CPU: no shadows and no multisampling keep a frame near 20 ms (a
+        # shadow map alone is ~35 ms more; with 4× multisampling and a reflective floor, 150–200 ms).
+        self.model.vis.quality.offsamples = 0
         self.data = mujoco.MjData(self.model)
         m = self.model
         self.qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in joint_names])
@@ -181,6 +184,13 @@ def reach_markers(env, goals, i):
     return [(g[0:3], (0.9, 0.2, 0.2, 0.8)), (g[3:6], (0.2, 0.3, 0.9, 0.8))]
 
 
+def report_progress(done: int, total: int) -> None:
+    """`rendering: 40% (250/625 frames)` on stderr at every tenth (sb-eval --video relays it)."""
+    if total and (done == total or done * 10 // total != (done - 1) * 10 // total):
+        end = "\n" if done == total else ""
+        print(f"\rrendering: {100 * done // total}% ({done}/{total} frames)", end=end, file=sys.stderr, flush=True)
+
+
 def write_video(frames, path: Path, fps: float):
     """mp4 (H.264 through imageio-ffmpeg) or gif, by the file's extension."""
     try:
@@ -223,11 +233,13 @@ def rollout_frames(env_name: str, policy, seconds: float, seed: int, width: int,
     state = env.state()
     r = Renderer(env.joint_names, state["objects"], width, height)
     every = max(1, round(1.0 / (fps * env.dt)))
+    steps = round(seconds / env.dt)
     frames = [r.frame(state, 0, reach_markers(env, env.goals(), 0))]
-    for t in range(round(seconds / env.dt)):
+    for t in range(steps):
         obs, _, _, done, _ = env.step(policy(obs).astype(np.float32))
         if (t + 1) % every == 0:
             frames.append(r.frame(env.state(), 0, reach_markers(env, env.goals(), 0)))
+            report_progress(len(frames) - 1, steps // every)
         if done[0]:
             break
     r.close()
@@ -245,12 +257,13 @@ def replay(states: Path, out: Path, size) -> int:
         for f in rec["frames"]:
             st = {k: np.asarray(v, np.float64)[None] for k, v in f.items()}
             frames.append(r.frame(st, 0))
+            report_progress(len(frames), len(rec["frames"]))
         r.close()
         if not frames:
             raise ValueError(f"{states} holds no frames")
         write_video(frames, out, rec["fps"])
     except (ValueError, KeyError, OSError, ImportError) as e:
-        print(f"error: {e}", file=sys.stderr)
+        print(f"render: error: {e}", file=sys.stderr)
         return 2
     print(f"{out}: {len(frames)} frames at {rec['fps']:g} fps")
     return 0
@@ -324,15 +337,17 @@ def main(argv=None) -> int:
         if trained_on != a.env:
             raise PolicyError(f"policy {directory} was trained on {trained_on}, not {a.env}")
         policy = torch_policy(directory)
-        frames, fps = rollout_frames(a.env, policy, a.seconds, a.seed, a.size[0], a.size[1], a.fps, a.command)
-        if a.out.suffix.lower() == ".png":
+        png = a.out.suffix.lower() == ".png"  # the first frame only: no rollout to render
+        seconds = 0.0 if png else a.seconds
+        frames, fps = rollout_frames(a.env, policy, seconds, a.seed, a.size[0], a.size[1], a.fps, a.command)
+        if png:
             import imageio.v3 as iio
 
             iio.imwrite(a.out, frames[0])
         else:
             write_video(frames, a.out, fps)
     except (PolicyError, ValueError, KeyError, OSError, ImportError) as e:
-        print(f"error: {e}", file=sys.stderr)
+        print(f"render: error: {e}", file=sys.stderr)
         return 2
     print(f"{a.out}: {len(frames)} frames at {fps:g} fps")
     return 0

@@ -389,18 +389,36 @@ fn write_video(
     });
     std::fs::write(&states, record.to_string()).map_err(|e| format!("cannot write {}: {e}", states.display()))?;
     let python = std::env::var("SKILLBLENDER_PYTHON").unwrap_or_else(|_| "python3".into());
-    let out = std::process::Command::new(&python)
+    let mut child = std::process::Command::new(&python)
         .args(["-m", "skillblender.render", "--replay"])
         .arg(&states)
         .arg("--out")
         .arg(video)
-        .output()
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
         .map_err(|e| format!("cannot run `{python} -m skillblender.render` for --video: {e}"))?;
-    if !out.status.success() {
+    // The renderer's progress reports (`rendering: 40% (…)`, one per tenth) are relayed as they
+    // come; anything else it says is the error message, if it fails.
+    let mut said = String::new();
+    if let Some(stderr) = child.stderr.take() {
+        for chunk in std::io::BufRead::split(std::io::BufReader::new(stderr), b'\r') {
+            let chunk = String::from_utf8_lossy(&chunk.unwrap_or_default()).into_owned();
+            for line in chunk.split('\n').map(str::trim).filter(|l| !l.is_empty()) {
+                match line.strip_prefix("rendering: ") {
+                    Some(progress) => eprint!("\rsb-eval: rendering the video: {progress}"),
+                    None => said += &format!("{} ", line.trim_start_matches("render: error: ")),
+                }
+            }
+        }
+        eprintln!();
+    }
+    let status = child.wait().map_err(|e| format!("--video: the renderer did not finish: {e}"))?;
+    if !status.success() {
         return Err(format!(
             "--video: `{python} -m skillblender.render` failed (the states are kept in {}): {}",
             states.display(),
-            String::from_utf8_lossy(&out.stderr).trim()
+            said.trim()
         ));
     }
     let _ = std::fs::remove_file(&states);
