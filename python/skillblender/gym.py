@@ -35,7 +35,10 @@ from gymnasium.vector.utils import batch_space
 
 from .env import make
 
-# Observations and actions are clipped to ±18 by the env (the official obs and action clip).
+# Observations and actions are clipped to ±18 by the env (the official obs and action clip). The
+# action is a joint-target offset (× 0.25 rad) under the official PD gains: zero actions hold the
+# default pose, which those gains cannot carry (the robot falls within about 2 s), and
+# `action_space.sample()` (uniform in ±18) falls within a few steps. Neither is a broken simulator.
 CLIP = 18.0
 
 
