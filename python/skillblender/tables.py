@@ -63,6 +63,9 @@ PAPER = {
     },
 }
 OFFICIAL_SAMPLES = {"far_reach": 3.7e9, "box_push": 7.4e9}
+# The paper's Table 1 proxies where it gives them: avg(|roll|, |pitch|) (rad), root height (m),
+# mean |τ| (N·m), energy.
+PAPER_PROXIES = {"far_reach": {"SkillBlender-RL": (0.061, 0.915, 17.4, 43.1), "PPO": (0.241, 0.823, 28.7, 62.2)}}
 PROXIES = ("base_roll", "base_pitch", "root_height", "dof_torque", "dof_energy")
 
 
@@ -204,6 +207,14 @@ def markdown(results: dict, seeds: list[int], rollouts: int, figures: dict) -> s
                 if r["table"] == table or r["row"] == "SkillBlender-RL" or (table == 1 and r["table"] == 0)
             ]
             lines += [f"### {title}", "", *table_lines(task, chosen), ""]
+            if table == 1 and task in PAPER_PROXIES:
+                said = "; ".join(f"{row} {' / '.join(map(str, v))}" for row, v in PAPER_PROXIES[task].items())
+                lines += [
+                    *textwrap.wrap(
+                        f"The paper's proxies (avg of |roll| and |pitch| / height / |τ| / energy): {said}.", 110
+                    ),
+                    "",
+                ]
         untouched = next(
             (
                 r["metrics"]["accuracy_untouched"]
