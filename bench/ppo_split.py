@@ -27,15 +27,16 @@ def run(skill="h1_walking", iterations=5, threads=2, overrides=()):
     split further into the skills' blend (Rust, `rsl.BlendingEnv.blended`) and the simulation.
     `overrides`: `--set`-style KEY=VALUE strings applied to the config."""
     import torch
+    from skillblender.build import build
     from skillblender.configs import train_config
-    from skillblender.train import _build, _set_config
+    from skillblender.settings import set_config
 
     torch.set_num_threads(threads)
     cfg = train_config(skill)
     cfg["eval"]["interval"] = 0
     for kv in overrides:
-        _set_config(cfg, kv)
-    env, rsl_env, runner = _build(skill, cfg, 0, threads)
+        set_config(cfg, kv)
+    env, rsl_env, runner = build(skill, cfg, 0, threads)
     blend_s = [0.0]
     if hasattr(rsl_env, "blended"):
         inner = rsl_env.blended

@@ -25,12 +25,12 @@ SETUPS = [("1 process, 2 sim threads", 0, 2), ("Ray, 1 worker × 2 threads", 1, 
 
 def run(skill: str, workers: int, threads: int, iterations: int) -> dict:
     import torch
+    from skillblender.build import build
     from skillblender.configs import train_config
-    from skillblender.train import _build
 
     torch.set_num_threads(2)
     cfg = train_config(skill)
-    _, rsl_env, runner = _build(skill, cfg, 0, threads, workers=workers)
+    _, rsl_env, runner = build(skill, cfg, 0, threads, workers=workers)
     times = []
     log = runner.logger.log
 

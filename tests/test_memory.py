@@ -260,8 +260,8 @@ def test_ppos_actor_over_a_blender_with_memory_and_a_gate_acts_as_its_export(tmp
     sb-eval's Rust blender gives: its skills read the task observation's tails, not the memory
     after it (they read the memory, and the robot fell within 12 steps, before this was fixed)."""
     import torch
+    from skillblender.build import build, warm_start
     from skillblender.configs import train_config
-    from skillblender.train import _build, warm_start
 
     gated = tmp_path / "gated"
     assert (
@@ -298,7 +298,7 @@ def test_ppos_actor_over_a_blender_with_memory_and_a_gate_acts_as_its_export(tmp
     cfg["actor"].update(
         hidden_dims=[32, 32], gate=dict(json.loads((gated / "policy" / "policy.json").read_text())["blend"]["gate"])
     )
-    env, rsl_env, runner = _build("box_push", cfg, 0, 1, gated / "policy" / "skills", run_dir=tmp_path / "run")
+    env, rsl_env, runner = build("box_push", cfg, 0, 1, gated / "policy" / "skills", run_dir=tmp_path / "run")
     warm_start(runner.alg.actor, gated / "policy", env)
     rust = _native.BlendedPolicy(str(gated / "policy"))
     obs = rsl_env.get_observations()

@@ -67,9 +67,10 @@ def test_two_workers_batch_is_their_distinct_worlds_side_by_side():
 
 
 def _actor_state(cfg, ray_env):
-    from skillblender.train import _new_runner, _runner_class
+    from skillblender.build import runner_class
+    from skillblender.training_env import new_runner
 
-    return _new_runner(_runner_class(), ray_env, cfg).alg.actor.state_dict()
+    return new_runner(runner_class(), ray_env, cfg).alg.actor.state_dict()
 
 
 def test_two_workers_checkpoint_resume_and_export(tmp_path):

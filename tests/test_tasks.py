@@ -345,7 +345,7 @@ def test_an_unknown_variant_is_one_line(tmp_path, capsys):
 
 
 def test_a_learning_curve_where_every_rollout_fell_is_written_and_drawn(tmp_path):
-    from skillblender.train import EVAL_COLUMNS, curve_line, plot_eval_curve
+    from skillblender.curves import EVAL_COLUMNS, curve_line, plot_eval_curve
 
     row = {
         "iteration": 49,

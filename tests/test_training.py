@@ -274,9 +274,9 @@ def test_set_refuses_unknown_keys(tmp_path):
 
 def test_warm_start_copies_the_policy(run_dir):
     from rsl_rl.runners import OnPolicyRunner
+    from skillblender.build import warm_start
     from skillblender.configs import train_config
     from skillblender.rsl import RslRlEnv
-    from skillblender.train import warm_start
 
     cfg = train_config("h1_reaching")
     cfg["num_envs"] = 2

@@ -53,7 +53,7 @@ BASE = {
         "schedule": "adaptive",
         "desired_kl": 0.01,
     },
-    # The learning curve (train.LearningCurve): sb-eval's accuracy on evaluation seed 1 (a
+    # The learning curve (curves.LearningCurve): sb-eval's accuracy on evaluation seed 1 (a
     # selection seed: report on others) every `interval` iterations; interval 0 turns it off.
     "eval": {"interval": 100, "rollouts": 16, "seed": 1},
 }
@@ -99,7 +99,7 @@ BLENDER = {
         "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 0.3, "std_type": "scalar"},
         "hold": 5,
         # Jump start: the network starts out carrying the task goal values that the task's spec
-        # names (`goal_passthrough`) into that skill's subgoal (train.jump_start).
+        # names (`goal_passthrough`) into that skill's subgoal (build.jump_start).
         "goal_passthrough": False,
     },
     "algorithm": {"gamma": 0.97, "lam": 0.95},

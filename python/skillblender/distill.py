@@ -34,6 +34,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .build import build
+from .errors import CliError
+
 
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
@@ -231,7 +234,6 @@ def main(argv=None) -> int:
     from .configs import TASKS, joint_noise, train_config
     from .export import export_actor
     from .paths import policies_dir
-    from .train import CliError, _build
 
     a = _parser().parse_args(argv)
     if not a.subgoal_weight > 0:
@@ -314,7 +316,7 @@ def main(argv=None) -> int:
         torch.set_num_threads(a.torch_threads)
     out.mkdir(parents=True, exist_ok=True)
     try:
-        env, _, runner = _build(a.task, cfg, a.seed, a.threads, skills_dir, run_dir=out)
+        env, _, runner = build(a.task, cfg, a.seed, a.threads, skills_dir, run_dir=out)
     except CliError as e:
         raise SystemExit(f"distill: {e}") from None
     od = getattr(env, "task_obs_dim", env.num_obs)  # the task observation; any memory block after it

@@ -136,7 +136,7 @@ class VecEnv:
         """RGB pictures of envs `env_ids` (default: all) as (len, height, width, 3) uint8, gymnasium's
         `rgb_array`: the current state replayed in MuJoCo's offscreen renderer (needs the `render`
         extra; see `skillblender.render`). Reaching's wrist targets are drawn as spheres."""
-        from .render import Renderer, reach_markers
+        from .renderer import Renderer, reach_markers
 
         ids = range(self.num_envs) if env_ids is None else [int(i) for i in np.atleast_1d(env_ids)]
         if any(not 0 <= i < self.num_envs for i in ids):

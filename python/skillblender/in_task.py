@@ -38,6 +38,7 @@ from . import _native
 from .hierarchical import frozen_skills
 from .mirror import MirroredEpisodes, script_labels
 from .rsl import RslRlEnv
+from .run_folder import copy_policy
 
 # The mirror each task's script runs (crates/sb-blend/src/scripted.rs), for the env it drives.
 SCRIPT_MIRROR = {"box_push": "left_pushes"}
@@ -79,8 +80,6 @@ def check_driver(task: str, policy_dir: str | Path, script_skills: list[str]) ->
 
 def copy_driver(src: Path, dst: Path) -> None:
     """Copies an exported blender and the skills it carries (what `_native.BlendedPolicy` loads)."""
-    from .train import copy_policy
-
     copy_policy(src, dst)
     for s in json.loads((src / "policy.json").read_text())["blend"]["skills"]:
         copy_policy(src / s["dir"], dst / s["dir"])

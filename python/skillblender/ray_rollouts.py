@@ -27,6 +27,8 @@ import torch
 from rsl_rl.env import VecEnv as RslVecEnv
 from tensordict import TensorDict
 
+from . import training_env
+
 SEED_STRIDE = 1000  # worker k's seed: the run's + SEED_STRIDE·k
 
 
@@ -67,8 +69,6 @@ class RolloutWorker:
     def __init__(self, name: str, cfg: dict, num_envs: int, seed: int, threads: int, skill_files: dict):
         from rsl_rl.runners import OnPolicyRunner
 
-        from .train import _make_env, _new_runner, _rsl_env
-
         torch.set_num_threads(1)
         torch.manual_seed(seed)
         cfg = copy.deepcopy(cfg)
@@ -85,9 +85,9 @@ class RolloutWorker:
                     (root / skill / fname).write_bytes(data)
                 paths.append(str(root / skill))
             cfg["actor"]["skills"] = paths
-        self.env = _make_env(name, cfg, seed, threads, num_envs)
-        self.rsl_env = _rsl_env(name, self.env, cfg)
-        self.actor = _new_runner(OnPolicyRunner, self.rsl_env, cfg).alg.actor
+        self.env = training_env.make_env(name, cfg, seed, threads, num_envs)
+        self.rsl_env = training_env.rsl_env(name, self.env, cfg)
+        self.actor = training_env.new_runner(OnPolicyRunner, self.rsl_env, cfg).alg.actor
         self.actor.train()  # as the learner's alg.train_mode()
         self.check_nan = cfg.get("check_for_nan", True)
         self.obs = self.rsl_env.get_observations()
