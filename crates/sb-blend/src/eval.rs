@@ -324,6 +324,14 @@ pub struct StepView<'a> {
     pub blend: Option<BlendView<'a>>,
 }
 
+impl<'a> StepView<'a> {
+    /// Rollout `i` at t = 0: the state after the reset, before the first action.
+    fn at_reset(i: usize, world: &'a sb_sim::World, terms: &'a [f32], reward_names: &'a [&'static str]) -> Self {
+        let (step, time, active, reward, task_error, blend) = (0, 0.0, true, 0.0, None, None);
+        Self { rollout: i, world, step, time, active, reward, terms, reward_names, task_error, blend }
+    }
+}
+
 /// One step of a blended policy in one rollout.
 pub struct BlendView<'a> {
     pub skills: &'a [String],
@@ -336,6 +344,33 @@ pub struct BlendView<'a> {
 
 /// Per-step hook for loggers; an error stops the evaluation.
 pub type Observer<'a> = dyn FnMut(&StepView) -> Result<(), String> + 'a;
+
+/// A blended controller's per-rollout weights and subgoals of the current step, for loggers.
+struct Traces {
+    weights: Vec<f32>,
+    subgoals: Vec<f32>,
+    goal_dims: Vec<usize>,
+}
+
+impl Traces {
+    fn new(controller: &Controller, n: usize) -> Self {
+        let (k, ng) = controller.blend().map_or((0, 0), |(b, _)| (b.skills.len(), b.subgoal_dim()));
+        let goal_dims = controller.blend().map_or(vec![], |(b, _)| b.skills.iter().map(|s| s.goal_dim).collect());
+        Self { weights: vec![0.0; n * k * NUM_JOINTS], subgoals: vec![0.0; n * ng], goal_dims }
+    }
+
+    /// Rollout `i`'s share, if the controller blends.
+    fn view<'a>(&'a self, controller: &'a Controller, i: usize) -> Option<BlendView<'a>> {
+        let (b, names) = controller.blend()?;
+        let (w, g) = (b.skills.len() * NUM_JOINTS, b.subgoal_dim());
+        Some(BlendView {
+            skills: names,
+            goal_dims: &self.goal_dims,
+            weights: &self.weights[i * w..(i + 1) * w],
+            subgoals: &self.subgoals[i * g..(i + 1) * g],
+        })
+    }
+}
 
 /// Episode length and goal period of the evaluation protocol (docs/reference.md §5.1), from the env's spec.
 fn protocol(kind: EnvKind, cfg: &mut EnvConfig) {
@@ -371,6 +406,248 @@ struct Rollout {
     cycle: CycleMean,
 }
 
+impl Rollout {
+    /// Adds one step's |roll|, |pitch|, root height, mean |q̇| and mean |τ| to the proxy sums.
+    fn add_proxies(&mut self, w: &sb_sim::World) {
+        let (base, j) = (w.base(), w.joints());
+        self.sums[0] += base.rpy[0].abs() as f64;
+        self.sums[1] += base.rpy[1].abs() as f64;
+        self.sums[2] += base.position.z as f64;
+        self.sums[3] += j.qd.iter().map(|v| v.abs() as f64).sum::<f64>() / NUM_JOINTS as f64;
+        self.sums[4] += j.tau.iter().map(|v| v.abs() as f64).sum::<f64>() / NUM_JOINTS as f64;
+        self.steps += 1;
+    }
+
+    /// One step of env `e` (goal `g`) under `metric`: its task error, and the accuracy sample
+    /// where the protocol takes one (`settled`: past the first second).
+    fn record(&mut self, e: &sb_sim::envs::Env, metric: &Metric, g: &[f32], settled: bool) -> Result<f64, SimError> {
+        let w = e.world();
+        Ok(match metric {
+            Metric::ForwardSpeed { .. } => {
+                let err = (w.base().linvel_body.x - g[0]).abs() as f64;
+                if settled {
+                    self.acc.push(err);
+                }
+                err
+            }
+            Metric::AtEnd { error, .. } => {
+                // After this step; the last one before the episode ends is the sample.
+                self.last_error = error(w, g)?;
+                if self.first_error.is_nan() {
+                    self.first_error = self.last_error;
+                }
+                self.last_error
+            }
+            Metric::AtGoalSwitches { error, .. } => {
+                // Read when the goal is replaced: against the previous target (docs/reference.md §5.2).
+                let err = error(w, g)?;
+                if e.goal_age() == 0 {
+                    self.acc.push(err);
+                    if e.kind() == EnvKind::Skill(Skill::Reaching) {
+                        self.regions.extend(reach_regions(e, w, g)?);
+                    }
+                }
+                err
+            }
+        })
+    }
+
+    /// Its episode ended this step: timed out, or ended by `termination` (a fall).
+    fn end(&mut self, timed_out: bool, termination: Option<&Termination>, metric: &Metric) {
+        self.fell = !timed_out;
+        if self.fell {
+            self.termination = termination.cloned();
+        }
+        if matches!(metric, Metric::AtEnd { .. }) && self.last_error.is_finite() {
+            self.acc.push(self.last_error);
+        }
+    }
+
+    fn new(dt: f32) -> Self {
+        Self {
+            sums: [0.0; 5],
+            steps: 0,
+            acc: vec![],
+            regions: vec![],
+            fell: false,
+            termination: None,
+            last_error: f64::NAN,
+            first_error: f64::NAN,
+            stand_from: None,
+            position: ([0.0; 2], 0),
+            cycle: CycleMean::new(dt),
+        }
+    }
+}
+
+/// The command-grid protocol (walking): each rollout's current grid command, when it switches
+/// next and how long it has held it, and the errors summed per grid command.
+struct GridRun {
+    grid: Vec<[f32; 3]>,
+    rng: Rng,
+    dt: f32,
+    settle: usize,
+    cell: Vec<usize>,
+    switch_at: Vec<usize>,
+    since: Vec<usize>,
+    /// Per grid command: summed |errors| (vx, vy, ωz) and planar speed; summed measured (vx, vy,
+    /// ωz); samples; the summed |errors| of the gait-cycle means and their count; falls.
+    sums: Vec<[f64; 4]>,
+    velocity: Vec<[f64; 3]>,
+    count: Vec<usize>,
+    cycle_sums: Vec<[f64; 3]>,
+    cycle_count: Vec<usize>,
+    falls: Vec<usize>,
+}
+
+impl GridRun {
+    /// The schedule for `env`'s rollouts, their first commands set: rollout 0 starts standing
+    /// (so the drift is always measured), the others spread over the grid.
+    fn start(seed: u64, env: &mut VecEnv, dt: f32) -> Result<Self, SimError> {
+        let n = env.num_envs();
+        let grid = grid_commands();
+        let m = grid.len();
+        let mut run = Self {
+            rng: Rng::new(seed, u64::MAX),
+            dt,
+            settle: (GRID_SETTLE_S / dt).round() as usize,
+            cell: vec![0; n],
+            switch_at: vec![0; n],
+            since: vec![0; n],
+            sums: vec![[0.0; 4]; m],
+            velocity: vec![[0.0; 3]; m],
+            count: vec![0; m],
+            cycle_sums: vec![[0.0; 3]; m],
+            cycle_count: vec![0; m],
+            falls: vec![0; m],
+            grid,
+        };
+        let zero = run.zero();
+        let mut goals = vec![0.0; n * 3];
+        for i in 0..n {
+            run.cell[i] = (zero + i) % m;
+            run.switch_at[i] = run.hold_steps();
+            goals[3 * i..3 * i + 3].copy_from_slice(&run.grid[run.cell[i]]);
+        }
+        env.set_goals(&goals)?;
+        Ok(run)
+    }
+
+    fn zero(&self) -> usize {
+        self.grid.iter().position(|c| *c == [0.0; 3]).expect("the grid holds the zero command")
+    }
+
+    fn hold_steps(&mut self) -> usize {
+        (self.rng.uniform(GRID_HOLD_S.0, GRID_HOLD_S.1) / self.dt).round() as usize
+    }
+
+    /// Moves the rollouts due a switch at step `t` to another command, drawn at random.
+    fn switch(
+        &mut self,
+        t: usize,
+        rollouts: &mut [Rollout],
+        drift: &mut [f64; 2],
+        env: &mut VecEnv,
+    ) -> Result<(), SimError> {
+        if t == 0 || !self.switch_at.contains(&t) {
+            return Ok(());
+        }
+        let mut goals = env.goals();
+        let m = self.grid.len();
+        for (i, r) in rollouts.iter_mut().enumerate() {
+            if self.switch_at[i] != t {
+                continue;
+            }
+            end_stand(r, drift);
+            r.cycle.clear();
+            let next = (self.cell[i] + 1 + (self.rng.unit() * (m - 1) as f32) as usize) % m;
+            self.cell[i] = next.min(m - 1);
+            self.switch_at[i] = t + self.hold_steps();
+            self.since[i] = 0;
+            goals[3 * i..3 * i + 3].copy_from_slice(&self.grid[self.cell[i]]);
+        }
+        env.set_goals(&goals)
+    }
+
+    /// Rollout `i`'s step `t` under command `g`: its |vx − cmd| (the accuracy sample), summed
+    /// into its command's errors once the command has settled.
+    fn sample(&mut self, i: usize, t: usize, r: &mut Rollout, base: &sb_sim::state::BaseState, g: &[f32]) -> f64 {
+        self.since[i] += 1;
+        let v = base.linvel_body;
+        let e = [(v.x - g[0]).abs(), (v.y - g[1]).abs(), (base.angvel_body.z - g[2]).abs()];
+        if self.since[i] > self.settle && t >= self.settle {
+            let c = self.cell[i];
+            r.position = ([base.position.x, base.position.y], t);
+            if self.grid[c] == [0.0; 3] && r.stand_from.is_none() {
+                r.stand_from = Some(r.position);
+            }
+            for a in 0..3 {
+                self.sums[c][a] += e[a] as f64;
+            }
+            self.sums[c][3] += (v.x * v.x + v.y * v.y).sqrt() as f64;
+            for (sum, m) in self.velocity[c].iter_mut().zip([v.x, v.y, base.angvel_body.z]) {
+                *sum += m as f64;
+            }
+            self.count[c] += 1;
+            r.acc.push(e[0] as f64);
+            r.cycle.push([v.x, v.y, base.angvel_body.z]);
+            if r.cycle.is_full() {
+                for (a, mean) in r.cycle.mean().into_iter().enumerate() {
+                    self.cycle_sums[c][a] += (mean - g[a]).abs() as f64;
+                }
+                self.cycle_count[c] += 1;
+            }
+        }
+        e[0] as f64
+    }
+
+    /// Rollout `i` ended (fell or timed out).
+    fn ended(&mut self, i: usize, r: &mut Rollout, drift: &mut [f64; 2]) {
+        self.falls[self.cell[i]] += usize::from(r.fell);
+        end_stand(r, drift);
+    }
+
+    fn metrics(&self, drift: [f64; 2]) -> CommandGridMetrics {
+        let per = |x: f64, k: usize| if k > 0 { x / k as f64 } else { f64::NAN };
+        let cells = (0..self.grid.len())
+            .map(|c| {
+                let (s, k, cs, kc) = (self.sums[c], self.count[c], self.cycle_sums[c], self.cycle_count[c]);
+                CommandCell {
+                    command: self.grid[c],
+                    vx_error: per(s[0], k),
+                    vy_error: per(s[1], k),
+                    yaw_rate_error: per(s[2], k),
+                    vx_error_cycle_mean: per(cs[0], kc),
+                    vy_error_cycle_mean: per(cs[1], kc),
+                    yaw_rate_error_cycle_mean: per(cs[2], kc),
+                    velocity_mean: self.velocity[c].map(|x| per(x, k)),
+                    samples: k,
+                    falls: self.falls[c],
+                }
+            })
+            .collect();
+        let total: usize = self.count.iter().sum();
+        let component = |a: usize| self.sums.iter().map(|s| s[a]).sum::<f64>() / total.max(1) as f64;
+        let cycles: usize = self.cycle_count.iter().sum();
+        let cycle_component = |a: usize| per(self.cycle_sums.iter().map(|s| s[a]).sum::<f64>(), cycles);
+        let zero = self.zero();
+        CommandGridMetrics {
+            vx_error: component(0),
+            vy_error: component(1),
+            yaw_rate_error: component(2),
+            vx_error_cycle_mean: cycle_component(0),
+            vy_error_cycle_mean: cycle_component(1),
+            yaw_rate_error_cycle_mean: cycle_component(2),
+            cycle_s: GRID_CYCLE_S,
+            zero_command_drift: if drift[1] > 0.0 { drift[0] / (drift[1] * self.dt as f64) } else { f64::NAN },
+            zero_command_speed: per(self.sums[zero][3], self.count[zero]),
+            hold_s: GRID_HOLD_S,
+            settle_s: GRID_SETTLE_S,
+            cells,
+        }
+    }
+}
+
 /// Adds the planar displacement and steps of a zero-command hold that is ending to `drift`.
 fn end_stand(r: &mut Rollout, drift: &mut [f64; 2]) {
     if let Some((p, t0)) = r.stand_from.take() {
@@ -380,13 +657,8 @@ fn end_stand(r: &mut Rollout, drift: &mut [f64; 2]) {
     }
 }
 
-pub fn evaluate(
-    model: &RobotModel,
-    controller: &Controller,
-    spec: &EvalSpec,
-    progress: &mut dyn FnMut(usize, usize),
-    observer: &mut Observer,
-) -> Result<Metrics, SimError> {
+/// The env of the evaluation protocol, `spec.rollouts` worlds, checked against the controller.
+fn eval_env(model: &RobotModel, controller: &Controller, spec: &EvalSpec) -> Result<(EnvConfig, VecEnv), SimError> {
     let kind = spec.env;
     let mut cfg = EnvConfig::evaluation();
     protocol(kind, &mut cfg);
@@ -400,7 +672,7 @@ pub fn evaluate(
     if spec.command_grid && kind != EnvKind::Skill(Skill::Walking) {
         return Err(SimError::Evaluation("the command grid applies to h1_walking only".into()));
     }
-    let mut env = VecEnv::new(model, kind, &cfg, n, spec.seed, spec.threads)?;
+    let env = VecEnv::new(model, kind, &cfg, n, spec.seed, spec.threads)?;
     if controller.obs_dim() != env.num_obs() || controller.action_dim() != NUM_JOINTS {
         return Err(SimError::Evaluation(format!(
             "policy `{}` takes {} observations and gives {} actions; {} has {} and {}",
@@ -412,112 +684,59 @@ pub fn evaluate(
             NUM_JOINTS
         )));
     }
+    Ok((cfg, env))
+}
+
+pub fn evaluate(
+    model: &RobotModel,
+    controller: &Controller,
+    spec: &EvalSpec,
+    progress: &mut dyn FnMut(usize, usize),
+    observer: &mut Observer,
+) -> Result<Metrics, SimError> {
+    let kind = spec.env;
+    let n = spec.rollouts;
+    let (cfg, mut env) = eval_env(model, controller, spec)?;
     let nt = kind.rewards().len();
     let metric = &kind.spec().eval.metric;
     let mut bufs = OwnedBuffers::for_env(&env);
     let mut actions = vec![0.0; n * NUM_JOINTS];
-    let (k, ng) = controller.blend().map_or((0, 0), |(b, _)| (b.skills.len(), b.subgoal_dim()));
-    let (mut weights, mut subgoals) = (vec![0.0; n * k * NUM_JOINTS], vec![0.0; n * ng]);
-    let goal_dims: Vec<usize> =
-        controller.blend().map_or(vec![], |(b, _)| b.skills.iter().map(|s| s.goal_dim).collect());
+    let mut trace = Traces::new(controller, n);
     let steps = env.max_episode_steps() as usize;
     let c = kind.goal_dim();
     let one_second = (1.0 / cfg.sim.policy_dt()).round() as usize;
     let names = env.reward_names();
     let mut active = vec![true; n];
-    let mut rollouts = vec![
-        Rollout {
-            sums: [0.0; 5],
-            steps: 0,
-            acc: vec![],
-            regions: vec![],
-            fell: false,
-            termination: None,
-            last_error: f64::NAN,
-            first_error: f64::NAN,
-            stand_from: None,
-            position: ([0.0; 2], 0),
-            cycle: CycleMean::new(cfg.sim.policy_dt()),
-        };
-        n
-    ];
-    let start = std::time::Instant::now();
-    // Command grid: each rollout's current command, when it switches next, and when it switched.
-    let grid = grid_commands();
-    let mut schedule_rng = Rng::new(spec.seed, u64::MAX);
     let dt = cfg.sim.policy_dt();
-    let hold_steps = |rng: &mut Rng| (rng.uniform(GRID_HOLD_S.0, GRID_HOLD_S.1) / dt).round() as usize;
-    let settle = (GRID_SETTLE_S / dt).round() as usize;
-    let mut cell = vec![0usize; n];
-    let mut switch_at = vec![0usize; n];
-    let mut since = vec![0usize; n];
-    // Per grid command: summed |errors| (vx, vy, ωz), planar speed, samples; the same of the
-    // gait-cycle means (without speed); summed measured (vx, vy, ωz).
-    let mut cell_sums = vec![[0.0f64; 4]; grid.len()];
-    let mut cell_velocity = vec![[0.0f64; 3]; grid.len()];
-    let mut cell_count = vec![0usize; grid.len()];
-    let mut cycle_sums = vec![[0.0f64; 3]; grid.len()];
-    let mut cycle_count = vec![0usize; grid.len()];
-    let mut cell_falls = vec![0usize; grid.len()];
+    let mut rollouts = vec![Rollout::new(dt); n];
+    let start = std::time::Instant::now();
+    let mut grid = if spec.command_grid { Some(GridRun::start(spec.seed, &mut env, dt)?) } else { None };
     // Zero-command holds: summed planar displacement (m) and steps.
     let mut drift = [0.0f64; 2];
-    if spec.command_grid {
-        let mut goals = vec![0.0; n * 3];
-        // Rollout 0 starts standing (so the drift is always measured), the others spread over
-        // the grid.
-        let zero = grid.iter().position(|c| *c == [0.0; 3]).expect("the grid holds the zero command");
-        for i in 0..n {
-            cell[i] = (zero + i) % grid.len();
-            switch_at[i] = hold_steps(&mut schedule_rng);
-            goals[3 * i..3 * i + 3].copy_from_slice(&grid[cell[i]]);
-        }
-        env.set_goals(&goals)?;
-    }
     env.reset(&mut bufs.view())?;
     // The log starts at t = 0: the state after the reset, before the first action.
     let observed = spec.observed.min(n);
     // Task error of each observed rollout in the current step (reused: no allocation per step).
     let mut step_errors: Vec<Option<f64>> = vec![None; observed];
     for i in 0..observed {
-        observer(&StepView {
-            rollout: i,
-            world: env.envs()[i].world(),
-            step: 0,
-            time: 0.0,
-            active: true,
-            reward: 0.0,
-            terms: &bufs.terms[i * nt..(i + 1) * nt],
-            reward_names: &names,
-            task_error: None,
-            blend: None,
-        })
-        .map_err(SimError::Evaluation)?;
+        observer(&StepView::at_reset(i, env.envs()[i].world(), &bufs.terms[i * nt..(i + 1) * nt], &names))
+            .map_err(SimError::Evaluation)?;
     }
-    let stopped = || spec.stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed) != 0);
     let mut steps_done = 0;
     for t in 0..steps {
-        if stopped() {
+        if spec.stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed) != 0) {
             break;
         }
-        if spec.command_grid && t > 0 && (0..n).any(|i| switch_at[i] == t) {
-            let mut goals = env.goals();
-            for i in 0..n {
-                if switch_at[i] != t {
-                    continue;
-                }
-                end_stand(&mut rollouts[i], &mut drift);
-                rollouts[i].cycle.clear();
-                // Another command than the current one.
-                let next = (cell[i] + 1 + (schedule_rng.unit() * (grid.len() - 1) as f32) as usize) % grid.len();
-                cell[i] = next.min(grid.len() - 1);
-                switch_at[i] = t + hold_steps(&mut schedule_rng);
-                since[i] = 0;
-                goals[3 * i..3 * i + 3].copy_from_slice(&grid[cell[i]]);
-            }
-            env.set_goals(&goals)?;
+        if let Some(grid) = grid.as_mut() {
+            grid.switch(t, &mut rollouts, &mut drift, &mut env)?;
         }
         let goals = env.goals();
-        controller.act(&bufs.obs, n, &mut actions, BlendTrace { weights: &mut weights, subgoals: &mut subgoals });
+        controller.act(
+            &bufs.obs,
+            n,
+            &mut actions,
+            BlendTrace { weights: &mut trace.weights, subgoals: &mut trace.subgoals },
+        );
         env.step(&actions, &mut bufs.view())?;
         steps_done = t + 1;
         step_errors.fill(None);
@@ -527,89 +746,20 @@ pub fn evaluate(
             }
             if bufs.dones[i] > 0.0 {
                 active[i] = false;
-                r.fell = bufs.time_outs[i] == 0.0;
-                if r.fell {
-                    r.termination = env.envs()[i].last_termination().cloned();
-                }
-                if spec.command_grid {
-                    cell_falls[cell[i]] += usize::from(r.fell);
-                    end_stand(r, &mut drift);
-                }
-                if matches!(metric, Metric::AtEnd { .. }) && r.last_error.is_finite() {
-                    r.acc.push(r.last_error);
+                r.end(bufs.time_outs[i] > 0.0, env.envs()[i].last_termination(), metric);
+                if let Some(grid) = grid.as_mut() {
+                    grid.ended(i, r, &mut drift);
                 }
                 continue;
             }
             let e = &env.envs()[i];
-            let w = e.world();
-            let base = w.base();
-            let j = w.joints();
-            r.sums[0] += base.rpy[0].abs() as f64;
-            r.sums[1] += base.rpy[1].abs() as f64;
-            r.sums[2] += base.position.z as f64;
-            r.sums[3] += j.qd.iter().map(|v| v.abs() as f64).sum::<f64>() / NUM_JOINTS as f64;
-            r.sums[4] += j.tau.iter().map(|v| v.abs() as f64).sum::<f64>() / NUM_JOINTS as f64;
-            r.steps += 1;
             let g = &goals[i * c..(i + 1) * c];
-            since[i] += 1;
-            let err = match metric {
+            let err = match grid.as_mut() {
                 // The grid is a walking protocol (checked above).
-                _ if spec.command_grid => {
-                    let v = base.linvel_body;
-                    let e = [(v.x - g[0]).abs(), (v.y - g[1]).abs(), (base.angvel_body.z - g[2]).abs()];
-                    if since[i] > settle && t >= settle {
-                        r.position = ([base.position.x, base.position.y], t);
-                        if grid[cell[i]] == [0.0; 3] && r.stand_from.is_none() {
-                            r.stand_from = Some(r.position);
-                        }
-                        let s = &mut cell_sums[cell[i]];
-                        for a in 0..3 {
-                            s[a] += e[a] as f64;
-                        }
-                        s[3] += (v.x * v.x + v.y * v.y).sqrt() as f64;
-                        for (sum, m) in cell_velocity[cell[i]].iter_mut().zip([v.x, v.y, base.angvel_body.z]) {
-                            *sum += m as f64;
-                        }
-                        cell_count[cell[i]] += 1;
-                        r.acc.push(e[0] as f64);
-                        r.cycle.push([v.x, v.y, base.angvel_body.z]);
-                        if r.cycle.is_full() {
-                            let s = &mut cycle_sums[cell[i]];
-                            for (a, mean) in r.cycle.mean().into_iter().enumerate() {
-                                s[a] += (mean - g[a]).abs() as f64;
-                            }
-                            cycle_count[cell[i]] += 1;
-                        }
-                    }
-                    Some(e[0] as f64)
-                }
-                Metric::ForwardSpeed { .. } => {
-                    let err = (base.linvel_body.x - g[0]).abs() as f64;
-                    if t >= one_second {
-                        r.acc.push(err);
-                    }
-                    Some(err)
-                }
-                Metric::AtEnd { error, .. } => {
-                    // After this step; the last one before the episode ends is the sample.
-                    r.last_error = error(w, g)?;
-                    if r.first_error.is_nan() {
-                        r.first_error = r.last_error;
-                    }
-                    Some(r.last_error)
-                }
-                Metric::AtGoalSwitches { error, .. } => {
-                    // Read when the goal is replaced: against the previous target (docs/reference.md §5.2).
-                    let err = error(w, g)?;
-                    if e.goal_age() == 0 {
-                        r.acc.push(err);
-                        if kind == EnvKind::Skill(Skill::Reaching) {
-                            r.regions.extend(reach_regions(e, w, g)?);
-                        }
-                    }
-                    Some(err)
-                }
+                Some(grid) => Some(grid.sample(i, t, r, &e.world().base(), g)),
+                None => Some(r.record(e, metric, g, t >= one_second)?),
             };
+            r.add_proxies(e.world());
             if i < observed {
                 step_errors[i] = err;
             }
@@ -625,97 +775,47 @@ pub fn evaluate(
                 terms: &bufs.terms[i * nt..(i + 1) * nt],
                 reward_names: &names,
                 task_error,
-                blend: controller.blend().map(|(_, names)| BlendView {
-                    skills: names,
-                    goal_dims: &goal_dims,
-                    weights: &weights[i * k * NUM_JOINTS..(i + 1) * k * NUM_JOINTS],
-                    subgoals: &subgoals[i * ng..(i + 1) * ng],
-                }),
+                blend: trace.view(controller, i),
             };
             observer(&view).map_err(SimError::Evaluation)?;
         }
         progress(t + 1, steps);
     }
     let partial = steps_done < steps;
-    for r in rollouts.iter_mut() {
+    for (r, &running) in rollouts.iter_mut().zip(&active) {
         end_stand(r, &mut drift);
-    }
-    if !partial {
-        // BoxPush rollouts still running at the end (none with the protocol's 2.5-s time-out).
-        for (r, &running) in rollouts.iter_mut().zip(&active) {
-            if running && r.last_error.is_finite() {
-                r.acc.push(r.last_error);
-            }
+        // A rollout still running at the end takes its last error (BoxPush: none, with the
+        // protocol's 2.5-s time-out).
+        if !partial && running && r.last_error.is_finite() {
+            r.acc.push(r.last_error);
         }
     }
     // Stopped early: only the rollouts that had ended count (a running one would bias every mean).
     let counted: Vec<&Rollout> =
         rollouts.iter().zip(&active).filter(|(_, &a)| !partial || !a).map(|(r, _)| r).collect();
+    let mut m = summarize(kind, &counted, spec.command_grid);
+    m.episode_s = cfg.episode_s;
+    m.env_steps = n * steps_done;
+    m.wall_s = start.elapsed().as_secs_f64();
+    m.commands = grid.map(|grid| grid.metrics(drift));
+    m.partial = partial;
+    Ok(m)
+}
+
+/// The metrics of the rollouts that count: accuracy over all their samples, the proxies over
+/// all their steps (the paper's definitions), falls and what ended them.
+fn summarize(kind: EnvKind, counted: &[&Rollout], command_grid: bool) -> Metrics {
+    let metric = &kind.spec().eval.metric;
     let acc: Vec<f64> = counted.iter().flat_map(|r| r.acc.iter().copied()).collect();
     let count: usize = counted.iter().map(|r| r.steps).sum();
     let mut sums = [0.0f64; 5];
-    for r in &counted {
+    for r in counted {
         for (s, v) in sums.iter_mut().zip(r.sums) {
             *s += v;
         }
     }
     let falls = counted.iter().filter(|r| r.fell).count();
     let mean = |v: f64| if count > 0 { v / count as f64 } else { f64::NAN };
-    let commands = spec.command_grid.then(|| {
-        let cells: Vec<CommandCell> = grid
-            .iter()
-            .zip(&cell_sums)
-            .zip(&cell_count)
-            .zip(&cell_falls)
-            .zip(cycle_sums.iter().zip(&cycle_count))
-            .zip(&cell_velocity)
-            .map(|(((((c, s), &k), &falls), (cs, &kc)), vel)| {
-                let m = |x: f64| if k > 0 { x / k as f64 } else { f64::NAN };
-                let mc = |x: f64| if kc > 0 { x / kc as f64 } else { f64::NAN };
-                CommandCell {
-                    command: *c,
-                    vx_error: m(s[0]),
-                    vy_error: m(s[1]),
-                    yaw_rate_error: m(s[2]),
-                    vx_error_cycle_mean: mc(cs[0]),
-                    vy_error_cycle_mean: mc(cs[1]),
-                    yaw_rate_error_cycle_mean: mc(cs[2]),
-                    velocity_mean: vel.map(m),
-                    samples: k,
-                    falls,
-                }
-            })
-            .collect();
-        let total: usize = cell_count.iter().sum();
-        let component = |a: usize| cell_sums.iter().map(|s| s[a]).sum::<f64>() / total.max(1) as f64;
-        let cycles: usize = cycle_count.iter().sum();
-        let cycle_component = |a: usize| {
-            if cycles > 0 {
-                cycle_sums.iter().map(|s| s[a]).sum::<f64>() / cycles as f64
-            } else {
-                f64::NAN
-            }
-        };
-        let zero = grid.iter().position(|c| *c == [0.0; 3]).expect("the grid holds the zero command");
-        CommandGridMetrics {
-            vx_error: component(0),
-            vy_error: component(1),
-            yaw_rate_error: component(2),
-            vx_error_cycle_mean: cycle_component(0),
-            vy_error_cycle_mean: cycle_component(1),
-            yaw_rate_error_cycle_mean: cycle_component(2),
-            cycle_s: GRID_CYCLE_S,
-            zero_command_drift: if drift[1] > 0.0 { drift[0] / (drift[1] * dt as f64) } else { f64::NAN },
-            zero_command_speed: if cell_count[zero] > 0 {
-                cell_sums[zero][3] / cell_count[zero] as f64
-            } else {
-                f64::NAN
-            },
-            hold_s: GRID_HOLD_S,
-            settle_s: GRID_SETTLE_S,
-            cells,
-        }
-    });
     let regions = (kind == EnvKind::Skill(Skill::Reaching)).then(|| {
         REACH_REGIONS
             .iter()
@@ -738,13 +838,12 @@ pub fn evaluate(
     });
     let m = acc.iter().sum::<f64>() / acc.len().max(1) as f64;
     let sd = (acc.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / acc.len().max(1) as f64).sqrt();
-    Ok(Metrics {
+    Metrics {
         env: kind.name().into(),
         rollouts: counted.len(),
-        episode_s: cfg.episode_s,
         accuracy: if acc.is_empty() { f64::NAN } else { m },
         accuracy_std: if acc.is_empty() { f64::NAN } else { sd }, // null beside a null accuracy
-        accuracy_metric: accuracy_metric(kind, spec.command_grid).into(),
+        accuracy_metric: accuracy_metric(kind, command_grid).into(),
         accuracy_samples: acc.len(),
         base_roll: mean(sums[0]),
         base_pitch: mean(sums[1]),
@@ -754,13 +853,10 @@ pub fn evaluate(
         dof_energy: mean(sums[3]) * mean(sums[4]),
         falls,
         terminations: count_terminations(counted.iter().filter_map(|r| r.termination.as_ref())),
-        env_steps: n * steps_done,
-        wall_s: start.elapsed().as_secs_f64(),
-        commands,
         regions,
         accuracy_untouched,
-        partial,
-    })
+        ..Metrics::default()
+    }
 }
 
 fn accuracy_metric(kind: EnvKind, grid: bool) -> &'static str {
