@@ -26,6 +26,10 @@ def test_tables_list_every_row_and_evaluate_the_reference_rows(tmp_path, capsys)
     assert max(len(line) for line in md.splitlines() if not line.startswith("|")) <= 120
     assert (tmp_path / "results" / "box_push_blend_weights.png").stat().st_size > 10_000
     assert "### Table 1" in md and "### Table 2" in md
+    # The markdown is rewritten from results.json alone, the same as the run wrote it.
+    (tmp_path / "results.md").unlink()
+    assert tables_main(["--markdown-only", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "results.md").read_text() == md
 
 
 def test_a_row_gathers_its_training_seeds(tmp_path):
