@@ -117,7 +117,7 @@ fn free_fall(model: &RobotModel, c: Candidate) -> f32 {
 /// A 1 kg box pushed at 2 m/s along the BoxPush table (μ = 1): distance slid in 1 s.
 fn box_slide(model: &RobotModel, c: Candidate) -> f32 {
     let cfg = config(c, Gains::stiff_standing());
-    let mut w = World::new(model, &cfg, &SceneSpec::by_name("box_push").expect("the BoxPush scene")).unwrap();
+    let mut w = World::new(model, &cfg, &sb_sim::envs::scene_by_name("box_push").expect("the BoxPush scene")).unwrap();
     let b = w.object_index("box").unwrap();
     let start = Vector::new(0.7, -0.5, 1.05);
     w.set_object_pose(b, sb_sim::Pose::from_translation(start));

@@ -7,7 +7,7 @@
 
 use std::time::Instant;
 
-use sb_sim::{default_urdf_path, h1::NUM_JOINTS, BatchSim, RobotModel, SceneSpec, SimConfig};
+use sb_sim::{default_urdf_path, h1::NUM_JOINTS, BatchSim, RobotModel, SimConfig};
 
 fn arg(name: &str, default: f64) -> f64 {
     let args: Vec<String> = std::env::args().collect();
@@ -27,7 +27,7 @@ fn main() {
     let seconds = arg("--seconds", 1.5);
     let args: Vec<String> = std::env::args().collect();
     let scene_name = args.iter().position(|a| a == "--scene").and_then(|i| args.get(i + 1)).map_or("empty", |s| s);
-    let scene = SceneSpec::by_name(scene_name).expect("scene name");
+    let scene = sb_sim::envs::scene_by_name(scene_name).expect("scene name");
     let model = RobotModel::load(default_urdf_path()).expect("shipped URDF");
     // Stock rapier (a `--cfg stock_rapier` build) always integrates them implicitly.
     let implicit_coriolis = cfg!(stock_rapier) || args.iter().any(|a| a == "--implicit-coriolis");

@@ -41,25 +41,4 @@ impl SceneSpec {
     pub fn empty() -> Self {
         Self { name: "empty".into(), objects: vec![] }
     }
-
-    /// Scenes by name, for command lines: `empty` or the scene of any env.
-    pub fn by_name(name: &str) -> Option<Self> {
-        Self::all().into_iter().find(|s| s.name == name)
-    }
-
-    /// `empty` and every env's scene, each once.
-    pub fn all() -> Vec<Self> {
-        let mut out = vec![Self::empty()];
-        for kind in crate::envs::EnvKind::all() {
-            let scene = kind.scene();
-            if !out.iter().any(|s| s.name == scene.name) {
-                out.push(scene);
-            }
-        }
-        out
-    }
-
-    pub fn names() -> Vec<String> {
-        Self::all().into_iter().map(|s| s.name).collect()
-    }
 }

@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use clap::Parser;
-use sb_sim::{default_urdf_path, Gains, PdMode, RobotModel, SceneSpec, SimConfig, World};
+use sb_sim::{default_urdf_path, Gains, PdMode, RobotModel, SimConfig, World};
 
 #[derive(Parser)]
 #[command(about = "Hold the H1 standing with PD control and report height, tilt, torque and energy.")]
@@ -56,8 +56,13 @@ fn run(args: Args) -> Result<(), Box<dyn std::error::Error>> {
     if let Some(pd) = args.pd {
         cfg.pd_mode = pd;
     }
-    let scene = SceneSpec::by_name(&args.scene)
-        .ok_or_else(|| format!("unknown scene `{}` (known: {:?})", args.scene, SceneSpec::names()))?;
+    let scene = sb_sim::envs::scene_by_name(&args.scene).ok_or_else(|| {
+        format!(
+            "unknown scene `{}` (known: {:?})",
+            args.scene,
+            sb_sim::envs::scenes().into_iter().map(|s| s.name).collect::<Vec<_>>()
+        )
+    })?;
     let model = RobotModel::load(args.urdf.unwrap_or_else(default_urdf_path))?;
     let mut world = World::new(&model, &cfg, &scene)?;
     println!(

@@ -205,15 +205,18 @@ fn batch_errors() {
 
 #[test]
 fn scene_names() {
-    assert!(SceneSpec::by_name("nope").is_none());
-    assert!(SceneSpec::by_name("").is_none());
-    for name in SceneSpec::names() {
-        assert_eq!(SceneSpec::by_name(&name).map(|s| s.name), Some(name.clone()));
+    assert!(sb_sim::envs::scene_by_name("nope").is_none());
+    assert!(sb_sim::envs::scene_by_name("").is_none());
+    for name in sb_sim::envs::scenes().into_iter().map(|s| s.name).collect::<Vec<_>>() {
+        assert_eq!(sb_sim::envs::scene_by_name(&name).map(|s| s.name), Some(name.clone()));
     }
     // Every task's scene, found through the env registry; skills share `empty`.
-    assert_eq!(SceneSpec::names(), ["empty", "far_reach", "box_push", "button_press"]);
+    assert_eq!(
+        sb_sim::envs::scenes().into_iter().map(|s| s.name).collect::<Vec<_>>(),
+        ["empty", "far_reach", "box_push", "button_press"]
+    );
     let m = model();
-    let w = World::new(&m, &SimConfig::default(), &SceneSpec::by_name("box_push").unwrap()).unwrap();
+    let w = World::new(&m, &SimConfig::default(), &sb_sim::envs::scene_by_name("box_push").unwrap()).unwrap();
     assert!(matches!(w.object_index("nope"), Err(SimError::UnknownLink(_))));
     assert_eq!(w.object_index("box").unwrap(), 1);
 }
@@ -221,10 +224,10 @@ fn scene_names() {
 #[test]
 fn bad_scene_objects_are_config_errors() {
     let m = model();
-    let mut scene = SceneSpec::by_name("box_push").unwrap();
+    let mut scene = sb_sim::envs::scene_by_name("box_push").unwrap();
     scene.objects[1].kind = sb_sim::scene::ObjectKind::Dynamic { mass: 0.0 };
     assert!(matches!(World::new(&m, &SimConfig::default(), &scene), Err(SimError::Config(_))));
-    let mut scene = SceneSpec::by_name("box_push").unwrap();
+    let mut scene = sb_sim::envs::scene_by_name("box_push").unwrap();
     scene.objects[0].shape = sb_sim::scene::Shape::Sphere { radius: -1.0 };
     match World::new(&m, &SimConfig::default(), &scene) {
         Err(e @ SimError::Config(_)) => assert!(e.to_string().contains("table"), "{e}"),

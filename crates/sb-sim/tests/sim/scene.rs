@@ -1,11 +1,11 @@
 //! The BoxPush scene: a table, a 1 kg box and a non-colliding goal marker.
 
-use sb_sim::{Gains, Pose, SceneSpec, Vector, World};
+use sb_sim::{Gains, Pose, Vector, World};
 
 use crate::common::{config, model, steps, G};
 
 fn box_world() -> World {
-    World::new(&model(), &config(Gains::stiff_standing()), &SceneSpec::by_name("box_push").unwrap()).unwrap()
+    World::new(&model(), &config(Gains::stiff_standing()), &sb_sim::envs::scene_by_name("box_push").unwrap()).unwrap()
 }
 
 fn involves(pairs: &[(String, String)], name: &str) -> bool {
