@@ -36,6 +36,24 @@ def output_dim(skills: Sequence[Skill], num_joints: int, per_joint: bool = True)
     return sum(s.goal_dim for s in skills) + len(skills) * (num_joints if per_joint else 1)
 
 
+def shared_logit_basis(n_goal: int, num_skills: int, num_joints: int) -> np.ndarray:
+    """The fixed linear map M from a network output [subgoals | K shared logits | K × J offsets] to a
+    per-joint blender output [subgoals | K × J logits]: logitᵢⱼ = sharedᵢ + offsetᵢⱼ (float32,
+    (n_goal + K·J) × (n_goal + K + K·J)).
+
+    Why: with PPO's noise on 38 independent per-joint logits, every sample blends each joint its own
+    way; with a shared logit per skill the noise moves the whole body from one skill towards the
+    other, as scalar weights do, and the offsets (smaller noise) refine it per joint. M is folded
+    into the last layer at export, so the exported blender is a plain per-joint one."""
+    k, j = num_skills, num_joints
+    m = np.zeros((n_goal + k * j, n_goal + k + k * j), np.float32)
+    m[:n_goal, :n_goal] = np.eye(n_goal)
+    for i in range(k):
+        m[n_goal + i * j : n_goal + (i + 1) * j, n_goal + i] = 1.0
+    m[n_goal:, n_goal + k :] = np.eye(k * j)
+    return m
+
+
 def output_from(subgoals: np.ndarray, weights: np.ndarray) -> np.ndarray:
     """The blender output ([subgoals | logits], float32) whose softmax gives back `weights` (B × K × J):
     a script's subgoals and weights as a network's, to blend or to change before blending."""

@@ -98,6 +98,10 @@ BLENDER = {
         "per_joint": True,
         "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": 0.3, "std_type": "scalar"},
         "hold": 5,
+        # PPO acts on one shared logit per skill plus per-joint offsets (blend.shared_logit_basis),
+        # the offsets' noise `offset_std` (None: init_std); the export is a plain per-joint blender.
+        "shared_logits": False,
+        "offset_std": None,
         # Jump start: the network starts out carrying the task goal values that the task's spec
         # names (`goal_passthrough`) into that skill's subgoal (build.jump_start).
         "goal_passthrough": False,

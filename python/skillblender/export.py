@@ -48,21 +48,26 @@ def export_actor(actor, out_dir, *, env, iterations: int, env_steps: int, extra:
         tensors["normalizer.std"] = torch.ones(env.num_obs)
         eps = 0.0
     linears = [m for m in actor.mlp if isinstance(m, torch.nn.Linear)]
-    for i, layer in enumerate(linears):
-        tensors[f"mlp.{2 * i}.weight"] = layer.weight.detach().float().contiguous().clone()
-        tensors[f"mlp.{2 * i}.bias"] = layer.bias.detach().float().contiguous().clone()
+    layers = [(layer.weight.detach().float(), layer.bias.detach().float()) for layer in linears]
+    basis = getattr(actor, "output_basis", None)
+    if basis is not None:  # a fixed linear map after the network (shared_logits): folded into its last layer
+        w, b = layers[-1]
+        layers[-1] = (basis @ w, basis @ b)
+    for i, (w, b) in enumerate(layers):
+        tensors[f"mlp.{2 * i}.weight"] = w.contiguous().clone()
+        tensors[f"mlp.{2 * i}.bias"] = b.contiguous().clone()
     save_file(tensors, str(out / "policy.safetensors"))
     sidecar = {
         "format": FORMAT,
         "env": env.name,
         "obs_dim": env.num_obs,
-        "action_dim": int(linears[-1].out_features),
+        "action_dim": int(layers[-1][0].shape[0]),
         "obs_layout": {k: [s.start, s.stop] for k, s in env.obs_layout.items()},
         "goal": env.goal_encoding,
         "joint_names": env.joint_names,
         "action_scale": env_spec(env.name)["action_scale"],
         "policy_dt": env.dt,
-        "layers": [int(linears[0].in_features)] + [int(layer.out_features) for layer in linears],
+        "layers": [int(linears[0].in_features)] + [int(w.shape[0]) for w, _ in layers],
         "activation": "elu",
         "normalizer_eps": eps,
         "training": {

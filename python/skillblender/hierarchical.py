@@ -22,7 +22,7 @@ from rsl_rl.models import MLPModel
 from rsl_rl.modules import MLP
 
 from . import _native
-from .blend import Skill, apply_gate, blend_torch, gate_dim, output_dim, subgoal_slice
+from .blend import Skill, apply_gate, blend_torch, gate_dim, output_dim, shared_logit_basis, subgoal_slice
 from .export import load_policy
 
 
@@ -151,17 +151,27 @@ class BlenderOutputModel(MLPModel):
         per_joint: bool = True,
         num_joints: int = 19,
         hold: int = 1,
+        shared_logits: bool = False,
+        offset_std: float | None = None,
     ):
         super().__init__(
             obs, obs_groups, obs_set, output_dim_, hidden_dims, activation, obs_normalization, distribution_cfg
         )
         _carry_skills(self, skills, num_joints, task_goal_dim, per_joint)
         self.hold = hold  # control steps per decision (rsl.BlendingEnv), exported as blend.hold
-        if output_dim_ != output_dim(self.blend_skills, num_joints, per_joint):
-            raise ValueError(
-                f"the env takes {output_dim_} blender outputs, the skills need "
-                f"{output_dim(self.blend_skills, num_joints, per_joint)}"
-            )
+        if shared_logits and not per_joint:
+            raise ValueError("shared_logits refines per-joint weights; scalar weights have no offsets")
+        k, n_goal = len(self.blend_skills), sum(s.goal_dim for s in self.blend_skills)
+        expected = output_dim(self.blend_skills, num_joints, per_joint) + (k if shared_logits else 0)
+        if output_dim_ != expected:
+            raise ValueError(f"the env takes {output_dim_} blender outputs, the skills need {expected}")
+        # [subgoals | shared logits | per-joint offsets] → [subgoals | per-joint logits]; None: identity.
+        self.output_basis = torch.from_numpy(shared_logit_basis(n_goal, k, num_joints)) if shared_logits else None
+        if offset_std is not None:  # the offsets' own exploration noise (the rest keeps init_std)
+            if not shared_logits:
+                raise ValueError("offset_std is the noise of shared_logits' per-joint offsets")
+            with torch.no_grad():
+                self.distribution.std_param[n_goal + k :] = offset_std
 
 
 def init_goal_passthrough(actor, skill: str, goal: tuple[int, int], shift: float = 10.0) -> None:

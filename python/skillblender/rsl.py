@@ -64,8 +64,17 @@ class BlendingEnv(RslRlEnv):
     lets GAE credit the seconds a reach takes, and per-step noise on the outputs is otherwise
     low-passed away by the closed-loop skills underneath."""
 
-    def __init__(self, env: VecEnv, skills: list[str], task_goal_dim: int, per_joint: bool = True, hold: int = 1):
+    def __init__(
+        self,
+        env: VecEnv,
+        skills: list[str],
+        task_goal_dim: int,
+        per_joint: bool = True,
+        hold: int = 1,
+        shared_logits: bool = False,
+    ):
         from . import _native
+        from .blend import shared_logit_basis
 
         if hold < 1:
             raise ValueError(f"hold must be ≥ 1 control step, got {hold}")
@@ -73,10 +82,17 @@ class BlendingEnv(RslRlEnv):
         self.blend = _native.SkillBlend([str(s) for s in skills], task_goal_dim, "per_joint" if per_joint else "scalar")
         self.task_goal_dim, self.per_joint, self.num_joints = task_goal_dim, per_joint, env.num_actions
         self.num_actions = self.blend.output_dim
+        self.basis = None  # PPO's actions → blender outputs (BlenderOutputModel's shared_logits)
+        if shared_logits:
+            k = len(skills)
+            self.basis = shared_logit_basis(self.num_actions - k * self.num_joints, k, self.num_joints).T.copy()
+            self.num_actions += k
         self.hold = hold
 
     def blended(self, outputs: np.ndarray) -> np.ndarray:
-        """Joint actions for blender outputs, on the env's current observations."""
+        """Joint actions for PPO's actions, on the env's current observations."""
+        if self.basis is not None:
+            outputs = np.ascontiguousarray(outputs @ self.basis)
         return self.blend.compose(outputs, self.env.obs)
 
     def step(self, actions: torch.Tensor):

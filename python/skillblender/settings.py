@@ -173,6 +173,7 @@ NUMBER_RANGES = {
     "algorithm.entropy_coef": (None, None),
     "algorithm.value_loss_coef": (None, None),
     "actor.distribution_cfg.init_std": (0.0, None),
+    "actor.offset_std": (0.0, None),
 }
 
 

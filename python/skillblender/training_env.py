@@ -34,7 +34,14 @@ def rsl_env(name: str, env, cfg: dict, run_dir: Path | None = None):
     if blends_in_env(name, cfg):
         a = cfg["actor"]
         a["num_joints"] = env.num_actions
-        return BlendingEnv(env, a["skills"], a["task_goal_dim"], a.get("per_joint", True), hold=a.get("hold", 1))
+        return BlendingEnv(
+            env,
+            a["skills"],
+            a["task_goal_dim"],
+            a.get("per_joint", True),
+            hold=a.get("hold", 1),
+            shared_logits=a.get("shared_logits", False),
+        )
     if "legs_on_walking" in cfg:
         from .compose import LegsOnWalkingEnv
 
