@@ -31,18 +31,16 @@ def run(skill: str, workers: int, threads: int, iterations: int) -> dict:
     torch.set_num_threads(2)
     cfg = train_config(skill)
     _, rsl_env, runner = build(skill, cfg, 0, threads, workers=workers)
+    from skillblender.ppo_loop import ppo_iterations
+
     times = []
-    log = runner.logger.log
-
-    def record(*, collect_time, learn_time, **kw):
-        times.append((collect_time, learn_time, getattr(rsl_env, "bytes_out", 0), getattr(rsl_env, "bytes_in", 0)))
-        log(collect_time=collect_time, learn_time=learn_time, **kw)
-
-    runner.logger.log = record
     try:
         t0 = time.perf_counter()
-        with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl's printout
-            runner.learn(iterations + 1)
+        with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl's logger prints
+            for done in ppo_iterations(runner, iterations + 1):
+                times.append(
+                    (done.collect_s, done.learn_s, getattr(rsl_env, "bytes_out", 0), getattr(rsl_env, "bytes_in", 0))
+                )
         wall = time.perf_counter() - t0
     finally:
         if hasattr(rsl_env, "close"):

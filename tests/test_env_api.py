@@ -21,7 +21,8 @@ EPISODE = {"box_push": 400, "button_press": 400}  # 8 s; the others 24 s
 
 
 def test_list_envs():
-    assert sorted(sb.list_envs()) == sorted(GOAL_DIMS)
+    compiled = [n for n in sb.list_envs() if not sb.env_spec(n).get("declared")]  # tests declare tasks too
+    assert sorted(compiled) == sorted(GOAL_DIMS)
 
 
 @pytest.mark.parametrize("name", sorted(GOAL_DIMS))

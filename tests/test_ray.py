@@ -67,10 +67,9 @@ def test_two_workers_batch_is_their_distinct_worlds_side_by_side():
 
 
 def _actor_state(cfg, ray_env):
-    from skillblender.build import runner_class
     from skillblender.training_env import new_runner
 
-    return new_runner(runner_class(), ray_env, cfg).alg.actor.state_dict()
+    return new_runner(ray_env, cfg).alg.actor.state_dict()
 
 
 def test_two_workers_checkpoint_resume_and_export(tmp_path):
@@ -112,7 +111,9 @@ def test_a_killed_worker_stops_the_run_with_an_intact_checkpoint(tmp_path):
         progress = out / "progress.csv"
         deadline = time.time() + 120
         while not (progress.is_file() and len(progress.read_text().splitlines()) >= 4):
-            assert p.poll() is None and time.time() < deadline, f"no training: {p.communicate()}"
+            if p.poll() is not None or time.time() > deadline:
+                p.kill()  # before reading its output: a run still training would never close it
+                raise AssertionError(f"no training within 120 s: {p.communicate()}")
             time.sleep(0.2)
         pids = subprocess.run(["pgrep", "-f", "RolloutWorker"], capture_output=True, text=True).stdout.split()
         assert len(pids) == 2, pids

@@ -1,5 +1,7 @@
 """A 2-iteration training run end to end, export → reload parity, resume, and bad policy files."""
 
+import contextlib
+import io
 import json
 import shutil
 
@@ -366,56 +368,36 @@ def test_logger_choice_is_checked_up_front(tmp_path, monkeypatch, capsys):
     assert not (tmp_path / "w").exists()
 
 
-@pytest.mark.slow
-def test_the_loop_is_rsl_rls_runner(tmp_path, monkeypatch):
-    """sb-train drives rsl-rl's `OnPolicyRunner.learn()` (hooked, not re-implemented): it is called
-    once per session with the session's iterations; checkpoints land in the run folder only."""
+def test_the_loop_updates_as_rsl_rls_learn():
+    """ppo_loop is rsl-rl's `OnPolicyRunner.learn()` step for step: from the same seed, two iterations
+    of each leave the same actor, critic and optimiser state."""
     from rsl_rl.runners import OnPolicyRunner
+    from skillblender.build import build
+    from skillblender.configs import train_config
+    from skillblender.ppo_loop import ppo_iterations
 
-    calls = []
-    learn = OnPolicyRunner.learn
+    def runner():
+        cfg = train_config("h1_reaching")
+        cfg.update(num_envs=8, num_steps_per_env=4)
+        return build("h1_reaching", cfg, 3, 1)[2]
 
-    def counting(self, n, init_at_random_ep_len=False):
-        calls.append((self.current_learning_iteration, n, init_at_random_ep_len))
-        return learn(self, n, init_at_random_ep_len)
+    ours = runner()
+    assert [d.it for d in ppo_iterations(ours, 2)] == [0, 1] and ours.current_learning_iteration == 1
+    theirs = runner()
+    with contextlib.redirect_stdout(io.StringIO()):
+        OnPolicyRunner.learn(theirs, 2, init_at_random_ep_len=True)
+    a, b = ours.alg.save(), theirs.alg.save()
+    for part in ("actor_state_dict", "critic_state_dict"):
+        for k, v in a[part].items():
+            torch.testing.assert_close(v, b[part][k], rtol=0, atol=0, msg=f"{part}.{k}")
 
-    monkeypatch.setattr(OnPolicyRunner, "learn", counting)
+
+@pytest.mark.slow
+def test_a_session_trains_its_iterations_and_saves_only_in_the_run_folder(tmp_path):
     out = tmp_path / "r"
-    sb_train(
-        [
-            "skill",
-            "h1_reaching",
-            "--out",
-            str(out),
-            "--iterations",
-            "3",
-            "--num-envs",
-            "8",
-            "--threads",
-            "1",
-            "--torch-threads",
-            "1",
-            "--set",
-            "save_interval=2",
-        ]
-    )
-    sb_train(
-        [
-            "skill",
-            "h1_reaching",
-            "--out",
-            str(out),
-            "--resume",
-            str(out),
-            "--iterations",
-            "2",
-            "--threads",
-            "1",
-            "--torch-threads",
-            "1",
-        ]
-    )
-    assert calls == [(0, 3, True), (3, 2, True)]
+    fast = ["--num-envs", "8", "--threads", "1", "--torch-threads", "1"]
+    sb_train(["skill", "h1_reaching", "--out", str(out), "--iterations", "3", *fast, "--set", "save_interval=2"])
+    sb_train(["skill", "h1_reaching", "--out", str(out), "--resume", str(out), "--iterations", "2", *fast])
     assert torch.load(out / "checkpoint.pt", weights_only=False)["iter"] == 4
     assert not list((out / "tensorboard").glob("*.pt"))
     assert len((out / "progress.csv").read_text().strip().splitlines()) == 1 + 5

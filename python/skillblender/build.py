@@ -34,11 +34,10 @@ def build(
     from .configs import blends, is_task
     from .paths import policies_dir
 
-    cls = runner_class()
     torch.manual_seed(seed)
     np.random.seed(seed)
     if cfg.get("in_task"):
-        return build_in_task(name, cfg, seed, threads, run_dir, workers, cls)
+        return build_in_task(name, cfg, seed, threads, run_dir, workers)
     env = training_env.make_env(name, cfg, seed, threads, 1 if workers else cfg["num_envs"])
     if cfg.get("mirror") in (None, "none"):
         cfg.pop("mirror", None)
@@ -99,12 +98,11 @@ def build(
             rsl_env = ray_rollouts.RayEnv(name, cfg, seed, workers, threads or 1, ray_address)
         except (ImportError, ValueError) as e:
             raise CliError(str(e)) from None
-        cls = ray_rollouts.runner_class(cls)
         if training_env.blends_in_env(name, cfg):
             cfg["actor"]["num_joints"] = env.num_actions
     else:
         rsl_env = training_env.rsl_env(name, env, cfg, run_dir)
-    return env, rsl_env, training_env.new_runner(cls, rsl_env, cfg)
+    return env, rsl_env, training_env.new_runner(rsl_env, cfg)
 
 
 def resolved(cfg: dict, root: Path | None) -> dict:
@@ -175,9 +173,7 @@ def freeze_normalizer(actor) -> None:
         norm.until = int(norm.count)
 
 
-def build_in_task(
-    name: str, cfg: dict, seed: int, threads: int | None, run_dir: Path | None, workers: int, runner_class
-):
+def build_in_task(name: str, cfg: dict, seed: int, threads: int | None, run_dir: Path | None, workers: int):
     """`build` for `--in-task` (in_task.py): the env is the task's, PPO's actions the skill's inside
     the task's script; the returned env is a one-world skill env, for warm starts and exports."""
     from .in_task import SkillInTaskEnv, copy_driver, task_env_for_script
@@ -204,7 +200,7 @@ def build_in_task(
     except (OSError, KeyError, ValueError) as e:
         raise CliError(f"--in-task {spec['task']}: {e}") from None
     skill_env = training_env.make_env(name, {}, seed, 1, 1)
-    runner = training_env.new_runner(runner_class, rsl_env, cfg)
+    runner = training_env.new_runner(rsl_env, cfg)
     # The skill's observation normaliser stays as the skill was trained: the task shows it other
     # statistics (the script's subgoals in a push), and refining them moves every action the
     # skill takes, whatever PPO learns (measured with BoxPush's script over reaching).
@@ -212,21 +208,6 @@ def build_in_task(
     if hasattr(norm, "until"):
         norm.until = 0
     return skill_env, rsl_env, runner
-
-
-def runner_class():
-    from rsl_rl.runners import OnPolicyRunner
-
-    class Runner(OnPolicyRunner):
-        """rsl-rl's runner. Checkpoints live in the run folder, written by `run_folder.save` with their
-        training infos; the saves `learn()` makes on its own (no infos, into the logger's folder)
-        are skipped."""
-
-        def save(self, path: str, infos: dict | None = None) -> None:
-            if infos is not None:
-                super().save(path, infos)
-
-    return Runner
 
 
 def warm_start(actor, policy_dir: Path, env) -> None:

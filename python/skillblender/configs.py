@@ -119,7 +119,7 @@ def joint_noise(cfg: dict) -> dict:
     actor = cfg["actor"]
     actor["class_name"] = "skillblender.hierarchical:BlendedModel"
     actor["distribution_cfg"]["init_std"] = 1.0
-    for key in ("hold", "goal_passthrough"):
+    for key in ("hold", "goal_passthrough", "shared_logits", "offset_std"):
         actor.pop(key, None)
     return cfg
 
@@ -167,11 +167,18 @@ def _merge(base: dict, extra: dict) -> dict:
     return out
 
 
-TASKS: dict[str, dict] = {
-    name: _merge(BLENDER, {"max_iterations": 3000, **TASK_SETTINGS.get(name, {})})
-    for name in list_envs()
-    if env_spec(name)["kind"] == "task"
-}
+def _task_config(name: str) -> dict:
+    return _merge(BLENDER, {"max_iterations": 3000, **TASK_SETTINGS.get(name, {})})
+
+
+TASKS: dict[str, dict] = {name: _task_config(name) for name in list_envs() if env_spec(name)["kind"] == "task"}
+
+
+def add_task(name: str) -> None:
+    """Gives a task declared after import (skillblender.tasks.declare_task) the recipe's config."""
+    TASKS.setdefault(name, _task_config(name))
+    if (g := goal_passthrough(name)) is not None:
+        GOAL_PASSTHROUGH.setdefault(name, g)
 
 
 # The rows of the paper's Tables 1 and 2 (`sb-train task <t> --variant NAME`): the task's env,

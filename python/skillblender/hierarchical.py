@@ -100,9 +100,13 @@ class BlendedModel(MLPModel):
         gate: dict | None = None,
         task_obs_dim: int | None = None,
         hold: int = 1,
+        shared_logits: bool = False,
+        offset_std: float | None = None,
     ):
         if hold != 1:
             raise ValueError(f"BlendedModel decides every control step (its noise is on the joints), not every {hold}")
+        if shared_logits or offset_std is not None:
+            raise ValueError("shared_logits and offset_std shape the noise on a blender's outputs (BlenderOutputModel)")
         super().__init__(
             obs, obs_groups, obs_set, output_dim_, hidden_dims, activation, obs_normalization, distribution_cfg
         )

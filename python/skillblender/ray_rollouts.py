@@ -67,8 +67,6 @@ class RolloutWorker:
     policy copy. Made a Ray actor by `start_workers`."""
 
     def __init__(self, name: str, cfg: dict, num_envs: int, seed: int, threads: int, skill_files: dict):
-        from rsl_rl.runners import OnPolicyRunner
-
         torch.set_num_threads(1)
         torch.manual_seed(seed)
         cfg = copy.deepcopy(cfg)
@@ -87,7 +85,7 @@ class RolloutWorker:
             cfg["actor"]["skills"] = paths
         self.env = training_env.make_env(name, cfg, seed, threads, num_envs)
         self.rsl_env = training_env.rsl_env(name, self.env, cfg)
-        self.actor = training_env.new_runner(OnPolicyRunner, self.rsl_env, cfg).alg.actor
+        self.actor = training_env.new_runner(self.rsl_env, cfg).alg.actor
         self.actor.train()  # as the learner's alg.train_mode()
         self.check_nan = cfg.get("check_for_nan", True)
         self.obs = self.rsl_env.get_observations()
@@ -162,7 +160,7 @@ def _read_skill_files(cfg: dict) -> dict:
 
 class RayEnv(RslVecEnv):
     """The learner's view of all workers' envs, as one rsl-rl VecEnv of their concatenated worlds
-    (worker 0's first). It has no `step()`: `RayRunner` collects whole rollouts with `collect()`."""
+    (worker 0's first). It has no `step()`: `rollout()` collects whole rollouts on the workers."""
 
     def __init__(self, name: str, cfg: dict, seed: int, workers: int, threads: int, address: str | None):
         ray = ray_module()
@@ -234,7 +232,29 @@ class RayEnv(RslVecEnv):
         self._get([w.set_episode_lengths.remote(p) for w, p in zip(self.workers, parts)])
 
     def step(self, actions):
-        raise RuntimeError("RayEnv collects whole rollouts (RayRunner.learn); it has no step()")
+        raise RuntimeError("RayEnv collects whole rollouts (rollout()); it has no step()")
+
+    def rollout(self, runner, obs: TensorDict) -> TensorDict:
+        """ppo_loop's rollout on the workers: one `collect` with the actor's weights, its
+        transitions filed into the algorithm's storage step by step as `env_rollout` would
+        (`act` + `process_env_step`); returns the last observations."""
+        alg, steps = runner.alg, runner.cfg["num_steps_per_env"]
+        b = self.collect({k: v.detach().clone() for k, v in alg.actor.state_dict().items()}, steps)
+        seen = _to_td(b["obs"], [steps, self.num_envs])
+        for t in range(steps):
+            tr = alg.transition
+            tr.hidden_states = (alg.actor.get_hidden_state(), alg.critic.get_hidden_state())
+            tr.actions = torch.from_numpy(b["actions"][t])
+            tr.values = alg.critic(seen[t]).detach()
+            tr.actions_log_prob = torch.from_numpy(b["log_prob"][t])
+            tr.distribution_params = tuple(torch.from_numpy(p[t]) for p in b["params"])
+            tr.observations = seen[t]
+            rewards, dones = torch.from_numpy(b["rewards"][t]), torch.from_numpy(b["dones"][t])
+            extras = {"time_outs": torch.from_numpy(b["time_outs"][t]), "log": b["logs"][t]}
+            nxt = seen[t + 1] if t + 1 < steps else _to_td(b["next_obs"], [self.num_envs])
+            alg.process_env_step(nxt, rewards, dones, extras)
+            runner.logger.process_env_step(rewards, dones, extras, None)
+        return _to_td(b["next_obs"], [self.num_envs])
 
     def collect(self, actor_state: dict, steps: int) -> dict:
         """Every worker's rollout with these weights, concatenated over worlds; worker 0 continues
@@ -284,57 +304,3 @@ class RayEnv(RslVecEnv):
             self.ray.kill(w)
         if self.started_ray:
             self.ray.shutdown()
-
-
-def runner_class(base):
-    """`base` (sb-train's OnPolicyRunner) with the rollout done by the workers."""
-
-    class RayRunner(base):
-        def learn(self, num_learning_iterations: int, init_at_random_ep_len: bool = False) -> None:
-            """rsl-rl's `OnPolicyRunner.learn()`, with the workers' rollouts filed into the
-            storage step by step as its own loop would (`act` + `process_env_step`)."""
-            env, alg = self.env, self.alg
-            if init_at_random_ep_len:
-                env.episode_length_buf = torch.randint_like(env.episode_length_buf, high=int(env.max_episode_length))
-            alg.train_mode()
-            self.logger.init_logging_writer()
-            start_it = self.current_learning_iteration
-            total_it = start_it + num_learning_iterations
-            steps = self.cfg["num_steps_per_env"]
-            for it in range(start_it, total_it):
-                start = time.time()
-                b = env.collect({k: v.detach().clone() for k, v in alg.actor.state_dict().items()}, steps)
-                obs = _to_td(b["obs"], [steps, env.num_envs])
-                with torch.inference_mode():
-                    for t in range(steps):
-                        tr = alg.transition
-                        tr.hidden_states = (alg.actor.get_hidden_state(), alg.critic.get_hidden_state())
-                        tr.actions = torch.from_numpy(b["actions"][t])
-                        tr.values = alg.critic(obs[t]).detach()
-                        tr.actions_log_prob = torch.from_numpy(b["log_prob"][t])
-                        tr.distribution_params = tuple(torch.from_numpy(p[t]) for p in b["params"])
-                        tr.observations = obs[t]
-                        rewards, dones = torch.from_numpy(b["rewards"][t]), torch.from_numpy(b["dones"][t])
-                        extras = {"time_outs": torch.from_numpy(b["time_outs"][t]), "log": b["logs"][t]}
-                        nxt = obs[t + 1] if t + 1 < steps else _to_td(b["next_obs"], [env.num_envs])
-                        alg.process_env_step(nxt, rewards, dones, extras)
-                        self.logger.process_env_step(rewards, dones, extras, None)
-                    collect_time = time.time() - start
-                    start = time.time()
-                    alg.compute_returns(_to_td(b["next_obs"], [env.num_envs]))
-                loss_dict = alg.update()
-                learn_time = time.time() - start
-                self.current_learning_iteration = it
-                self.logger.log(
-                    it=it,
-                    start_it=start_it,
-                    total_it=total_it,
-                    collect_time=collect_time,
-                    learn_time=learn_time,
-                    loss_dict=loss_dict,
-                    learning_rate=alg.learning_rate,
-                    action_std=alg.get_policy().output_std,
-                    rnd_weight=None,
-                )
-
-    return RayRunner

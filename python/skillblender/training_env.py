@@ -54,6 +54,10 @@ def rsl_env(name: str, env, cfg: dict, run_dir: Path | None = None):
     return RslRlEnv(env)
 
 
-def new_runner(runner_class, rsl_env, cfg: dict):
+def new_runner(rsl_env, cfg: dict):
+    """rsl-rl's runner over `rsl_env`: its algorithm, storage and logger (ppo_loop drives them;
+    checkpoints go through run_folder.save)."""
+    from rsl_rl.runners import OnPolicyRunner
+
     with contextlib.redirect_stdout(io.StringIO()):  # rsl-rl prints the model summaries
-        return runner_class(rsl_env, cfg, log_dir=None, device="cpu")
+        return OnPolicyRunner(rsl_env, cfg, log_dir=None, device="cpu")

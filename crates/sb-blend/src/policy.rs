@@ -16,6 +16,9 @@ pub enum PolicyError {
     Missing(PathBuf),
     #[error("cannot read {path}: {source}")]
     Io { path: PathBuf, source: std::io::Error },
+    /// `--policy scripted` for a task that has no script.
+    #[error("{0}")]
+    NoScript(String),
     #[error("corrupted sidecar {path}: {message}")]
     Sidecar { path: PathBuf, message: String },
     #[error("corrupted weights {path}: {message}")]

@@ -247,6 +247,13 @@ impl ScriptedBlender {
     pub fn load(task: Task, policies_dir: &Path) -> Result<Self, PolicyError> {
         let kind = EnvKind::Task(task);
         let names = task.skills();
+        if let Task::Declared(_) = task {
+            return Err(PolicyError::NoScript(format!(
+                "{} is a declared task: it has no script (train its blender: sb-train task {})",
+                task.name(),
+                task.name()
+            )));
+        }
         if names != ["h1_walking", "h1_reaching"] {
             return Err(PolicyError::Sidecar {
                 path: policies_dir.to_path_buf(),
@@ -323,6 +330,7 @@ impl ScriptedBlender {
             Task::FarReach => far_reach(obs, yaw, approach),
             Task::BoxPush => box_push(obs, yaw, episode_start, approach),
             Task::ButtonPress => button_press(obs, yaw, approach),
+            Task::Declared(_) => unreachable!("ScriptedBlender::load refuses declared tasks"),
         };
         let j = self.blender.num_joints;
         out[..3].copy_from_slice(&walk);

@@ -385,6 +385,13 @@ fn list_envs() -> Vec<&'static str> {
     envs::list_envs()
 }
 
+/// Declares a task from its JSON text (crates/sb-sim/src/envs/declared.rs, docs/tasks.md): checked
+/// whole, then known to every function here by its name, which this returns.
+#[pyfunction]
+fn declare_task(text: &str) -> PyResult<&'static str> {
+    envs::declared::declare(text).map(|t| t.name()).map_err(to_py)
+}
+
 /// The facts of one env that Python needs without building it (one place: the Rust spec):
 /// `kind` ("skill" or "task"), `goal_dim`, `episode_s`, `goal_period_s`, `action_scale`,
 /// `policy_dt`, and `subgoal_clamp` (skills: the range a blender's subgoal is clamped to) or
@@ -411,6 +418,8 @@ fn env_spec<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyDict>> {
             d.set_item("kind", "task")?;
             d.set_item("skills", t.skills().to_vec())?;
             d.set_item("goal_passthrough", t.goal_passthrough())?;
+            d.set_item("describe", t.spec().describe)?;
+            d.set_item("declared", matches!(t, envs::Task::Declared(_)))?;
         }
     }
     Ok(d)
@@ -810,6 +819,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<SkillBlend>()?;
     m.add_function(wrap_pyfunction!(check_policy, m)?)?;
     m.add_function(wrap_pyfunction!(list_envs, m)?)?;
+    m.add_function(wrap_pyfunction!(declare_task, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(env_spec, m)?)?;
     m.add("POLICY_DT", sb_sim::SimConfig::default().policy_dt())?;

@@ -18,6 +18,9 @@ pub enum SimError {
     UnknownLink(String),
     #[error("invalid simulator setting: {0}")]
     Config(String),
+    /// A task declaration (`envs::declared`) that is refused: what is wrong, where.
+    #[error("task declaration: {0}")]
+    Declaration(String),
     /// An evaluation that cannot run as asked: a policy that does not fit the env, a protocol for
     /// another env, an observer that failed. The message says it all.
     #[error("{0}")]

@@ -445,7 +445,7 @@ fn print_table(m: &Metrics) {
     println!("|---|---|");
     println!("{}", accuracy_row(m));
     if let Some(u) = m.accuracy_untouched {
-        println!("| for scale: the same with the object left where it started | {u:.4} |");
+        println!("| for scale: the same after the first control step (what doing nothing scores) | {u:.4} |");
     }
     println!("| mean \\|roll\\| (rad) | {:.4} |", m.base_roll);
     println!("| mean \\|pitch\\| (rad) | {:.4} |", m.base_pitch);

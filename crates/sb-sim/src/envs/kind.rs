@@ -7,7 +7,7 @@ use super::goals::{Anchors, CommandRanges, Goal};
 use super::rewards::RewardTerm;
 use super::rng::Rng;
 use super::skills::Skill;
-use super::spec::EnvSpec;
+use super::spec::{EnvSpec, SceneSource};
 use super::tasks::Task;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -18,7 +18,7 @@ pub enum EnvKind {
 
 impl EnvKind {
     pub fn all() -> Vec<EnvKind> {
-        Skill::ALL.into_iter().map(EnvKind::Skill).chain(Task::ALL.into_iter().map(EnvKind::Task)).collect()
+        Skill::ALL.into_iter().map(EnvKind::Skill).chain(Task::all().into_iter().map(EnvKind::Task)).collect()
     }
 
     pub fn from_name(name: &str) -> Option<Self> {
@@ -80,7 +80,10 @@ impl EnvKind {
     }
 
     pub fn scene(self) -> SceneSpec {
-        (self.spec().scene)()
+        match &self.spec().scene {
+            SceneSource::Code(f) => f(),
+            SceneSource::Declared(scene) => scene.clone(),
+        }
     }
 
     pub fn episode_s(self) -> f32 {
@@ -88,7 +91,7 @@ impl EnvKind {
     }
 
     pub fn sample_goal(self, rng: &mut Rng, anchors: &Anchors, commands: &CommandRanges) -> Goal {
-        (self.spec().sample_goal)(rng, anchors, commands)
+        self.spec().sample_goal.sample(rng, anchors, commands)
     }
 }
 
@@ -111,7 +114,7 @@ mod tests {
 
     #[test]
     fn tasks_compose_known_skills_and_see_the_gait_clock() {
-        for t in Task::ALL {
+        for t in Task::all() {
             assert!(!t.skills().is_empty());
             for s in t.skills() {
                 assert!(Skill::from_name(s).is_some(), "{} composes unknown skill {s}", t.name());

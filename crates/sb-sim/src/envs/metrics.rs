@@ -38,6 +38,16 @@ pub fn wrist_error(w: &World, goal: &[f32]) -> Result<f64> {
     Ok(mean_abs(&[l.x, l.y, l.z, r.x, r.y, r.z], goal))
 }
 
+/// The left wrist against the target (a declared one-hand task).
+pub fn left_wrist_error(w: &World, goal: &[f32]) -> Result<f64> {
+    Ok(mean_abs(&w.link_pose("left_wrist_link")?.translation.to_array(), &goal[..3]))
+}
+
+/// The right wrist against the target (a declared one-hand task).
+pub fn right_wrist_error(w: &World, goal: &[f32]) -> Result<f64> {
+    Ok(mean_abs(&w.link_pose("right_wrist_link")?.translation.to_array(), &goal[..3]))
+}
+
 /// Pelvis height against the target height (squatting).
 pub fn base_height_error(w: &World, goal: &[f32]) -> Result<f64> {
     Ok((w.base().position.z - goal[0]).abs() as f64)

@@ -4,6 +4,7 @@
 
 pub mod config;
 pub mod context;
+pub mod declared;
 pub mod env;
 pub mod goals;
 pub mod kind;

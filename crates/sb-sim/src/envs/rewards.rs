@@ -293,6 +293,61 @@ pub fn wrist_pos_multiscale(c: &Ctx) -> f32 {
 
 // ------------------------------------------------------------------ tasks
 
+/// The task's hand against its target (`Goal::Wrist`): mean per-axis error, m.
+fn hand_error(c: &Ctx) -> Option<f32> {
+    let Goal::Wrist { hand, target } = c.goal else { return None };
+    Some(mean_abs((c.wrists[*hand] - *target).to_array().into_iter()))
+}
+
+/// The task's hand to its target, exp(−4·mean₃|p_wrist − p_target|) (ButtonPress's official term).
+pub fn hand_pos(c: &Ctx) -> f32 {
+    hand_error(c).map_or(0.0, |e| (-4.0 * e).exp())
+}
+
+/// The task's hand to its target, `multiscale` of the same error.
+pub fn hand_pos_multiscale(c: &Ctx) -> f32 {
+    hand_error(c).map_or(0.0, multiscale)
+}
+
+/// The arm that does not reach (`Goal::Wrist`) at its default pose, exp(−4·mean|q − q₀|) over its
+/// four joints (ButtonPress's official term for the right arm).
+pub fn other_arm_default(c: &Ctx) -> f32 {
+    let Goal::Wrist { hand, .. } = c.goal else { return 0.0 };
+    let arm = if *hand == 0 { 15..19 } else { 11..15 }; // the joint order: left arm 11..15, right 15..19
+    (-4.0 * mean_abs(arm.map(|k| c.dq(k)))).exp()
+}
+
+/// The terms a declared task may name (`declared.rs`), by name: those that read only the robot,
+/// the wrist goals and the scene, not a skill's command.
+pub const LIBRARY: &[(&str, RewardFn)] = &[
+    ("alive", alive),
+    ("hand_pos", hand_pos),
+    ("hand_pos_multiscale", hand_pos_multiscale),
+    ("other_arm_default", other_arm_default),
+    ("wrist_pos", wrist_pos),
+    ("wrist_pos_fine", wrist_pos_fine),
+    ("wrist_pos_multiscale", wrist_pos_multiscale),
+    ("orientation", orientation),
+    ("base_height", base_height),
+    ("base_acc", base_acc),
+    ("default_joint_pos", default_joint_pos),
+    ("upper_body_pos", upper_body_pos),
+    ("torso_pos", torso_pos),
+    ("feet_distance", feet_distance),
+    ("knee_distance", knee_distance),
+    ("feet_contact_forces", feet_contact_forces),
+    ("collision", collision),
+    ("action_smoothness", action_smoothness),
+    ("torques", torques),
+    ("dof_vel", dof_vel),
+    ("dof_acc", dof_acc),
+];
+
+/// A [`LIBRARY`] term by name.
+pub fn library_term(name: &str) -> Option<(&'static str, RewardFn)> {
+    LIBRARY.iter().find(|(n, _)| *n == name).copied()
+}
+
 /// BoxPush: the cube to its goal, exp(−4·mean₃|p_box − p_goal|).
 pub fn box_pos(c: &Ctx) -> f32 {
     let Goal::Box { target, .. } = c.goal else { return 0.0 };

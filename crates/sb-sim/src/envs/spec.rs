@@ -29,10 +29,48 @@ pub struct EnvSpec {
     /// Width of the actor's `clock` block (sin, cos of the gait phase) between goal and
     /// proprioception: walking's, and every task's (a blended walking skill sees its clock).
     pub clock_dim: usize,
-    pub scene: fn() -> SceneSpec,
-    pub sample_goal: fn(&mut Rng, &Anchors, &CommandRanges) -> Goal,
+    pub scene: SceneSource,
+    pub sample_goal: GoalSampler,
     /// The evaluation protocol's episode (`sb-eval`, docs/reference.md §5.1).
     pub eval: EvalProtocol,
+}
+
+/// The env's scene: built by code (compiled specs), or declared as data (`declared.rs`).
+pub enum SceneSource {
+    Code(fn() -> SceneSpec),
+    Declared(SceneSpec),
+}
+
+/// How each goal is drawn: by code, or from a declared box (world frame, m).
+pub enum GoalSampler {
+    Code(fn(&mut Rng, &Anchors, &CommandRanges) -> Goal),
+    /// One wrist (0 = left, 1 = right) to a point drawn uniformly in [lo, hi].
+    HandInBox {
+        hand: usize,
+        lo: [f32; 3],
+        hi: [f32; 3],
+    },
+    /// Both wrists, each to a point drawn uniformly in its box (left, right).
+    WristsInBoxes {
+        lo: [[f32; 3]; 2],
+        hi: [[f32; 3]; 2],
+    },
+}
+
+impl GoalSampler {
+    pub fn sample(&self, rng: &mut Rng, anchors: &Anchors, commands: &CommandRanges) -> Goal {
+        let mut point = |lo: &[f32; 3], hi: &[f32; 3]| {
+            crate::Vector::new(rng.uniform(lo[0], hi[0]), rng.uniform(lo[1], hi[1]), rng.uniform(lo[2], hi[2]))
+        };
+        match self {
+            GoalSampler::Code(f) => f(rng, anchors, commands),
+            GoalSampler::HandInBox { hand, lo, hi } => Goal::Wrist { hand: *hand, target: point(lo, hi) },
+            GoalSampler::WristsInBoxes { lo, hi } => {
+                let left = point(&lo[0], &hi[0]);
+                Goal::Wrists { target: [left, point(&lo[1], &hi[1])] }
+            }
+        }
+    }
 }
 
 /// How `sb-eval` runs the env (no noise or pushes: `EnvConfig::evaluation`).
@@ -56,6 +94,8 @@ pub struct SkillSpec {
 
 /// A high-level task: its env, and the skills its blender composes, in blend order.
 pub struct TaskSpec {
+    /// One line on what the task asks.
+    pub describe: &'static str,
     pub env: EnvSpec,
     pub skills: &'static [&'static str],
     /// Task-goal values that are already a skill's subgoal (or its first values): (skill, start,

@@ -1,12 +1,13 @@
-//! High-level tasks of SkillBench (docs/reference.md §3), one spec per file (`tasks/<task>.rs`). A
-//! task env is the skill env machinery with a scene and a task goal; the blender (Python, and
-//! `sb-blend` in Rust) drives frozen skills in it.
+//! High-level tasks of SkillBench (docs/reference.md §3), one spec per file (`tasks/<task>.rs`), and
+//! the tasks declared as data at run time (`declared.rs`). A task env is the skill env machinery with
+//! a scene and a task goal; the blender (Python, and `sb-blend` in Rust) drives frozen skills in it.
 
 pub(crate) mod box_push;
 pub use box_push::TABLE_NEAR_EDGE_X;
 mod button_press;
 mod far_reach;
 
+use super::declared;
 use super::spec::TaskSpec;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -17,10 +18,18 @@ pub enum Task {
     BoxPush,
     /// Press a point on a wall with the left hand.
     ButtonPress,
+    /// A task declared as data (`declared::declare`), by its place in the registry.
+    Declared(u16),
 }
 
 impl Task {
+    /// The compiled tasks.
     pub const ALL: [Task; 3] = [Task::FarReach, Task::BoxPush, Task::ButtonPress];
+
+    /// The compiled tasks, then every declared one (in the order they were declared).
+    pub fn all() -> Vec<Task> {
+        Self::ALL.into_iter().chain(declared::tasks()).collect()
+    }
 
     /// The task's spec: the one place its facts live.
     pub fn spec(self) -> &'static TaskSpec {
@@ -28,6 +37,7 @@ impl Task {
             Task::FarReach => &far_reach::SPEC,
             Task::BoxPush => &box_push::SPEC,
             Task::ButtonPress => &button_press::SPEC,
+            Task::Declared(i) => declared::spec(i),
         }
     }
 

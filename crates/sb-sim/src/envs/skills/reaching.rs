@@ -6,7 +6,7 @@ use crate::Vector;
 use super::super::goals::{self, Goal};
 use super::super::metrics::{self, Metric};
 use super::super::rewards::{self as r, RewardTerm};
-use super::super::spec::{term, EnvSpec, EvalProtocol, SkillSpec, REGULARISATION};
+use super::super::spec::{term, EnvSpec, EvalProtocol, GoalSampler, SceneSource, SkillSpec, REGULARISATION};
 
 const REWARDS: &[RewardTerm] = &[
     term("wrist_pos", 5.0, r::wrist_pos),
@@ -33,8 +33,8 @@ pub const SPEC: SkillSpec = SkillSpec {
         episode_s: 24.0,
         gait: false,
         clock_dim: 0,
-        scene: SceneSpec::empty,
-        sample_goal: |rng, anchors, r| goals::sample_wrists(rng, anchors, r),
+        scene: SceneSource::Code(SceneSpec::empty),
+        sample_goal: GoalSampler::Code(goals::sample_wrists),
         eval: EvalProtocol {
             episode_s: 8.0,
             goal_period_s: Some((1.0, 1.0)),

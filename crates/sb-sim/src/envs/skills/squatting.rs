@@ -5,7 +5,7 @@ use crate::scene::SceneSpec;
 use super::super::goals::{self, Goal};
 use super::super::metrics::{self, Metric};
 use super::super::rewards::{self as r, RewardTerm};
-use super::super::spec::{term, EnvSpec, EvalProtocol, SkillSpec, REGULARISATION};
+use super::super::spec::{term, EnvSpec, EvalProtocol, GoalSampler, SceneSource, SkillSpec, REGULARISATION};
 
 const REWARDS: &[RewardTerm] = &[
     term("squatting", 5.0, r::squatting),
@@ -29,8 +29,8 @@ pub const SPEC: SkillSpec = SkillSpec {
         episode_s: 24.0,
         gait: false,
         clock_dim: 0,
-        scene: SceneSpec::empty,
-        sample_goal: |rng, _, _| goals::sample_height(rng),
+        scene: SceneSource::Code(SceneSpec::empty),
+        sample_goal: GoalSampler::Code(|rng, _, _| goals::sample_height(rng)),
         eval: EvalProtocol {
             episode_s: 8.0,
             goal_period_s: None,

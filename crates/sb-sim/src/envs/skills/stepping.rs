@@ -5,7 +5,7 @@ use crate::scene::SceneSpec;
 use super::super::goals::{self, Goal};
 use super::super::metrics::{self, Metric};
 use super::super::rewards::{self as r, RewardTerm};
-use super::super::spec::{term, EnvSpec, EvalProtocol, SkillSpec, REGULARISATION};
+use super::super::spec::{term, EnvSpec, EvalProtocol, GoalSampler, SceneSource, SkillSpec, REGULARISATION};
 
 const REWARDS: &[RewardTerm] = &[
     term("feet_pos", 5.0, r::feet_pos),
@@ -27,8 +27,8 @@ pub const SPEC: SkillSpec = SkillSpec {
         episode_s: 24.0,
         gait: false,
         clock_dim: 0,
-        scene: SceneSpec::empty,
-        sample_goal: |rng, anchors, _| goals::sample_feet(rng, anchors),
+        scene: SceneSource::Code(SceneSpec::empty),
+        sample_goal: GoalSampler::Code(|rng, anchors, _| goals::sample_feet(rng, anchors)),
         eval: EvalProtocol {
             episode_s: 8.0,
             goal_period_s: None,

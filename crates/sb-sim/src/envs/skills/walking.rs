@@ -5,7 +5,7 @@ use crate::scene::SceneSpec;
 use super::super::goals::{self, Goal};
 use super::super::metrics::Metric;
 use super::super::rewards::{self as r, RewardTerm};
-use super::super::spec::{term, EnvSpec, EvalProtocol, SkillSpec, REGULARISATION};
+use super::super::spec::{term, EnvSpec, EvalProtocol, GoalSampler, SceneSource, SkillSpec, REGULARISATION};
 
 const REWARDS: &[RewardTerm] = &[
     term("joint_pos", 1.6, r::joint_pos),
@@ -54,8 +54,8 @@ pub const SPEC: SkillSpec = SkillSpec {
         // **Deviation (quirk 2):** the official actor has no clock; with one, the phase-shaped
         // rewards become learnable within a CPU budget (docs/deviations.md).
         clock_dim: 2,
-        scene: SceneSpec::empty,
-        sample_goal: |rng, _, commands| goals::sample_velocity(rng, commands),
+        scene: SceneSource::Code(SceneSpec::empty),
+        sample_goal: GoalSampler::Code(|rng, _, commands| goals::sample_velocity(rng, commands)),
         eval: EvalProtocol {
             episode_s: 24.0,
             goal_period_s: None,

@@ -7,7 +7,7 @@ use super::super::goals::{Anchors, CommandRanges, Goal};
 use super::super::metrics::{self, Metric};
 use super::super::rewards::{self as r, RewardTerm};
 use super::super::rng::Rng;
-use super::super::spec::{term, EnvSpec, EvalProtocol, TaskSpec};
+use super::super::spec::{term, EnvSpec, EvalProtocol, GoalSampler, SceneSource, TaskSpec};
 
 // The official terms, plus the multi-scale term of the task error and 1 per second alive: the task
 // reward every learned row trains on (docs/rl-blender.md).
@@ -84,6 +84,7 @@ pub fn table_scene() -> SceneSpec {
 }
 
 pub const SPEC: TaskSpec = TaskSpec {
+    describe: "Push a 1 kg cube across a table to a goal.",
     env: EnvSpec {
         name: "box_push",
         rewards: REWARDS,
@@ -96,8 +97,8 @@ pub const SPEC: TaskSpec = TaskSpec {
         episode_s: 8.0,
         gait: false,
         clock_dim: 2,
-        scene,
-        sample_goal,
+        scene: SceneSource::Code(scene),
+        sample_goal: GoalSampler::Code(sample_goal),
         eval: EvalProtocol {
             episode_s: 2.5,
             goal_period_s: None,

@@ -2,24 +2,20 @@
 //! kept at its default pose. Everything the task needs is in this file: scene, goal, reward terms,
 //! metric, and the spec that names them.
 
-use crate::robot::h1::NUM_JOINTS;
 use crate::scene::{ObjectKind, ObjectSpec, SceneSpec, Shape};
 use crate::{Pose, Result, Vector, World};
 
-use super::super::context::Ctx;
 use super::super::goals::{Anchors, CommandRanges, Goal};
 use super::super::metrics::{self, Metric};
-use super::super::rewards::{alive, mean_abs, multiscale, RewardTerm};
+use super::super::rewards::{alive, hand_pos, hand_pos_multiscale, other_arm_default, RewardTerm};
 use super::super::rng::Rng;
-use super::super::spec::{term, EnvSpec, EvalProtocol, TaskSpec};
+use super::super::spec::{term, EnvSpec, EvalProtocol, GoalSampler, SceneSource, TaskSpec};
 
 /// The pressing hand: the left one (official).
 const HAND: usize = 0;
 /// The wall's centre plane, x (m): its front face is 2.5 cm nearer (official quirk: the point is
 /// inside the wall, so the reward saturates at the surface).
 const WALL_X: f32 = 1.5;
-/// The right arm's four joints, in the joint order.
-const RIGHT_ARM: std::ops::Range<usize> = 15..NUM_JOINTS;
 
 /// A 0.05 × 2 × 3 m wall centred 1.5 m ahead, and a marker on the button.
 fn scene() -> SceneSpec {
@@ -52,23 +48,6 @@ fn sample_goal(rng: &mut Rng, _: &Anchors, _: &CommandRanges) -> Goal {
     Goal::Wrist { hand: HAND, target }
 }
 
-/// The hand to the button, exp(−4·mean₃|p_wrist − p_button|).
-fn wrist_button_distance(c: &Ctx) -> f32 {
-    let Goal::Wrist { hand, target } = c.goal else { return 0.0 };
-    (-4.0 * mean_abs((c.wrists[*hand] - *target).to_array().into_iter())).exp()
-}
-
-/// The hand to the button, `multiscale` of the same error.
-fn wrist_button_multiscale(c: &Ctx) -> f32 {
-    let Goal::Wrist { hand, target } = c.goal else { return 0.0 };
-    multiscale(mean_abs((c.wrists[*hand] - *target).to_array().into_iter()))
-}
-
-/// The other arm at its default pose, exp(−4·mean|q − q₀|) over its four joints.
-fn right_arm_default(c: &Ctx) -> f32 {
-    (-4.0 * mean_abs(RIGHT_ARM.map(|k| c.dq(k)))).exp()
-}
-
 /// The hand against the button in the wall's plane (y, z; x is inside the wall), m.
 fn button_error(w: &World, goal: &[f32]) -> Result<f64> {
     let p = w.link_pose("left_wrist_link")?.translation;
@@ -78,13 +57,14 @@ fn button_error(w: &World, goal: &[f32]) -> Result<f64> {
 // The official terms, plus the multi-scale term of the task error and 1 per second alive: the task
 // reward every learned row trains on (docs/rl-blender.md).
 const REWARDS: &[RewardTerm] = &[
-    term("wrist_button_distance", 5.0, wrist_button_distance),
-    term("right_arm_default", 0.5, right_arm_default),
-    term("wrist_button_multiscale", 5.0, wrist_button_multiscale),
+    term("wrist_button_distance", 5.0, hand_pos),
+    term("right_arm_default", 0.5, other_arm_default),
+    term("wrist_button_multiscale", 5.0, hand_pos_multiscale),
     term("alive", 1.0, alive),
 ];
 
 pub const SPEC: TaskSpec = TaskSpec {
+    describe: "Press a point on a wall with the left hand.",
     env: EnvSpec {
         name: "button_press",
         rewards: REWARDS,
@@ -96,8 +76,8 @@ pub const SPEC: TaskSpec = TaskSpec {
         episode_s: 8.0,
         gait: false,
         clock_dim: 2,
-        scene,
-        sample_goal,
+        scene: SceneSource::Code(scene),
+        sample_goal: GoalSampler::Code(sample_goal),
         eval: EvalProtocol {
             episode_s: 2.5,
             goal_period_s: None,

@@ -6,7 +6,7 @@ use crate::{Pose, Vector};
 use super::super::goals;
 use super::super::metrics::{self, Metric};
 use super::super::rewards::{self as r, RewardTerm};
-use super::super::spec::{term, EnvSpec, EvalProtocol, TaskSpec};
+use super::super::spec::{term, EnvSpec, EvalProtocol, GoalSampler, SceneSource, TaskSpec};
 
 // The task reward every learned row trains on (docs/rl-blender.md): the official exp(−4·e), which
 // still slopes a metre away, plus a multi-scale term that keeps a slope down to millimetres, plus 1
@@ -37,6 +37,7 @@ fn scene() -> SceneSpec {
 }
 
 pub const SPEC: TaskSpec = TaskSpec {
+    describe: "Both wrists to targets up to ~2.25 m away: walk, then reach.",
     env: EnvSpec {
         name: "far_reach",
         rewards: REWARDS,
@@ -48,8 +49,8 @@ pub const SPEC: TaskSpec = TaskSpec {
         episode_s: 24.0,
         gait: false,
         clock_dim: 2,
-        scene,
-        sample_goal: |rng, anchors, _| goals::sample_far_wrists(rng, anchors),
+        scene: SceneSource::Code(scene),
+        sample_goal: GoalSampler::Code(|rng, anchors, _| goals::sample_far_wrists(rng, anchors)),
         // A new far target every 5 s, five per rollout (official: 2000-s episodes).
         eval: EvalProtocol {
             episode_s: 25.0,

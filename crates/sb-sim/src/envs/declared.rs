@@ -1,0 +1,402 @@
+//! Tasks declared as data (JSON), without Rust or a rebuild: a scene of static objects and markers,
+//! a wrist goal drawn from a box, reward terms by name from the term library
+//! (`rewards::LIBRARY`) with their scales, terminations, the episode and the evaluation protocol.
+//! `declare` checks a declaration whole and registers it; every tool then knows the task by name
+//! (`make`, `sb-train task`, `sb-eval --task`). Files named in `SKILLBLENDER_TASKS` (paths, or
+//! folders of `*.json`, separated like `PATH`) are declared when the registry is first read, so a
+//! task reaches separate processes too. docs/tasks.md has the schema and a worked example.
+//!
+//! A declared spec lives as long as the process (it is leaked once, as compiled specs are
+//! `'static`), so a registered task can never change: declaring the same name again with the
+//! same text is a no-op, with another text an error.
+
+use std::collections::BTreeMap;
+use std::sync::{Once, RwLock};
+
+use serde::Deserialize;
+
+use crate::scene::{ObjectKind, ObjectSpec, SceneSpec, Shape};
+use crate::{Pose, Result, SimError, Vector};
+
+use super::kind::EnvKind;
+use super::metrics::{self, Metric};
+use super::rewards::{library_term, RewardTerm, LIBRARY};
+use super::skills::Skill;
+use super::spec::{EnvSpec, EvalProtocol, GoalSampler, SceneSource, TaskSpec};
+use super::tasks::Task;
+
+/// Bodies whose contact ends an episode, unless the declaration names its own (the tasks').
+const TERMINATE_ON: [&str; 5] = ["pelvis", "torso", "shoulder", "hip", "knee"];
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Declaration {
+    name: String,
+    description: String,
+    #[serde(default = "default_skills")]
+    skills: Vec<String>,
+    #[serde(default)]
+    scene: Vec<Object>,
+    goal: GoalDecl,
+    /// Each goal lasts U[lo, hi] s; none: one goal per episode.
+    #[serde(default)]
+    goal_period_s: Option<[f32; 2]>,
+    episode_s: f32,
+    /// Term name → scale (per second), from `rewards::LIBRARY`.
+    rewards: BTreeMap<String, f32>,
+    #[serde(default)]
+    terminate_on: Option<Vec<String>>,
+    #[serde(default)]
+    penalize_on: Vec<String>,
+    eval: EvalDecl,
+    /// Task-goal values [start, end) that are `skill`'s subgoal (its first values).
+    #[serde(default)]
+    goal_passthrough: Option<Passthrough>,
+}
+
+fn default_skills() -> Vec<String> {
+    vec!["h1_walking".into(), "h1_reaching".into()]
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Object {
+    name: String,
+    shape: ShapeDecl,
+    /// "static" (collides) or "marker" (drawn only; markers follow the goal's targets, in order).
+    kind: KindDecl,
+    position: [f32; 3],
+    #[serde(default = "default_friction")]
+    friction: f32,
+    #[serde(default = "default_color")]
+    color: [f32; 4],
+}
+
+fn default_friction() -> f32 {
+    1.0
+}
+
+fn default_color() -> [f32; 4] {
+    [0.7, 0.7, 0.7, 1.0]
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+enum ShapeDecl {
+    /// Half extents, m.
+    Cuboid([f32; 3]),
+    /// Radius, m.
+    Sphere(f32),
+}
+
+#[derive(Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum KindDecl {
+    Static,
+    Marker,
+}
+
+#[derive(Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+enum GoalDecl {
+    /// One wrist ("left" or "right") to a point in [lo, hi] (world frame, m).
+    Hand { hand: String, lo: [f32; 3], hi: [f32; 3] },
+    /// Both wrists, each to a point in its box.
+    Wrists { left_lo: [f32; 3], left_hi: [f32; 3], right_lo: [f32; 3], right_hi: [f32; 3] },
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EvalDecl {
+    episode_s: f32,
+    /// "at_end" or "at_goal_switches": when the wrist error is read.
+    metric: String,
+    #[serde(default)]
+    goal_period_s: Option<[f32; 2]>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Passthrough {
+    skill: String,
+    goal: [usize; 2],
+}
+
+struct Registered {
+    text: String,
+    spec: &'static TaskSpec,
+}
+
+static REGISTRY: RwLock<Vec<Registered>> = RwLock::new(Vec::new());
+static FROM_ENV: Once = Once::new();
+
+fn registry() -> std::sync::RwLockReadGuard<'static, Vec<Registered>> {
+    FROM_ENV.call_once(declare_from_env);
+    REGISTRY.read().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The declared tasks, in the order they were declared.
+pub fn tasks() -> Vec<Task> {
+    (0..registry().len()).map(|i| Task::Declared(i as u16)).collect()
+}
+
+/// The spec of declared task `i` (a `Task::Declared` only comes from this registry).
+pub fn spec(i: u16) -> &'static TaskSpec {
+    registry()[i as usize].spec
+}
+
+/// Checks a JSON declaration whole and registers it; returns its task. Nothing is registered
+/// when anything in it is refused.
+pub fn declare(text: &str) -> Result<Task> {
+    FROM_ENV.call_once(declare_from_env);
+    declare_text(text)
+}
+
+fn declare_text(text: &str) -> Result<Task> {
+    let bad = SimError::Declaration;
+    let d: Declaration = serde_json::from_str(text).map_err(|e| bad(e.to_string()))?;
+    let mut registry = REGISTRY.write().unwrap_or_else(|e| e.into_inner());
+    if let Some(i) = registry.iter().position(|r| r.spec.env.name == d.name) {
+        return if registry[i].text == text {
+            Ok(Task::Declared(i as u16))
+        } else {
+            Err(bad(format!("a task called {:?} is already declared, differently", d.name)))
+        };
+    }
+    if Skill::ALL.iter().any(|s| s.name() == d.name) || Task::ALL.iter().any(|t| t.name() == d.name) {
+        return Err(bad(format!("{:?} is a compiled env's name", d.name)));
+    }
+    let spec = build(d).map_err(bad)?;
+    if registry.len() >= u16::MAX as usize {
+        return Err(bad("too many declared tasks".into()));
+    }
+    registry.push(Registered { text: text.to_string(), spec: Box::leak(Box::new(spec)) });
+    Ok(Task::Declared((registry.len() - 1) as u16))
+}
+
+/// Declares every file `SKILLBLENDER_TASKS` names; a file that is refused is reported on stderr
+/// in one line and skipped (the registry is read where no error can be returned).
+fn declare_from_env() {
+    let Some(paths) = std::env::var_os("SKILLBLENDER_TASKS") else { return };
+    for path in std::env::split_paths(&paths) {
+        let files = match std::fs::read_dir(&path) {
+            Ok(dir) => {
+                let mut f: Vec<_> = dir
+                    .filter_map(|e| e.ok().map(|e| e.path()))
+                    .filter(|p| p.extension().is_some_and(|x| x == "json"))
+                    .collect();
+                f.sort();
+                f
+            }
+            Err(_) => vec![path.clone()],
+        };
+        for file in files {
+            let result = std::fs::read_to_string(&file)
+                .map_err(|e| SimError::Declaration(e.to_string()))
+                .and_then(|text| declare_text(&text));
+            if let Err(e) = result {
+                eprintln!("skillblender: SKILLBLENDER_TASKS: {} skipped: {e}", file.display());
+            }
+        }
+    }
+}
+
+fn leak(s: String) -> &'static str {
+    Box::leak(s.into_boxed_str())
+}
+
+fn finite(what: &str, v: &[f32]) -> std::result::Result<(), String> {
+    match v.iter().all(|x| x.is_finite()) {
+        true => Ok(()),
+        false => Err(format!("{what} must be finite numbers, got {v:?}")),
+    }
+}
+
+fn period(what: &str, p: Option<[f32; 2]>) -> std::result::Result<Option<(f32, f32)>, String> {
+    match p {
+        None => Ok(None),
+        Some([lo, hi]) if lo > 0.0 && lo <= hi && hi.is_finite() => Ok(Some((lo, hi))),
+        Some(p) => Err(format!("{what} must be [lo, hi] with 0 < lo ≤ hi, got {p:?}")),
+    }
+}
+
+fn build(d: Declaration) -> std::result::Result<TaskSpec, String> {
+    if d.name.is_empty() || !d.name.chars().all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_') {
+        return Err(format!("name must be lower-case letters, digits and _, got {:?}", d.name));
+    }
+    let skills: Vec<&'static str> = d
+        .skills
+        .iter()
+        .map(|s| {
+            Skill::ALL.iter().map(|k| k.name()).find(|n| n == s).ok_or_else(|| {
+                let known: Vec<_> = Skill::ALL.iter().map(|k| k.name()).collect();
+                format!("unknown skill {s:?} (known: {})", known.join(", "))
+            })
+        })
+        .collect::<std::result::Result<_, _>>()?;
+    if skills.is_empty() {
+        return Err("a task blends at least one skill".into());
+    }
+    // The goal: what is sampled, observed (goal_dim) and measured.
+    let (sample_goal, goal_dim, error): (_, _, metrics::GoalError) = match &d.goal {
+        GoalDecl::Hand { hand, lo, hi } => {
+            let (h, error): (usize, metrics::GoalError) = match hand.as_str() {
+                "left" => (0, metrics::left_wrist_error),
+                "right" => (1, metrics::right_wrist_error),
+                h => return Err(format!("goal.hand must be \"left\" or \"right\", got {h:?}")),
+            };
+            check_box("goal", lo, hi)?;
+            (GoalSampler::HandInBox { hand: h, lo: *lo, hi: *hi }, 3, error)
+        }
+        GoalDecl::Wrists { left_lo, left_hi, right_lo, right_hi } => {
+            check_box("goal left", left_lo, left_hi)?;
+            check_box("goal right", right_lo, right_hi)?;
+            let sampler = GoalSampler::WristsInBoxes { lo: [*left_lo, *right_lo], hi: [*left_hi, *right_hi] };
+            (sampler, 6, metrics::wrist_error as metrics::GoalError)
+        }
+    };
+    if d.rewards.is_empty() {
+        return Err("rewards: name at least one term".into());
+    }
+    let mut rewards = vec![];
+    for (name, scale) in &d.rewards {
+        let Some((name, f)) = library_term(name) else {
+            let known: Vec<_> = LIBRARY.iter().map(|(n, _)| *n).collect();
+            return Err(format!("rewards: unknown term {name:?} (the library: {})", known.join(", ")));
+        };
+        finite(&format!("rewards.{name}"), &[*scale])?;
+        rewards.push(RewardTerm { name, scale: *scale, f });
+    }
+    if !(d.episode_s > 0.0 && d.episode_s <= 600.0) {
+        return Err(format!("episode_s must be in (0, 600] s, got {}", d.episode_s));
+    }
+    if !(d.eval.episode_s > 0.0 && d.eval.episode_s <= 600.0) {
+        return Err(format!("eval.episode_s must be in (0, 600] s, got {}", d.eval.episode_s));
+    }
+    let goal_period_s = period("goal_period_s", d.goal_period_s)?.unwrap_or((f32::INFINITY, f32::INFINITY));
+    let eval_period = period("eval.goal_period_s", d.eval.goal_period_s)?;
+    let describe = leak(format!("mean per-axis |wrist − target| ({}) (m)", d.eval.metric.replace('_', " ")));
+    let metric = match d.eval.metric.as_str() {
+        "at_end" => Metric::AtEnd { error, describe },
+        "at_goal_switches" => Metric::AtGoalSwitches { error, describe },
+        m => return Err(format!("eval.metric must be \"at_end\" or \"at_goal_switches\", got {m:?}")),
+    };
+    let mut objects = vec![];
+    for o in &d.scene {
+        finite(&format!("scene object {:?}", o.name), &o.position)?;
+        finite(&format!("scene object {:?}", o.name), &o.color)?;
+        let shape = match o.shape {
+            ShapeDecl::Cuboid(h) if h.iter().all(|x| *x > 0.0 && x.is_finite()) => {
+                Shape::Cuboid { half_extents: Vector::from_array(h) }
+            }
+            ShapeDecl::Sphere(r) if r > 0.0 && r.is_finite() => Shape::Sphere { radius: r },
+            _ => return Err(format!("scene object {:?}: sizes must be positive", o.name)),
+        };
+        if !(o.friction >= 0.0 && o.friction.is_finite()) {
+            return Err(format!("scene object {:?}: friction must be ≥ 0", o.name));
+        }
+        let kind = match o.kind {
+            KindDecl::Static => ObjectKind::Static,
+            KindDecl::Marker => ObjectKind::Marker,
+        };
+        let pose = Pose::from_translation(Vector::from_array(o.position));
+        objects.push(ObjectSpec { name: o.name.clone(), shape, kind, pose, friction: o.friction, color: o.color });
+    }
+    let bodies = |names: Vec<String>| -> &'static [&'static str] {
+        Box::leak(names.into_iter().map(leak).collect::<Vec<_>>().into_boxed_slice())
+    };
+    let terminate_on = d.terminate_on.unwrap_or_else(|| TERMINATE_ON.iter().map(|s| s.to_string()).collect());
+    let goal_passthrough = match d.goal_passthrough {
+        None => None,
+        Some(Passthrough { skill, goal: [a, b] }) => {
+            let Some(&name) = skills.iter().find(|s| **s == skill) else {
+                return Err(format!("goal_passthrough.skill {skill:?} is not one of the task's skills"));
+            };
+            let skill_goal = Skill::from_name(name).map_or(0, |s| EnvKind::Skill(s).goal_dim());
+            if !(a < b && b <= goal_dim && b - a <= skill_goal) {
+                return Err(format!(
+                    "goal_passthrough.goal [{a}, {b}] must lie in the task goal (width {goal_dim}) and fit \
+                     {name}'s subgoal (width {skill_goal})"
+                ));
+            }
+            Some((name, a, b))
+        }
+    };
+    let name = leak(d.name);
+    Ok(TaskSpec {
+        describe: leak(d.description),
+        env: EnvSpec {
+            name,
+            rewards: Box::leak(rewards.into_boxed_slice()),
+            terminate_on: bodies(terminate_on),
+            penalize_on: bodies(d.penalize_on),
+            goal_dim,
+            goal_period_s,
+            episode_s: d.episode_s,
+            gait: false,
+            // A blended walking skill observes the gait clock it was trained with, as in every task.
+            clock_dim: 2,
+            scene: SceneSource::Declared(SceneSpec { name: name.to_string(), objects }),
+            sample_goal,
+            eval: EvalProtocol { episode_s: d.eval.episode_s, goal_period_s: eval_period, metric },
+        },
+        skills: Box::leak(skills.into_boxed_slice()),
+        goal_passthrough,
+    })
+}
+
+fn check_box(what: &str, lo: &[f32; 3], hi: &[f32; 3]) -> std::result::Result<(), String> {
+    finite(what, lo)?;
+    finite(what, hi)?;
+    match lo.iter().zip(hi).all(|(a, b)| a <= b) {
+        true => Ok(()),
+        false => Err(format!("{what}: lo must be ≤ hi on every axis, got lo {lo:?}, hi {hi:?}")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const REACH: &str = r#"{"name": "unit_reach", "description": "d",
+        "goal": {"kind": "hand", "hand": "left", "lo": [0.3, 0.1, 1.0], "hi": [0.4, 0.2, 1.1]},
+        "episode_s": 4.0, "rewards": {"hand_pos": 5.0, "alive": 1.0},
+        "eval": {"episode_s": 2.0, "metric": "at_end"}}"#;
+
+    #[test]
+    fn a_declared_task_is_registered_once_with_what_it_declares() {
+        let task = declare(REACH).unwrap();
+        assert_eq!(declare(REACH).unwrap(), task, "the same text again is the same task");
+        assert!(Task::all().contains(&task) && EnvKind::from_name("unit_reach") == Some(EnvKind::Task(task)));
+        let spec = task.spec();
+        assert_eq!(spec.skills, ["h1_walking", "h1_reaching"]);
+        assert_eq!(spec.env.goal_dim, 3);
+        let names: Vec<_> = spec.env.rewards.iter().map(|r| r.name).collect();
+        assert_eq!(names, ["alive", "hand_pos"]);
+        let other = REACH.replace("4.0", "5.0");
+        assert!(declare(&other).unwrap_err().to_string().contains("already declared"));
+    }
+
+    #[test]
+    fn a_refused_declaration_registers_nothing() {
+        for bad in [
+            REACH.replace("unit_reach", "unit_bad").replace("hand_pos", "no_term"),
+            REACH.replace("unit_reach", "far_reach"),
+            REACH.replace("unit_reach", "unit_bad").replace("[0.3, 0.1, 1.0]", "[0.5, 0.1, 1.0]"),
+            "not json".to_string(),
+        ] {
+            let e = declare(&bad).unwrap_err();
+            assert!(matches!(e, SimError::Declaration(_)), "{e}");
+        }
+        // (Other tests declare tasks concurrently: check by name, not by count.)
+        assert!(EnvKind::from_name("unit_bad").is_none());
+    }
+
+    #[test]
+    fn library_names_are_unique() {
+        let mut names: Vec<_> = LIBRARY.iter().map(|(n, _)| *n).collect();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), LIBRARY.len());
+    }
+}

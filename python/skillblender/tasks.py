@@ -1,0 +1,37 @@
+"""Tasks declared as data, without Rust or a rebuild (docs/tasks.md): a JSON spec that the Rust core
+checks whole and registers (crates/sb-sim/src/envs/declared.rs). Once declared, a task is known by
+its name to `make`, `evaluate`, the training configs and the gymnasium wrappers of this process. For
+the command-line tools (`sb-train task`, `sb-eval --task`), list its file in `SKILLBLENDER_TASKS`.
+
+    import skillblender as sb
+    name = sb.declare_task("examples/tasks/shelf_reach.json")
+    env = sb.make(name, num_envs=16)
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+from . import _native, configs
+
+
+def declare_task(spec: dict | str | os.PathLike) -> str:
+    """Declares a task from a dict, JSON text, or the path of a .json file, and returns its name.
+    ValueError (one line: what is wrong) if the declaration is refused; nothing is registered then.
+    Declaring the same name again with the same spec is a no-op."""
+    if isinstance(spec, dict):
+        text = json.dumps(spec)
+    elif isinstance(spec, os.PathLike) or (isinstance(spec, str) and not spec.lstrip().startswith("{")):
+        try:
+            text = Path(spec).read_text()
+        except OSError as e:
+            raise ValueError(f"task declaration {spec}: {e.strerror or e}") from None
+    elif isinstance(spec, str):
+        text = spec
+    else:
+        raise TypeError(f"a task declaration is a dict, JSON text or a path, got {type(spec).__name__}")
+    name = _native.declare_task(text)
+    configs.add_task(name)
+    return name

@@ -1,0 +1,107 @@
+"""Tasks declared as data (docs/tasks.md, crates/sb-sim/src/envs/declared.rs): no Rust, no rebuild.
+The worked example, examples/tasks/shelf_reach.json, is declared, stepped, trained and evaluated."""
+
+import copy
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import skillblender as sb
+from conftest import zeros
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "tasks" / "shelf_reach.json"
+SPEC = json.loads(EXAMPLE.read_text())
+
+
+def test_the_example_is_a_task_with_its_scene_goal_and_rewards():
+    name = sb.declare_task(EXAMPLE)
+    assert name == "shelf_reach" and name in sb.list_envs()
+    spec = sb.env_spec(name)
+    assert spec["kind"] == "task" and spec["declared"] and spec["skills"] == ["h1_walking", "h1_reaching"]
+    assert spec["goal_dim"] == 3 and spec["episode_s"] == 8.0
+    env = sb.make(name, num_envs=64, seed=2, threads=1)
+    obs, _ = env.reset()
+    target = env.goals()[:, :3]
+    lo, hi = np.array(SPEC["goal"]["lo"]), np.array(SPEC["goal"]["hi"])
+    assert np.all((target >= lo - 1e-6) & (target <= hi + 1e-6)), "targets come from the declared box"
+    assert target.std(axis=0).min() > 0.03, "drawn, not fixed"
+    state = env.state()
+    right_wrist = state["link_pos"][:, state["link_names"].index("right_wrist_link")]
+    np.testing.assert_allclose(obs[:, :3], right_wrist - target, atol=1e-4)  # the right hand's goal
+    _, _, _, _, info = env.step(zeros(env))
+    assert set(info["rewards"]) == set(SPEC["rewards"])
+    assert sb.declare_task(EXAMPLE) == name, "the same declaration again is a no-op"
+
+
+def _with(**changes):
+    d = copy.deepcopy(SPEC)
+    d["name"] = "bad_task"
+    for path, value in changes.items():
+        node, *keys = path.split("__")
+        target = d
+        for k in [node, *keys][:-1]:
+            target = target[k]
+        target[[node, *keys][-1]] = value
+    return d
+
+
+BAD = [
+    (_with(rewards={"no_such_term": 1.0}), "unknown term"),
+    (_with(rewards={}), "at least one term"),
+    (_with(goal__hand="both"), "left"),
+    (_with(goal__lo=[1.0, 0.0, 0.0], goal__hi=[0.0, 1.0, 1.0]), "lo must be ≤ hi"),
+    (_with(episode_s=-1.0), "episode_s"),
+    (_with(eval__metric="whenever"), "eval.metric"),
+    (_with(skills=["h1_flying"]), "unknown skill"),
+    (_with(name="far_reach"), "compiled env"),
+    (_with(name="Bad Name"), "lower-case"),
+    (_with(goal_period_s=[2.0, 1.0]), "goal_period_s"),
+    (_with(goal_passthrough={"skill": "h1_reaching", "goal": [0, 9]}), "goal_passthrough"),
+    (_with(scene=[{"name": "s", "shape": {"sphere": -1.0}, "kind": "static", "position": [0, 0, 0]}]), "positive"),
+    ({**SPEC, "name": "bad_task", "rewardz": {}}, "unknown field"),
+]
+
+
+@pytest.mark.parametrize("decl,says", BAD, ids=[s for _, s in BAD])
+def test_a_bad_declaration_is_one_line_and_registers_nothing(decl, says):
+    before = sb.list_envs()
+    with pytest.raises(ValueError) as e:
+        sb.declare_task(decl)
+    assert says in str(e.value) and "\n" not in str(e.value), str(e.value)
+    assert str(e.value).startswith("task declaration: ")
+    assert sb.list_envs() == before
+
+
+def test_a_name_declared_twice_differently_is_refused():
+    sb.declare_task(EXAMPLE)
+    other = {**SPEC, "episode_s": 4.0}
+    with pytest.raises(ValueError, match="already declared"):
+        sb.declare_task(other)
+
+
+@pytest.mark.slow
+def test_the_example_trains_and_evaluates_with_the_command_line_tools(tmp_path):
+    """The worked example of docs/tasks.md, end to end, in fresh processes that learn the task from
+    SKILLBLENDER_TASKS: sb-train task, then sb-eval on its policy; sb-eval's scripted blender
+    refuses it in one line."""
+    from test_sb_eval_mcap import sb_eval_binary
+
+    env = {**os.environ, "SKILLBLENDER_TASKS": str(EXAMPLE.parent)}
+    run = tmp_path / "run"
+    train = [sys.executable, "-m", "skillblender.train", "task", "shelf_reach", "--out", str(run)]
+    fast = ["--iterations", "2", "--num-envs", "8", "--threads", "1", "--torch-threads", "1"]
+    p = subprocess.run([*train, *fast, "--set", "eval.interval=0"], env=env, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert json.loads((run / "policy" / "policy.json").read_text())["env"] == "shelf_reach"
+    out = tmp_path / "m.json"
+    cmd = [sb_eval_binary(), "--task", "shelf_reach", "--rollouts", "4", "--seed", "3", "--threads", "1"]
+    p = subprocess.run([*cmd, "--policy", str(run / "policy"), "--json", str(out)], env=env, capture_output=True)
+    assert p.returncode == 0, p.stderr
+    m = json.loads(out.read_text())
+    assert m["env"] == "shelf_reach" and m["rollouts"] == 4 and 0.0 < m["accuracy"] < 1.0
+    p = subprocess.run([*cmd, "--policy", "scripted"], env=env, capture_output=True, text=True)
+    assert p.returncode == 2 and "no script" in p.stderr and len(p.stderr.strip().splitlines()) == 1
