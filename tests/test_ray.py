@@ -146,3 +146,27 @@ def test_bad_worker_flags_are_refused(tmp_path, capsys, flags, message):
         sb_train(["skill", "h1_reaching", "--out", str(tmp_path / "x"), "--iterations", "1", *flags])
     assert e.value.code == 2 and message in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_a_worker_dying_at_start_up_is_one_line_and_leaves_nothing(tmp_path, monkeypatch, capsys):
+    from skillblender import ray_rollouts
+
+    real = ray_rollouts.RayEnv._get
+
+    def dying(self, futures):
+        if not hasattr(self, "pids"):  # the start-up call: a worker dies before it answers
+            self.ray.kill(self.workers[0])
+        return real(self, futures)
+
+    monkeypatch.setattr(ray_rollouts.RayEnv, "_get", dying)
+    out = tmp_path / "run"
+    with pytest.raises(SystemExit) as e:
+        sb_train(
+            ["skill", "h1_reaching", "--num-envs", "4", "--workers", "2", "--iterations", "1", *FAST, "--out", str(out)]
+        )
+    err = capsys.readouterr().err
+    assert e.value.code == 2 and "died" in err and "while starting" in err, err
+    assert len(err.strip().splitlines()) == 1 and not out.exists()
+    import ray
+
+    assert not ray.is_initialized(), "the local Ray instance sb-train started is shut down"

@@ -98,6 +98,8 @@ def build(
             rsl_env = ray_rollouts.RayEnv(name, cfg, seed, workers, threads or 1, ray_address)
         except (ImportError, ValueError) as e:
             raise CliError(str(e)) from None
+        except ray_rollouts.WorkerLost as e:
+            raise CliError(f"--workers {workers}: {e} while starting; nothing was trained") from None
         if training_env.blends_in_env(name, cfg):
             cfg["actor"]["num_joints"] = env.num_actions
     else:

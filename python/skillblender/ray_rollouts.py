@@ -195,7 +195,11 @@ class RayEnv(RslVecEnv):
             )
             for k, n in enumerate(self.sizes)
         ]
-        specs = self._get([w.describe.remote() for w in self.workers])
+        try:
+            specs = self._get([w.describe.remote() for w in self.workers])
+        except BaseException:
+            self.close()  # the workers that did start, and a local Ray instance started here
+            raise
         self.pids = [s["pid"] for s in specs]
         self.num_envs = sum(self.sizes)
         self.num_actions = specs[0]["num_actions"]
