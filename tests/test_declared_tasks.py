@@ -37,6 +37,29 @@ def test_the_example_is_a_task_with_its_scene_goal_and_rewards():
     assert sb.declare_task(EXAMPLE) == name, "the same declaration again is a no-op"
 
 
+def test_a_box_push_like_task_is_one_file():
+    """examples/tasks/cube_nudge.json: a dynamic cube on a table, pushed to a goal, as BoxPush but
+    declared: the cube rests on the table, the goal block is BoxPush's, the metric the cube's."""
+    cube = json.loads((EXAMPLE.parent / "cube_nudge.json").read_text())
+    name = sb.declare_task(EXAMPLE.parent / "cube_nudge.json")
+    env = sb.make(name, num_envs=16, seed=1, threads=1)
+    env.reset()
+    g = env.goals()  # [goal xyz | cube xyz | cube velocity], as BoxPush's
+    lo, hi = np.array(cube["goal"]["lo"]), np.array(cube["goal"]["hi"])
+    assert np.all((g[:, 3:6] >= lo - 1e-6) & (g[:, 3:6] <= hi + 1e-6))
+    offset = g[:, :3] - g[:, 3:6]
+    assert np.all(
+        (offset >= np.array(cube["goal"]["offset_lo"]) - 1e-6) & (offset <= np.array(cube["goal"]["offset_hi"]) + 1e-6)
+    )
+    for _ in range(25):
+        obs, *_ = env.step(zeros(env))
+    g = env.goals()
+    np.testing.assert_allclose(g[:, 5], 0.94, atol=0.01)  # resting on the table top
+    np.testing.assert_allclose(obs[:, :3], g[:, 3:6] - g[:, :3], atol=1e-4)
+    with pytest.raises(ValueError, match="one dynamic object"):
+        sb.declare_task({**cube, "name": "no_cube", "scene": cube["scene"][:1]})
+
+
 def _with(**changes):
     d = copy.deepcopy(SPEC)
     d["name"] = "bad_task"

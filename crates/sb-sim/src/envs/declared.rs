@@ -1,5 +1,5 @@
-//! Tasks declared as data (JSON), without Rust or a rebuild: a scene of static objects and markers,
-//! a wrist goal drawn from a box, reward terms by name from the term library
+//! Tasks declared as data (JSON), without Rust or a rebuild: a scene (static, dynamic, markers),
+//! a wrist or object goal drawn from a box, reward terms by name from the term library
 //! (`rewards::LIBRARY`) with their scales, terminations, the episode and the evaluation protocol.
 //! `declare` checks a declaration whole and registers it; every tool then knows the task by name
 //! (`make`, `sb-train task`, `sb-eval --task`). Files named in `SKILLBLENDER_TASKS` (paths, or
@@ -94,6 +94,10 @@ enum ShapeDecl {
 enum KindDecl {
     Static,
     Marker,
+    /// Moves under gravity and contact (mass, kg): the movable object an `object` goal names.
+    Dynamic {
+        mass: f32,
+    },
 }
 
 #[derive(Deserialize)]
@@ -103,6 +107,9 @@ enum GoalDecl {
     Hand { hand: String, lo: [f32; 3], hi: [f32; 3] },
     /// Both wrists, each to a point in its box.
     Wrists { left_lo: [f32; 3], left_hi: [f32; 3], right_lo: [f32; 3], right_hi: [f32; 3] },
+    /// The scene's dynamic object, placed in [lo, hi] each episode, to its start plus an offset
+    /// drawn in [offset_lo, offset_hi] (BoxPush's goal).
+    Object { lo: [f32; 3], hi: [f32; 3], offset_lo: [f32; 3], offset_hi: [f32; 3] },
 }
 
 #[derive(Deserialize)]
@@ -254,6 +261,16 @@ fn build(d: Declaration) -> std::result::Result<TaskSpec, String> {
             let sampler = GoalSampler::WristsInBoxes { lo: [*left_lo, *right_lo], hi: [*left_hi, *right_hi] };
             (sampler, 6, metrics::wrist_error as metrics::GoalError)
         }
+        GoalDecl::Object { lo, hi, offset_lo, offset_hi } => {
+            check_box("goal", lo, hi)?;
+            check_box("goal offset", offset_lo, offset_hi)?;
+            let dynamic = d.scene.iter().filter(|o| matches!(o.kind, KindDecl::Dynamic { .. })).count();
+            if dynamic != 1 {
+                return Err(format!("an object goal moves the scene's one dynamic object; the scene has {dynamic}"));
+            }
+            let sampler = GoalSampler::ObjectInBox { lo: *lo, hi: *hi, offset_lo: *offset_lo, offset_hi: *offset_hi };
+            (sampler, 9, metrics::box_error as metrics::GoalError)
+        }
     };
     if d.rewards.is_empty() {
         return Err("rewards: name at least one term".into());
@@ -275,7 +292,8 @@ fn build(d: Declaration) -> std::result::Result<TaskSpec, String> {
     }
     let goal_period_s = period("goal_period_s", d.goal_period_s)?.unwrap_or((f32::INFINITY, f32::INFINITY));
     let eval_period = period("eval.goal_period_s", d.eval.goal_period_s)?;
-    let describe = leak(format!("mean per-axis |wrist − target| ({}) (m)", d.eval.metric.replace('_', " ")));
+    let what = if matches!(d.goal, GoalDecl::Object { .. }) { "object − goal" } else { "wrist − target" };
+    let describe = leak(format!("mean per-axis |{what}| ({}) (m)", d.eval.metric.replace('_', " ")));
     let metric = match d.eval.metric.as_str() {
         "at_end" => Metric::AtEnd { error, describe },
         "at_goal_switches" => Metric::AtGoalSwitches { error, describe },
@@ -298,6 +316,8 @@ fn build(d: Declaration) -> std::result::Result<TaskSpec, String> {
         let kind = match o.kind {
             KindDecl::Static => ObjectKind::Static,
             KindDecl::Marker => ObjectKind::Marker,
+            KindDecl::Dynamic { mass } if mass > 0.0 && mass.is_finite() => ObjectKind::Dynamic { mass },
+            KindDecl::Dynamic { .. } => return Err(format!("scene object {:?}: mass must be > 0 kg", o.name)),
         };
         let pose = Pose::from_translation(Vector::from_array(o.position));
         objects.push(ObjectSpec { name: o.name.clone(), shape, kind, pose, friction: o.friction, color: o.color });

@@ -50,6 +50,14 @@ pub enum GoalSampler {
         lo: [f32; 3],
         hi: [f32; 3],
     },
+    /// The scene's movable object starts at a point drawn in [lo, hi]; its target is that point
+    /// plus an offset drawn in [offset_lo, offset_hi].
+    ObjectInBox {
+        lo: [f32; 3],
+        hi: [f32; 3],
+        offset_lo: [f32; 3],
+        offset_hi: [f32; 3],
+    },
     /// Both wrists, each to a point drawn uniformly in its box (left, right).
     WristsInBoxes {
         lo: [[f32; 3]; 2],
@@ -65,6 +73,10 @@ impl GoalSampler {
         match self {
             GoalSampler::Code(f) => f(rng, anchors, commands),
             GoalSampler::HandInBox { hand, lo, hi } => Goal::Wrist { hand: *hand, target: point(lo, hi) },
+            GoalSampler::ObjectInBox { lo, hi, offset_lo, offset_hi } => {
+                let spawn = point(lo, hi);
+                Goal::Box { spawn, target: spawn + point(offset_lo, offset_hi) }
+            }
             GoalSampler::WristsInBoxes { lo, hi } => {
                 let left = point(&lo[0], &hi[0]);
                 Goal::Wrists { target: [left, point(&lo[1], &hi[1])] }
