@@ -50,8 +50,7 @@ def _run_args(s, what: str) -> None:
     s.add_argument(
         "--change",
         action="store_true",
-        help="with --resume: apply flags that differ from the run's config.json, recording each change "
-        "in its sessions list",
+        help="with --resume: apply flags that differ from the run's config.json, recorded in it",
     )
     s.add_argument(
         "--force",
@@ -86,8 +85,7 @@ def _run_args(s, what: str) -> None:
         type=int,
         default=0,
         metavar="N",
-        help="train only the critic for the first N iterations (actor frozen, its observation normaliser too): "
-        "for --init-from, whose fresh critic would otherwise steer the copied actor with noise",
+        help="train only the critic for the first N iterations (actor and its normaliser frozen), for --init-from",
     )
     s.add_argument(
         "--keep-checkpoints",
@@ -114,46 +112,47 @@ def _run_args(s, what: str) -> None:
         help="with --workers: join this Ray cluster (e.g. 10.0.0.1:6379, or `auto` for the one "
         "`ray start --head` made on this machine)",
     )
-    if what == "skill":
-        s.add_argument(
-            "--symmetry",
-            action="store_true",
-            help="h1_walking, h1_reaching: rsl-rl's symmetry extension with a left-right mirror loss (the policy "
-            "must answer a mirrored observation with the mirrored action; skillblender/symmetry.py). "
-            "Kept in config.json; a resumed run keeps it without the flag",
-        )
-        s.add_argument(
-            "--legs-on-walking",
-            metavar="DIR",
-            help="other skills than walking: in a share of the episodes this exported walking policy "
-            "drives the legs (standing, or one side-step of 0.6-1.2 s), as a blender that puts the "
-            "legs on walking would (skillblender/compose.py). Copied into the run and kept in "
-            "config.json; a resumed run keeps it without the flag",
-        )
-        s.add_argument(
-            "--legs-share",
-            type=float,
-            metavar="P",
-            help="with --legs-on-walking: the share of such episodes (default 0.5)",
-        )
-        s.add_argument(
-            "--in-task",
-            metavar="TASK",
-            help="train the skill inside TASK's scripted blend (skillblender/in_task.py): the script gives the "
-            "weights and subgoals, the other skills are those in --task-skills, the reward is the task's",
-        )
-        s.add_argument(
-            "--task-skills",
-            metavar="DIR",
-            help="with --in-task: the folder of the skills the script blends (one subfolder per skill)",
-        )
-        s.add_argument(
-            "--task-driver",
-            metavar="POLICY",
-            help="with --in-task: an exported blender of the task gives the weights and subgoals instead of its "
-            "script, so the skill is trained for the blender that will use it. Copied into the run and kept "
-            "in config.json; on a --resume with --change it switches the run's driver",
-        )
+
+
+def _skill_args(s) -> None:
+    """The flags only skills take: the symmetry loss, and training inside a blend."""
+    s.add_argument(
+        "--symmetry",
+        action="store_true",
+        help="h1_walking, h1_reaching: rsl-rl's symmetry extension with a left-right mirror loss (the policy "
+        "must answer a mirrored observation with the mirrored action; skillblender/symmetry.py). "
+        "Kept in config.json; a resumed run keeps it without the flag",
+    )
+    s.add_argument(
+        "--legs-on-walking",
+        metavar="DIR",
+        help="other skills than walking: in a share of the episodes this walking policy drives the legs, "
+        "as a blender would (skillblender/compose.py). Copied into the run and kept in config.json",
+    )
+    s.add_argument(
+        "--legs-share",
+        type=float,
+        metavar="P",
+        help="with --legs-on-walking: the share of such episodes (default 0.5)",
+    )
+    s.add_argument(
+        "--in-task",
+        metavar="TASK",
+        help="train the skill inside TASK's scripted blend (skillblender/in_task.py): the script gives the "
+        "weights and subgoals, the other skills are those in --task-skills, the reward is the task's",
+    )
+    s.add_argument(
+        "--task-skills",
+        metavar="DIR",
+        help="with --in-task: the folder of the skills the script blends (one subfolder per skill)",
+    )
+    s.add_argument(
+        "--task-driver",
+        metavar="POLICY",
+        help="with --in-task: an exported blender of the task gives the weights and subgoals instead of its "
+        "script, so the skill is trained for the blender that will use it. Copied into the run and kept "
+        "in config.json; on a --resume with --change it switches the run's driver",
+    )
 
 
 class _Parser(argparse.ArgumentParser):
@@ -189,6 +188,7 @@ def _main(argv) -> int:
     s = sub.add_parser("skill", help="train a primitive skill with PPO")
     s.add_argument("skill", help=f"skill env: {', '.join(SKILLS)}")
     _run_args(s, "skill")
+    _skill_args(s)
     s.add_argument("--init-from", help="start the actor from an exported policy directory (warm start)")
     t = sub.add_parser("task", help="train a task's blender policy over frozen skills with PPO")
     t.add_argument("skill", metavar="task", help=f"task env: {', '.join(TASKS)}")
