@@ -128,3 +128,14 @@ def test_the_example_trains_and_evaluates_with_the_command_line_tools(tmp_path):
     assert m["env"] == "shelf_reach" and m["rollouts"] == 4 and 0.0 < m["accuracy"] < 1.0
     p = subprocess.run([*cmd, "--policy", "scripted"], env=env, capture_output=True, text=True)
     assert p.returncode == 2 and "no script" in p.stderr and len(p.stderr.strip().splitlines()) == 1
+
+
+def test_a_declared_task_is_a_gymnasium_env():
+    gymnasium = pytest.importorskip("gymnasium")
+    import skillblender.gym  # noqa: F401  (registers the envs known now)
+
+    name = sb.declare_task(EXAMPLE.parent / "cube_nudge.json")
+    env = gymnasium.make(f"skillblender/{name}-v0")
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == env.observation_space.shape and env.action_space.shape == (19,)
+    env.close()

@@ -169,9 +169,10 @@ class Env(gymnasium.Env):
         )
 
 
-def _register() -> None:
+def register_envs() -> None:
     """`gymnasium.make("skillblender/<env>-v0")` and `gymnasium.make_vec(...)` for every skill and
-    task, once `skillblender.gym` is imported (overrides as keyword arguments)."""
+    task, once `skillblender.gym` is imported (overrides as keyword arguments); a task declared
+    later (`skillblender.declare_task`) is registered when it is declared."""
     from .env import list_envs
 
     for name in list_envs():
@@ -185,4 +186,4 @@ def _register() -> None:
             )
 
 
-_register()
+register_envs()

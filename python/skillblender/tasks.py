@@ -1,6 +1,6 @@
 """Tasks declared as data, without Rust or a rebuild (docs/tasks.md): a JSON spec that the Rust core
 checks whole and registers (crates/sb-sim/src/envs/declared.rs). Once declared, a task is known by
-its name to `make`, `evaluate`, the training configs and the gymnasium wrappers of this process. For
+its name to `make`, `evaluate`, the training configs and `gymnasium.make("skillblender/<name>-v0")`. For
 the command-line tools (`sb-train task`, `sb-eval --task`), list its file in `SKILLBLENDER_TASKS`.
 
     import skillblender as sb
@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 from pathlib import Path
 
 from . import _native, configs
@@ -34,4 +35,7 @@ def declare_task(spec: dict | str | os.PathLike) -> str:
         raise TypeError(f"a task declaration is a dict, JSON text or a path, got {type(spec).__name__}")
     name = _native.declare_task(text)
     configs.add_task(name)
+    gym = sys.modules.get("skillblender.gym")  # registered with gymnasium too, if it is in use
+    if gym is not None:
+        gym.register_envs()
     return name
