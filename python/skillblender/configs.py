@@ -134,18 +134,21 @@ def goal_passthrough(task: str) -> dict | None:
     return None if p is None else {"skill": p[0], "goal": [p[1], p[2]]}
 
 
-GOAL_PASSTHROUGH = {t: g for t in list_envs() if env_spec(t)["kind"] == "task" and (g := goal_passthrough(t))}
+_TASK_NAMES = [t for t in list_envs() if env_spec(t)["kind"] == "task"]
+GOAL_PASSTHROUGH = {t: g for t in _TASK_NAMES if (g := goal_passthrough(t))}
 
 # A gated subgoal per task whose script reports its mode (`ScriptedBlender.push_modes`): which
-# skill's subgoal the gate switches (skillblender.blend.apply_gate; `distill --gate`).
-GATED_SKILL = {"box_push": "h1_reaching"}
+# skill's subgoal the gate switches (skillblender.blend.apply_gate; `distill --gate`), from the
+# task's spec (`gated_skill`).
+GATED_SKILL = {t: g for t in _TASK_NAMES if (g := env_spec(t).get("gated_skill"))}
 
-# Per-task differences from BLENDER. Every task env of the binding trains with BLENDER, so a new
-# task needs no entry here.
-# - BoxPush's blender runs pushes to the left as the mirror image of pushes to the right (as its
-#   script does): the reaching skill pushes well only with its left hand (skillblender/mirror.py).
-#   `--set mirror=none` trains without it.
-TASK_SETTINGS: dict[str, dict] = {"box_push": {"mirror": "left_pushes"}}
+# The mirror rule a task's script runs some episodes in, from its spec (`mirror`; BoxPush: pushes to
+# the left as the mirror image of pushes to the right, skillblender/mirror.py). Its blenders train
+# in the same mirror (`--set mirror=none` trains without it).
+SCRIPT_MIRROR = {t: m for t in _TASK_NAMES if (m := env_spec(t).get("mirror"))}
+
+# Per-task differences from BLENDER, all from the task's spec: a new task needs no entry here.
+TASK_SETTINGS: dict[str, dict] = {t: {"mirror": m} for t, m in SCRIPT_MIRROR.items()}
 
 
 class Replace:
@@ -171,7 +174,7 @@ def _task_config(name: str) -> dict:
     return _merge(BLENDER, {"max_iterations": 3000, **TASK_SETTINGS.get(name, {})})
 
 
-TASKS: dict[str, dict] = {name: _task_config(name) for name in list_envs() if env_spec(name)["kind"] == "task"}
+TASKS: dict[str, dict] = {name: _task_config(name) for name in _TASK_NAMES}
 
 
 def add_task(name: str) -> None:

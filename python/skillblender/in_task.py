@@ -35,13 +35,11 @@ import torch
 from tensordict import TensorDict
 
 from . import _native
+from .configs import SCRIPT_MIRROR
 from .hierarchical import frozen_skills
 from .mirror import MirroredEpisodes, script_labels
 from .rsl import RslRlEnv
 from .run_folder import copy_policy
-
-# The mirror each task's script runs (crates/sb-blend/src/scripted.rs), for the env it drives.
-SCRIPT_MIRROR = {"box_push": "left_pushes"}
 
 
 def task_env_for_script(env):

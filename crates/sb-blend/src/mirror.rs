@@ -42,11 +42,14 @@ impl MirrorRule {
         Self::ALL.into_iter().find(|r| r.name() == name)
     }
 
-    /// The task it applies to.
+    /// The task it applies to: the one whose spec names it (`TaskSpec::mirror`).
     pub fn task(self) -> Task {
-        match self {
-            MirrorRule::LeftPushes => Task::BoxPush,
-        }
+        Task::ALL.into_iter().find(|t| t.spec().mirror == Some(self.name())).expect("a task names every rule")
+    }
+
+    /// The rule a task's script and blenders run, from its spec.
+    pub fn of(task: Task) -> Option<Self> {
+        task.spec().mirror.and_then(Self::from_name)
     }
 }
 

@@ -299,8 +299,9 @@ impl ScriptedBlender {
             yaw_at: euler.1.end - 1,
             clock_at,
             obs_dim: layout.last().expect("a layout").1.end,
-            mirror: (task == Task::BoxPush && PUSH_MIRROR_LEFT)
-                .then(|| EpisodeMirror::new(MirrorRule::LeftPushes, task).expect("BoxPush observes its gait clock")),
+            mirror: MirrorRule::of(task)
+                .filter(|_| PUSH_MIRROR_LEFT)
+                .map(|rule| EpisodeMirror::new(rule, task).expect("a mirrored task observes its gait clock")),
             rows: std::sync::Mutex::new(vec![]),
         })
     }

@@ -419,6 +419,8 @@ fn env_spec<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyDict>> {
             d.set_item("skills", t.skills().to_vec())?;
             d.set_item("goal_passthrough", t.goal_passthrough())?;
             d.set_item("describe", t.spec().describe)?;
+            d.set_item("mirror", t.spec().mirror)?;
+            d.set_item("gated_skill", t.spec().gated_skill)?;
             d.set_item("declared", matches!(t, envs::Task::Declared(_)))?;
         }
     }

@@ -362,6 +362,8 @@ fn build(d: Declaration) -> std::result::Result<TaskSpec, String> {
         },
         skills: Box::leak(skills.into_boxed_slice()),
         goal_passthrough,
+        mirror: None,
+        gated_skill: None,
     })
 }
 

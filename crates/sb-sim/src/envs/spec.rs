@@ -114,6 +114,12 @@ pub struct TaskSpec {
     /// end) of the task's goal block. A blender may start out passing them through
     /// (`sb-train task`'s jump start, python/skillblender/hierarchical.py `init_goal_passthrough`).
     pub goal_passthrough: Option<(&'static str, usize, usize)>,
+    /// The mirror rule (by name, `sb_blend::mirror::MirrorRule`) whose episodes the task's script
+    /// and its blenders run as their mirror image, if any.
+    pub mirror: Option<&'static str>,
+    /// The skill whose subgoal a gated blender switches between the script's modes (`distill
+    /// --gate`), for a task whose script reports modes.
+    pub gated_skill: Option<&'static str>,
 }
 
 pub(crate) const fn term(name: &'static str, scale: f32, f: r::RewardFn) -> RewardTerm {

@@ -111,4 +111,9 @@ pub const SPEC: TaskSpec = TaskSpec {
     skills: &["h1_walking", "h1_reaching"],
     // Goal values 3..9 are wrist − cube for both wrists: reaching's subgoal to touch the cube.
     goal_passthrough: Some(("h1_reaching", 3, 9)),
+    // The reaching skill pushes well with its left hand only: pushes to the left run as the mirror
+    // image of pushes to the right, in the script and in the blenders (sb-blend's mirror.rs).
+    mirror: Some("left_pushes"),
+    // Its script reports push modes; a gated blender switches reaching's subgoal between them.
+    gated_skill: Some("h1_reaching"),
 };

@@ -90,4 +90,6 @@ pub const SPEC: TaskSpec = TaskSpec {
     skills: &["h1_walking", "h1_reaching"],
     // The goal block is the left wrist − button: the first half of reaching's subgoal.
     goal_passthrough: Some(("h1_reaching", 0, 3)),
+    mirror: None,
+    gated_skill: None,
 };

@@ -64,4 +64,6 @@ pub const SPEC: TaskSpec = TaskSpec {
     skills: &["h1_walking", "h1_reaching"],
     // The goal block is reaching's own: wrist − target for both wrists, in the heading frame.
     goal_passthrough: Some(("h1_reaching", 0, 6)),
+    mirror: None,
+    gated_skill: None,
 };
