@@ -48,7 +48,11 @@ fn shipped_policies_load_and_run() {
             let b = sb_blend::BlendedPolicy::load(entry.path()).unwrap();
             let (k, ng) = (b.blender.skills.len(), b.blender.subgoal_dim());
             let gated = b.gate.as_ref().map_or(0, |g| g.extra_dim());
-            assert_eq!(p.meta.action_dim, ng + k * 19 + gated);
+            let per_skill = match b.blender.weighting {
+                sb_blend::Weighting::PerJoint => 19,
+                sb_blend::Weighting::Scalar => 1, // one weight per skill (the Tables' scalar row)
+            };
+            assert_eq!(p.meta.action_dim, ng + k * per_skill + gated);
             let (mut w, mut g) = (vec![0.0; k * 19], vec![0.0; ng]);
             // It acts on the task observation; any memory it reads it keeps itself.
             b.act(&vec![0.0; b.obs_dim()], 1, &mut out, sb_blend::BlendTrace { weights: &mut w, subgoals: &mut g });
