@@ -128,6 +128,19 @@ def test_the_example_trains_and_evaluates_with_the_command_line_tools(tmp_path):
     assert m["env"] == "shelf_reach" and m["rollouts"] == 4 and 0.0 < m["accuracy"] < 1.0
     p = subprocess.run([*cmd, "--policy", "scripted"], env=env, capture_output=True, text=True)
     assert p.returncode == 2 and "no script" in p.stderr and len(p.stderr.strip().splitlines()) == 1
+    # The run and its exports carry the declaration (task.json): resume, export and evaluation
+    # need no SKILLBLENDER_TASKS.
+    bare = {k: v for k, v in os.environ.items() if k != "SKILLBLENDER_TASKS"}
+    assert json.loads((run / "task.json").read_text()) == SPEC
+    resume = [*train, "--resume", str(run), "--iterations", "1", "--threads", "1", "--torch-threads", "1"]
+    p = subprocess.run(resume, env=bare, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    shipped = tmp_path / "shipped"
+    export = [sys.executable, "-m", "skillblender.train", "export", str(run), "--to", str(shipped)]
+    p = subprocess.run(export, env=bare, capture_output=True, text=True)
+    assert p.returncode == 0 and (shipped / "task.json").is_file(), p.stderr
+    p = subprocess.run([*cmd, "--policy", str(shipped)], env=bare, capture_output=True, text=True)
+    assert p.returncode == 0 and "shelf_reach" in p.stdout, p.stderr
 
 
 def test_a_declared_task_is_a_gymnasium_env():

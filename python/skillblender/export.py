@@ -104,6 +104,10 @@ def export_actor(actor, out_dir, *, env, iterations: int, env_steps: int, extra:
     if extra:
         sidecar.update(extra)
     (out / "policy.json").write_text(json.dumps(sidecar, indent=2) + "\n")
+    from . import _native
+
+    if declaration := _native.task_declaration(env.name):  # a declared task: the policy carries it
+        (out / "task.json").write_text(declaration)
     return out
 
 

@@ -38,10 +38,13 @@ def write_atomic(path: Path, text: str) -> None:
 
 
 def copy_policy(src: Path, dst: Path) -> None:
-    """Copies an exported policy's two files (policy.json, policy.safetensors) into `dst`."""
+    """Copies an exported policy's files (policy.json, policy.safetensors, and a declared task's
+    task.json) into `dst`."""
     dst.mkdir(parents=True, exist_ok=True)
     for f in ("policy.json", "policy.safetensors"):
         shutil.copy(src / f, dst / f)
+    if (src / "task.json").is_file():
+        shutil.copy(src / "task.json", dst / "task.json")
 
 
 def read_config(run: Path) -> dict:

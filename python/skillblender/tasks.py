@@ -39,3 +39,10 @@ def declare_task(spec: dict | str | os.PathLike) -> str:
     if gym is not None:
         gym.register_envs()
     return name
+
+
+def declare_beside(folder: str | os.PathLike) -> str | None:
+    """Declares the task of a run or policy folder from its `task.json` (sb-train writes one beside
+    a declared task's run and exports, so they need no SKILLBLENDER_TASKS); None if it has none."""
+    f = Path(folder) / "task.json"
+    return declare_task(f) if f.is_file() else None

@@ -24,6 +24,7 @@ from . import settings
 from .configs import TASKS
 from .errors import CliError, UsageExit
 from .run_export import export
+from .tasks import declare_beside
 from .training import TrainingError, train
 
 
@@ -235,6 +236,12 @@ def _main(argv) -> int:
         "needs `pip install -e .[onnx]`; run it with onnxruntime)",
     )
     args = p.parse_args(argv)
+    folder = args.run if args.command == "export" else args.resume
+    try:  # a declared task's run carries its declaration (task.json)
+        if folder:
+            declare_beside(folder)
+    except ValueError as e:
+        raise CliError(str(e)) from None
     if args.command == "skill" and args.skill not in SKILLS:
         p.error(f"unknown skill {args.skill!r} (known: {', '.join(SKILLS)})")
     if args.command == "task" and args.skill not in TASKS:

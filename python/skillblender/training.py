@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import settings
+from . import _native, settings
 from .build import build, freeze_normalizer, jump_start, warm_start
 from .configs import TASKS, train_config
 from .curves import LearningCurve, curve_line, restore_eval_curve
@@ -278,6 +278,8 @@ def _train_with(
     session.update(start_iteration=start_it, until_iteration=start_it + iterations)
     meta["sessions"].append(session)
     write_atomic(out / CONFIG, json.dumps(meta, indent=2) + "\n")
+    if declaration := _native.task_declaration(args.skill):  # a declared task: the run carries it
+        write_atomic(out / "task.json", declaration)
 
     last_it, env_steps, wall, reason, failure = _loop(
         args, cfg, env, rsl_env, runner, out, start_it, iterations, env_steps, wall0, stop, tqdm

@@ -392,6 +392,13 @@ fn declare_task(text: &str) -> PyResult<&'static str> {
     envs::declared::declare(text).map(|t| t.name()).map_err(to_py)
 }
 
+/// The JSON text a declared task was declared with (None for a compiled env).
+#[pyfunction]
+fn task_declaration(name: &str) -> PyResult<Option<String>> {
+    let kind = EnvKind::from_name(name).ok_or_else(|| PyKeyError::new_err(format!("unknown env `{name}`")))?;
+    Ok(kind.task().and_then(envs::declared::text))
+}
+
 /// The facts of one env that Python needs without building it (one place: the Rust spec):
 /// `kind` ("skill" or "task"), `goal_dim`, `episode_s`, `goal_period_s`, `action_scale`,
 /// `policy_dt`, and `subgoal_clamp` (skills: the range a blender's subgoal is clamped to) or
@@ -445,6 +452,7 @@ fn evaluate(
     command_grid: bool,
     skills_dir: Option<PathBuf>,
 ) -> PyResult<String> {
+    envs::declared::declare_beside(&policy).map_err(to_py)?; // a declared task's policy carries its task.json
     let kind = EnvKind::from_name(env)
         .ok_or_else(|| PyKeyError::new_err(format!("unknown env `{env}` (known: {})", envs::list_envs().join(", "))))?;
     if rollouts == 0 {
@@ -822,6 +830,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(check_policy, m)?)?;
     m.add_function(wrap_pyfunction!(list_envs, m)?)?;
     m.add_function(wrap_pyfunction!(declare_task, m)?)?;
+    m.add_function(wrap_pyfunction!(task_declaration, m)?)?;
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(env_spec, m)?)?;
     m.add("POLICY_DT", sb_sim::SimConfig::default().policy_dt())?;

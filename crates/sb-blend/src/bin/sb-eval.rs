@@ -164,6 +164,10 @@ impl Drop for PendingFile {
 }
 
 fn run(args: Args, stop: &Arc<AtomicUsize>) -> Result<(), String> {
+    if let Some(dir) = &args.policy {
+        // A policy of a declared task carries its declaration (task.json): no SKILLBLENDER_TASKS needed.
+        sb_sim::envs::declared::declare_beside(dir).map_err(|e| e.to_string())?;
+    }
     let (name, kind) = match (&args.skill, &args.task) {
         (Some(_), Some(_)) => return Err("pass either --skill or --task, not both".into()),
         (None, None) => return Err("pass --skill <name> or --task <name>".into()),

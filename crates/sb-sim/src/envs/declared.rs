@@ -181,6 +181,26 @@ fn declare_text(text: &str) -> Result<Task> {
     Ok(Task::Declared((registry.len() - 1) as u16))
 }
 
+/// The file beside a policy or a run that declares its task (written by `sb-train` for a declared
+/// task), so the folder carries what it needs.
+pub const FILE: &str = "task.json";
+
+/// Declares the task of a policy or run folder from its `task.json`, if it has one.
+pub fn declare_beside(dir: &std::path::Path) -> Result<()> {
+    let file = dir.join(FILE);
+    if !file.is_file() {
+        return Ok(());
+    }
+    let text = std::fs::read_to_string(&file).map_err(|e| SimError::Declaration(format!("{}: {e}", file.display())))?;
+    declare(&text).map(|_| ()).map_err(|e| SimError::Declaration(format!("{}: {e}", file.display())))
+}
+
+/// The JSON text a declared task was declared with.
+pub fn text(task: Task) -> Option<String> {
+    let Task::Declared(i) = task else { return None };
+    registry().get(i as usize).map(|r| r.text.clone())
+}
+
 /// Declares every file `SKILLBLENDER_TASKS` names; a file that is refused is reported on stderr
 /// in one line and skipped (the registry is read where no error can be returned).
 fn declare_from_env() {
