@@ -28,7 +28,9 @@ def rows() -> list[str]:
         meta = json.loads((run / "config.json").read_text())
         with open(run / "progress.csv") as f:
             last = list(csv.DictReader(f))[-1]
-        kind = "task" if meta["train"]["actor"]["class_name"].startswith("skillblender.") else "skill"
+        # A task run: a blender actor, or a Tables row of a task (`variant`, e.g. flat PPO).
+        task = meta["train"]["actor"]["class_name"].startswith("skillblender.") or "variant" in meta["train"]
+        kind = "task" if task else "skill"
         digest = hashlib.sha256(ckpt.read_bytes()).hexdigest()[:16]
         resume = (
             f"`cp -r checkpoints/{run.name} runs/{run.name} && sb-train {kind} {meta['skill']} "
