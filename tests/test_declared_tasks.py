@@ -101,6 +101,7 @@ def test_a_bad_declaration_is_one_line_and_registers_nothing(decl, says):
 
 def test_a_name_declared_twice_differently_is_refused():
     sb.declare_task(EXAMPLE)
+    assert sb.declare_task(SPEC) == "shelf_reach", "the file's declaration as a dict is the same declaration"
     other = {**SPEC, "episode_s": 4.0}
     with pytest.raises(ValueError, match="already declared"):
         sb.declare_task(other)

@@ -8,7 +8,7 @@
 //!
 //! A declared spec lives as long as the process (it is leaked once, as compiled specs are
 //! `'static`), so a registered task can never change: declaring the same name again with the
-//! same text is a no-op, with another text an error.
+//! same declaration (as JSON values: spacing and key order aside) is a no-op, with another an error.
 
 use std::collections::BTreeMap;
 use std::sync::{Once, RwLock};
@@ -131,6 +131,8 @@ struct Passthrough {
 
 struct Registered {
     text: String,
+    /// The declaration as a JSON value: what "the same declaration" compares.
+    value: serde_json::Value,
     spec: &'static TaskSpec,
 }
 
@@ -161,10 +163,11 @@ pub fn declare(text: &str) -> Result<Task> {
 
 fn declare_text(text: &str) -> Result<Task> {
     let bad = SimError::Declaration;
-    let d: Declaration = serde_json::from_str(text).map_err(|e| bad(e.to_string()))?;
+    let value: serde_json::Value = serde_json::from_str(text).map_err(|e| bad(e.to_string()))?;
+    let d = Declaration::deserialize(&value).map_err(|e| bad(e.to_string()))?;
     let mut registry = REGISTRY.write().unwrap_or_else(|e| e.into_inner());
     if let Some(i) = registry.iter().position(|r| r.spec.env.name == d.name) {
-        return if registry[i].text == text {
+        return if registry[i].value == value {
             Ok(Task::Declared(i as u16))
         } else {
             Err(bad(format!("a task called {:?} is already declared, differently", d.name)))
@@ -177,7 +180,7 @@ fn declare_text(text: &str) -> Result<Task> {
     if registry.len() >= u16::MAX as usize {
         return Err(bad("too many declared tasks".into()));
     }
-    registry.push(Registered { text: text.to_string(), spec: Box::leak(Box::new(spec)) });
+    registry.push(Registered { text: text.to_string(), value, spec: Box::leak(Box::new(spec)) });
     Ok(Task::Declared((registry.len() - 1) as u16))
 }
 
@@ -409,6 +412,8 @@ mod tests {
     fn a_declared_task_is_registered_once_with_what_it_declares() {
         let task = declare(REACH).unwrap();
         assert_eq!(declare(REACH).unwrap(), task, "the same text again is the same task");
+        let respaced: serde_json::Value = serde_json::from_str(REACH).unwrap();
+        assert_eq!(declare(&respaced.to_string()).unwrap(), task, "the same declaration, written otherwise");
         assert!(Task::all().contains(&task) && EnvKind::from_name("unit_reach") == Some(EnvKind::Task(task)));
         let spec = task.spec();
         assert_eq!(spec.skills, ["h1_walking", "h1_reaching"]);
