@@ -303,6 +303,8 @@ def test_the_box_push_script_reports_its_push_mode_per_row():
         ("scalar", ["h1_walking", "h1_reaching"], 9 + 2),
         ("no_locomotion", ["h1_reaching"], 6 + 19),
         ("no_manipulation", ["h1_walking"], 3 + 19),
+        # The tracker is a walking policy (assets/policies/h1_walking_arms): a command, its logit, 9 targets.
+        ("exbody", ["h1_walking"], 3 + 1 + 9),
     ],
 )
 def test_each_tables_variant_trains_exports_and_evaluates(tmp_path, variant, skills, outputs):
@@ -339,7 +341,7 @@ def test_each_tables_variant_trains_exports_and_evaluates(tmp_path, variant, ski
 
 def test_an_unknown_variant_is_one_line(tmp_path, capsys):
     with pytest.raises(SystemExit) as e:
-        train_main(["task", "far_reach", "--variant", "exbodyy", "--out", str(tmp_path / "r")])
+        train_main(["task", "far_reach", "--variant", "exbodi", "--out", str(tmp_path / "r")])
     assert e.value.code == 2 and "unknown variant" in capsys.readouterr().err
     assert not (tmp_path / "r").exists()
 
@@ -361,3 +363,33 @@ def test_a_learning_curve_where_every_rollout_fell_is_written_and_drawn(tmp_path
     (tmp_path / "eval.csv").write_text(",".join(EVAL_COLUMNS) + "\n49,10,1.0,,,16,16,1\n99,20,2.0,0.5,0.1,2,16,1\n")
     plot_eval_curve(tmp_path / "eval.csv", tmp_path / "c.png", "t")
     assert (tmp_path / "c.png").stat().st_size > 0
+
+
+def test_an_exbody_blender_sets_the_torso_and_arms_itself_within_the_trackers_ranges():
+    """The ExBody-style row: the walking's actions on the legs, the network's last values as the
+    upper body's targets (offsets from the default pose, clamped to the tracker's trained ranges)."""
+    from skillblender import _native
+    from skillblender.configs import VARIANTS
+    from skillblender.env import make
+
+    pose = VARIANTS["exbody"]["actor"]["posture"]
+    walking = ["assets/policies/h1_walking_arms"]
+    blend = _native.SkillBlend(walking, 6, "scalar", (pose["joints"], pose["low"], pose["high"]))
+    plain = _native.SkillBlend(walking, 6, "scalar")
+    assert blend.output_dim == plain.output_dim + 9
+    env = make("far_reach", 3, seed=1, threads=1)
+    env.reset()
+    out = np.zeros((3, blend.output_dim), np.float32)
+    out[:, :3] = [0.6, 0.0, 0.0]  # a command: walk at 0.3 m/s
+    out[:, 4:] = np.linspace(-5, 5, 27).reshape(3, 9)  # beyond every range, both ways
+    a, b = blend.compose(out, env.obs), plain.compose(np.ascontiguousarray(out[:, :4]), env.obs)
+    upper = pose["joints"]
+    legs = [j for j in range(19) if j not in upper]
+    np.testing.assert_array_equal(a[:, legs], b[:, legs])
+    scale = _native.env_spec("far_reach")["action_scale"]
+    want = np.clip(out[:, 4:], pose["low"], pose["high"]) / scale
+    np.testing.assert_allclose(a[:, upper], want, rtol=1e-6)
+    with pytest.raises(ValueError, match="once"):
+        _native.SkillBlend(walking, 6, "scalar", ([10, 10], [0.0, 0.0], [1.0, 1.0]))
+    with pytest.raises(ValueError, match="low ≤ high"):
+        _native.SkillBlend(walking, 6, "scalar", ([10], [1.0], [0.0]))

@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 import copy
+import json
 from pathlib import Path
 
 import numpy as np
@@ -64,13 +65,14 @@ def build(
         # uses exactly these, whatever happens to assets/policies meanwhile.
         source = Path(skills_dir) if skills_dir else policies_dir()
         names = cfg.get("blend_skills") or env.task_skills
-        if not set(names) <= set(env.task_skills):
-            raise CliError(f"blend_skills {', '.join(names)}: {name} blends {', '.join(env.task_skills)}")
         paths = []
         for s in names:
             src = source / s
             if not (src / "policy.json").is_file():
                 raise CliError(f"skill policy {src} not found (train it, or pass --skills-dir)")
+            # A folder may hold another policy of a task skill (the ExBody row's walking, h1_walking_arms).
+            if (skill := json.loads((src / "policy.json").read_text()).get("env")) not in env.task_skills:
+                raise CliError(f"blend_skills: {src} is a {skill} policy; {name} blends {', '.join(env.task_skills)}")
             if run_dir:
                 copy_policy(src, run_dir / "skills" / s)
             paths.append(str(Path("skills") / s) if run_dir else str(src.resolve()))

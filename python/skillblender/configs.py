@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import copy
 
+from ._native import H1_UPPER_BODY
 from .env import env_spec, list_envs
 
 # Shared by every skill.
@@ -119,7 +120,7 @@ def joint_noise(cfg: dict) -> dict:
     actor = cfg["actor"]
     actor["class_name"] = "skillblender.hierarchical:BlendedModel"
     actor["distribution_cfg"]["init_std"] = 1.0
-    for key in ("hold", "goal_passthrough", "shared_logits", "offset_std"):
+    for key in ("hold", "goal_passthrough", "shared_logits", "offset_std", "posture"):
         actor.pop(key, None)
     return cfg
 
@@ -195,6 +196,17 @@ VARIANTS: dict[str, dict] = {
     # The blender over one of the two skills.
     "no_locomotion": {"blend_skills": ["h1_reaching"]},
     "no_manipulation": {"blend_skills": ["h1_walking"]},
+    # ExBody-style: one whole-body tracker (a walking trained while the env moved its torso and
+    # arms, assets/policies/h1_walking_arms) commanded in Puppeteer's fashion: a velocity command
+    # and torso and arm targets, offsets from the default pose within the ranges the tracker was
+    # trained on (crates/sb-blend/src/blend.rs, `Posture`).
+    "exbody": {
+        "blend_skills": ["h1_walking_arms"],
+        "actor": {
+            "per_joint": False,
+            "posture": {k: [u[i] for u in H1_UPPER_BODY] for i, k in enumerate(("joints", "low", "high"))},
+        },
+    },
 }
 
 

@@ -99,6 +99,8 @@ def export_actor(actor, out_dir, *, env, iterations: int, env_steps: int, extra:
             sidecar["blend"]["memory"] = {"horizon_s": env.horizon_s}
         if getattr(actor, "gate", None):  # one subgoal from gated candidates (skillblender.blend.apply_gate)
             sidecar["blend"]["gate"] = dict(actor.gate)
+        if posture := getattr(actor, "posture", None):  # an ExBody-style upper body (crates/sb-blend/src/blend.rs)
+            sidecar["blend"]["posture"] = {**posture, "action_scale": sidecar["action_scale"]}
         if getattr(actor, "hold", 1) > 1:  # it decides every `hold` control steps (crates/sb-blend/src/hold.rs)
             sidecar["blend"]["hold"] = int(actor.hold)
     if extra:

@@ -102,7 +102,10 @@ class BlendedModel(MLPModel):
         hold: int = 1,
         shared_logits: bool = False,
         offset_std: float | None = None,
+        posture: dict | None = None,
     ):
+        if posture:
+            raise ValueError("posture (an ExBody-style upper body) is composed in the env: BlenderOutputModel")
         if hold != 1:
             raise ValueError(f"BlendedModel decides every control step (its noise is on the joints), not every {hold}")
         if shared_logits or offset_std is not None:
@@ -157,16 +160,22 @@ class BlenderOutputModel(MLPModel):
         hold: int = 1,
         shared_logits: bool = False,
         offset_std: float | None = None,
+        posture: dict | None = None,
     ):
         super().__init__(
             obs, obs_groups, obs_set, output_dim_, hidden_dims, activation, obs_normalization, distribution_cfg
         )
         _carry_skills(self, skills, num_joints, task_goal_dim, per_joint)
         self.hold = hold  # control steps per decision (rsl.BlendingEnv), exported as blend.hold
+        # Joints whose targets the network sets, after the blend (exported as blend.posture).
+        self.posture = dict(posture) if posture else None
+        if self.posture and shared_logits:
+            raise ValueError("shared_logits shapes the blend weights; an ExBody-style posture has its own outputs")
         if shared_logits and not per_joint:
             raise ValueError("shared_logits refines per-joint weights; scalar weights have no offsets")
         k, n_goal = len(self.blend_skills), sum(s.goal_dim for s in self.blend_skills)
         expected = output_dim(self.blend_skills, num_joints, per_joint) + (k if shared_logits else 0)
+        expected += len(self.posture["joints"]) if self.posture else 0
         if output_dim_ != expected:
             raise ValueError(f"the env takes {output_dim_} blender outputs, the skills need {expected}")
         # [subgoals | shared logits | per-joint offsets] → [subgoals | per-joint logits]; None: identity.

@@ -102,10 +102,11 @@ def export_onnx(policy_dir, out_path=None) -> Path:
             f"{policy_dir} decides every {blend['hold']} control steps and holds its output in between "
             "(blend.hold): ONNX export covers blenders that decide every step (crates/sb-blend/src/hold.rs)"
         )
-    if blend.get("memory") or blend.get("gate"):
+    if blend.get("memory") or blend.get("gate") or blend.get("posture"):
         raise ValueError(
-            f"{policy_dir} remembers its episode or gates a subgoal (blend.memory, blend.gate): ONNX "
-            "export covers blenders without them (crates/sb-blend/src/memory.rs, gate.rs)"
+            f"{policy_dir} remembers its episode, gates a subgoal or sets a posture (blend.memory, "
+            "blend.gate, blend.posture): ONNX export covers blenders without them (crates/sb-blend/src/"
+            "memory.rs, gate.rs, blend.rs)"
         )
     module, outputs = policy_module(policy_dir)
     module.eval()

@@ -72,6 +72,7 @@ class BlendingEnv(RslRlEnv):
         per_joint: bool = True,
         hold: int = 1,
         shared_logits: bool = False,
+        posture: dict | None = None,
     ):
         from . import _native
         from .blend import shared_logit_basis
@@ -79,7 +80,9 @@ class BlendingEnv(RslRlEnv):
         if hold < 1:
             raise ValueError(f"hold must be ≥ 1 control step, got {hold}")
         super().__init__(env)
-        self.blend = _native.SkillBlend([str(s) for s in skills], task_goal_dim, "per_joint" if per_joint else "scalar")
+        weighting = "per_joint" if per_joint else "scalar"
+        pose = tuple(list(posture[k]) for k in ("joints", "low", "high")) if posture else None
+        self.blend = _native.SkillBlend([str(s) for s in skills], task_goal_dim, weighting, pose)
         self.task_goal_dim, self.per_joint, self.num_joints = task_goal_dim, per_joint, env.num_actions
         self.num_actions = self.blend.output_dim
         self.basis = None  # PPO's actions → blender outputs (BlenderOutputModel's shared_logits)

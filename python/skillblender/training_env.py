@@ -41,6 +41,7 @@ def rsl_env(name: str, env, cfg: dict, run_dir: Path | None = None):
             a.get("per_joint", True),
             hold=a.get("hold", 1),
             shared_logits=a.get("shared_logits", False),
+            posture=a.get("posture"),
         )
     if "legs_on_walking" in cfg:
         from .compose import LegsOnWalkingEnv

@@ -60,6 +60,26 @@ pub struct Blender {
     pub task_goal_dim: usize,
     pub weighting: Weighting,
     pub num_joints: usize,
+    /// Joints whose targets the network sets itself, after the blend (the ExBody-style row).
+    pub posture: Option<Posture>,
+}
+
+/// An ExBody-style upper body: after the blend, these joints take position targets from the
+/// network's last values, offsets (rad) from the default posture clamped to [`low`, `high`], as
+/// Puppeteer's high level commands its tracker. The skill underneath (a walking trained while the
+/// env moved its torso and arms within those ranges) keeps the legs under whatever the arms do.
+///
+/// Why offsets from the default pose, not residuals around the current one: with the latter a
+/// constant output is a constant joint velocity, and an untrained blender's arms ran into the
+/// torso or the ground in 16 of 16 FarReach rollouts.
+#[derive(Clone, Debug, PartialEq, serde::Deserialize)]
+pub struct Posture {
+    pub joints: Vec<usize>,
+    /// Per joint, the target's range as offsets (rad) from the default joint position.
+    pub low: Vec<f32>,
+    pub high: Vec<f32>,
+    /// rad per action unit (the env's `action_scale`): a target q is the action (q − q₀) / scale.
+    pub action_scale: f32,
 }
 
 /// Per-call outputs besides the actions (for logs): weights [batch × K × J], subgoals [batch × Σ goal].
@@ -79,7 +99,7 @@ impl Blender {
             Weighting::PerJoint => self.num_joints,
             Weighting::Scalar => 1,
         };
-        self.subgoal_dim() + self.skills.len() * per_skill
+        self.subgoal_dim() + self.skills.len() * per_skill + self.posture.as_ref().map_or(0, |p| p.joints.len())
     }
 
     /// Composes `batch` rows: `out` [batch × output_dim], `task_obs` [batch × task_obs_dim] →
@@ -89,6 +109,7 @@ impl Blender {
         let task_dim = task_obs.len() / batch;
         let proprio = task_dim - self.task_goal_dim;
         let ng = self.subgoal_dim();
+        let np = self.posture.as_ref().map_or(0, |p| p.joints.len());
         assert_eq!(out.len(), batch * od, "blender output size");
         assert_eq!(actions.len(), batch * j, "action buffer size");
         assert_eq!(trace.weights.len(), batch * k * j, "weight buffer size");
@@ -96,7 +117,7 @@ impl Blender {
 
         // Weights: softmax over skills, per joint (or one logit per skill).
         for r in 0..batch {
-            let logits = &out[r * od + ng..(r + 1) * od];
+            let logits = &out[r * od + ng..(r + 1) * od - np];
             for jj in 0..j {
                 let logit = |i: usize| match self.weighting {
                     Weighting::PerJoint => logits[i * j + jj],
@@ -141,6 +162,34 @@ impl Blender {
             goal_at += s.goal_dim;
         }
         SKILL_IO.set((obs_buf, act_buf));
+        if let Some(p) = &self.posture {
+            for r in 0..batch {
+                let offsets = &out[(r + 1) * od - np..(r + 1) * od];
+                for (m, (&jj, &x)) in p.joints.iter().zip(offsets).enumerate() {
+                    actions[r * j + jj] = x.clamp(p.low[m], p.high[m]) / p.action_scale;
+                }
+            }
+        }
+    }
+}
+
+impl Posture {
+    /// The posture if it fits a blend over `num_joints` joints (`blend.posture` of a sidecar).
+    pub fn checked(&self, num_joints: usize) -> Result<Posture, String> {
+        let mut seen = vec![false; num_joints];
+        for &j in &self.joints {
+            if j >= num_joints || std::mem::replace(&mut seen[j], true) {
+                return Err(format!("posture joint {j}: each must be one of the {num_joints} joints, once"));
+            }
+        }
+        let n = self.joints.len();
+        if self.low.len() != n || self.high.len() != n || self.low.iter().zip(&self.high).any(|(l, h)| l > h) {
+            return Err(format!("posture: {n} joints need {n} ranges low ≤ high"));
+        }
+        if !(self.action_scale > 0.0) {
+            return Err("posture action_scale must be positive".into());
+        }
+        Ok(self.clone())
     }
 }
 
@@ -183,7 +232,9 @@ impl BlendedPolicy {
             }
             skills.push(BlendSkill { policy, goal_dim: s.goal_dim, low: s.low, high: s.high });
         }
-        let blender = Blender { skills, task_goal_dim: meta.task_goal_dim, weighting, num_joints: meta.num_joints };
+        let posture = meta.posture.as_ref().map(|p| p.checked(meta.num_joints)).transpose().map_err(sidecar)?;
+        let blender =
+            Blender { skills, task_goal_dim: meta.task_goal_dim, weighting, num_joints: meta.num_joints, posture };
         let gate = meta.gate.as_ref().map(|g| Gate::new(g, &meta.skills)).transpose().map_err(sidecar)?;
         let gate_dim = gate.as_ref().map_or(0, Gate::extra_dim);
         if blender.output_dim() + gate_dim != net.meta.action_dim {

@@ -68,6 +68,10 @@ pub struct BlendMeta {
     /// (crate::hold; trained so by `sb-train task`); 1 if absent.
     #[serde(default = "one_step")]
     pub hold: usize,
+    /// Joints whose targets the network sets as residuals around their positions (crate::blend::Posture);
+    /// none if absent.
+    #[serde(default)]
+    pub posture: Option<crate::blend::Posture>,
 }
 
 fn one_step() -> usize {

@@ -291,6 +291,7 @@ impl ScriptedBlender {
             task_goal_dim: kind.goal_dim(),
             weighting: Weighting::PerJoint,
             num_joints: sb_sim::h1::NUM_JOINTS,
+            posture: None,
         };
         Ok(Self {
             task,

@@ -55,7 +55,8 @@ fn matches_python_blend() {
                 high: s.high,
             })
             .collect();
-        let b = Blender { skills, task_goal_dim: io.task_goal_dim, weighting, num_joints: io.num_joints };
+        let b =
+            Blender { skills, task_goal_dim: io.task_goal_dim, weighting, num_joints: io.num_joints, posture: None };
         let batch = case.out.len();
         assert_eq!(b.output_dim(), case.out[0].len());
         let out: Vec<f32> = case.out.iter().flatten().copied().collect();

@@ -726,10 +726,17 @@ struct SkillBlend {
 impl SkillBlend {
     /// `skills`: exported skill policy folders, in blend order; each folder's `env` names the skill
     /// (its goal width and subgoal clamp come from the skill's spec). `weighting`: "per_joint" or
-    /// "scalar".
+    /// "scalar". `posture` (joints, low, high): those joints' targets are the output's last
+    /// values, offsets from the default pose in [low, high] (an ExBody-style upper body,
+    /// sb_blend::blend::Posture).
     #[new]
-    #[pyo3(signature = (skills, task_goal_dim, weighting="per_joint"))]
-    fn new(skills: Vec<PathBuf>, task_goal_dim: usize, weighting: &str) -> PyResult<Self> {
+    #[pyo3(signature = (skills, task_goal_dim, weighting="per_joint", posture=None))]
+    fn new(
+        skills: Vec<PathBuf>,
+        task_goal_dim: usize,
+        weighting: &str,
+        posture: Option<(Vec<usize>, Vec<f32>, Vec<f32>)>,
+    ) -> PyResult<Self> {
         let weighting = match weighting {
             "per_joint" => sb_blend::Weighting::PerJoint,
             "scalar" => sb_blend::Weighting::Scalar,
@@ -754,7 +761,16 @@ impl SkillBlend {
             let (low, high) = skill.subgoal_clamp();
             out.push(sb_blend::BlendSkill { policy, goal_dim: skill.goal_dim(), low, high });
         }
-        Ok(Self { inner: sb_blend::Blender { skills: out, task_goal_dim, weighting, num_joints: h1::NUM_JOINTS } })
+        let posture = posture
+            .map(|(joints, low, high)| {
+                let action_scale = sb_sim::SimConfig::default().action_scale;
+                sb_blend::blend::Posture { joints, low, high, action_scale }.checked(h1::NUM_JOINTS)
+            })
+            .transpose()
+            .map_err(PyValueError::new_err)?;
+        Ok(Self {
+            inner: sb_blend::Blender { skills: out, task_goal_dim, weighting, num_joints: h1::NUM_JOINTS, posture },
+        })
     }
 
     /// Width of the blender output it composes ([subgoals | logits]).
@@ -836,6 +852,12 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("POLICY_DT", sb_sim::SimConfig::default().policy_dt())?;
     // The H1's left–right mirror in joint space (skillblender/symmetry.py).
     m.add("H1_MIRROR_PERM", sb_sim::h1::MIRROR_PERM.to_vec())?;
+    // The torso and arm joints with the ranges the env moves them in (rad, as offsets from the
+    // default pose): an ExBody-style blender's posture (skillblender/configs.py).
+    let q0 = sb_sim::SimConfig::default().gains.default_q;
+    let upper: Vec<_> =
+        sb_sim::envs::env::UPPER_BODY_RANGES.iter().map(|&(j, lo, hi)| (j, lo - q0[j], hi - q0[j])).collect();
+    m.add("H1_UPPER_BODY", upper)?;
     m.add("H1_MIRROR_SIGN", sb_sim::h1::MIRROR_SIGN.to_vec())?;
     // The policy format tag, Rust's definition (Python's `export.FORMAT` is checked against it).
     m.add("POLICY_FORMAT", sb_blend::policy::FORMAT)?;
