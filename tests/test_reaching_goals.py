@@ -211,7 +211,7 @@ def test_reach_scene_prob_puts_boxpush_table_and_cube_in_front_of_the_robot():
 
 def test_reach_scene_prob_is_for_reaching_only_and_off_by_default():
     assert [o["name"] for o in sb.make("h1_reaching", num_envs=1, seed=0).state()["objects"]] == []
-    with np.testing.assert_raises_regex(ValueError, "h1_reaching only"):
+    with np.testing.assert_raises_regex(ValueError, "a skill with a practice scene"):
         sb.make("h1_walking", num_envs=1, seed=0, reach_scene_prob=0.5)
     with np.testing.assert_raises(ValueError):
         sb.make("h1_reaching", num_envs=1, seed=0, reach_scene_prob=2.0)

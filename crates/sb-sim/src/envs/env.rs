@@ -12,7 +12,7 @@ use super::goals::{self, Anchors, Goal, GoalView};
 use super::kind::EnvKind;
 use super::rng::Rng;
 use super::skills::Skill;
-use super::tasks::box_push;
+use super::spec::PracticeScene;
 
 /// Width of the shared proprioceptive block: q − q0, 0.05·q̇, last action, base ω, base rpy.
 pub const PROPRIO_DIM: usize = 3 * NUM_JOINTS + 6;
@@ -54,9 +54,10 @@ struct Bodies {
     /// Scene indices: the task's movable object, and the markers showing the goal.
     object: Option<usize>,
     markers: Vec<usize>,
-    /// Reaching with `reach_scene_prob`: the table and the cube, placed or parked per episode.
-    reach_scene: Option<(usize, usize)>,
-    /// With the table: the `terminate_on` links BoxPush lets touch its table and cube.
+    /// With `reach_scene_prob`: the task scene's table and object (scene indices), placed or
+    /// parked per episode.
+    reach_scene: Option<(usize, usize, &'static PracticeScene)>,
+    /// With the table: the `terminate_on` links the scene's task lets touch its table and object.
     forearms: Vec<usize>,
 }
 
@@ -276,14 +277,20 @@ impl Env {
     /// `stream` (the env index) decorrelates the random streams of envs sharing a seed.
     pub fn new(model: &RobotModel, kind: EnvKind, cfg: &EnvConfig, seed: u64, stream: u64) -> Result<Self> {
         cfg.validate()?;
-        let with_table = cfg.reach_scene_prob > 0.0;
-        if with_table && kind != EnvKind::Skill(Skill::Reaching) {
-            return Err(SimError::Config(format!("reach_scene_prob applies to h1_reaching only, not {}", kind.name())));
-        }
+        let practice = match (cfg.reach_scene_prob > 0.0, kind.practice_scene()) {
+            (false, _) => None,
+            (true, Some(p)) => Some(p),
+            (true, None) => {
+                return Err(SimError::Config(format!(
+                    "reach_scene_prob applies to a skill with a practice scene (h1_reaching), not {}",
+                    kind.name()
+                )))
+            }
+        };
         if cfg.wrist_load_prob > 0.0 && kind != EnvKind::Skill(Skill::Reaching) {
             return Err(SimError::Config(format!("wrist_load_prob applies to h1_reaching only, not {}", kind.name())));
         }
-        let scene = if with_table { box_push::table_scene() } else { kind.scene() };
+        let scene = practice.map_or_else(|| kind.scene(), |p| (p.scene)());
         let mut world = World::new(model, &cfg.sim, &scene)?;
         let frame = |w: &World, n: &str| w.frame(n);
         let bodies = Bodies {
@@ -294,19 +301,18 @@ impl Env {
             penalize: body_indices(&world, kind.penalize_on()),
             object: world.movable_object(),
             markers: world.markers().collect(),
-            reach_scene: match with_table {
-                true => Some((world.object_index(box_push::TABLE_NAME)?, world.object_index(box_push::CUBE_NAME)?)),
-                false => None,
+            reach_scene: match practice {
+                Some(p) => Some((world.object_index(p.table)?, world.object_index(p.object)?, p)),
+                None => None,
             },
-            // Reaching's `terminate_on` links that BoxPush's does not list (the forearms).
-            forearms: {
-                let boxpush = box_push::SPEC.env.terminate_on;
-                let extra: Vec<&str> = kind.terminate_on().iter().copied().filter(|l| !boxpush.contains(l)).collect();
-                if with_table {
+            // The skill's `terminate_on` links that the scene's task does not list (the forearms).
+            forearms: match practice {
+                Some(p) => {
+                    let extra: Vec<&str> =
+                        kind.terminate_on().iter().copied().filter(|l| !p.task_terminate_on.contains(l)).collect();
                     body_indices(&world, &extra)
-                } else {
-                    vec![]
                 }
+                None => vec![],
             },
         };
         let wrists = bodies.wrists.map(|f| world.frame_pose(f).translation);
@@ -501,12 +507,12 @@ impl Env {
         self.last_feet_z = self.bodies.feet.map(|f| self.world.frame_pose(f).translation.z - 0.05);
         self.push = [0.0; 5];
         self.history.fill(0.0);
-        if let Some((table, cube)) = self.bodies.reach_scene {
-            // In front of the robot as BoxPush has them (turned with the spawn heading), or parked.
+        if let Some((table, cube, p)) = self.bodies.reach_scene {
+            // In front of the robot as the task has them (turned with the spawn heading), or parked.
             self.table_episode = self.rng.unit() < self.cfg.reach_scene_prob;
             let turn = Rotation::from_rotation_z(yaw);
             let (table_at, cube_at) = match self.table_episode {
-                true => (turn * box_push::TABLE_CENTRE, turn * box_push::cube_spawn(&mut self.rng)),
+                true => (turn * p.table_centre, turn * (p.object_spawn)(&mut self.rng)),
                 false => (PARKED_TABLE, PARKED_TABLE + Vector::new(0.0, 0.0, 0.075)),
             };
             self.world.set_object_pose(table, crate::Pose::from_parts(table_at, turn));
@@ -762,16 +768,17 @@ impl Env {
         if touched.is_some() && (self.arm_motion.is_some() || self.table_episode) {
             // Contacts that do not end the episode: with the env moving the arms, the robot
             // touching itself (an elbow it drives into the torso is not the policy's fall); in
-            // front of BoxPush's table, a forearm touching only the table or the cube, as BoxPush
-            // allows (else reaching would learn to keep off the cube it is meant to push).
+            // front of a task's table (BoxPush's), a forearm touching only the table or the object, as
+            // the task allows (else reaching would learn to keep off the cube it is meant to push).
             let excused = |b: usize| {
                 let forearm_at_table = self.table_episode && self.bodies.forearms.contains(&b);
                 if self.arm_motion.is_none() && !forearm_at_table {
                     return false; // no exemption can apply: skip listing the contacts
                 }
                 let t = self.termination(Some(b), &s.base);
+                let scene = self.bodies.reach_scene.map(|(_, _, p)| [p.table, p.object]);
                 let on_scene_only = !t.touching.is_empty()
-                    && t.touching.iter().all(|p| p == box_push::TABLE_NAME || p == box_push::CUBE_NAME);
+                    && scene.is_some_and(|names| t.touching.iter().all(|n| names.contains(&n.as_str())));
                 (self.arm_motion.is_some() && t.self_contact) || (forearm_at_table && on_scene_only)
             };
             touched = self.bodies.terminate.iter().copied().filter(over).find(|&b| !excused(b));

@@ -7,7 +7,7 @@ use super::goals::{Anchors, CommandRanges, Goal};
 use super::rewards::RewardTerm;
 use super::rng::Rng;
 use super::skills::Skill;
-use super::spec::{EnvSpec, SceneSource};
+use super::spec::{EnvSpec, PracticeScene, SceneSource};
 use super::tasks::Task;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -53,6 +53,14 @@ impl EnvKind {
 
     pub fn rewards(self) -> &'static [RewardTerm] {
         self.spec().rewards
+    }
+
+    /// A skill's task scene to train in front of (`reach_scene_prob`), if it has one.
+    pub fn practice_scene(self) -> Option<&'static PracticeScene> {
+        match self {
+            EnvKind::Skill(s) => s.spec().practice_scene,
+            EnvKind::Task(_) => None,
+        }
     }
 
     pub fn terminate_on(self) -> &'static [&'static str] {

@@ -102,6 +102,23 @@ pub struct SkillSpec {
     /// Range a blender's subgoal for this skill is clamped to, in goal-block units (official
     /// `low_high`).
     pub subgoal_clamp: (f32, f32),
+    /// A task's table and object the skill can train in front of (`reach_scene_prob`), if any.
+    pub practice_scene: Option<&'static PracticeScene>,
+}
+
+/// A task's table and object, for a skill to train in front of (reaching in BoxPush's, with
+/// `reach_scene_prob`): the env places both per episode as the task has them, or parks them.
+pub struct PracticeScene {
+    /// The table and the object, without the task's goal marker.
+    pub scene: fn() -> SceneSpec,
+    pub table: &'static str,
+    pub object: &'static str,
+    /// Where the task has them, robot at the origin facing +x.
+    pub table_centre: crate::Vector,
+    pub object_spawn: fn(&mut Rng) -> crate::Vector,
+    /// The task's `terminate_on`: the skill's other terminating links (the forearms) may touch
+    /// the table and the object only, as the task allows.
+    pub task_terminate_on: &'static [&'static str],
 }
 
 /// A high-level task: its env, and the skills its blender composes, in blend order.

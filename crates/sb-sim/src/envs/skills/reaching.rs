@@ -7,6 +7,7 @@ use super::super::goals::{self, Goal};
 use super::super::metrics::{self, Metric};
 use super::super::rewards::{self as r, RewardTerm};
 use super::super::spec::{term, EnvSpec, EvalProtocol, GoalSampler, SceneSource, SkillSpec, REGULARISATION};
+use super::super::tasks::box_push;
 
 const REWARDS: &[RewardTerm] = &[
     term("wrist_pos", 5.0, r::wrist_pos),
@@ -46,4 +47,6 @@ pub const SPEC: SkillSpec = SkillSpec {
     },
     goal_from_raw: |g| Goal::Wrists { target: [Vector::new(g[0], g[1], g[2]), Vector::new(g[3], g[4], g[5])] },
     subgoal_clamp: (-1.0, 1.0),
+    // In front of BoxPush's table and cube (`reach_scene_prob`), so that reaching learns to push.
+    practice_scene: Some(&box_push::PRACTICE_SCENE),
 };

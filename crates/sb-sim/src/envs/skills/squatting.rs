@@ -42,4 +42,5 @@ pub const SPEC: SkillSpec = SkillSpec {
     },
     goal_from_raw: |g| Goal::Height { z: g[0] },
     subgoal_clamp: (-1.0, 1.0),
+    practice_scene: None,
 };

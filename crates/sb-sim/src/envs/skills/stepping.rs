@@ -40,4 +40,5 @@ pub const SPEC: SkillSpec = SkillSpec {
     },
     goal_from_raw: |g| Goal::Feet { target: [[g[0], g[1]], [g[2], g[3]]] },
     subgoal_clamp: (-1.0, 1.0),
+    practice_scene: None,
 };

@@ -64,4 +64,5 @@ pub const SPEC: SkillSpec = SkillSpec {
     },
     goal_from_raw: |g| Goal::Velocity { cmd: [g[0], g[1], g[2]], heading: None },
     subgoal_clamp: (-2.0, 2.0),
+    practice_scene: None,
 };

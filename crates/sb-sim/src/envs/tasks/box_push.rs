@@ -7,7 +7,7 @@ use super::super::goals::{Anchors, CommandRanges, Goal};
 use super::super::metrics::{self, Metric};
 use super::super::rewards::{self as r, RewardTerm};
 use super::super::rng::Rng;
-use super::super::spec::{term, EnvSpec, EvalProtocol, GoalSampler, SceneSource, TaskSpec};
+use super::super::spec::{term, EnvSpec, EvalProtocol, GoalSampler, PracticeScene, SceneSource, TaskSpec};
 
 // The official terms, plus the multi-scale term of the task error and 1 per second alive: the task
 // reward every learned row trains on (docs/rl-blender.md).
@@ -37,7 +37,7 @@ const TABLE_HALF: Vector = Vector::new(0.45, 0.75, 0.025);
 /// The x of the table's edge nearest the robot's start (m).
 pub const TABLE_NEAR_EDGE_X: f32 = TABLE_CENTRE.x - TABLE_HALF.x;
 const CUBE_HALF: f32 = 0.05;
-/// The scene objects' names (the env looks them up, e.g. for reaching's `reach_scene_prob`).
+/// The scene objects' names.
 pub const TABLE_NAME: &str = "table";
 pub const CUBE_NAME: &str = "box";
 
@@ -79,17 +79,28 @@ fn scene() -> SceneSpec {
 
 /// BoxPush's table and cube without a goal: the scene reaching trains in with
 /// `reach_scene_prob` (the env places or parks both per episode).
-pub fn table_scene() -> SceneSpec {
+fn table_scene() -> SceneSpec {
     SceneSpec { name: "box_push_table".into(), objects: vec![table(), cube()] }
 }
+
+pub const PRACTICE_SCENE: PracticeScene = PracticeScene {
+    scene: table_scene,
+    table: TABLE_NAME,
+    object: CUBE_NAME,
+    table_centre: TABLE_CENTRE,
+    object_spawn: cube_spawn,
+    task_terminate_on: TERMINATE_ON,
+};
+
+// Elbows may touch the table.
+const TERMINATE_ON: &[&str] = &["pelvis", "torso", "shoulder"];
 
 pub const SPEC: TaskSpec = TaskSpec {
     describe: "Push a 1 kg cube across a table to a goal.",
     env: EnvSpec {
         name: "box_push",
         rewards: REWARDS,
-        // Elbows may touch the table.
-        terminate_on: &["pelvis", "torso", "shoulder"],
+        terminate_on: TERMINATE_ON,
         penalize_on: &[],
         goal_dim: 9,
         // One goal per episode.
