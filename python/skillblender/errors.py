@@ -1,4 +1,6 @@
-"""The error every part of sb-train raises for a user's mistake."""
+"""The error every part of sb-train raises for a user's mistake, and the command lines' parser."""
+
+import argparse
 
 
 class CliError(Exception):
@@ -15,3 +17,10 @@ class UsageExit(SystemExit):
 
     def __str__(self) -> str:
         return self.message
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse with a usage error as one line (argparse prints the usage first) and exit status 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")

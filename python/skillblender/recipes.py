@@ -20,7 +20,7 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .errors import CliError, UsageExit
+from .errors import CliError, OneLineParser, UsageExit
 from .run_folder import is_run, read_progress
 
 
@@ -152,13 +152,8 @@ def export_command(recipe: Recipe, out: Path, to: Path) -> list[str]:
     return ["export", str(out), "--to", str(to), "--checkpoint", str(checkpoint), "--average", str(recipe.average)]
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
-
-
 def main(argv=None) -> None:
-    p = _Parser(prog="sb-recipe", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(prog="sb-recipe", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("skill", help=f"a shipped skill: {', '.join(RECIPES)}")
     p.add_argument("--out", required=True, help="the run folder (a new one, or this recipe's run to continue)")
     p.add_argument("--to", help="where the policy is exported at the end (default: OUT/shipped)")

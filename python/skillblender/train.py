@@ -5,7 +5,6 @@ of the high-level tasks, with checkpoints and resume.
     sb-train task far_reach --out runs/far_reach [--skills-dir assets/policies]   # blender
     sb-train skill h1_reaching --out runs/reaching --resume runs/reaching   # continue a run
     sb-train export runs/reaching --to assets/policies/h1_reaching          # policy + curve
-    sb-train skill h1_walking --out runs/w2 --init-from assets/policies/h1_walking  # warm start
 
 A resumed run continues as it was: its config.json is the source of truth, a flag that
 contradicts it is refused (or, with --change, applied and recorded), and without --iterations it
@@ -22,7 +21,7 @@ import sys
 
 from . import settings
 from .configs import TASKS
-from .errors import CliError, UsageExit
+from .errors import CliError, OneLineParser, UsageExit
 from .run_export import export
 from .tasks import declare_beside
 from .training import TrainingError, train
@@ -156,12 +155,6 @@ def _skill_args(s) -> None:
     )
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        """One line (argparse prints the usage first), exit status 2."""
-        self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
-
-
 def main(argv=None) -> None:
     """Exit status: 0 finished (or stopped by --max-hours), 1 a run that had to stop (a lost Ray
     worker) after saving, 2 a usage error, 128 + signal when interrupted (130 Ctrl-C, 143 SIGTERM)
@@ -182,9 +175,9 @@ def main(argv=None) -> None:
 
 
 def _main(argv) -> int:
-    from .configs import SKILLS
+    from .configs import SKILLS, VARIANTS
 
-    p = _Parser(prog="sb-train", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p = OneLineParser(prog="sb-train", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = p.add_subparsers(dest="command", required=True)
     s = sub.add_parser("skill", help="train a primitive skill with PPO")
     s.add_argument("skill", help=f"skill env: {', '.join(SKILLS)}")
@@ -198,15 +191,10 @@ def _main(argv) -> int:
     t.add_argument(
         "--variant",
         metavar="NAME",
-        help="a row of the paper's tables instead of the recipe (configs.VARIANTS): ppo (a flat actor, "
-        "no skills), scalar (one weight per skill), no_locomotion, no_manipulation (one skill); "
-        "kept in config.json",
+        help=f"a row of the paper's tables instead of the recipe: {', '.join(VARIANTS)} (configs.VARIANTS "
+        "says what each changes); kept in config.json",
     )
-    t.add_argument(
-        "--init-from",
-        help="start the blender from an exported blender over the same skills (warm "
-        "start), e.g. a distilled one: python -m skillblender.distill",
-    )
+    t.add_argument("--init-from", help="start the blender from an exported blender over the same skills (warm start)")
     e = sub.add_parser("export", help="copy a run's policy into a folder with its training curve")
     e.add_argument("run")
     e.add_argument("--to", required=True)
