@@ -339,6 +339,20 @@ def test_each_tables_variant_trains_exports_and_evaluates(tmp_path, variant, ski
     assert m["rollouts"] == 1
 
 
+@pytest.mark.parametrize("variant", ["no_manipulation", "exbody"])
+def test_a_box_push_blender_over_one_skill_evaluates_in_its_mirror(tmp_path, variant):
+    # BoxPush runs left pushes as mirrored right ones; the mirror restores the weights of the
+    # blender's own skills (one here), not of all the task's (sb-eval panicked on it).
+    from skillblender.evaluation import evaluate
+
+    out = tmp_path / variant
+    argv = ["task", "box_push", "--variant", variant, "--out", str(out), "--iterations", "1", "--num-envs", "4"]
+    train_main([*argv, "--threads", "1", "--torch-threads", "1", "--set", "eval.interval=0"])
+    assert json.loads((out / "policy" / "policy.json").read_text())["blend"]["mirror"] == "left_pushes"
+    m = evaluate("box_push", out / "policy", rollouts=4, seed=1, threads=1)
+    assert m["rollouts"] == 4
+
+
 def test_an_unknown_variant_is_one_line(tmp_path, capsys):
     with pytest.raises(SystemExit) as e:
         train_main(["task", "far_reach", "--variant", "exbodi", "--out", str(tmp_path / "r")])

@@ -272,7 +272,8 @@ impl BlendedPolicy {
             None => None,
             Some(name) => {
                 let rule = MirrorRule::from_name(name).ok_or_else(|| sidecar(format!("unknown mirror `{name}`")))?;
-                Some(EpisodeMirror::new(rule, task()?).map_err(sidecar)?)
+                let mirror = EpisodeMirror::new(rule, task()?).map_err(sidecar)?;
+                Some(mirror.for_skills(meta.skills.iter().map(|s| s.name.as_str())).map_err(sidecar)?)
             }
         };
         if mirror.is_some() || extra > 0 {

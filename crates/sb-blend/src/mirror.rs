@@ -99,6 +99,16 @@ impl EpisodeMirror {
         Ok(Self { rule, layout, obs_dim, clock_at, skills, rows: Mutex::new(vec![]) })
     }
 
+    /// The same mirror for a blend over `skills` (their names, in blend order) instead of all
+    /// the task's: a blender over one of them (the Tables' ablations, the ExBody-style row).
+    pub fn for_skills<'a>(mut self, skills: impl IntoIterator<Item = &'a str>) -> Result<Self, String> {
+        self.skills = skills
+            .into_iter()
+            .map(|s| Skill::from_name(s).map(|k| (k, k.goal_dim())).ok_or_else(|| format!("unknown skill {s}")))
+            .collect::<Result<_, _>>()?;
+        Ok(self)
+    }
+
     pub fn obs_dim(&self) -> usize {
         self.obs_dim
     }
