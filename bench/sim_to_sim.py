@@ -215,12 +215,52 @@ def reach_mujoco(sim, policy, targets):
     return errs, float(np.mean(tau)), fell
 
 
+def far_reach_ours(blender_dir, seconds, seed):
+    """The task blender (Rust inference, with its hold) walking, then reaching, to the first target
+    pair of a FarReach episode (robot at the origin, yaw 0): (that target, its error after
+    `seconds`, mean |τ|, fell)."""
+    blender = sb._native.BlendedPolicy(str(blender_dir))
+    env = sb.make("far_reach", num_envs=1, seed=seed, threads=1, episode_s=seconds + 1, **CLEAN)
+    env.reset()
+    target = env.goals().reshape(2, 3).copy()
+    obs = env.obs.copy()
+    names = list(env.state()["link_names"])
+    idx = [names.index("left_wrist_link"), names.index("right_wrist_link")]
+    tau = []
+    for _ in range(round(seconds / POLICY_DT)):
+        obs, _, _, done, _ = env.step(blender.act(obs, "world")[0])
+        obs = obs.copy()
+        if done[0] and not env.time_outs[0]:
+            return target, float("nan"), float(np.mean(tau)), True
+        tau.append(np.abs(env.state()["tau"][0]).mean())
+    return target, float(np.abs(env.state()["link_pos"][0, idx] - target).mean()), float(np.mean(tau)), False
+
+
+def far_reach_mujoco(sim, blender_dir, target, seconds):
+    blender = sb._native.BlendedPolicy(str(blender_dir))  # fresh per rollout: its hold restarts
+    sim.reset()
+    tau = []
+    for _ in range(round(seconds / POLICY_DT)):
+        yaw = sim.rpy()[2]
+        c, s = math.cos(-yaw), math.sin(-yaw)
+        d = sim.wrists() - target
+        d = np.stack([c * d[:, 0] - s * d[:, 1], s * d[:, 0] + c * d[:, 1], d[:, 2]], 1)  # heading frame
+        obs = sim.obs(d.reshape(6).astype(np.float32), clock=True)[None]
+        sim.step(blender.act(obs, "world")[0][0])
+        if sim.fallen():
+            return float("nan"), float(np.mean(tau)), True
+        tau.append(np.abs(sim.torques()).mean())
+    return float(np.abs(sim.wrists() - target).mean()), float(np.mean(tau)), False
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--mujoco-dt", type=float, default=0.001, help="MuJoCo physics step (s), dividing 0.02")
     p.add_argument("--integrator", default="implicitfast", choices=["euler", "implicit", "implicitfast", "rk4"])
     p.add_argument("--walking", default=str(policies_dir() / "h1_walking"), help="walking policy directory")
     p.add_argument("--reaching", default=str(policies_dir() / "h1_reaching"), help="reaching policy directory")
+    p.add_argument("--far-reach", default=str(policies_dir() / "far_reach"), help="FarReach blender directory")
+    p.add_argument("--far-reach-targets", type=int, default=5, help="FarReach episodes (target pairs), 5 s each")
     p.add_argument("--seconds", type=float, default=10.0, help="walking rollout length (s)")
     p.add_argument("--targets", type=int, default=20, help="reaching targets, one per second")
     p.add_argument("--seeds", type=int, default=3, help="rollouts per case (ours: seeds; MuJoCo is deterministic)")
@@ -312,6 +352,35 @@ def main():
             f"(n = {len(errs)}) | {row['torque']:.2f} | {falls}/{len(runs)} |",
             flush=True,
         )
+    # The task blender: walk to a target pair up to 2.25 m away, then reach; the error after 5 s
+    # (FarReach's evaluation reads it at its 5-s target switches).
+    for name, sim in sims:
+        errs, taus, falls = [], [], 0
+        for k in range(args.far_reach_targets):
+            target, e, tau, fell = far_reach_ours(args.far_reach, 5.0, k)  # our episode k's first target
+            if sim is not None:
+                e, tau, fell = far_reach_mujoco(sim, args.far_reach, target, 5.0)
+            errs += [] if fell else [e]
+            taus.append(tau)
+            falls += fell
+        n = args.far_reach_targets
+        row = dict(
+            skill="far_reach",
+            case=f"{n} target pairs, 5 s each",
+            sim=name,
+            error=float(np.mean(errs)) if errs else float("nan"),
+            error_std=float(np.std(errs)) if errs else float("nan"),
+            switches=len(errs),
+            torque=float(np.mean(taus)),
+            falls=falls,
+            rollouts=n,
+        )
+        rows.append(row)
+        print(
+            f"| far_reach blender, wrist error at 5 s | {name} | {row['error']:.4f} m | {row['error_std']:.4f} "
+            f"(n = {len(errs)}) | {row['torque']:.2f} | {falls}/{n} |",
+            flush=True,
+        )
     print(f"\n{time.perf_counter() - t0:.0f} s")
     if args.json:
         with open(args.json, "w") as f:
@@ -322,6 +391,7 @@ def main():
                     integrator=args.integrator,
                     walking=args.walking,
                     reaching=args.reaching,
+                    far_reach=args.far_reach,
                     rows=rows,
                 ),
                 f,
