@@ -12,7 +12,9 @@ noise, pushes or randomisation), so the difference is the physics alone.
 
 Walking is commanded forward at 0, 0.5 and 1.0 m/s (the shipped policy's trained range) and the
 mean body-frame velocity is read after 2 s; reaching follows a sequence of targets, a new one
-every second, drawn by our env's own sampler, and the wrist error is read at each switch.
+every second, drawn by our env's own sampler, and the wrist error is read at each switch; the
+FarReach blender walks to the first target pair of each of our FarReach episodes 0…N−1 and the
+wrist error is read after 5 s.
 """
 
 import argparse
