@@ -293,3 +293,19 @@ def test_log_readers_refuse_a_file_that_is_not_mcap(tmp_path, capsys):
         assert tool.main([str(bad), "--out", str(tmp_path / "o")]) == 2
         err = capsys.readouterr().err
         assert err.startswith("error: ") and err.count("\n") == 1
+
+
+def test_main_sh_evaluates_every_shipped_policy(tmp_path):
+    """scripts/eval_shipped.sh (main.sh's job) runs every shipped policy folder under the env its
+    policy.json names, whatever the folder is called (h1_walking_arms is a walking)."""
+    sb_eval_binary()
+    r = subprocess.run(
+        ["bash", "scripts/eval_shipped.sh", "1", str(tmp_path)], cwd=REPO, capture_output=True, text=True
+    )
+    assert r.returncode == 0, r.stderr[-2000:]
+    shipped = sorted(p.parent.name for p in (REPO / "assets" / "policies").glob("*/policy.json"))
+    assert sorted(p.stem for p in tmp_path.glob("*.json")) == shipped
+    for name in shipped:
+        m = json.loads((tmp_path / f"{name}.json").read_text())
+        policy = json.loads((REPO / "assets" / "policies" / name / "policy.json").read_text())
+        assert m["env"] == policy["env"] and m["rollouts"] == 1
