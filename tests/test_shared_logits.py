@@ -1,6 +1,7 @@
 """`actor.shared_logits`: PPO acts on one logit per skill plus per-joint offsets; the env maps them
 to per-joint logits, and the export folds that map into the network, so the shipped blender is a
-plain per-joint one that acts exactly as the trained one."""
+plain per-joint one that acts exactly as the trained one. `actor.weight_prior`: per-joint logits
+that start in favour of the skill each joint is for."""
 
 import numpy as np
 import pytest
@@ -59,3 +60,24 @@ def test_shared_logits_need_per_joint_weights():
     plain = BlendingEnv(env, SKILLS, env.obs_layout["goal"].stop)
     with pytest.raises(ValueError, match="offset_std"):
         _model(env, plain, offset_std=0.1)
+
+
+def test_weight_prior_starts_each_joint_on_the_skill_it_is_for():
+    env = sb.make("far_reach", num_envs=4, seed=0, threads=1)
+    wrapped = BlendingEnv(env, SKILLS, env.obs_layout["goal"].stop)
+    obs = TensorDict({"policy": torch.from_numpy(env.obs.copy())}, batch_size=[4])
+
+    def weights(model):  # (envs, skills, joints) of the mean output
+        with torch.no_grad():
+            return torch.softmax(model(obs)[:, 9:].reshape(4, 2, 19), dim=1).numpy()
+
+    w = weights(_model(env, wrapped, weight_prior=3.0))
+    upper = [j for j, _, _ in sb._native.H1_UPPER_BODY]
+    legs = [j for j in range(19) if j not in upper]
+    assert upper == list(range(10, 19))
+    assert np.all(w[:, 0, legs] > 0.9) and np.all(w[:, 1, upper] > 0.9)  # walking's legs, reaching's arms
+    plain = weights(_model(env, wrapped))
+    assert np.all(np.abs(plain - 0.5) < 0.2)  # without it: about half each
+    scalar = BlendingEnv(env, SKILLS, env.obs_layout["goal"].stop, per_joint=False)
+    with pytest.raises(ValueError, match="per joint"):
+        _model(env, scalar, per_joint=False, weight_prior=3.0)

@@ -106,6 +106,9 @@ BLENDER = {
         # Jump start: the network starts out carrying the task goal values that the task's spec
         # names (`goal_passthrough`) into that skill's subgoal (build.jump_start).
         "goal_passthrough": False,
+        # Per-joint logits start `weight_prior` in favour of the skill each joint is for
+        # (hierarchical.SKILL_JOINTS: legs walking, torso and arms reaching); 0: equal logits.
+        "weight_prior": 0.0,
     },
     "algorithm": {"gamma": 0.97, "lam": 0.95},
     "eval": {"interval": 50},
@@ -120,7 +123,7 @@ def joint_noise(cfg: dict) -> dict:
     actor = cfg["actor"]
     actor["class_name"] = "skillblender.hierarchical:BlendedModel"
     actor["distribution_cfg"]["init_std"] = 1.0
-    for key in ("hold", "goal_passthrough", "shared_logits", "offset_std", "posture"):
+    for key in ("hold", "goal_passthrough", "shared_logits", "offset_std", "posture", "weight_prior"):
         actor.pop(key, None)
     return cfg
 

@@ -24,6 +24,16 @@ from rsl_rl.modules import MLP
 from . import _native
 from .blend import Skill, apply_gate, blend_torch, gate_dim, output_dim, shared_logit_basis, subgoal_slice
 from .export import load_policy
+from .symmetry import NUM_JOINTS
+
+# Which joints each shared skill is for, as its training sets it up (sb-sim's EnvConfig: walking
+# keeps its balance while the env moves the torso and arms; reaching moves them while its legs
+# take over from walking's): the skill a weight prior favours on each joint.
+_UPPER_BODY = [j for j, _, _ in _native.H1_UPPER_BODY]
+SKILL_JOINTS = {
+    "h1_walking": [j for j in range(NUM_JOINTS) if j not in _UPPER_BODY],
+    "h1_reaching": _UPPER_BODY,
+}
 
 
 class FrozenSkill:
@@ -161,6 +171,7 @@ class BlenderOutputModel(MLPModel):
         shared_logits: bool = False,
         offset_std: float | None = None,
         posture: dict | None = None,
+        weight_prior: float = 0.0,
     ):
         super().__init__(
             obs, obs_groups, obs_set, output_dim_, hidden_dims, activation, obs_normalization, distribution_cfg
@@ -185,6 +196,27 @@ class BlenderOutputModel(MLPModel):
                 raise ValueError("offset_std is the noise of shared_logits' per-joint offsets")
             with torch.no_grad():
                 self.distribution.std_param[n_goal + k :] = offset_std
+        if weight_prior:
+            if not per_joint or shared_logits:
+                raise ValueError("weight_prior favours a skill per joint: per-joint logits, without shared_logits")
+            init_weight_prior(self, weight_prior)
+
+
+def init_weight_prior(actor, margin: float) -> None:
+    """Starts a per-joint blender with each joint leaning on the skill that is for it
+    (`SKILL_JOINTS`): the last layer's bias gives that skill's logit `margin` more than the others'
+    (a margin of 3 over two skills: weight 0.95). Joints no blended skill is for keep equal logits.
+
+    Why: with equal logits every joint starts half walking, half reaching, and PPO must find the
+    split the skills were trained for (walking's legs keep the balance while the torso and arms
+    move; reaching's arms take over from walking's legs) in 38 noisy logits. The split is a fact
+    of the shared skills, the same for every task; training may move away from it."""
+    n_goal, k, j = sum(s.goal_dim for s in actor.blend_skills), len(actor.blend_skills), actor.num_joints
+    last = [m for m in actor.mlp if isinstance(m, nn.Linear)][-1]
+    with torch.no_grad():
+        for i, f in enumerate(actor.frozen):
+            for joint in SKILL_JOINTS.get(f.name, ()):
+                last.bias[n_goal + i * j + joint] += margin
 
 
 def init_goal_passthrough(actor, skill: str, goal: tuple[int, int], shift: float = 10.0) -> None:
