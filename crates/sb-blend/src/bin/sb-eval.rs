@@ -168,53 +168,9 @@ fn run(args: Args, stop: &Arc<AtomicUsize>) -> Result<(), String> {
         // A policy of a declared task carries its declaration (task.json): no SKILLBLENDER_TASKS needed.
         sb_sim::envs::declared::declare_beside(dir).map_err(|e| e.to_string())?;
     }
-    let (name, kind) = match (&args.skill, &args.task) {
-        (Some(_), Some(_)) => return Err("pass either --skill or --task, not both".into()),
-        (None, None) => return Err("pass --skill <name> or --task <name>".into()),
-        (Some(s), None) => (
-            s.as_str(),
-            Skill::from_name(s)
-                .map(EnvKind::Skill)
-                .ok_or_else(|| format!("unknown skill `{s}` (known: {})", names(false)))?,
-        ),
-        (None, Some(t)) => (
-            t.as_str(),
-            EnvKind::from_name(t)
-                .filter(|k| k.task().is_some())
-                .ok_or_else(|| format!("unknown task `{t}` (known: {})", names(true)))?,
-        ),
-    };
-    let command = match &args.command {
-        None => None,
-        Some(c)
-            if kind == EnvKind::Skill(Skill::Walking)
-                && (c.len() == 2 || c.len() == 3)
-                && c.iter().all(|v| v.is_finite()) =>
-        {
-            Some([c[0], c[1]])
-        }
-        Some(_) if kind != EnvKind::Skill(Skill::Walking) => return Err("--command applies to h1_walking only".into()),
-        Some(c) => return Err(format!("--command takes vx,vy (got {c:?})")),
-    };
-    let command_grid = args.commands.is_some();
-    if command_grid && (kind != EnvKind::Skill(Skill::Walking) || command.is_some()) {
-        return Err("--commands grid applies to h1_walking, without --command".into());
-    }
-    if let Some(v) = &args.video {
-        let ext = v.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
-        if ext != "mp4" && ext != "gif" {
-            return Err(format!("--video writes .mp4 or .gif, not {}", v.display()));
-        }
-    }
-    if args.rollouts == 0 {
-        return Err("--rollouts must be ≥ 1".into());
-    }
-    if args.skills_dir.is_some() && args.policy.as_deref() != Some(Path::new("scripted")) {
-        return Err("--skills-dir goes with --policy scripted".into());
-    }
-    if kind.task().is_none() && args.policy.as_deref() == Some(Path::new("scripted")) {
-        return Err("--policy scripted applies to tasks (--task)".into());
-    }
+    let (name, kind) = env_of(&args)?;
+    let name = name.to_owned();
+    let (command, command_grid) = check_args(&args, kind)?;
     check_outputs(&args)?;
     let controller = Controller::load(kind, args.policy.as_deref(), args.skills_dir.as_deref())?;
     let model = RobotModel::load(args.urdf.unwrap_or_else(default_urdf_path)).map_err(|e| e.to_string())?;
@@ -250,35 +206,10 @@ fn run(args: Args, stop: &Arc<AtomicUsize>) -> Result<(), String> {
             }
             frames.push(video_frame(v.world));
         }
-        let Some(log) = log.as_mut() else { return Ok(()) };
-        if !v.active || !log.logs(v.rollout) {
-            return Ok(()); // the rollout ended: the log holds exactly its episode
+        match log.as_mut() {
+            Some(log) => log_step(log, v),
+            None => Ok(()),
         }
-        let i = v.rollout;
-        if v.step == 0 {
-            log.write_scene(i, v.world, v.time)?;
-        }
-        log.write_transforms(i, v.world, v.time)?;
-        if let Some(b) = &v.blend {
-            log.write_blend(i, v.time, b)?;
-        }
-        let j = v.world.joints();
-        let b = v.world.base();
-        let mut values: Vec<(&str, f64)> = vec![];
-        if v.step > 0 {
-            // Rewards belong to a step: the state at t = 0 has none.
-            values.extend(v.reward_names.iter().zip(v.terms).map(|(n, t)| (*n, *t as f64)));
-            values.push(("reward", v.reward as f64));
-        }
-        values.push(("torque_abs_mean", j.tau.iter().map(|t| t.abs() as f64).sum::<f64>() / j.tau.len() as f64));
-        values.push(("power", j.tau.iter().zip(&j.qd).map(|(t, q)| (t * q).abs() as f64).sum()));
-        values.push(("root_height", b.position.z as f64));
-        values.push(("roll", b.rpy[0] as f64));
-        values.push(("pitch", b.rpy[1] as f64));
-        if let Some(e) = v.task_error {
-            values.push(("task_error", e));
-        }
-        log.write_metrics(i, v.time, &values)
     };
     let m = evaluate(&model, &controller, &spec, &mut progress, &mut observer).map_err(|e| e.to_string())?;
     if let Some(log) = log.take() {
@@ -303,6 +234,90 @@ fn run(args: Args, stop: &Arc<AtomicUsize>) -> Result<(), String> {
         write_video(video, scene, frames, fps)?;
     }
     Ok(())
+}
+
+/// The env `--skill` or `--task` names.
+fn env_of(args: &Args) -> Result<(&str, EnvKind), String> {
+    match (&args.skill, &args.task) {
+        (Some(_), Some(_)) => Err("pass either --skill or --task, not both".into()),
+        (None, None) => Err("pass --skill <name> or --task <name>".into()),
+        (Some(s), None) => Ok((
+            s.as_str(),
+            Skill::from_name(s)
+                .map(EnvKind::Skill)
+                .ok_or_else(|| format!("unknown skill `{s}` (known: {})", names(false)))?,
+        )),
+        (None, Some(t)) => Ok((
+            t.as_str(),
+            EnvKind::from_name(t)
+                .filter(|k| k.task().is_some())
+                .ok_or_else(|| format!("unknown task `{t}` (known: {})", names(true)))?,
+        )),
+    }
+}
+
+/// The flags that depend on the env, checked before anything loads: (`--command`, `--commands`).
+fn check_args(args: &Args, kind: EnvKind) -> Result<(Option<[f32; 2]>, bool), String> {
+    let walking = kind == EnvKind::Skill(Skill::Walking);
+    let command = match &args.command {
+        None => None,
+        Some(c) if walking && (c.len() == 2 || c.len() == 3) && c.iter().all(|v| v.is_finite()) => Some([c[0], c[1]]),
+        Some(_) if !walking => return Err("--command applies to h1_walking only".into()),
+        Some(c) => return Err(format!("--command takes vx,vy (got {c:?})")),
+    };
+    let command_grid = args.commands.is_some();
+    if command_grid && (!walking || command.is_some()) {
+        return Err("--commands grid applies to h1_walking, without --command".into());
+    }
+    if let Some(v) = &args.video {
+        let ext = v.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
+        if ext != "mp4" && ext != "gif" {
+            return Err(format!("--video writes .mp4 or .gif, not {}", v.display()));
+        }
+    }
+    if args.rollouts == 0 {
+        return Err("--rollouts must be ≥ 1".into());
+    }
+    if args.skills_dir.is_some() && args.policy.as_deref() != Some(Path::new("scripted")) {
+        return Err("--skills-dir goes with --policy scripted".into());
+    }
+    if kind.task().is_none() && args.policy.as_deref() == Some(Path::new("scripted")) {
+        return Err("--policy scripted applies to tasks (--task)".into());
+    }
+    Ok((command, command_grid))
+}
+
+/// One step of an observed rollout into the MCAP log: its scene at the start, transforms, the
+/// blend, and the metrics' per-step values.
+fn log_step(log: &mut McapLog, v: &StepView) -> Result<(), String> {
+    if !v.active || !log.logs(v.rollout) {
+        return Ok(()); // the rollout ended: the log holds exactly its episode
+    }
+    let i = v.rollout;
+    if v.step == 0 {
+        log.write_scene(i, v.world, v.time)?;
+    }
+    log.write_transforms(i, v.world, v.time)?;
+    if let Some(b) = &v.blend {
+        log.write_blend(i, v.time, b)?;
+    }
+    let j = v.world.joints();
+    let b = v.world.base();
+    let mut values: Vec<(&str, f64)> = vec![];
+    if v.step > 0 {
+        // Rewards belong to a step: the state at t = 0 has none.
+        values.extend(v.reward_names.iter().zip(v.terms).map(|(n, t)| (*n, *t as f64)));
+        values.push(("reward", v.reward as f64));
+    }
+    values.push(("torque_abs_mean", j.tau.iter().map(|t| t.abs() as f64).sum::<f64>() / j.tau.len() as f64));
+    values.push(("power", j.tau.iter().zip(&j.qd).map(|(t, q)| (t * q).abs() as f64).sum()));
+    values.push(("root_height", b.position.z as f64));
+    values.push(("roll", b.rpy[0] as f64));
+    values.push(("pitch", b.rpy[1] as f64));
+    if let Some(e) = v.task_error {
+        values.push(("task_error", e));
+    }
+    log.write_metrics(i, v.time, &values)
 }
 
 /// Every output path, checked before any rollout runs: none is a folder, and no two name the
