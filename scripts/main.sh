@@ -5,6 +5,7 @@
 # standing demo of the simulator.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source scripts/env.sh  # the same Rust flags as every script (sb-stand below builds with them)
 bash scripts/setup.sh  # builds target/release/sb-eval with scripts/env.sh's flags, as the extension
 bash scripts/eval_shipped.sh 20 runs/eval
 echo "== standing demo (stiff gains, no policy)"

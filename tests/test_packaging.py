@@ -1,7 +1,9 @@
 """The source distribution builds anywhere: it carries the licences, the README, the robot and the
-shipped policies, and the vendored rapier that its `[patch.crates-io]` points at."""
+shipped policies, and the vendored rapier that its `[patch.crates-io]` points at. Every script builds
+with the same Rust flags."""
 
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -43,3 +45,16 @@ def test_the_sdist_is_complete(tmp_path):
     ).stdout
     rapier = [p["manifest_path"] for p in json.loads(meta)["packages"] if p["name"] == "rapier3d"]
     assert rapier == [str(root / "vendor" / "rapier3d" / "Cargo.toml")]
+
+
+def test_every_script_that_builds_uses_the_shared_rust_flags():
+    """A build made with other flags computes slightly different numbers (and rebuilds the whole
+    tree), so every script that runs cargo or maturin sources scripts/env.sh first."""
+    scripts = [*sorted((REPO / "scripts").glob("*.sh")), REPO / ".ci" / "run"]
+    for path in scripts:
+        text = path.read_text()
+        lines = [ln.split("#")[0] for ln in text.splitlines()]
+        builds = [i for i, ln in enumerate(lines) if re.search(r"\b(cargo|maturin)\b", ln)]
+        sources = [i for i, ln in enumerate(lines) if re.search(r"^\s*(source|\.) scripts/env\.sh", ln)]
+        if builds:
+            assert sources and sources[0] < builds[0], f"{path.name} builds without scripts/env.sh's flags"
