@@ -121,7 +121,9 @@ def check_export_target(run: Path, to: Path) -> None:
         raise CliError(f"--to {to}: cannot create the folder ({e.strerror or e})") from None
 
 
-def export(args) -> None:
+def export_command(args) -> None:
+    """`sb-train export RUN --to DIR`: the run's policy (or one of its checkpoints) into DIR, with its
+    training and learning curves; DIR is checked before anything in it changes."""
     import shutil
 
     run, to = Path(args.run), Path(args.to)

@@ -22,7 +22,7 @@ import sys
 from . import settings
 from .configs import TASKS
 from .errors import CliError, OneLineParser, UsageExit
-from .run_export import export
+from .run_export import export_command
 from .tasks import declare_beside
 from .training import TrainingError, train
 
@@ -235,7 +235,7 @@ def _main(argv) -> int:
     if args.command == "task" and args.skill not in TASKS:
         p.error(f"unknown task {args.skill!r} (known: {', '.join(TASKS)})")
     if args.command == "export":
-        export(args)
+        export_command(args)
         return 0
     args.init_from = getattr(args, "init_from", None)
     return train(args, sys.argv[1:] if argv is None else argv)[1]
