@@ -81,3 +81,12 @@ def test_weight_prior_starts_each_joint_on_the_skill_it_is_for():
     scalar = BlendingEnv(env, SKILLS, env.obs_layout["goal"].stop, per_joint=False)
     with pytest.raises(ValueError, match="per joint"):
         _model(env, scalar, per_joint=False, weight_prior=3.0)
+    # The joint-noise actor (the official way) starts from the same network.
+    from skillblender.hierarchical import BlendedModel
+
+    goal = env.obs_layout["goal"].stop
+    joint_noise = BlendedModel(
+        obs, {"actor": ["policy"]}, "actor", 19, skills=SKILLS, task_goal_dim=goal, weight_prior=3.0
+    )
+    bias = [m for m in joint_noise.mlp if isinstance(m, torch.nn.Linear)][-1].bias.detach().numpy()
+    np.testing.assert_allclose(bias[9 + np.array(legs)] - bias[9 + 19 + np.array(legs)], 3.0, atol=0.1)

@@ -123,7 +123,7 @@ def joint_noise(cfg: dict) -> dict:
     actor = cfg["actor"]
     actor["class_name"] = "skillblender.hierarchical:BlendedModel"
     actor["distribution_cfg"]["init_std"] = 1.0
-    for key in ("hold", "goal_passthrough", "shared_logits", "offset_std", "posture", "weight_prior"):
+    for key in ("hold", "goal_passthrough", "shared_logits", "offset_std", "posture"):
         actor.pop(key, None)
     return cfg
 

@@ -113,6 +113,7 @@ class BlendedModel(MLPModel):
         shared_logits: bool = False,
         offset_std: float | None = None,
         posture: dict | None = None,
+        weight_prior: float = 0.0,
     ):
         if posture:
             raise ValueError("posture (an ExBody-style upper body) is composed in the env: BlenderOutputModel")
@@ -133,6 +134,10 @@ class BlendedModel(MLPModel):
             hidden_dims,
             activation,
         )
+        if weight_prior:
+            if not per_joint:
+                raise ValueError("weight_prior favours a skill per joint: per-joint logits")
+            init_weight_prior(self, weight_prior)
         self.last_weights = self.last_subgoals = None
 
     def forward(self, obs, masks=None, hidden_state=None, stochastic_output=False):
