@@ -81,12 +81,16 @@ def test_weight_prior_starts_each_joint_on_the_skill_it_is_for():
     scalar = BlendingEnv(env, SKILLS, env.obs_layout["goal"].stop, per_joint=False)
     with pytest.raises(ValueError, match="per joint"):
         _model(env, scalar, per_joint=False, weight_prior=3.0)
-    # The joint-noise actor (the official way) starts from the same network.
+    # The joint-noise actor (the official way): the same prior, on its network's last bias.
     from skillblender.hierarchical import BlendedModel
 
-    goal = env.obs_layout["goal"].stop
-    joint_noise = BlendedModel(
-        obs, {"actor": ["policy"]}, "actor", 19, skills=SKILLS, task_goal_dim=goal, weight_prior=3.0
-    )
-    bias = [m for m in joint_noise.mlp if isinstance(m, torch.nn.Linear)][-1].bias.detach().numpy()
-    np.testing.assert_allclose(bias[9 + np.array(legs)] - bias[9 + 19 + np.array(legs)], 3.0, atol=0.1)
+    def last_bias(**kw):
+        torch.manual_seed(0)
+        goal = env.obs_layout["goal"].stop
+        m = BlendedModel(obs, {"actor": ["policy"]}, "actor", 19, skills=SKILLS, task_goal_dim=goal, **kw)
+        return [m for m in m.mlp if isinstance(m, torch.nn.Linear)][-1].bias.detach().numpy()
+
+    shift = last_bias(weight_prior=3.0) - last_bias()
+    favoured = np.zeros_like(shift)
+    favoured[9 + np.array(legs)] = favoured[9 + 19 + np.array(upper)] = 3.0
+    np.testing.assert_allclose(shift, favoured, atol=1e-6)
