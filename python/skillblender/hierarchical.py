@@ -216,7 +216,7 @@ def init_weight_prior(actor, margin: float) -> None:
     split the skills were trained for (walking's legs keep the balance while the torso and arms
     move; reaching's arms take over from walking's legs) in 38 noisy logits. The split is a fact
     of the shared skills, the same for every task; training may move away from it."""
-    n_goal, k, j = sum(s.goal_dim for s in actor.blend_skills), len(actor.blend_skills), actor.num_joints
+    n_goal, j = sum(s.goal_dim for s in actor.blend_skills), actor.num_joints
     last = [m for m in actor.mlp if isinstance(m, nn.Linear)][-1]
     with torch.no_grad():
         for i, f in enumerate(actor.frozen):
