@@ -172,6 +172,7 @@ def test_resume_without_iterations_goes_up_to_the_planned_total(tmp_path, capsys
         sb_train(["skill", "h1_reaching", "--out", str(run), "--resume", str(run), *FAST])
 
 
+@pytest.mark.slow  # fresh sb-train processes (torch's import each)
 def test_resume_with_the_wrong_skill_is_one_line(walking_run):
     r = cli("skill", "h1_reaching", "--out", walking_run, "--resume", walking_run)
     assert_one_line_error(r, f"{walking_run} is a h1_walking run, not h1_reaching")
@@ -233,6 +234,7 @@ def test_kill_9_then_resume_keeps_config_and_truncates_progress(tmp_path):
 # 4 + 5. A new run never mixes with a folder's old contents.
 
 
+@pytest.mark.slow  # fresh sb-train processes (torch's import each)
 def test_out_refuses_a_folder_that_is_not_a_run(tmp_path):
     d = tmp_path / "mine"
     d.mkdir()
