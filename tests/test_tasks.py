@@ -29,7 +29,7 @@ def test_box_push_goal_observation_matches_the_scene():
 
 
 def test_the_clock_reads_exactly_0_1_at_an_episodes_first_step_only():
-    # The scripted BoxPush restarts its side-step there (scripted.rs, `box_push`): pin the fact.
+    # The scripted BoxPush restarts its side-step there (scripted/box_push.rs, `box_push`): pin the fact.
     env = sb.make("box_push", 3, seed=0, threads=1, episode_s=0.5)
     env.reset()
     clock = env.obs_layout["clock"]

@@ -4,7 +4,7 @@
 
 BoxPush's goals lie up to 0.8 m to the side, where a standing hand does not reach
 (docs/scripted-blenders.md), so the robot has to step. Every mode pushes like the Rust script
-(`crates/sb-blend/src/scripted.rs`, `push_reach`): the hand on the far side of the cube from its
+(`crates/sb-blend/src/scripted/box_push.rs`, `push_reach`): the hand on the far side of the cube from its
 goal goes behind the cube (over it if needed), then drives it to the goal, aiming `--x-bias`
 beyond the push line, while the other hand keeps `--keep-away` from the cube. The knobs, each
 measured against the script (docs/scripted-blenders.md, "box_push"): `--approach-x-bias` (the

@@ -12,7 +12,7 @@ subgoal exactly, as `--goal-passthrough` starts it) to the labelled states of a 
 - `--privileged aim,time`: the network also reads what the script remembers and the
   observation does not show: its aim (the goal's forward shift for a cube that started within
   5 cm of the table's edge, and the cube's distance to the edge now, from its start plus its
-  displacement: `crates/sb-blend/src/scripted.rs`, `PushAim`) and the time into the episode
+  displacement: `crates/sb-blend/src/scripted/box_push.rs`, `PushAim`) and the time into the episode
   (its phases: side-step, standstill, push). Both recomputed here from the trajectories, as the
   script computes them. How much of the fit's error is the script's memory? `start` gives
   instead what the aim is computed from, the goal block at the episode's first step: a memory

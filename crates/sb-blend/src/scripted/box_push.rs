@@ -1,52 +1,14 @@
-//! Scripted blenders: a hand-written, deterministic controller per task that computes the
-//! subgoals and per-joint weights a learned blender would output, from the task observation
-//! alone, over today's frozen skills. It is the ceiling check of the skills: if a script cannot
-//! solve a task, no blender trained over the same skills will either (issue 10).
-//!
-//! The scripts drive walking and reaching through the same composition as a learned blender
-//! ([`Blender::compose`]); they only replace its network. BoxPush's also runs pushes to the left
-//! in the mirror (`PUSH_MIRROR_LEFT`, [`crate::mirror`]).
-
-use std::path::Path;
+//! BoxPush's script: a side-step on walking when the push lies far to the side, then the push on
+//! reaching (the hand on the far side of the cube goes behind it and drives it to its goal), run
+//! as the mirror image for pushes to the left. Its tuning constants live here, with why.
 
 use sb_sim::envs::tasks::TABLE_NEAR_EDGE_X;
-use sb_sim::envs::{obs_layout, EnvKind, Skill, Task};
 use sb_sim::{Rotation, Vector};
 
-use crate::blend::{BlendSkill, BlendTrace, Blender, Weighting};
-use crate::mirror::{first_step, EpisodeMirror, MirrorRule};
-use crate::policy::{Policy, PolicyError};
+#[cfg(doc)]
+use crate::mirror::EpisodeMirror;
 
-/// Weight logit that makes a skill's softmax share 0 or 1 to within e⁻³⁰.
-const SATURATED: f32 = 30.0;
-
-/// FarReach: the robot walks until the targets sit this far in front of its wrists (m), in the
-/// middle of the reaching skill's forward range, then reaches.
-const FAR_STAND_X: f32 = 0.15;
-/// The walk ends within `FAR_STOP` m of the standing spot, or after `FAR_NEAR_STEPS` policy steps
-/// within `FAR_NEAR` m of it (walking cannot always stop on a point).
-const FAR_STOP: f32 = 0.15;
-const FAR_NEAR: f32 = 0.35;
-const FAR_NEAR_STEPS: u32 = 100;
-/// Then walking stands still (zero command) for `SETTLE_STEPS` before reaching takes over, its
-/// weight rising over `RAMP_STEPS`. Why (`research/bench/reach_holds.py`, 6-s holds of FarReach-like
-/// targets, reaching 7,899): reaching started from a standing robot fell in 0 of 64 rollouts in
-/// every case, from walking states in 3–13 of 64; handing over mid-stride made the scripted
-/// FarReach fall in 10–15 of 20. The durations (and `WALK_GAIN`) were chosen on seed 0 over 1 s / 0.5 s, 0.5 / 0.5,
-/// 0.3 / 0.3 s and others (docs/scripted-blenders.md): shorter settles leave reaching more of each
-/// 5-s target.
-const SETTLE_STEPS: u32 = 15;
-const RAMP_STEPS: u32 = 15;
-/// A goal-block change larger than this in one step (m) is a new target (or a new episode): the
-/// approach starts again with a walk.
-const NEW_TARGET_JUMP: f32 = 0.2;
-/// Walking command: speed towards the standing spot, proportional to its distance (gain 1/s) and
-/// at least the training's smallest non-zero command; limits inside the trained range (m/s, rad/s).
-const WALK_GAIN: f32 = 1.0;
-const WALK_MIN_SPEED: f32 = 0.3;
-const WALK_VX: (f32, f32) = (-0.5, 1.0);
-const WALK_VY: f32 = 0.5;
-const WALK_YAW_GAIN: f32 = 1.5;
+use super::{vec3, walking_goal, Approach, SETTLE_STEPS, WALK_MIN_SPEED, WALK_VY, WALK_YAW_GAIN};
 
 /// BoxPush: the pushing hand's centre stops this far behind the cube's centre (m): the cube's
 /// half-width plus the hand's.
@@ -88,7 +50,7 @@ const PUSH_WALK_GAIN: f32 = 1.5;
 /// every push is one the strong hand makes. In `research/bench/box_push_compose.py` (100 rollouts, seeds
 /// 1 / 2) the mirror takes the script from 0.0669 / 0.0580 to 0.0588 / 0.0543 m; with
 /// `PUSH_EDGE_MARGIN` as well, 0.0516 / 0.0493 (docs/scripted-blenders.md, "box_push").
-const PUSH_MIRROR_LEFT: bool = true;
+pub(super) const PUSH_MIRROR_LEFT: bool = true;
 /// A cube whose centre starts within `PUSH_EDGE_MARGIN` of the table's near edge is pushed
 /// towards a goal `PUSH_EDGE_SHIFT` further forward (m). A sideways push drags the cube towards the
 /// robot, and from there it falls off the edge: without this, 14 of the 84 cubes that started
@@ -102,37 +64,6 @@ const PUSH_EDGE_MARGIN: f32 = 0.05;
 const PUSH_EDGE_SHIFT: f32 = 0.05;
 const PUSH_EDGE_GAIN: f32 = 2.0;
 const REST_WRIST_X: f32 = 0.297;
-
-pub struct ScriptedBlender {
-    pub task: Task,
-    pub blender: Blender,
-    pub skill_names: Vec<String>,
-    /// Index of the base yaw in the task observation.
-    yaw_at: usize,
-    /// Index of the gait clock (sin, cos) in the task observation, if the task observes one:
-    /// it reads exactly (0, 1) at the first step of an episode.
-    clock_at: Option<usize>,
-    obs_dim: usize,
-    /// BoxPush: the episodes that run in the mirror (`PUSH_MIRROR_LEFT`).
-    mirror: Option<EpisodeMirror>,
-    /// Per rollout (row of the batch), where its approach to the current target stands.
-    rows: std::sync::Mutex<Vec<Approach>>,
-}
-
-/// One rollout's script state. Walk-then-reach tasks (FarReach, ButtonPress): the phase of the
-/// approach to the current target. BoxPush: the phase of the episode's side-step and push.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Approach {
-    /// The goal block last seen (its jumps mark new targets).
-    last_goal: [f32; 6],
-    phase: Phase,
-    push: PushPhase,
-    /// BoxPush: where the push aims, fixed at the episode's first step.
-    aim: PushAim,
-    /// BoxPush: the push's mode at the last step ([`PushMode`]), a label for a learned
-    /// blender's gate.
-    mode: PushMode,
-}
 
 /// BoxPush: what the script's push did at a step. The reaching subgoal jumps where the mode
 /// changes, so a learned blender that imitates the script learns the mode as well (a gate over
@@ -166,7 +97,7 @@ impl PushMode {
 
 /// BoxPush: what the push's aim needs from an episode's first step.
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct PushAim {
+pub(super) struct PushAim {
     /// The cube's x (m; world, the robot starting at the origin), and cube − goal in x, then.
     cube_x: f32,
     to_goal_x: f32,
@@ -177,7 +108,7 @@ struct PushAim {
 impl PushAim {
     /// For a task observation now: how far forward of the goal the push aims, and the x bias
     /// of the pushing hand's target (m).
-    fn now(&self, obs: &[f32]) -> (f32, f32) {
+    pub(super) fn now(&self, obs: &[f32]) -> (f32, f32) {
         let cube_x = self.cube_x + obs[0] - self.to_goal_x;
         let to_edge = cube_x - TABLE_NEAR_EDGE_X;
         let shift = self.shift_x + PUSH_EDGE_GAIN * (PUSH_EDGE_MARGIN - to_edge).max(0.0);
@@ -186,8 +117,15 @@ impl PushAim {
     }
 }
 
+impl Default for PushAim {
+    /// Far from the edge, the goal not shifted: the full x bias until the cube nears its goal.
+    fn default() -> Self {
+        Self { cube_x: f32::INFINITY, to_goal_x: 0.0, shift_x: 0.0 }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum PushPhase {
+pub(super) enum PushPhase {
     /// Walking side-steps towards the push; steps so far.
     SideStep(u32),
     /// Walking stands still; steps so far.
@@ -196,270 +134,22 @@ enum PushPhase {
     Push,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Phase {
-    /// Walking towards the standing spot; steps spent within `FAR_NEAR` of it.
-    Walk { near_steps: u32 },
-    /// Walking stands still; steps so far.
-    Settle(u32),
-    /// Reaching takes over; steps so far.
-    Reach(u32),
-}
-
-impl Default for Approach {
-    fn default() -> Self {
-        Self {
-            last_goal: [f32::INFINITY; 6],
-            phase: Phase::Walk { near_steps: 0 },
-            push: PushPhase::Push,
-            // Far from the edge, the goal not shifted: the full x bias until the cube nears its goal.
-            aim: PushAim { cube_x: f32::INFINITY, to_goal_x: 0.0, shift_x: 0.0 },
-            mode: PushMode::None,
-        }
-    }
-}
-
-fn smoothstep(x: f32) -> f32 {
-    let x = x.clamp(0.0, 1.0);
-    x * x * (3.0 - 2.0 * x)
-}
-
-/// Softmax logits (walking, reaching) that give reaching the share `w`.
-fn logits(w: f32) -> (f32, f32) {
-    let w = w.clamp(0.0, 1.0);
-    let l = if w <= 0.0 {
-        -SATURATED
-    } else if w >= 1.0 {
-        SATURATED
-    } else {
-        (w / (1.0 - w)).ln().clamp(-SATURATED, SATURATED)
-    };
-    (0.0, l)
-}
-
-fn vec3(s: &[f32]) -> Vector {
-    Vector::new(s[0], s[1], s[2])
-}
-
-impl ScriptedBlender {
-    /// The task's script over the skill policies found in `policies_dir/<skill>` (the shipped
-    /// skills by default).
-    pub fn load(task: Task, policies_dir: &Path) -> Result<Self, PolicyError> {
-        let kind = EnvKind::Task(task);
-        let names = task.skills();
-        if let Task::Declared(_) = task {
-            return Err(PolicyError::NoScript(format!(
-                "{} is a declared task: it has no script (train its blender: sb-train task {})",
-                task.name(),
-                task.name()
-            )));
-        }
-        if names != ["h1_walking", "h1_reaching"] {
-            return Err(PolicyError::Sidecar {
-                path: policies_dir.to_path_buf(),
-                message: format!("no script for the skills {names:?} of {}", task.name()),
-            });
-        }
-        let mut skills = vec![];
-        for name in names {
-            let policy = Policy::load(policies_dir.join(name))?;
-            let goal_dim = Skill::from_name(name).expect("a task names known skills").goal_dim();
-            if policy.meta.env != *name || policy.meta.action_dim != sb_sim::h1::NUM_JOINTS {
-                return Err(PolicyError::Sidecar {
-                    path: policies_dir.join(name).join("policy.json"),
-                    message: format!(
-                        "not an {name} skill policy (env {}, {} actions)",
-                        policy.meta.env, policy.meta.action_dim
-                    ),
-                });
-            }
-            // The script limits its own subgoals; the composition adds no clamp.
-            skills.push(BlendSkill { policy, goal_dim, low: f32::NEG_INFINITY, high: f32::INFINITY });
-        }
-        let layout = obs_layout(kind);
-        let block = |name: &str| {
-            layout
-                .iter()
-                .find(|(n, _)| *n == name)
-                .map(|(_, r)| r.clone())
-                .expect("every env observes its proprioception")
-        };
-        let euler = ("base_euler", block("base_euler"));
-        let clock_at = layout.iter().find(|(n, _)| *n == "clock").map(|(_, r)| r.start);
-        let blender = Blender {
-            skills,
-            task_goal_dim: kind.goal_dim(),
-            weighting: Weighting::PerJoint,
-            num_joints: sb_sim::h1::NUM_JOINTS,
-            posture: None,
-        };
-        Ok(Self {
-            task,
-            blender,
-            skill_names: names.iter().map(|s| s.to_string()).collect(),
-            yaw_at: euler.1.end - 1,
-            clock_at,
-            obs_dim: layout.last().expect("a layout").1.end,
-            mirror: MirrorRule::of(task)
-                .filter(|_| PUSH_MIRROR_LEFT)
-                .map(|rule| EpisodeMirror::new(rule, task).expect("a mirrored task observes its gait clock")),
-            rows: std::sync::Mutex::new(vec![]),
-        })
-    }
-
-    pub fn obs_dim(&self) -> usize {
-        self.obs_dim
-    }
-
-    /// BoxPush: each row's push mode at the last call of [`Self::act`] ([`PushMode::index`]), in
-    /// the frame the script saw (a mirrored episode's hands are swapped); `PushMode::None` for
-    /// the other tasks.
-    pub fn push_modes(&self) -> Vec<u8> {
-        let rows = self.rows.lock().unwrap_or_else(|e| e.into_inner());
-        rows.iter().map(|r| r.mode.index()).collect()
-    }
-
-    /// The first step of an episode (`mirror::first_step`); never, for a task without a clock.
-    fn episode_start(&self, obs: &[f32]) -> bool {
-        self.clock_at.is_some_and(|c| first_step(obs, c))
-    }
-
-    /// The blender output for one observation row, given its rollout's approach state:
-    /// [walking subgoal 3 | reaching subgoal 6 | walking logits 19 | reaching logits 19].
-    fn script(&self, obs: &[f32], episode_start: bool, approach: &mut Approach, out: &mut [f32]) {
-        let yaw = obs[self.yaw_at];
-        let (walk, reach, w_reach) = match self.task {
-            Task::FarReach => far_reach(obs, yaw, approach),
-            Task::BoxPush => box_push(obs, yaw, episode_start, approach),
-            Task::ButtonPress => button_press(obs, yaw, approach),
-            Task::Declared(_) => unreachable!("ScriptedBlender::load refuses declared tasks"),
-        };
-        let j = self.blender.num_joints;
-        out[..3].copy_from_slice(&walk);
-        out[3..9].copy_from_slice(&reach);
-        let (lw, lr) = logits(w_reach);
-        out[9..9 + j].fill(lw);
-        out[9 + j..9 + 2 * j].fill(lr);
-    }
-
-    /// Blended actions for `batch` task observations (one row per rollout, the same rollout in
-    /// the same row at every call), with weights and subgoals in `trace`.
-    /// BoxPush runs mirrored episodes in the mirror (`PUSH_MIRROR_LEFT`): their rows are mirrored
-    /// on the way in, their actions, weights and subgoals on the way out.
-    pub fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: BlendTrace) {
-        let BlendTrace { weights, subgoals } = trace;
-        self.act_as_seen(obs, batch, actions, BlendTrace { weights: &mut *weights, subgoals: &mut *subgoals });
-        if let Some(mirror) = &self.mirror {
-            mirror.restore(actions, batch, Some(BlendTrace { weights, subgoals }));
-        }
-    }
-
-    /// As [`Self::act`], the actions, weights and subgoals left in the frame the script saw: a
-    /// mirrored episode's stay mirrored. For a learned blender that runs in the same mirror and
-    /// learns from the script: it must see what the script saw, and the script must be given the
-    /// world's observation, whose gait clock tells each episode's first step (a mirrored clock
-    /// reads half a cycle on there).
-    pub fn act_as_seen(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: BlendTrace) {
-        let (od, d) = (self.blender.output_dim(), self.obs_dim);
-        let mut out = vec![0.0; batch * od];
-        let mut seen = obs.to_vec(); // what the script and the skills see
-        if let Some(mirror) = &self.mirror {
-            mirror.observe(obs, batch, &mut seen);
-        }
-        let mut rows = self.rows.lock().unwrap_or_else(|e| e.into_inner());
-        rows.resize(batch, Approach::default());
-        for (r, approach) in rows.iter_mut().enumerate() {
-            let start = self.episode_start(&obs[r * d..(r + 1) * d]);
-            if self.task == Task::BoxPush && start {
-                approach.aim = box_push_aim(&obs[r * d..(r + 1) * d]);
-            }
-            self.script(&seen[r * d..(r + 1) * d], start, approach, &mut out[r * od..(r + 1) * od]);
-        }
-        self.blender.compose(&out, &seen, batch, actions, trace);
-    }
-}
-
 /// BoxPush, at an episode's first step: where its push aims (`PUSH_EDGE_MARGIN`). Mirroring keeps
 /// x, so either frame's row gives the same aim.
-fn box_push_aim(obs: &[f32]) -> PushAim {
+pub(super) fn box_push_aim(obs: &[f32]) -> PushAim {
     let cube_x = REST_WRIST_X - 0.5 * (obs[3] + obs[6]); // wrist − cube, x, both hands
     let shift_x = if cube_x - TABLE_NEAR_EDGE_X < PUSH_EDGE_MARGIN { PUSH_EDGE_SHIFT } else { 0.0 };
     PushAim { cube_x, to_goal_x: obs[0], shift_x }
 }
 
-/// Walking goal block (2·vx, 2·vy, ωz) for a body-frame command.
-fn walking_goal(vx: f32, vy: f32, wz: f32) -> [f32; 3] {
-    [2.0 * vx, 2.0 * vy, wz]
-}
-
-/// FarReach: walk (holding the spawn heading, the frame the targets are laid out in) until the
-/// targets are in front of the wrists, stand, then hand every joint over to reaching, whose
-/// subgoal is the task's own wrist − target difference (both are in the heading frame).
-fn far_reach(obs: &[f32], yaw: f32, approach: &mut Approach) -> ([f32; 3], [f32; 6], f32) {
-    let (dl, dr) = (vec3(&obs[0..3]), vec3(&obs[3..6]));
-    let mut reach = [0.0; 6];
-    reach.copy_from_slice(&obs[0..6]);
-    walk_then_reach(-(dl + dr) * 0.5, reach, yaw, approach)
-}
-
-/// ButtonPress: FarReach's walk-then-reach with the left hand alone (the right one holds still:
-/// subgoal zero). The task observes the world-frame wrist − button; reaching takes it in the
-/// heading frame.
-fn button_press(obs: &[f32], yaw: f32, approach: &mut Approach) -> ([f32; 3], [f32; 6], f32) {
-    let left = Rotation::from_rotation_z(-yaw) * vec3(&obs[0..3]);
-    let mut reach = [0.0; 6];
-    reach[..3].copy_from_slice(&left.to_array());
-    walk_then_reach(-left, reach, yaw, approach)
-}
-
-/// Walks (holding heading 0) until `to_targets` (heading frame, from the wrists) lies
-/// `FAR_STAND_X` ahead, stands still, then hands the joints over to reaching with subgoal `reach`.
-/// `approach` carries the phase between steps; a jump of the goal block (`reach`) restarts it.
-fn walk_then_reach(
-    to_targets: Vector,
-    reach: [f32; 6],
-    yaw: f32,
-    approach: &mut Approach,
-) -> ([f32; 3], [f32; 6], f32) {
-    let jump = reach.iter().zip(&approach.last_goal).map(|(a, b)| (a - b).abs()).fold(0.0, f32::max);
-    approach.last_goal = reach;
-    if jump > NEW_TARGET_JUMP {
-        approach.phase = Phase::Walk { near_steps: 0 };
-    }
-    let (px, py) = (to_targets.x - FAR_STAND_X, to_targets.y);
-    let dist = (px * px + py * py).sqrt();
-    approach.phase = match approach.phase {
-        Phase::Walk { .. } if dist < FAR_STOP => Phase::Settle(0),
-        Phase::Walk { near_steps } if dist < FAR_NEAR => {
-            if near_steps + 1 >= FAR_NEAR_STEPS {
-                Phase::Settle(0)
-            } else {
-                Phase::Walk { near_steps: near_steps + 1 }
-            }
-        }
-        Phase::Walk { .. } => Phase::Walk { near_steps: 0 },
-        Phase::Settle(k) if k + 1 >= SETTLE_STEPS => Phase::Reach(0),
-        Phase::Settle(k) => Phase::Settle(k + 1),
-        Phase::Reach(k) => Phase::Reach(k.saturating_add(1)),
-    };
-    match approach.phase {
-        Phase::Walk { .. } => {
-            // At least WALK_MIN_SPEED: the walking skill treats slower planar commands as "stand".
-            let speed = (WALK_GAIN * dist).clamp(WALK_MIN_SPEED, WALK_VX.1);
-            let (ux, uy) = if dist > 1e-6 { (px / dist, py / dist) } else { (0.0, 0.0) };
-            let vx = (speed * ux).clamp(WALK_VX.0, WALK_VX.1);
-            let vy = (speed * uy).clamp(-WALK_VY, WALK_VY);
-            let wz = (-WALK_YAW_GAIN * yaw).clamp(-1.0, 1.0);
-            (walking_goal(vx, vy, wz), reach, 0.0)
-        }
-        Phase::Settle(_) => (walking_goal(0.0, 0.0, 0.0), reach, 0.0),
-        Phase::Reach(k) => (walking_goal(0.0, 0.0, 0.0), reach, smoothstep(k as f32 / RAMP_STEPS as f32)),
-    }
-}
-
 /// BoxPush: a side-step on walking first if the push lies too far to the side (see
 /// `PUSH_STEP_MIN`), then the push on reaching ([`push_reach`]). `episode_start` restarts it.
-fn box_push(obs: &[f32], yaw: f32, episode_start: bool, approach: &mut Approach) -> ([f32; 3], [f32; 6], f32) {
+pub(super) fn box_push(
+    obs: &[f32],
+    yaw: f32,
+    episode_start: bool,
+    approach: &mut Approach,
+) -> ([f32; 3], [f32; 6], f32) {
     let box_goal = vec3(&obs[0..3]);
     // The pelvis's sideways place relative to the cube, from the observation alone: the wrists'
     // midpoint (at the default pose at the start, the arms on walking and near-symmetric until
@@ -544,46 +234,8 @@ fn push_reach(obs: &[f32], yaw: f32, goal_shift_x: f32, x_bias: f32) -> ([f32; 6
 mod tests {
     use sb_sim::h1;
 
+    use super::super::*;
     use super::*;
-
-    #[test]
-    fn far_reach_walks_stands_then_reaches_and_starts_again_for_a_new_target() {
-        let mut obs = vec![0.0; 12];
-        let mut approach = Approach::default();
-        // Targets 1.5 m ahead and 1 m to the left of both wrists.
-        for h in 0..2 {
-            obs[3 * h..3 * h + 3].copy_from_slice(&[-1.5, -1.0, -0.5]);
-        }
-        let (walk, _, w) = far_reach(&obs, 0.0, &mut approach);
-        assert_eq!(w, 0.0);
-        // Towards the standing spot (1.35, 1.0) m away at 1 m/s, vy capped at 0.5 m/s; goal block = 2·v.
-        assert!(
-            (walk[0] - 2.0 * 1.35 / 1.35f32.hypot(1.0)).abs() < 1e-4 && walk[1] == 1.0 && walk[2] == 0.0,
-            "{walk:?}"
-        );
-        // A turned robot turns back to the spawn heading while walking.
-        assert!(far_reach(&obs, 0.3, &mut approach).0[2] < -0.4);
-        // Arrived (the goal block moves smoothly: no new target): walking stands still for a
-        // second with reaching's weight at 0, then reaching takes over within half a second.
-        for h in 0..2 {
-            obs[3 * h..3 * h + 3].copy_from_slice(&[-FAR_STAND_X, 0.0, -0.5]);
-        }
-        let mut approach = Approach { last_goal: [-FAR_STAND_X, 0.0, -0.5, -FAR_STAND_X, 0.0, -0.5], ..approach };
-        for step in 0..SETTLE_STEPS {
-            let (walk, _, w) = far_reach(&obs, 0.0, &mut approach);
-            assert_eq!((walk, w), ([0.0; 3], 0.0), "settling, step {step}");
-        }
-        let weights: Vec<f32> = (0..=RAMP_STEPS + 1).map(|_| far_reach(&obs, 0.0, &mut approach).2).collect();
-        assert!(weights.windows(2).all(|p| p[1] >= p[0]) && weights[RAMP_STEPS as usize + 1] == 1.0, "{weights:?}");
-        let (walk, reach, _) = far_reach(&obs, 0.0, &mut approach);
-        assert_eq!(walk, [0.0; 3]);
-        assert_eq!(&reach[..3], &obs[..3]);
-        // A new target (the goal block jumps): walking again.
-        obs[0] = -1.0;
-        obs[3] = -1.0;
-        assert_eq!(far_reach(&obs, 0.0, &mut approach).2, 0.0);
-        assert!(matches!(approach.phase, Phase::Walk { .. }));
-    }
 
     #[test]
     fn box_push_goes_behind_the_cube_then_pushes_it_to_its_goal() {
