@@ -52,7 +52,9 @@ fn shipped_policies_load_and_run() {
                 sb_blend::Weighting::PerJoint => 19,
                 sb_blend::Weighting::Scalar => 1, // one weight per skill (the Tables' scalar row)
             };
-            assert_eq!(p.meta.action_dim, ng + k * per_skill + gated);
+            // An ExBody-style blender also sets the torso and arm targets itself (the Tables' row).
+            let posture = b.blender.posture.as_ref().map_or(0, |p| p.joints.len());
+            assert_eq!(p.meta.action_dim, ng + k * per_skill + gated + posture, "{}", entry.path().display());
             let (mut w, mut g) = (vec![0.0; k * 19], vec![0.0; ng]);
             // It acts on the task observation; any memory it reads it keeps itself.
             b.act(&vec![0.0; b.obs_dim()], 1, &mut out, sb_blend::BlendTrace { weights: &mut w, subgoals: &mut g });
