@@ -135,9 +135,7 @@ class BlendedModel(MLPModel):
             activation,
         )
         if weight_prior:
-            if not per_joint:
-                raise ValueError("weight_prior favours a skill per joint: per-joint logits")
-            init_weight_prior(self, weight_prior)
+            init_weight_prior(self, weight_prior, per_joint)
         self.last_weights = self.last_subgoals = None
 
     def forward(self, obs, masks=None, hidden_state=None, stochastic_output=False):
@@ -202,12 +200,10 @@ class BlenderOutputModel(MLPModel):
             with torch.no_grad():
                 self.distribution.std_param[n_goal + k :] = offset_std
         if weight_prior:
-            if not per_joint or shared_logits:
-                raise ValueError("weight_prior favours a skill per joint: per-joint logits, without shared_logits")
-            init_weight_prior(self, weight_prior)
+            init_weight_prior(self, weight_prior, per_joint and not shared_logits)
 
 
-def init_weight_prior(actor, margin: float) -> None:
+def init_weight_prior(actor, margin: float, per_joint_logits: bool) -> None:
     """Starts a per-joint blender with each joint leaning on the skill that is for it
     (`SKILL_JOINTS`): the last layer's bias gives that skill's logit `margin` more than the others'
     (a margin of 3 over two skills: weight 0.95). Joints no blended skill is for keep equal logits.
@@ -216,6 +212,8 @@ def init_weight_prior(actor, margin: float) -> None:
     split the skills were trained for (walking's legs keep the balance while the torso and arms
     move; reaching's arms take over from walking's legs) in 38 noisy logits. The split is a fact
     of the shared skills, the same for every task; training may move away from it."""
+    if not per_joint_logits:
+        raise ValueError("weight_prior favours a skill per joint: per-joint logits, without shared_logits")
     n_goal, j = sum(s.goal_dim for s in actor.blend_skills), actor.num_joints
     last = [m for m in actor.mlp if isinstance(m, nn.Linear)][-1]
     with torch.no_grad():

@@ -302,11 +302,9 @@ impl BlendedPolicy {
     /// a mirror, one row per rollout, the same rollout in the same row at every call: the
     /// mirrored episodes' rows are mirrored on the way in, their actions and trace on the way out.
     pub fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: BlendTrace) {
-        let BlendTrace { weights, subgoals } = trace;
-        self.act_as_seen(obs, batch, actions, BlendTrace { weights: &mut *weights, subgoals: &mut *subgoals });
-        if let Some(mirror) = &self.mirror {
-            mirror.restore(actions, batch, Some(BlendTrace { weights, subgoals }));
-        }
+        EpisodeMirror::act_in_world(self.mirror.as_ref(), actions, batch, trace, |a, t| {
+            self.act_as_seen(obs, batch, a, t)
+        });
     }
 
     /// As [`Self::act`], the actions, weights and subgoals left in the frame the blender saw (a

@@ -145,6 +145,23 @@ impl EpisodeMirror {
         self.rows.lock().unwrap_or_else(|e| e.into_inner()).clone()
     }
 
+    /// What a blender's `act` does, whichever blender it is: `act_as_seen` fills the actions,
+    /// weights and subgoals in the frame the blender saw, and a mirrored episode's are put back
+    /// into the world's frame.
+    pub fn act_in_world(
+        mirror: Option<&EpisodeMirror>,
+        actions: &mut [f32],
+        batch: usize,
+        trace: BlendTrace,
+        act_as_seen: impl FnOnce(&mut [f32], BlendTrace),
+    ) {
+        let BlendTrace { weights, subgoals } = trace;
+        act_as_seen(actions, BlendTrace { weights: &mut *weights, subgoals: &mut *subgoals });
+        if let Some(mirror) = mirror {
+            mirror.restore(actions, batch, Some(BlendTrace { weights, subgoals }));
+        }
+    }
+
     /// Back into the world: the actions of the mirrored rows, and their weights [batch × K × J]
     /// and subgoals (the task's skills in order) when given.
     pub fn restore(&self, actions: &mut [f32], batch: usize, trace: Option<BlendTrace>) {

@@ -234,11 +234,9 @@ impl ScriptedBlender {
     /// BoxPush runs mirrored episodes in the mirror (`PUSH_MIRROR_LEFT`): their rows are mirrored
     /// on the way in, their actions, weights and subgoals on the way out.
     pub fn act(&self, obs: &[f32], batch: usize, actions: &mut [f32], trace: BlendTrace) {
-        let BlendTrace { weights, subgoals } = trace;
-        self.act_as_seen(obs, batch, actions, BlendTrace { weights: &mut *weights, subgoals: &mut *subgoals });
-        if let Some(mirror) = &self.mirror {
-            mirror.restore(actions, batch, Some(BlendTrace { weights, subgoals }));
-        }
+        EpisodeMirror::act_in_world(self.mirror.as_ref(), actions, batch, trace, |a, t| {
+            self.act_as_seen(obs, batch, a, t)
+        });
     }
 
     /// As [`Self::act`], the actions, weights and subgoals left in the frame the script saw: a
