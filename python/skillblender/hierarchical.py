@@ -213,7 +213,7 @@ def init_weight_prior(actor, margin: float, per_joint_logits: bool) -> None:
     move; reaching's arms take over from walking's legs) in 38 noisy logits. The split is a fact
     of the shared skills, the same for every task; training may move away from it."""
     if not per_joint_logits:
-        raise ValueError("weight_prior favours a skill per joint: per-joint logits, without shared_logits")
+        raise ValueError("weight_prior favours a skill per joint: it needs per-joint logits (not scalar or shared)")
     n_goal, j = sum(s.goal_dim for s in actor.blend_skills), actor.num_joints
     last = [m for m in actor.mlp if isinstance(m, nn.Linear)][-1]
     with torch.no_grad():
