@@ -5,8 +5,8 @@
 # standing demo of the simulator.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-source scripts/env.sh  # the same Rust flags as every script (sb-stand below builds with them)
-bash scripts/setup.sh  # builds target/release/sb-eval with scripts/env.sh's flags, as the extension
+source scripts/env.sh  # the same Rust flags as every script
+bash scripts/setup.sh  # also builds target/release/sb-eval and sb-stand with the extension's flags
 bash scripts/eval_shipped.sh 20 runs/eval
 echo "== standing demo (stiff gains, no policy)"
-cargo run --release -q -p sb-sim --bin sb-stand
+target/release/sb-stand

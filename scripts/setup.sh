@@ -15,7 +15,10 @@ fi
 .venv/bin/python -m pip install -q maturin
 # `pip install .` builds the pyo3 extension with maturin (release) and installs the package.
 .venv/bin/python -m pip install -q -e ".[train,test,render,ray]"
-# sb-eval with the extension's flags (env.sh), on PATH once the venv is active.
-cargo build --release -q -p sb-blend --bin sb-eval
+# sb-eval and sb-stand with the extension's flags (env.sh), on PATH once the venv is active. One
+# cargo call: both binaries link in parallel over one feature resolution (a separate
+# `cargo run -p sb-sim` resolves sb-sim's features alone and recompiles part of the tree).
+cargo build --release -q -p sb-blend --bin sb-eval -p sb-sim --bin sb-stand
 ln -sf "$PWD/target/release/sb-eval" .venv/bin/sb-eval
+ln -sf "$PWD/target/release/sb-stand" .venv/bin/sb-stand
 echo "setup done: activate with 'source .venv/bin/activate'"

@@ -32,6 +32,19 @@ def test_tables_list_every_row_and_evaluate_the_reference_rows(tmp_path, capsys)
     assert (tmp_path / "results.md").read_text() == md
 
 
+def test_measuring_one_task_again_keeps_the_others_and_refuses_another_protocol(tmp_path, capsys):
+    kept = {"seeds": [3], "rollouts_per_seed": 1, "tasks": {"far_reach": []}, "figures": {"far_reach": []}}
+    (tmp_path / "results.json").write_text(json.dumps(kept))
+    args = ["--rollouts", "1", "--tasks", "box_push", "--threads", "1", "--out", str(tmp_path)]
+    # Another protocol would put two protocols in one table: refused, and the file is untouched.
+    assert tables_main([*args, "--seeds", "4"]) == 2
+    assert "far_reach on seeds [3] × 1 rollouts" in capsys.readouterr().err
+    assert json.loads((tmp_path / "results.json").read_text()) == kept
+    assert tables_main([*args, "--seeds", "3"]) == 0
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert list(results["tasks"]) == ["far_reach", "box_push"] and results["tasks"]["far_reach"] == []
+
+
 def test_a_row_gathers_its_training_seeds(tmp_path):
     shipped = policies_dir() / "far_reach-rl"
     for name in ("far_reach-rl", "far_reach-rl-seed7", "far_reach-scalar-seed2", "far_reach-rl-seed8"):

@@ -45,11 +45,22 @@ def test_a_portable_wheel_installs_and_runs_outside_the_checkout(tmp_path):
     if not Path(maturin).exists():
         pytest.skip("maturin not installed")
     # The default flags (.cargo/config.toml), not this machine's (scripts/env.sh); its own target
-    # directory, so the checkout's native build is left alone.
+    # directory, so the checkout's native build is left alone; the light wheel-check profile
+    # (Cargo.toml): the packaging is under test here, not the optimiser.
     env = {k: v for k, v in os.environ.items() if k not in ("RUSTFLAGS", "CARGO_BUILD_RUSTFLAGS")}
     dist = tmp_path / "dist"
     subprocess.run(
-        [maturin, "build", "--release", "-q", "-o", str(dist), "--target-dir", str(REPO / "target" / "wheel")],
+        [
+            maturin,
+            "build",
+            "--profile",
+            "wheel-check",
+            "-q",
+            "-o",
+            str(dist),
+            "--target-dir",
+            str(REPO / "target" / "wheel"),
+        ],
         cwd=REPO,
         check=True,
         env=env,

@@ -374,6 +374,20 @@ def main(argv=None) -> int:
         return 0
     results = {"date": datetime.date.today().isoformat(), "seeds": seeds, "rollouts_per_seed": a.rollouts, "tasks": {}}
     figures: dict[str, list] = {}
+    # A subset of the tasks is measured again; the others' rows stay as the folder's results.json
+    # holds them, which is only a table if they were measured under the same protocol.
+    kept = json.loads((out / "results.json").read_text()) if (out / "results.json").is_file() else None
+    if kept and set(kept.get("tasks", {})) - set(tasks):
+        if (kept.get("seeds"), kept.get("rollouts_per_seed")) != (seeds, a.rollouts):
+            print(
+                f"tables: error: {out / 'results.json'} holds {', '.join(sorted(set(kept['tasks']) - set(tasks)))} "
+                f"on seeds {kept.get('seeds')} × {kept.get('rollouts_per_seed')} rollouts; measure every task "
+                "again or use the same --seeds and --rollouts",
+                file=sys.stderr,
+            )
+            return 2
+        results["tasks"] = {t: rows for t, rows in kept["tasks"].items() if t not in tasks}
+        figures = {t: f for t, f in kept.get("figures", {}).items() if t not in tasks}
     (out / "results").mkdir(exist_ok=True)
     for task in tasks:
         rows = rows_for(task, root)
@@ -414,6 +428,7 @@ def main(argv=None) -> int:
         for r in rows:
             r["policies"] = [d if d == "scripted" else str(d.relative_to(repo)) for d in r.pop("dirs")]
         results["tasks"][task] = rows
+    results["tasks"] = {t: results["tasks"][t] for t in PAPER if t in results["tasks"]}
     results["figures"] = figures
     (out / "results.json").write_text(json.dumps(results, indent=2) + "\n")
     (out / "results.md").write_text(markdown(results, seeds, a.rollouts, figures))
