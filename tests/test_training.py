@@ -335,6 +335,8 @@ def test_sigterm_saves_and_exports(tmp_path):
     log = p.communicate(timeout=120)[0]
     assert p.returncode == 143, log  # 128 + SIGTERM: interrupted, unlike a finished run
     assert "interrupted by SIGTERM" in log
+    # Not a terminal: plain progress lines, no bar redrawn with carriage returns.
+    assert "\r" not in log and "h1_reaching: iteration 0 (1/100000, 0 %)" in log, log
     assert (out / "checkpoint.pt").is_file() and (out / "policy" / "policy.json").is_file()
 
 

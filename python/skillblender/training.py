@@ -330,6 +330,8 @@ class TrainingError(Exception):
 
 # PPO steps of the initial policy whose observations set the normaliser for the jump start.
 JUMP_START_STEPS = 24
+# Seconds between progress lines when stderr is not a terminal.
+LOG_LINE_S = 60.0
 
 
 class _Bookkeeping:
@@ -339,7 +341,8 @@ class _Bookkeeping:
 
     def __init__(self, args, cfg, env, runner, out, start_it, iterations, env_steps, wall0, stop, tqdm):
         self.args, self.runner, self.out, self.stop = args, runner, out, stop
-        self.end_it, self.env_steps, self.wall0 = start_it + iterations, env_steps, wall0
+        self.iterations, self.end_it = iterations, start_it + iterations
+        self.env_steps, self.wall0 = env_steps, wall0
         self.last_it = start_it - 1
         # Control steps: all workers' envs, each PPO step `hold` of them (rsl.BlendingEnv).
         self.steps_per_iter = cfg["num_steps_per_env"] * runner.env.num_envs * cfg["actor"].get("hold", 1)
@@ -363,7 +366,11 @@ class _Bookkeeping:
         self.progress = open(out / PROGRESS, "a", newline="")
         self.writer = csv.writer(self.progress)
         self.console = sys.stdout  # the loop runs with stdout captured (rsl-rl's logger prints)
-        self.bar = tqdm(total=iterations, desc=args.skill, unit="it", dynamic_ncols=True)
+        # A terminal gets a bar redrawn in place; a log file (`nohup … > run.log`, CI) a plain line
+        # a minute instead, which `tail` and `grep` can read.
+        self.log_lines = not sys.stderr.isatty()
+        self.next_line = 0.0
+        self.bar = tqdm(total=iterations, desc=args.skill, unit="it", dynamic_ncols=True, disable=self.log_lines)
 
     @property
     def wall(self) -> float:
@@ -386,6 +393,9 @@ class _Bookkeeping:
             collect=f"{done.collect_s:.2f}s",
             learn=f"{done.learn_s:.2f}s",
         )
+        if self.log_lines and (time.time() >= self.next_line or it + 1 >= self.end_it):
+            self.next_line = time.time() + LOG_LINE_S
+            print(self._progress_line(it, mean_r, mean_l, sps), file=sys.stderr, flush=True)
         if (it + 1) % self.save_interval == 0:
             save(self.runner, self.out, self.env_steps, self.wall, keep=getattr(self.args, "keep_checkpoints", False))
         if self.curve is not None and (it + 1) % self.curve.interval == 0:
@@ -406,6 +416,16 @@ class _Bookkeeping:
             self.bar.write(f"--max-hours reached after iteration {it}; saving and exporting", file=self.console)
             return "max-hours"
         return None
+
+    def _progress_line(self, it: int, mean_r: float, mean_l: float, sps: float) -> str:
+        done, total = it + 1 - (self.end_it - self.iterations), self.iterations
+        per_it = (time.time() - self.t_start) / done
+        eta = per_it * (total - done)
+        return (
+            f"{self.args.skill}: iteration {it} ({done}/{total}, {100 * done / total:.0f} %), "
+            f"{self.env_steps / 1e6:.2f} M env steps, {per_it:.2f} s/it, ETA {eta / 60:.0f} min; "
+            f"reward {mean_r:.3f}, episode {mean_l:.0f} steps, {sps:.0f} env steps/s"
+        )
 
     def close(self):
         self.bar.close()
