@@ -81,6 +81,10 @@ pub struct EnvConfig {
     pub wrist_load_n: f32,
     /// Privileged (critic) frames stacked.
     pub critic_frames: usize,
+    /// Adds the time left on the current goal (s / 5) to each privileged frame: a critic that
+    /// knows when the next target comes can expect the reward's drop at the switch. Off by
+    /// default (the official critic has no such input).
+    pub critic_goal_clock: bool,
     pub commands: CommandRanges,
     /// Overrides the env's goal period, s: each goal lasts U[lo, hi] (evaluation: FarReach
     /// switches every 5 s).
@@ -120,6 +124,7 @@ impl Default for EnvConfig {
             wrist_load_prob: 0.0,
             wrist_load_n: 10.0,
             critic_frames: 3,
+            critic_goal_clock: false,
             // Official: vx [−1, 2] shrunk to [−1, 1] by its curriculum (quirk 6), vy [−1, 1],
             // heading ±π. Ours: the range the tasks command, in yaw-rate mode (the blender and any
             // caller command ωz directly), with an explicit share of standing (docs/deviations.md).
@@ -152,7 +157,7 @@ impl EnvConfig {
     }
 
     /// Names accepted by [`EnvConfig::set`].
-    pub const KEYS: [&'static str; 31] = [
+    pub const KEYS: [&'static str; 32] = [
         "episode_s",
         "only_positive_rewards",
         "obs_noise",
@@ -184,6 +189,7 @@ impl EnvConfig {
         "goal_period_s",
         "goal_period_max_s",
         "implicit_coriolis",
+        "critic_goal_clock",
     ];
 
     /// Overrides one setting by name (booleans as 0/1), or a reward term's scale as
@@ -223,6 +229,7 @@ impl EnvConfig {
             "init_walking_prob" if (0.0..=1.0).contains(&v) => self.init_walking_prob = v,
             "arm_motion_prob" if (0.0..=1.0).contains(&v) => self.arm_motion_prob = v,
             "implicit_coriolis" => self.sim.implicit_coriolis = on,
+            "critic_goal_clock" => self.critic_goal_clock = on,
             "vx_min" => self.commands.vx.0 = v,
             "vx_max" => self.commands.vx.1 = v,
             "vy_min" => self.commands.vy.0 = v,

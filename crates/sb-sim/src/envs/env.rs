@@ -39,11 +39,15 @@ pub fn obs_layout(kind: EnvKind) -> Vec<(&'static str, std::ops::Range<usize>)> 
 }
 
 /// One privileged frame: raw goal, clean goal observation, proprioception, base height and
-/// velocities, pushes, friction, added mass, foot contacts (+ gait clock for walking).
-pub fn privileged_frame_dim(kind: EnvKind) -> usize {
+/// velocities, pushes, friction, added mass, foot contacts (+ gait clock for walking, + the time
+/// left on the goal with `critic_goal_clock`).
+pub fn privileged_frame_dim(kind: EnvKind, cfg: &EnvConfig) -> usize {
     let gait = if kind.has_gait() { 2 + 2 + NUM_JOINTS } else { 0 };
-    2 * kind.goal_dim() + 3 * NUM_JOINTS + 1 + 9 + 5 + 2 + 2 + gait
+    2 * kind.goal_dim() + 3 * NUM_JOINTS + 1 + 9 + 5 + 2 + 2 + gait + cfg.critic_goal_clock as usize
 }
+
+/// `critic_goal_clock`'s unit: seconds / this (FarReach's 5-s targets read 1 → 0).
+const GOAL_CLOCK_S: f32 = 5.0;
 
 struct Bodies {
     feet: [Frame; 2],
@@ -326,7 +330,7 @@ impl Env {
         world.set_base_added_mass(added_mass);
         let policy_dt = cfg.sim.policy_dt();
         let steps_of = |s: f32| ((s / policy_dt).round() as u32).max(1);
-        let frame_dim = privileged_frame_dim(kind);
+        let frame_dim = privileged_frame_dim(kind, cfg);
         let mut scales: Vec<f32> = kind.rewards().iter().map(|t| t.scale).collect();
         for (name, v) in &cfg.reward_scales {
             let k = kind.rewards().iter().position(|t| t.name == name).ok_or_else(|| {
@@ -908,7 +912,7 @@ impl Env {
 
         // Privileged frame (clean), appended to the history.
         let q_ref = self.gait_reference(&gait);
-        let frame_dim = privileged_frame_dim(self.kind);
+        let frame_dim = privileged_frame_dim(self.kind, &self.cfg);
         self.history.copy_within(frame_dim.., 0);
         let start = self.history.len() - frame_dim;
         let f = &mut self.history[start..];
@@ -935,6 +939,10 @@ impl Env {
             push(gait.cos);
             gait.stance.iter().for_each(|&st| push(st as u8 as f32));
             (0..NUM_JOINTS).for_each(|k| push(s.joints.q[k] - q_ref[k]));
+        }
+        if self.cfg.critic_goal_clock {
+            let left = self.goal_steps.saturating_sub(self.goal_age) as f32 * self.cfg.sim.policy_dt();
+            push(left / GOAL_CLOCK_S);
         }
         self.history.iter_mut().for_each(|x| *x = x.clamp(-clip, clip));
         privileged.copy_from_slice(&self.history);

@@ -271,3 +271,28 @@ fn arms_pressed_into_the_torso_end_the_episode_as_self_contact() {
     assert!(t.touching.iter().all(|p| p.contains("shoulder") || p.contains("elbow")), "{t:?}");
     assert!(t.base_height > 0.9, "still standing: {t:?}");
 }
+
+#[test]
+fn the_critic_goal_clock_counts_down_to_each_goal_switch() {
+    let kind = EnvKind::Skill(Skill::Reaching);
+    let plain = EnvConfig { goal_period_s: Some((0.5, 0.5)), ..EnvConfig::for_env(kind) };
+    let cfg = EnvConfig { critic_goal_clock: true, ..plain.clone() };
+    let mut env = vec_env(kind, &cfg, 1, 3, 1);
+    // One value more in each stacked frame, the newest frame last.
+    assert_eq!(env.num_privileged_obs(), vec_env(kind, &plain, 1, 3, 1).num_privileged_obs() + cfg.critic_frames);
+    let mut b = OwnedBuffers::for_env(&env);
+    env.reset(&mut b.view()).unwrap();
+    let dt = cfg.sim.policy_dt();
+    let mut clock = vec![*b.privileged.last().unwrap()];
+    for _ in 0..30 {
+        env.step(&[0.0; NUM_JOINTS], &mut b.view()).unwrap();
+        assert_eq!(b.dones[0], 0.0, "zero actions stand for more than 0.6 s");
+        clock.push(*b.privileged.last().unwrap());
+    }
+    // 0.5 s left on a fresh goal (in units of 5 s), one step less each step, full again at the switch.
+    let steps = (0.5 / dt).round() as usize;
+    for (k, &c) in clock.iter().enumerate() {
+        let left = (steps - k % steps) as f32 * dt / 5.0;
+        assert!((c - left).abs() < 1e-6, "step {k}: clock {c}, expected {left}");
+    }
+}
