@@ -43,6 +43,11 @@ def test_measuring_one_task_again_keeps_the_others_and_refuses_another_protocol(
     assert tables_main([*args, "--seeds", "3"]) == 0
     results = json.loads((tmp_path / "results.json").read_text())
     assert list(results["tasks"]) == ["far_reach", "box_push"] and results["tasks"]["far_reach"] == []
+    # A results.json that is not JSON is one line, and stays as it was.
+    (tmp_path / "results.json").write_text("{not json")
+    capsys.readouterr()
+    assert tables_main([*args, "--seeds", "3"]) == 2
+    assert capsys.readouterr().err.count("\n") == 1 and (tmp_path / "results.json").read_text() == "{not json"
 
 
 def test_a_row_gathers_its_training_seeds(tmp_path):

@@ -376,13 +376,17 @@ def main(argv=None) -> int:
     figures: dict[str, list] = {}
     # A subset of the tasks is measured again; the others' rows stay as the folder's results.json
     # holds them, which is only a table if they were measured under the same protocol.
-    kept = json.loads((out / "results.json").read_text()) if (out / "results.json").is_file() else None
-    if kept and set(kept.get("tasks", {})) - set(tasks):
+    try:
+        kept = json.loads((out / "results.json").read_text()) if (out / "results.json").is_file() else {}
+    except (OSError, ValueError) as e:
+        print(f"tables: error: cannot read {out / 'results.json'}: {e}", file=sys.stderr)
+        return 2
+    if others := sorted(set(kept.get("tasks", {})) - set(tasks)):
         if (kept.get("seeds"), kept.get("rollouts_per_seed")) != (seeds, a.rollouts):
             print(
-                f"tables: error: {out / 'results.json'} holds {', '.join(sorted(set(kept['tasks']) - set(tasks)))} "
-                f"on seeds {kept.get('seeds')} × {kept.get('rollouts_per_seed')} rollouts; measure every task "
-                "again or use the same --seeds and --rollouts",
+                f"tables: error: {out / 'results.json'} holds {', '.join(others)} on seeds {kept.get('seeds')} × "
+                f"{kept.get('rollouts_per_seed')} rollouts; measure every task again or use the same --seeds and "
+                "--rollouts",
                 file=sys.stderr,
             )
             return 2

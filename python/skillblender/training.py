@@ -341,7 +341,7 @@ class _Bookkeeping:
 
     def __init__(self, args, cfg, env, runner, out, start_it, iterations, env_steps, wall0, stop, tqdm):
         self.args, self.runner, self.out, self.stop = args, runner, out, stop
-        self.iterations, self.end_it = iterations, start_it + iterations
+        self.start_it, self.iterations, self.end_it = start_it, iterations, start_it + iterations
         self.env_steps, self.wall0 = env_steps, wall0
         self.last_it = start_it - 1
         # Control steps: all workers' envs, each PPO step `hold` of them (rsl.BlendingEnv).
@@ -418,7 +418,7 @@ class _Bookkeeping:
         return None
 
     def _progress_line(self, it: int, mean_r: float, mean_l: float, sps: float) -> str:
-        done, total = it + 1 - (self.end_it - self.iterations), self.iterations
+        done, total = it + 1 - self.start_it, self.iterations
         per_it = (time.time() - self.t_start) / done
         eta = per_it * (total - done)
         return (
