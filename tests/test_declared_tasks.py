@@ -153,3 +153,87 @@ def test_a_declared_task_is_a_gymnasium_env():
     obs, _ = env.reset(seed=0)
     assert obs.shape == env.observation_space.shape and env.action_space.shape == (19,)
     env.close()
+
+
+RIGHT_HAND = EXAMPLE.parents[1] / "right_hand"
+
+
+def test_a_declared_skill_is_a_skill_env_that_trains_with_the_skills_settings():
+    """examples/right_hand/right_reach.json: `"kind": "skill"`, the right wrist to targets in a box."""
+    from skillblender import configs
+
+    decl = json.loads((RIGHT_HAND / "right_reach.json").read_text())
+    name = sb.declare_skill(RIGHT_HAND / "right_reach.json")
+    spec = sb.env_spec(name)
+    assert spec["kind"] == "skill" and spec["declared"] and spec["goal_dim"] == 3
+    assert name in configs.SKILLS and name not in configs.TASKS
+    env = sb.make(name, num_envs=32, seed=4, threads=1)
+    obs, _ = env.reset()
+    target = env.goals()
+    lo, hi = np.array(decl["goal"]["lo"]), np.array(decl["goal"]["hi"])
+    assert np.all((target >= lo - 1e-6) & (target <= hi + 1e-6))
+    state = env.state()
+    right_wrist = state["link_pos"][:, state["link_names"].index("right_wrist_link")]
+    np.testing.assert_allclose(obs[:, :3], right_wrist - target, atol=1e-4)
+    reaching, _ = sb.make("h1_reaching", num_envs=1, seed=0, threads=1).reset()
+    assert obs.shape[1] == reaching.shape[1] - 6 + 3, "reaching's observation with a one-wrist goal, no gait clock"
+    _, _, _, _, info = env.step(zeros(env))
+    assert set(info["rewards"]) == set(decl["rewards"])
+    # A task blends it once it is declared; a task declaration is not a skill's.
+    task = sb.declare_task(RIGHT_HAND / "shelf_reach_right_hand.json")
+    assert sb.env_spec(task)["skills"] == ["h1_walking", name]
+    before = sb.list_envs()
+    with pytest.raises(ValueError, match='"kind": "skill"'):
+        sb.declare_skill({**SPEC, "name": "not_a_skill"})
+    with pytest.raises(ValueError, match="blends no skills"):
+        sb.declare_skill({**decl, "name": "skill_with_skills", "skills": ["h1_walking"]})
+    assert sb.list_envs() == before
+
+
+@pytest.mark.slow
+def test_a_declared_skill_trains_and_a_declared_task_blends_it_with_the_command_line_tools(tmp_path):
+    """docs/tasks.md's declared skill end to end in fresh processes: sb-train skill on it, sb-eval on
+    its policy, sb-train task over it and walking, and sb-eval on that blender with no
+    SKILLBLENDER_TASKS (the blender's folder carries both declarations)."""
+    from test_sb_eval_mcap import sb_eval_binary
+
+    env = {**os.environ, "SKILLBLENDER_TASKS": str(RIGHT_HAND)}
+    bare = {k: v for k, v in os.environ.items() if k != "SKILLBLENDER_TASKS"}
+    train = [sys.executable, "-m", "skillblender.train"]
+    fast = [
+        "--iterations",
+        "2",
+        "--num-envs",
+        "8",
+        "--threads",
+        "1",
+        "--torch-threads",
+        "1",
+        "--set",
+        "eval.interval=0",
+    ]
+    skill = tmp_path / "skill"
+    p = subprocess.run(
+        [*train, "skill", "h1_right_reach", "--out", str(skill), *fast], env=env, capture_output=True, text=True
+    )
+    assert p.returncode == 0, p.stderr
+    assert (skill / "policy" / "task.json").is_file()
+    ev = [sb_eval_binary(), "--rollouts", "2", "--seed", "3", "--threads", "1"]
+    p = subprocess.run(
+        [*ev, "--skill", "h1_right_reach", "--policy", str(skill / "policy")], env=bare, capture_output=True
+    )
+    assert p.returncode == 0, p.stderr
+    skills = tmp_path / "skills"
+    skills.mkdir()
+    (skills / "h1_walking").symlink_to(Path(__file__).resolve().parents[1] / "assets" / "policies" / "h1_walking")
+    (skills / "h1_right_reach").symlink_to(skill / "policy")
+    task = tmp_path / "task"
+    cmd = [*train, "task", "shelf_reach_right_hand", "--skills-dir", str(skills), "--out", str(task), *fast]
+    p = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert (task / "policy" / "skills" / "h1_right_reach" / "task.json").is_file()
+    out = tmp_path / "m.json"
+    cmd = [*ev, "--task", "shelf_reach_right_hand", "--policy", str(task / "policy"), "--json", str(out)]
+    p = subprocess.run(cmd, env=bare, capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert json.loads(out.read_text())["env"] == "shelf_reach_right_hand"

@@ -9,6 +9,6 @@ See `skillblender.env.VecEnv` for the buffer aliasing rule.
 
 from .env import VecEnv, env_spec, list_envs, make
 from .evaluation import evaluate
-from .tasks import declare_task
+from .tasks import declare_skill, declare_task
 
-__all__ = ["VecEnv", "declare_task", "env_spec", "evaluate", "list_envs", "make"]
+__all__ = ["VecEnv", "declare_skill", "declare_task", "env_spec", "evaluate", "list_envs", "make"]

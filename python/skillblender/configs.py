@@ -181,11 +181,21 @@ def _task_config(name: str) -> dict:
 TASKS: dict[str, dict] = {name: _task_config(name) for name in _TASK_NAMES}
 
 
-def add_task(name: str) -> None:
-    """Gives a task declared after import (skillblender.tasks.declare_task) the recipe's config."""
+def add_declared(name: str) -> None:
+    """Gives a task or skill declared after import (skillblender.tasks.declare_task) its config: a
+    task the recipe's, a skill the skills' PPO settings."""
+    if env_spec(name)["kind"] == "skill":
+        SKILLS.setdefault(name, {"max_iterations": 3000})
+        return
     TASKS.setdefault(name, _task_config(name))
     if (g := goal_passthrough(name)) is not None:
         GOAL_PASSTHROUGH.setdefault(name, g)
+
+
+# Skills declared as data (SKILLBLENDER_TASKS) train with the skills' PPO settings.
+for _name in list_envs():
+    if env_spec(_name)["kind"] == "skill" and env_spec(_name)["declared"]:
+        add_declared(_name)
 
 
 # The rows of the paper's Tables 1 and 2 (`sb-train task <t> --variant NAME`): the task's env,

@@ -42,7 +42,9 @@ class FrozenSkill:
     def __init__(self, policy_dir: Path):
         # The files as loaded: an export writes these bytes, not whatever the folder holds later
         # (a skill retrained during a blender run must not slip into the blender's export).
-        self.files = {n: (Path(policy_dir) / n).read_bytes() for n in ("policy.json", "policy.safetensors")}
+        # A declared skill carries its declaration (task.json) into every blender that blends it.
+        names = ("policy.json", "policy.safetensors", "task.json")
+        self.files = {n: f.read_bytes() for n in names if (f := Path(policy_dir) / n).is_file() or n != "task.json"}
         p = load_policy(policy_dir)
         self.dir, self.name, self.meta = Path(policy_dir), p.meta["env"], p.meta
         self.mean, self.std = torch.from_numpy(p.mean), torch.from_numpy(p.std)

@@ -385,18 +385,18 @@ fn list_envs() -> Vec<&'static str> {
     envs::list_envs()
 }
 
-/// Declares a task from its JSON text (crates/sb-sim/src/envs/declared.rs, docs/tasks.md): checked
-/// whole, then known to every function here by its name, which this returns.
+/// Declares a task or a skill from its JSON text (crates/sb-sim/src/envs/declared.rs, docs/tasks.md):
+/// checked whole, then known to every function here by its name, which this returns.
 #[pyfunction]
 fn declare_task(text: &str) -> PyResult<&'static str> {
-    envs::declared::declare(text).map(|t| t.name()).map_err(to_py)
+    envs::declared::declare(text).map(|k| k.name()).map_err(to_py)
 }
 
-/// The JSON text a declared task was declared with (None for a compiled env).
+/// The JSON text a declared task or skill was declared with (None for a compiled env).
 #[pyfunction]
 fn task_declaration(name: &str) -> PyResult<Option<String>> {
     let kind = EnvKind::from_name(name).ok_or_else(|| PyKeyError::new_err(format!("unknown env `{name}`")))?;
-    Ok(kind.task().and_then(envs::declared::text))
+    Ok(envs::declared::text(kind))
 }
 
 /// The facts of one env that Python needs without building it (one place: the Rust spec):
@@ -420,6 +420,7 @@ fn env_spec<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyDict>> {
         EnvKind::Skill(s) => {
             d.set_item("kind", "skill")?;
             d.set_item("subgoal_clamp", s.subgoal_clamp())?;
+            d.set_item("declared", matches!(s, envs::Skill::Declared(_)))?;
         }
         EnvKind::Task(t) => {
             d.set_item("kind", "task")?;

@@ -1,8 +1,9 @@
-//! Tasks declared as data (JSON), without Rust or a rebuild: a scene (static, dynamic, markers),
-//! a wrist or object goal drawn from a box, reward terms by name from the term library
+//! Tasks and skills declared as data (JSON), without Rust or a rebuild: a scene (static, dynamic,
+//! markers), a wrist or object goal drawn from a box, reward terms by name from the term library
 //! (`rewards::LIBRARY`) with their scales, terminations, the episode and the evaluation protocol.
-//! `declare` checks a declaration whole and registers it; every tool then knows the task by name
-//! (`make`, `sb-train task`, `sb-eval --task`). Files named in `SKILLBLENDER_TASKS` (paths, or
+//! A declaration with `"kind": "skill"` is a primitive skill (a wrist goal, no skills of its own),
+//! which tasks can then blend. `declare` checks a declaration whole and registers it; every tool
+//! then knows the env by name (`make`, `sb-train task|skill`, `sb-eval --task`). Files named in `SKILLBLENDER_TASKS` (paths, or
 //! folders of `*.json`, separated like `PATH`) are declared when the registry is first read, so a
 //! task reaches separate processes too. docs/tasks.md has the schema and a worked example.
 //!
@@ -18,11 +19,12 @@ use serde::Deserialize;
 use crate::scene::{ObjectKind, ObjectSpec, SceneSpec, Shape};
 use crate::{Pose, Result, SimError, Vector};
 
-use super::kind::EnvKind;
+use super::goals::Goal;
+use super::kind::EnvKind as Kind;
 use super::metrics::{self, Metric};
 use super::rewards::{library_term, RewardTerm, LIBRARY};
 use super::skills::Skill;
-use super::spec::{EnvSpec, EvalProtocol, GoalSampler, SceneSource, TaskSpec};
+use super::spec::{EnvSpec, EvalProtocol, GoalSampler, SceneSource, SkillSpec, TaskSpec};
 use super::tasks::Task;
 
 /// Bodies whose contact ends an episode, unless the declaration names its own (the tasks').
@@ -33,8 +35,12 @@ const TERMINATE_ON: [&str; 5] = ["pelvis", "torso", "shoulder", "hip", "knee"];
 struct Declaration {
     name: String,
     description: String,
-    #[serde(default = "default_skills")]
-    skills: Vec<String>,
+    /// "task" (the default) or "skill".
+    #[serde(default)]
+    kind: DeclKind,
+    /// A task's skills, in blend order (default walking and reaching); a skill has none.
+    #[serde(default)]
+    skills: Option<Vec<String>>,
     #[serde(default)]
     scene: Vec<Object>,
     goal: GoalDecl,
@@ -52,6 +58,14 @@ struct Declaration {
     /// Task-goal values [start, end) that are `skill`'s subgoal (its first values).
     #[serde(default)]
     goal_passthrough: Option<Passthrough>,
+}
+
+#[derive(Deserialize, Default, PartialEq)]
+#[serde(rename_all = "snake_case")]
+enum DeclKind {
+    #[default]
+    Task,
+    Skill,
 }
 
 fn default_skills() -> Vec<String> {
@@ -133,7 +147,30 @@ struct Registered {
     text: String,
     /// The declaration as a JSON value: what "the same declaration" compares.
     value: serde_json::Value,
-    spec: &'static TaskSpec,
+    spec: Spec,
+}
+
+#[derive(Clone, Copy)]
+enum Spec {
+    Task(&'static TaskSpec),
+    Skill(&'static SkillSpec),
+}
+
+impl Spec {
+    fn name(self) -> &'static str {
+        match self {
+            Spec::Task(t) => t.env.name,
+            Spec::Skill(s) => s.env.name,
+        }
+    }
+
+    /// The env it is, at registry place `i`.
+    fn kind(self, i: usize) -> Kind {
+        match self {
+            Spec::Task(_) => Kind::Task(Task::Declared(i as u16)),
+            Spec::Skill(_) => Kind::Skill(Skill::Declared(i as u16)),
+        }
+    }
 }
 
 static REGISTRY: RwLock<Vec<Registered>> = RwLock::new(Vec::new());
@@ -146,61 +183,103 @@ fn registry() -> std::sync::RwLockReadGuard<'static, Vec<Registered>> {
 
 /// The declared tasks, in the order they were declared.
 pub fn tasks() -> Vec<Task> {
-    (0..registry().len()).map(|i| Task::Declared(i as u16)).collect()
+    let r = registry();
+    (0..r.len()).filter_map(|i| r[i].spec.kind(i).task()).collect()
+}
+
+/// The declared skills, in the order they were declared.
+pub fn skills() -> Vec<Skill> {
+    let r = registry();
+    (0..r.len()).filter_map(|i| r[i].spec.kind(i).skill()).collect()
 }
 
 /// The spec of declared task `i` (a `Task::Declared` only comes from this registry).
 pub fn spec(i: u16) -> &'static TaskSpec {
-    registry()[i as usize].spec
+    match registry()[i as usize].spec {
+        Spec::Task(t) => t,
+        Spec::Skill(s) => unreachable!("{} is a declared skill, not a task", s.env.name),
+    }
 }
 
-/// Checks a JSON declaration whole and registers it; returns its task. Nothing is registered
-/// when anything in it is refused.
-pub fn declare(text: &str) -> Result<Task> {
+/// The spec of declared skill `i` (a `Skill::Declared` only comes from this registry).
+pub fn skill_spec(i: u16) -> &'static SkillSpec {
+    match registry()[i as usize].spec {
+        Spec::Skill(s) => s,
+        Spec::Task(t) => unreachable!("{} is a declared task, not a skill", t.env.name),
+    }
+}
+
+/// Checks a JSON declaration whole and registers it; returns its env (a task, or a skill where
+/// it says `"kind": "skill"`). Nothing is registered when anything in it is refused.
+pub fn declare(text: &str) -> Result<Kind> {
     FROM_ENV.call_once(declare_from_env);
     declare_text(text)
 }
 
-fn declare_text(text: &str) -> Result<Task> {
+fn declare_text(text: &str) -> Result<Kind> {
     let bad = SimError::Declaration;
     let value: serde_json::Value = serde_json::from_str(text).map_err(|e| bad(e.to_string()))?;
     let d = Declaration::deserialize(&value).map_err(|e| bad(e.to_string()))?;
     let mut registry = REGISTRY.write().unwrap_or_else(|e| e.into_inner());
-    if let Some(i) = registry.iter().position(|r| r.spec.env.name == d.name) {
+    if let Some(i) = registry.iter().position(|r| r.spec.name() == d.name) {
         return if registry[i].value == value {
-            Ok(Task::Declared(i as u16))
+            Ok(registry[i].spec.kind(i))
         } else {
-            Err(bad(format!("a task called {:?} is already declared, differently", d.name)))
+            Err(bad(format!("an env called {:?} is already declared, differently", d.name)))
         };
     }
     if Skill::ALL.iter().any(|s| s.name() == d.name) || Task::ALL.iter().any(|t| t.name() == d.name) {
         return Err(bad(format!("{:?} is a compiled env's name", d.name)));
     }
-    let spec = build(d).map_err(bad)?;
+    // Skills a task blends may be declared ones, registered before it (read here: the registry is
+    // locked for writing, so `Skill::from_name` would wait on itself).
+    let declared_skills: Vec<(&'static str, usize)> = registry
+        .iter()
+        .filter_map(|r| match r.spec {
+            Spec::Skill(s) => Some((s.env.name, s.env.goal_dim)),
+            Spec::Task(_) => None,
+        })
+        .collect();
+    let spec = build(d, &declared_skills).map_err(bad)?;
     if registry.len() >= u16::MAX as usize {
-        return Err(bad("too many declared tasks".into()));
+        return Err(bad("too many declared envs".into()));
     }
-    registry.push(Registered { text: text.to_string(), value, spec: Box::leak(Box::new(spec)) });
-    Ok(Task::Declared((registry.len() - 1) as u16))
+    registry.push(Registered { text: text.to_string(), value, spec });
+    let i = registry.len() - 1;
+    Ok(registry[i].spec.kind(i))
 }
 
 /// The file beside a policy or a run that declares its task (written by `sb-train` for a declared
 /// task), so the folder carries what it needs.
 pub const FILE: &str = "task.json";
 
-/// Declares the task of a policy or run folder from its `task.json`, if it has one.
+/// Declares the task or skill of a policy or run folder from its `task.json`, if it has one; a
+/// task's declared skills (`skills/<skill>/task.json`) first.
 pub fn declare_beside(dir: &std::path::Path) -> Result<()> {
-    let file = dir.join(FILE);
+    if let Ok(entries) = std::fs::read_dir(dir.join("skills")) {
+        let mut skills: Vec<_> = entries.filter_map(|e| e.ok().map(|e| e.path())).collect();
+        skills.sort();
+        for skill in skills {
+            declare_file(&skill.join(FILE))?;
+        }
+    }
+    declare_file(&dir.join(FILE))
+}
+
+fn declare_file(file: &std::path::Path) -> Result<()> {
     if !file.is_file() {
         return Ok(());
     }
-    let text = std::fs::read_to_string(&file).map_err(|e| SimError::Declaration(format!("{}: {e}", file.display())))?;
+    let text = std::fs::read_to_string(file).map_err(|e| SimError::Declaration(format!("{}: {e}", file.display())))?;
     declare(&text).map(|_| ()).map_err(|e| SimError::Declaration(format!("{}: {e}", file.display())))
 }
 
-/// The JSON text a declared task was declared with.
-pub fn text(task: Task) -> Option<String> {
-    let Task::Declared(i) = task else { return None };
+/// The JSON text a declared task or skill was declared with (None for a compiled env).
+pub fn text(kind: Kind) -> Option<String> {
+    let i = match kind {
+        Kind::Task(Task::Declared(i)) | Kind::Skill(Skill::Declared(i)) => i,
+        _ => return None,
+    };
     registry().get(i as usize).map(|r| r.text.clone())
 }
 
@@ -220,15 +299,20 @@ fn declare_from_env() {
             }
             Err(_) => vec![path.clone()],
         };
-        for file in files {
-            let result = std::fs::read_to_string(&file)
-                .map_err(|e| SimError::Declaration(e.to_string()))
-                .and_then(|text| declare_text(&text));
+        // Skills first, so that the tasks that blend them find them.
+        let mut texts: Vec<_> = files.into_iter().map(|f| (std::fs::read_to_string(&f), f)).collect();
+        texts.sort_by_key(|(text, _)| !text.as_ref().is_ok_and(|t| declares_a_skill(t)));
+        for (text, file) in texts {
+            let result = text.map_err(|e| SimError::Declaration(e.to_string())).and_then(|text| declare_text(&text));
             if let Err(e) = result {
                 eprintln!("skillblender: SKILLBLENDER_TASKS: {} skipped: {e}", file.display());
             }
         }
     }
+}
+
+fn declares_a_skill(text: &str) -> bool {
+    serde_json::from_str::<serde_json::Value>(text).is_ok_and(|v| v.get("kind").is_some_and(|k| k == "skill"))
 }
 
 fn leak(s: String) -> &'static str {
@@ -250,21 +334,33 @@ fn period(what: &str, p: Option<[f32; 2]>) -> std::result::Result<Option<(f32, f
     }
 }
 
-fn build(d: Declaration) -> std::result::Result<TaskSpec, String> {
+fn build(d: Declaration, declared_skills: &[(&'static str, usize)]) -> std::result::Result<Spec, String> {
     if d.name.is_empty() || !d.name.chars().all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_') {
         return Err(format!("name must be lower-case letters, digits and _, got {:?}", d.name));
     }
+    let is_skill = d.kind == DeclKind::Skill;
+    if is_skill && (d.skills.is_some() || d.goal_passthrough.is_some()) {
+        return Err("a skill blends no skills: it takes no \"skills\" or \"goal_passthrough\"".into());
+    }
+    if is_skill && matches!(d.goal, GoalDecl::Object { .. }) {
+        return Err("a skill's goal is \"hand\" or \"wrists\" (a blender sets it as a subgoal)".into());
+    }
+    // Every skill a task can blend, with its goal width.
+    let known: Vec<(&'static str, usize)> =
+        Skill::ALL.iter().map(|k| (k.name(), k.goal_dim())).chain(declared_skills.iter().copied()).collect();
     let skills: Vec<&'static str> = d
         .skills
+        .clone()
+        .unwrap_or_else(default_skills)
         .iter()
         .map(|s| {
-            Skill::ALL.iter().map(|k| k.name()).find(|n| n == s).ok_or_else(|| {
-                let known: Vec<_> = Skill::ALL.iter().map(|k| k.name()).collect();
-                format!("unknown skill {s:?} (known: {})", known.join(", "))
+            known.iter().map(|k| k.0).find(|n| n == s).ok_or_else(|| {
+                let names: Vec<_> = known.iter().map(|k| k.0).collect();
+                format!("unknown skill {s:?} (known: {})", names.join(", "))
             })
         })
         .collect::<std::result::Result<_, _>>()?;
-    if skills.is_empty() {
+    if skills.is_empty() && !is_skill {
         return Err("a task blends at least one skill".into());
     }
     // The goal: what is sampled, observed (goal_dim) and measured.
@@ -355,7 +451,7 @@ fn build(d: Declaration) -> std::result::Result<TaskSpec, String> {
             let Some(&name) = skills.iter().find(|s| **s == skill) else {
                 return Err(format!("goal_passthrough.skill {skill:?} is not one of the task's skills"));
             };
-            let skill_goal = Skill::from_name(name).map_or(0, |s| EnvKind::Skill(s).goal_dim());
+            let skill_goal = known.iter().find(|k| k.0 == name).map_or(0, |k| k.1);
             if !(a < b && b <= goal_dim && b - a <= skill_goal) {
                 return Err(format!(
                     "goal_passthrough.goal [{a}, {b}] must lie in the task goal (width {goal_dim}) and fit \
@@ -366,28 +462,43 @@ fn build(d: Declaration) -> std::result::Result<TaskSpec, String> {
         }
     };
     let name = leak(d.name);
-    Ok(TaskSpec {
+    let env = EnvSpec {
+        name,
+        rewards: Box::leak(rewards.into_boxed_slice()),
+        terminate_on: bodies(terminate_on),
+        penalize_on: bodies(d.penalize_on),
+        goal_dim,
+        goal_period_s,
+        episode_s: d.episode_s,
+        gait: false,
+        // A blended walking skill observes the gait clock it was trained with, as in every task;
+        // a skill without a gait observes none.
+        clock_dim: if is_skill { 0 } else { 2 },
+        scene: SceneSource::Declared(SceneSpec { name: name.to_string(), objects }),
+        sample_goal,
+        eval: EvalProtocol { episode_s: d.eval.episode_s, goal_period_s: eval_period, metric },
+    };
+    if is_skill {
+        // The goal from its raw form (world-frame targets, as `VecEnv::goals` holds them).
+        let goal_from_raw: fn(&[f32]) -> Goal = match env.sample_goal {
+            GoalSampler::HandInBox { hand: 0, .. } => {
+                |g| Goal::Wrist { hand: 0, target: Vector::new(g[0], g[1], g[2]) }
+            }
+            GoalSampler::HandInBox { .. } => |g| Goal::Wrist { hand: 1, target: Vector::new(g[0], g[1], g[2]) },
+            _ => |g| Goal::Wrists { target: [Vector::new(g[0], g[1], g[2]), Vector::new(g[3], g[4], g[5])] },
+        };
+        // Subgoals in goal-block units (wrist − target, m), clamped as reaching's.
+        let spec = SkillSpec { env, goal_from_raw, subgoal_clamp: (-1.0, 1.0), practice_scene: None };
+        return Ok(Spec::Skill(Box::leak(Box::new(spec))));
+    }
+    Ok(Spec::Task(Box::leak(Box::new(TaskSpec {
         describe: leak(d.description),
-        env: EnvSpec {
-            name,
-            rewards: Box::leak(rewards.into_boxed_slice()),
-            terminate_on: bodies(terminate_on),
-            penalize_on: bodies(d.penalize_on),
-            goal_dim,
-            goal_period_s,
-            episode_s: d.episode_s,
-            gait: false,
-            // A blended walking skill observes the gait clock it was trained with, as in every task.
-            clock_dim: 2,
-            scene: SceneSource::Declared(SceneSpec { name: name.to_string(), objects }),
-            sample_goal,
-            eval: EvalProtocol { episode_s: d.eval.episode_s, goal_period_s: eval_period, metric },
-        },
+        env,
         skills: Box::leak(skills.into_boxed_slice()),
         goal_passthrough,
         mirror: None,
         gated_skill: None,
-    })
+    }))))
 }
 
 fn check_box(what: &str, lo: &[f32; 3], hi: &[f32; 3]) -> std::result::Result<(), String> {
@@ -410,11 +521,15 @@ mod tests {
 
     #[test]
     fn a_declared_task_is_registered_once_with_what_it_declares() {
-        let task = declare(REACH).unwrap();
-        assert_eq!(declare(REACH).unwrap(), task, "the same text again is the same task");
+        let Kind::Task(task) = declare(REACH).unwrap() else { panic!("a task declaration is a task") };
+        assert_eq!(declare(REACH).unwrap(), Kind::Task(task), "the same text again is the same task");
         let respaced: serde_json::Value = serde_json::from_str(REACH).unwrap();
-        assert_eq!(declare(&respaced.to_string()).unwrap(), task, "the same declaration, written otherwise");
-        assert!(Task::all().contains(&task) && EnvKind::from_name("unit_reach") == Some(EnvKind::Task(task)));
+        assert_eq!(
+            declare(&respaced.to_string()).unwrap(),
+            Kind::Task(task),
+            "the same declaration, written otherwise"
+        );
+        assert!(Task::all().contains(&task) && Kind::from_name("unit_reach") == Some(Kind::Task(task)));
         let spec = task.spec();
         assert_eq!(spec.skills, ["h1_walking", "h1_reaching"]);
         assert_eq!(spec.env.goal_dim, 3);
@@ -436,7 +551,38 @@ mod tests {
             assert!(matches!(e, SimError::Declaration(_)), "{e}");
         }
         // (Other tests declare tasks concurrently: check by name, not by count.)
-        assert!(EnvKind::from_name("unit_bad").is_none());
+        assert!(Kind::from_name("unit_bad").is_none());
+    }
+
+    #[test]
+    fn a_declared_skill_is_a_skill_that_a_declared_task_can_blend() {
+        let skill =
+            REACH.replace("unit_reach", "unit_skill").replace(r#""description""#, r#""kind": "skill", "description""#);
+        let Kind::Skill(s) = declare(&skill).unwrap() else { panic!("kind skill is a skill") };
+        assert!(Skill::all().contains(&s) && Skill::from_name("unit_skill") == Some(s));
+        assert_eq!((s.goal_dim(), s.subgoal_clamp(), Kind::Skill(s).clock_dim()), (3, (-1.0, 1.0), 0));
+        let g = s.goal_from_raw(&[0.1, 0.2, 0.3]);
+        assert!(matches!(g, Goal::Wrist { hand: 0, target } if target == Vector::new(0.1, 0.2, 0.3)), "{g:?}");
+        let blends = REACH.replace("unit_reach", "unit_blend").replace(
+            r#""description": "d","#,
+            r#""description": "d", "skills": ["h1_walking", "unit_skill"],
+               "goal_passthrough": {"skill": "unit_skill", "goal": [0, 3]},"#,
+        );
+        let Kind::Task(t) = declare(&blends).unwrap() else { panic!() };
+        assert_eq!(t.skills(), ["h1_walking", "unit_skill"]);
+        assert_eq!(t.goal_passthrough(), Some(("unit_skill", 0, 3)));
+        // A skill has no skills of its own, and its goal is a subgoal a blender can set.
+        for bad in [
+            skill
+                .replace("unit_skill", "unit_bad_skill")
+                .replace(r#""episode_s": 4.0"#, r#""episode_s": 4.0, "skills": []"#),
+            skill
+                .replace("unit_skill", "unit_bad_skill")
+                .replace(r#""kind": "hand", "hand": "left","#, r#""kind": "object","#),
+        ] {
+            assert!(declare(&bad).is_err());
+        }
+        assert!(Kind::from_name("unit_bad_skill").is_none());
     }
 
     #[test]

@@ -18,7 +18,7 @@ pub enum EnvKind {
 
 impl EnvKind {
     pub fn all() -> Vec<EnvKind> {
-        Skill::ALL.into_iter().map(EnvKind::Skill).chain(Task::all().into_iter().map(EnvKind::Task)).collect()
+        Skill::all().into_iter().map(EnvKind::Skill).chain(Task::all().into_iter().map(EnvKind::Task)).collect()
     }
 
     pub fn from_name(name: &str) -> Option<Self> {

@@ -1,12 +1,13 @@
 //! The four primitive skills, one spec per file (`skills/<skill>.rs`): goal, terminations and
 //! reward terms with their scales. Scales are those of the official configs (docs/reference.md §2);
-//! the env multiplies them by the policy dt.
+//! the env multiplies them by the policy dt. Skills declared as data (`declared.rs`) join them.
 
 mod reaching;
 mod squatting;
 mod stepping;
 mod walking;
 
+use super::declared;
 use super::goals::Goal;
 use super::spec::SkillSpec;
 
@@ -16,10 +17,18 @@ pub enum Skill {
     Reaching,
     Squatting,
     Stepping,
+    /// A skill declared as data (`declared::declare`), by its place in the registry.
+    Declared(u16),
 }
 
 impl Skill {
+    /// The compiled skills.
     pub const ALL: [Skill; 4] = [Skill::Walking, Skill::Reaching, Skill::Squatting, Skill::Stepping];
+
+    /// The compiled skills, then every declared one (in the order they were declared).
+    pub fn all() -> Vec<Skill> {
+        Self::ALL.into_iter().chain(declared::skills()).collect()
+    }
 
     /// The skill's spec: the one place its facts live.
     pub fn spec(self) -> &'static SkillSpec {
@@ -28,6 +37,7 @@ impl Skill {
             Skill::Reaching => &reaching::SPEC,
             Skill::Squatting => &squatting::SPEC,
             Skill::Stepping => &stepping::SPEC,
+            Skill::Declared(i) => declared::skill_spec(i),
         }
     }
 
@@ -36,7 +46,7 @@ impl Skill {
     }
 
     pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|s| s.name() == name)
+        Self::all().into_iter().find(|s| s.name() == name)
     }
 
     pub fn goal_dim(self) -> usize {
