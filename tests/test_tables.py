@@ -91,3 +91,14 @@ def test_bad_arguments_are_one_line(tmp_path, capsys):
     assert tables_main(["--tasks", "button_press", "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 3 and err.startswith("tables: error:")
+
+
+def test_the_budget_line_says_equal_within_an_iteration_and_names_real_differences():
+    from skillblender.tables import budget_line
+
+    def rows(*steps):
+        return [{"table": 1, "training": [{"env_steps": s}]} for s in steps]
+
+    # BoxPush: 651 blender iterations × 30,720 against 3,256 flat PPO iterations × 6,144.
+    assert "every trained row" in budget_line("box_push", rows(19_998_720, 20_004_864))
+    assert "rows differ: 10.0 M, 20.0 M" in budget_line("box_push", rows(10_000_000, 20_004_864))

@@ -148,7 +148,12 @@ def budget_line(task: str, rows: list[dict]) -> str:
     if not steps:
         return "No row is trained yet."
     share = f"{100 * steps[-1] / OFFICIAL_SAMPLES[task]:.2g} %" if task in OFFICIAL_SAMPLES else "–"
-    equal = "every trained row" if len(steps) == 1 else f"rows differ: {', '.join(map(millions, steps))}"
+    # Equal to within one iteration's samples: a flat PPO iteration is 6,144 env steps, a blender's 30,720.
+    equal = (
+        "every trained row"
+        if steps[-1] - steps[0] <= 0.001 * steps[-1]
+        else f"rows differ: {', '.join(map(millions, steps))}"
+    )
     return (
         f"Budget: {millions(steps[-1])} env steps per training run ({equal}; {share} of the official "
         f"blender's configured samples)."
